@@ -1,0 +1,77 @@
+"""The common policy interface: the same ``predict`` signature as Stable-Baselines3 models."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+Array = NDArray[np.float64]
+
+
+class BasePolicy(ABC):
+    """An analytic controller that maps an observation to a camera twist ``(v, w)`` (camera frame).
+
+    It may read only the observation and ``env.unwrapped.model``. With ``oracle_pose=True`` (an explicit ablation,
+    off by default) it may also read the true pose ``info["target_pose_cam"]`` handed to :meth:`observe_info`.
+    """
+
+    name: str = "base"
+
+    def __init__(self, env: gym.Env, oracle_pose: bool = False, **kwargs: Any) -> None:
+        if kwargs:
+            raise ValueError(f"unknown option(s) {sorted(kwargs)} for policy {self.name!r}")
+        self.env = env
+        self.unwrapped = env.unwrapped
+        self.oracle_pose = bool(oracle_pose)
+        self._info: dict[str, Any] | None = None
+
+    @property
+    def model(self) -> Any:
+        """The env's ``model`` (read live: a ``goal_pose`` reset option replaces it)."""
+        return self.unwrapped.model
+
+    # ------------------------------------------------------------------ interface
+    def reset(self) -> None:
+        """Forget any internal state (called at the start of each episode)."""
+        self._info = None
+
+    def observe_info(self, info: dict[str, Any]) -> None:
+        """Hand the latest ``info`` to the policy; used only by ``oracle_pose`` ablations."""
+        self._info = info
+
+    def true_pose(self) -> Array:
+        """The true ``cTo`` from ``info`` (only with ``oracle_pose=True``)."""
+        if not self.oracle_pose:
+            raise RuntimeError("the true pose is only available with oracle_pose=True")
+        if self._info is None or "target_pose_cam" not in self._info:
+            raise RuntimeError("oracle_pose=True needs observe_info(info) before predict()")
+        return np.asarray(self._info["target_pose_cam"], dtype=float)
+
+    @abstractmethod
+    def twist(self, obs: dict[str, Array]) -> Array:
+        """Camera twist ``(v, w)`` (m/s, rad/s, camera frame) for one observation."""
+
+    def predict(
+        self,
+        observation: dict[str, Array],
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[Array, Any]:
+        """SB3-style ``predict``: returns ``(action, state)``; the action saturates the speed limits."""
+        if episode_start is not None and bool(np.any(episode_start)):
+            self.reset()
+        obs = {k: np.asarray(v, dtype=float) for k, v in observation.items()}
+        if obs["achieved_goal"].ndim == 2:  # a batch of one (VecEnv style)
+            if obs["achieved_goal"].shape[0] != 1:
+                raise ValueError("analytic policies act on one environment at a time")
+            action, _ = self.predict({k: v[0] for k, v in obs.items()}, state, None, deterministic)
+            return action[None], state
+        xi = np.asarray(self.twist(obs), dtype=float)
+        if xi.shape != (6,) or not np.all(np.isfinite(xi)):
+            xi = np.zeros(6)
+        return self.unwrapped.twist_to_action(xi).astype(np.float32), state

@@ -1,0 +1,385 @@
+"""``VisualServoEnv``: the constrained visual-servoing task, composed from camera, features, plant and checks.
+
+One step, in one direction (``shared/design/ARCHITECTURE.md``): action -> twist -> plant -> ``cTo`` -> features ->
+visibility -> reward / termination -> observation. Conventions: :mod:`vs_gym.conventions`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from vs_gym.features import make_feature_set
+from vs_gym.geometry import inv_pose, make_pose, rpy_to_matrix
+from vs_gym.model import TaskModel
+from vs_gym.plants.base import Plant
+from vs_gym.scenarios import Scenario, load_scenario
+from vs_gym.visibility import check_visibility
+
+Array = NDArray[np.float64]
+
+ROBOTS = ("free", "panda")
+CONTROLS = ("twist", "joints")
+REWARD_TYPES = ("dense", "sparse")
+OBS_MODES = ("features", "pixels", "features+pixels")
+FEATURE_SOURCES = ("analytic", "rendered")
+TERMINATION_REASONS = ("success", "fov", "self_occlusion", "occlusion", "collision")
+ENV_KWARGS = (
+    "scenario", "robot", "control", "reward_type", "feature_noise_px", "obs_mode", "feature_source",
+    "image_size", "render_mode",
+)
+_OBS_BOUND = 10.0
+
+
+def _choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
+    if not isinstance(value, str) or value not in allowed:
+        raise ValueError(f"{name}={value!r} is not allowed; choose one of {list(allowed)}")
+    return value
+
+
+def _as_pose(value: Any, name: str) -> Array:
+    """Validate a 4x4 rigid transform given by a user."""
+    try:
+        T = np.array(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name} must be a 4x4 pose matrix, got {value!r}") from e
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise ValueError(f"{name} must be a finite 4x4 pose matrix, got shape {T.shape}")
+    R = T[:3, :3]
+    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0 or np.abs(T[3] - [0, 0, 0, 1]).max() > 1e-9:
+        raise ValueError(f"{name} is not a rigid transform (rotation block not orthonormal or last row not 0 0 0 1)")
+    return T
+
+
+class VisualServoEnv(gym.Env):
+    """Bring the image of a target to a goal image without losing sight of it.
+
+    Observation: ``Dict(observation, achieved_goal, desired_goal[, pixels])``; ``achieved_goal`` is the current
+    feature vector ``s`` and ``desired_goal`` the goal ``s*`` (normalised coordinates; ``model.feature_names``).
+    Action: ``[-1, 1]^6``, the camera twist ``(v, w)`` divided by the speed limits (``control="twist"``), or joint
+    velocities divided by their limits (``control="joints"``, Panda only).
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+
+    def __init__(
+        self,
+        scenario: str | Path | Scenario = "pointsface",
+        robot: str = "free",
+        control: str = "twist",
+        reward_type: str = "dense",
+        feature_noise_px: float = 0.0,
+        obs_mode: str = "features",
+        feature_source: str = "analytic",
+        image_size: tuple[int, int] | None = None,
+        render_mode: str | None = None,
+        **unknown: Any,
+    ) -> None:
+        if unknown:
+            raise ValueError(f"unknown keyword argument(s) {sorted(unknown)}; allowed: {list(ENV_KWARGS)}")
+        self._init_kwargs = dict(
+            scenario=scenario, robot=robot, control=control, reward_type=reward_type,
+            feature_noise_px=feature_noise_px, obs_mode=obs_mode, feature_source=feature_source,
+            image_size=image_size, render_mode=render_mode,
+        )
+        self.robot = _choice("robot", robot, ROBOTS)
+        self.control = _choice("control", control, CONTROLS)
+        if self.control == "joints" and self.robot != "panda":
+            raise ValueError("control='joints' needs robot='panda' (the free camera has no joints)")
+        self.reward_type = _choice("reward_type", reward_type, REWARD_TYPES)
+        self.obs_mode = _choice("obs_mode", obs_mode, OBS_MODES)
+        self.feature_source = _choice("feature_source", feature_source, FEATURE_SOURCES)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode={render_mode!r} is not allowed; choose one of [None, 'rgb_array']")
+        self.render_mode = render_mode
+        if isinstance(feature_noise_px, bool) or not isinstance(feature_noise_px, (int, float)) or not (
+            math.isfinite(feature_noise_px) and feature_noise_px >= 0
+        ):
+            raise ValueError(f"feature_noise_px={feature_noise_px!r} must be a finite number >= 0")
+        self.feature_noise_px = float(feature_noise_px)
+        if image_size is not None:
+            ok = (
+                isinstance(image_size, (tuple, list))
+                and len(image_size) == 2
+                and all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in image_size)
+                and min(image_size) >= 1
+            )
+            if not ok:
+                raise ValueError(f"image_size={image_size!r} must be a pair of positive integers (width, height)")
+        self.image_size = None if image_size is None else (int(image_size[0]), int(image_size[1]))
+
+        self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+        sc = self.scenario
+        self.features = make_feature_set(sc.target)
+        self.camera = sc.camera
+        self.model = self._make_model(sc.goal_pose)
+
+        self.plant: Plant = self._make_plant()
+        self._sensor = self._make_sensor()
+
+        dim = self.features.dim
+        n_obs = dim + (self.plant.n_joints if self.control == "joints" else 0)
+        box = lambda n: spaces.Box(-_OBS_BOUND, _OBS_BOUND, shape=(n,), dtype=np.float32)  # noqa: E731
+        obs_spaces: dict[str, spaces.Space] = {}
+        if self.obs_mode != "pixels":
+            obs_spaces["observation"] = box(n_obs)
+        obs_spaces["achieved_goal"] = box(dim)
+        obs_spaces["desired_goal"] = box(dim)
+        if self._sensor is not None and self._sensor.pixel_shape is not None:
+            obs_spaces["pixels"] = spaces.Box(0, 255, shape=self._sensor.pixel_shape, dtype=np.uint8)
+        self.observation_space = spaces.Dict(obs_spaces)
+        n_act = 6 if self.control == "twist" else self.plant.n_joints
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
+
+        self._limits = self.model.speed_limits
+        self._px_scale = np.array([self.camera.fx, self.camera.fy])
+        self._feat_scale, self._feat_offset = self.features.pixel_affine(self.camera)
+        self._noise_std = np.where(
+            np.isin(np.array(self.features.kinds), ["x", "y"]),
+            self.feature_noise_px / np.where(np.array(self.features.kinds) == "x", self.camera.fx, self.camera.fy),
+            0.0,
+        )
+        self._cTo: Array | None = None
+        self._s_obs: Array = self.model.desired_features.copy()
+        self._steps = 0
+
+    # ------------------------------------------------------------------ construction helpers
+    def _make_model(self, goal_pose: Array) -> TaskModel:
+        sc = self.scenario
+        reason, margin, s_goal = check_visibility(self.features, goal_pose, sc.camera, sc.fov_margin_px, sc.obstacles)
+        if reason is not None:
+            raise ValueError(f"goal_pose is not visible ({reason}, min margin {margin:.1f} px)")
+        s_goal.setflags(write=False)
+        gp = np.array(goal_pose, dtype=float)
+        gp.setflags(write=False)
+        return TaskModel(
+            camera=sc.camera, target=sc.target, goal_pose=gp, desired_features=s_goal,
+            feature_names=self.features.names, dt=sc.dt, max_linear_speed=sc.max_linear_speed,
+            max_angular_speed=sc.max_angular_speed, success_threshold_px=sc.success_threshold_px,
+            fov_margin_px=sc.fov_margin_px, max_episode_steps=sc.max_episode_steps,
+        )
+
+    def _make_plant(self) -> Plant:
+        if self.robot == "free":
+            from vs_gym.plants.free import FreeCameraPlant
+
+            return FreeCameraPlant()
+        from vs_gym.plants.panda import PandaPlant
+
+        return PandaPlant(self.scenario)
+
+    def _make_sensor(self) -> Any:
+        if self.obs_mode == "features" and self.feature_source == "analytic":
+            return None
+        from vs_gym.sensor import CameraSensor
+
+        return CameraSensor(
+            scenario=self.scenario, features=self.features, plant=self.plant, obs_mode=self.obs_mode,
+            feature_source=self.feature_source, image_size=self.image_size,
+        )
+
+    # ------------------------------------------------------------------ actions
+    def action_to_twist(self, action: Any) -> Array:
+        """Camera twist ``(v, w)`` (m/s, rad/s) of a normalised action in ``[-1, 1]^6``."""
+        return self._validate_action(action, n=6) * self._limits
+
+    def twist_to_action(self, twist: Any) -> Array:
+        """Normalised action of a camera twist, saturated by the speed limits with its direction kept."""
+        xi = np.asarray(twist, dtype=float)
+        if xi.shape != (6,) or not np.all(np.isfinite(xi)):
+            raise ValueError(f"twist must be 6 finite numbers (v, w), got {twist!r}")
+        a = xi / self._limits
+        peak = float(np.max(np.abs(a)))
+        return a / peak if peak > 1.0 else a
+
+    def _validate_action(self, action: Any, n: int | None = None) -> Array:
+        n = self.action_space.shape[0] if n is None else n
+        try:
+            a = np.asarray(action, dtype=float)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"action must be {n} numbers, got {action!r}") from e
+        if a.shape != (n,):
+            raise ValueError(f"action must have shape ({n},), got shape {a.shape}: {action!r}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action contains NaN or inf: {a.tolist()}")
+        if np.any(np.abs(a) > 1.0 + 1e-6):
+            raise ValueError(f"action components must lie in [-1, 1], got {a.tolist()}")
+        return np.clip(a, -1.0, 1.0)
+
+    # ------------------------------------------------------------------ Gymnasium API
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
+        super().reset(seed=seed)
+        options = dict(options or {})
+        extra = set(options) - {"initial_pose", "goal_pose"}
+        if extra:
+            raise ValueError(f"unknown reset option(s) {sorted(extra)}; allowed: ['goal_pose', 'initial_pose']")
+        if "goal_pose" in options:
+            self.model = self._make_model(_as_pose(options["goal_pose"], "goal_pose"))
+        elif self.model.goal_pose is not self.scenario.goal_pose:
+            self.model = self._make_model(self.scenario.goal_pose)
+        sc = self.scenario
+        if "initial_pose" in options:
+            cTo = _as_pose(options["initial_pose"], "initial_pose")
+            reason, margin, _ = check_visibility(self.features, cTo, sc.camera, sc.fov_margin_px, sc.obstacles)
+            if reason is not None:
+                raise ValueError(f"initial_pose is not visible: {reason} (min feature margin {margin:.1f} px)")
+            self.plant.reset(cTo)  # raises ValueError if the arm cannot reach it
+        else:
+            self._sample_initial_pose()
+        self._steps = 0
+        self._cTo = self.plant.cTo
+        obs, _, _, info = self._evaluate(initial=True)
+        return obs, info
+
+    def _sample_initial_pose(self, max_tries: int = 2000) -> None:
+        sc, rng = self.scenario, self.np_random
+        last_err = "no candidate was visible"
+        for _ in range(max_tries):
+            t = rng.uniform(sc.init_translation[:, 0], sc.init_translation[:, 1])
+            rpy = rng.uniform(sc.init_rpy[:, 0], sc.init_rpy[:, 1])
+            cTo = inv_pose(make_pose(rpy_to_matrix(rpy), t)) @ self.model.goal_pose
+            reason, _, _ = check_visibility(self.features, cTo, sc.camera, sc.init_min_margin_px, sc.obstacles)
+            if reason is not None:
+                continue
+            try:
+                self.plant.reset(cTo)
+            except ValueError as e:
+                last_err = str(e)
+                continue
+            if self.plant.in_collision():
+                last_err = "the arm collides at the sampled start"
+                continue
+            return
+        raise RuntimeError(f"could not sample a valid initial pose in {max_tries} tries ({last_err})")
+
+    def step(self, action: Any) -> tuple[dict, float, bool, bool, dict]:
+        if self._cTo is None:
+            raise RuntimeError("call reset() before step()")
+        a = self._validate_action(action)
+        if self.control == "twist":
+            self.plant.apply_twist(a * self._limits, self.model.dt)
+        else:
+            self.plant.apply_joint_velocities(a, self.model.dt)
+        self._steps += 1
+        self._cTo = self.plant.cTo
+        obs, reward, terminated, info = self._evaluate()
+        return obs, reward, terminated, False, info
+
+    def _evaluate(self, initial: bool = False) -> tuple[dict, float, bool, dict]:
+        sc, cTo = self.scenario, self._cTo
+        reason = "collision" if (not initial and self.plant.in_collision()) else None
+        vis_reason, margin, s_true = check_visibility(self.features, cTo, sc.camera, sc.fov_margin_px, sc.obstacles)
+        reason = reason or vis_reason
+        if s_true is None:  # target at or behind the camera plane: keep the last observation
+            s_true = self._s_obs
+        s_obs = s_true
+        if self._noise_std.any():
+            s_obs = s_true + self.np_random.normal(size=s_true.shape) * self._noise_std
+        pixels = None
+        if self._sensor is not None:
+            s_meas, pixels, sensor_reason = self._sensor.observe(cTo, s_true, reason)
+            if self.feature_source == "rendered":
+                if s_meas is None:
+                    reason = reason or sensor_reason or "occlusion"
+                else:
+                    s_obs = s_meas
+        self._s_obs = s_obs
+        err_true = float(self._error_px(s_true, self.model.desired_features))
+        success = reason is None and err_true < sc.success_threshold_px
+        if success:
+            reason = "success"
+        terminated = reason is not None and not initial
+        info = {
+            "is_success": bool(success),
+            "termination_reason": reason if terminated else None,
+            "features_px": s_obs * self._feat_scale + self._feat_offset,
+            "features_px_true": s_true * self._feat_scale + self._feat_offset,
+            "feature_error_px": err_true,
+            "target_pose_cam": cTo.copy(),
+            "min_fov_margin_px": margin,
+            "steps": self._steps,
+        }
+        obs = self._observation(s_obs, pixels)
+        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)) if not initial else 0.0
+        return obs, reward, terminated, info
+
+    def _observation(self, s: Array, pixels: NDArray[np.uint8] | None) -> dict[str, Any]:
+        s32 = np.clip(s, -_OBS_BOUND, _OBS_BOUND).astype(np.float32)
+        obs: dict[str, Any] = {}
+        if self.obs_mode != "pixels":
+            if self.control == "joints":
+                obs["observation"] = np.concatenate([s32, self.plant.joint_observation().astype(np.float32)])
+            else:
+                obs["observation"] = s32.copy()
+        obs["achieved_goal"] = s32
+        obs["desired_goal"] = self.model.desired_features.astype(np.float32)
+        if pixels is not None:
+            obs["pixels"] = pixels
+        return obs
+
+    # ------------------------------------------------------------------ reward (vectorised, HER-compatible)
+    def _error_px(self, achieved: Any, desired: Any) -> Array:
+        """Largest pixel distance between corresponding key points (conventions, 'Key points')."""
+        ka = self.features.keypoints(np.asarray(achieved, dtype=float))
+        kd = self.features.keypoints(np.asarray(desired, dtype=float))
+        return np.max(np.linalg.norm((ka - kd) * self._px_scale, axis=-1), axis=-1)
+
+    def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
+        """Dense: ``-min(err_px / reward_scale_px, 1)``; sparse: ``-1`` until success. Minus ``failure_penalty``
+        on a failure termination (``info["termination_reason"]`` other than success). Vectorised over batches."""
+        err = self._error_px(achieved_goal, desired_goal)
+        sc = self.scenario
+        if self.reward_type == "dense":
+            r = -np.minimum(err / sc.reward_scale_px, 1.0)
+        else:
+            r = -(err >= sc.success_threshold_px).astype(float)
+        return r - sc.failure_penalty * _failed(info, np.shape(err))
+
+    # ------------------------------------------------------------------ rendering, pickling, closing
+    def render(self) -> NDArray[np.uint8] | None:
+        if self.render_mode != "rgb_array":
+            return None
+        from vs_gym.render import external_view
+
+        return external_view(self)
+
+    def close(self) -> None:
+        if getattr(self, "_sensor", None) is not None:
+            self._sensor.close()
+        if getattr(self, "plant", None) is not None:
+            self.plant.close()
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = {k: v for k, v in self.__dict__.items() if k not in ("plant", "_sensor")}
+        state["_plant_state"] = self.plant.get_state()
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        plant_state = state.pop("_plant_state")
+        self.__dict__.update(state)
+        self.plant = self._make_plant()
+        self.plant.set_state(plant_state)
+        self._sensor = self._make_sensor()
+
+
+def _failed(info: Any, shape: tuple[int, ...]) -> Array:
+    """1.0 where ``info`` reports a failure termination (dict, or a sequence/array of dicts)."""
+    def one(d: Any) -> float:
+        reason = d.get("termination_reason") if isinstance(d, dict) else None
+        return float(reason is not None and reason != "success")
+
+    if isinstance(info, dict) or info is None:
+        return np.full(shape, one(info) if info else 0.0)
+    return np.array([one(d) for d in np.asarray(info, dtype=object).ravel()]).reshape(shape)
+
+
+def replace_model(model: TaskModel, **changes: Any) -> TaskModel:
+    """``dataclasses.replace`` for the frozen model (used by wrappers, e.g. calibration error)."""
+    return dataclasses.replace(model, **changes)

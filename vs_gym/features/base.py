@@ -1,0 +1,83 @@
+"""Common interface of a target's feature set."""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from vs_gym.camera import Camera
+from vs_gym.targets import TargetModel
+
+Array = NDArray[np.float64]
+
+
+class FeatureSet(ABC):
+    """Features of one target: ``s = project(cTo)``, ``s_dot = interaction(cTo) @ xi`` (see conventions)."""
+
+    #: component names, e.g. ``("x1", "y1", ...)``
+    names: tuple[str, ...]
+    #: per component: "x", "y" (image coordinates), "n20", "n11", "n02", "a" (moments), for pixel conversion
+    kinds: tuple[str, ...]
+
+    @property
+    def dim(self) -> int:
+        return len(self.names)
+
+    @abstractmethod
+    def project(self, cTo: ArrayLike) -> Array:
+        """Exact feature vector ``s`` (normalised coordinates) at the relative pose ``cTo``."""
+
+    @abstractmethod
+    def interaction(self, cTo: ArrayLike) -> Array:
+        """Interaction matrix ``L`` (dim x 6) at the pose ``cTo``, with the true depths / plane."""
+
+    @abstractmethod
+    def keypoints(self, s: ArrayLike) -> Array:
+        """Image key points ``(..., k, 2)`` (normalised) of feature vectors ``(..., dim)``."""
+
+    @abstractmethod
+    def min_depth(self, cTo: ArrayLike) -> float:
+        """Smallest depth (m) of any part of the target that is imaged."""
+
+    def facing(self, cTo: ArrayLike) -> bool:
+        """False when the target's face is turned away from the camera (self-occlusion); True if not planar."""
+        return True
+
+    @abstractmethod
+    def occlusion_samples(self, cTo: ArrayLike) -> Array:
+        """Target-frame points ``(k, 3)`` whose line of sight must be free (ray tests against obstacles)."""
+
+    def mutual_occlusion(self, cTo: ArrayLike) -> bool:
+        """True when one part of the target hides another in the image (e.g. sphere behind sphere)."""
+        return False
+
+    # --------------------------------------------------------------- pixel units
+    def pixel_affine(self, camera: Camera) -> tuple[Array, Array]:
+        """``(scale, offset)`` with ``s_px = scale * s + offset`` (conventions, 'pixel versions')."""
+        fx, fy = camera.fx, camera.fy
+        table = {
+            "x": (fx, camera.cx),
+            "y": (fy, camera.cy),
+            "n20": (fx * fx, 0.0),
+            "n11": (fx * fy, 0.0),
+            "n02": (fy * fy, 0.0),
+            "a": (fx * fy, 0.0),
+        }
+        scale = np.array([table[k][0] for k in self.kinds])
+        offset = np.array([table[k][1] for k in self.kinds])
+        return scale, offset
+
+
+def make_feature_set(target: TargetModel) -> FeatureSet:
+    """The feature set that observes ``target``."""
+    from vs_gym.features.circle import CircleFeature
+    from vs_gym.features.pointset import PointsFeature
+    from vs_gym.features.spheres import SpheresFeature
+
+    if target.kind == "points":
+        return PointsFeature(target.points)
+    if target.kind == "circle":
+        return CircleFeature(target.center, target.normal, target.radius, target.marker)
+    return SpheresFeature(target.centers, target.radii)

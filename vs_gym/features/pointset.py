@@ -1,0 +1,44 @@
+"""Coplanar (or general) point targets: ``s = [x1, y1, ..., xN, yN]`` (seed 000)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from vs_gym.features.base import Array, FeatureSet
+from vs_gym.features.points import point_interaction, transform_points
+
+
+class PointsFeature(FeatureSet):
+    """N points ``p_i`` in the target frame; facing test ``T . r3 > 0`` for a planar face (SPEC I.2)."""
+
+    def __init__(self, points_o: ArrayLike) -> None:
+        self.points = np.array(points_o, dtype=float)
+        n = self.points.shape[0]
+        self.names = tuple(f"{c}{i + 1}" for i in range(n) for c in ("x", "y"))
+        self.kinds = ("x", "y") * n
+        self._planar = bool(np.allclose(self.points[:, 2], 0.0))
+
+    def project(self, cTo: ArrayLike) -> Array:
+        pc = transform_points(cTo, self.points)
+        return (pc[:, :2] / pc[:, 2:3]).reshape(-1)
+
+    def interaction(self, cTo: ArrayLike) -> Array:
+        pc = transform_points(cTo, self.points)
+        return point_interaction(pc[:, :2] / pc[:, 2:3], pc[:, 2])
+
+    def keypoints(self, s: ArrayLike) -> Array:
+        s = np.asarray(s, dtype=float)
+        return s.reshape(*s.shape[:-1], -1, 2)
+
+    def min_depth(self, cTo: ArrayLike) -> float:
+        return float(np.min(transform_points(cTo, self.points)[:, 2]))
+
+    def occlusion_samples(self, cTo: ArrayLike) -> Array:
+        return self.points
+
+    def facing(self, cTo: ArrayLike) -> bool:
+        cTo = np.asarray(cTo, dtype=float)
+        if not self._planar:
+            return True
+        return bool(cTo[:3, 3] @ cTo[:3, 2] > 0.0)

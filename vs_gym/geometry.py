@@ -1,0 +1,120 @@
+"""SE(3) helpers: skew, exponential and logarithm of twists, adjoint (twist order (v, w); see conventions)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+Array = NDArray[np.float64]
+
+
+def skew(w: ArrayLike) -> Array:
+    """Skew-symmetric matrix ``[w]x`` with ``[w]x @ u = w x u``."""
+    wx, wy, wz = np.asarray(w, dtype=float)
+    return np.array([[0.0, -wz, wy], [wz, 0.0, -wx], [-wy, wx, 0.0]])
+
+
+def rot_exp(w: ArrayLike) -> Array:
+    """Rodrigues' formula: ``exp([w]x)`` for a rotation vector ``w`` (radians)."""
+    w = np.asarray(w, dtype=float)
+    th = float(np.sqrt(w @ w))
+    W = skew(w)
+    if th < 1e-8:
+        return np.eye(3) + W + 0.5 * W @ W
+    return np.eye(3) + (np.sin(th) / th) * W + ((1.0 - np.cos(th)) / th**2) * (W @ W)
+
+
+def rot_log(R: ArrayLike) -> Array:
+    """Rotation vector ``w`` with ``rot_exp(w) = R`` and ``|w| <= pi``."""
+    R = np.asarray(R, dtype=float)
+    c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
+    th = float(np.arccos(c))
+    v = np.array([R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]])
+    if th < 1e-8:
+        return 0.5 * v
+    if np.pi - th < 1e-6:
+        # near pi: axis from the symmetric part
+        B = (R + np.eye(3)) / 2.0
+        i = int(np.argmax(np.diag(B)))
+        a = B[:, i] / np.sqrt(max(B[i, i], 1e-300))
+        a = a / np.linalg.norm(a)
+        if a @ v < 0:
+            a = -a
+        return th * a
+    return th / (2.0 * np.sin(th)) * v
+
+
+def _left_jacobian(w: Array) -> Array:
+    th = float(np.sqrt(w @ w))
+    W = skew(w)
+    if th < 1e-6:
+        return np.eye(3) + 0.5 * W + (W @ W) / 6.0
+    return (
+        np.eye(3)
+        + ((1.0 - np.cos(th)) / th**2) * W
+        + ((th - np.sin(th)) / th**3) * (W @ W)
+    )
+
+
+def exp_se3(xi: ArrayLike) -> Array:
+    """Exponential of the twist ``xi = (v, w)``: the 4x4 pose reached by moving with ``xi`` for unit time."""
+    xi = np.asarray(xi, dtype=float)
+    T = np.eye(4)
+    T[:3, :3] = rot_exp(xi[3:])
+    T[:3, 3] = _left_jacobian(xi[3:]) @ xi[:3]
+    return T
+
+
+def log_se3(T: ArrayLike) -> Array:
+    """Logarithm of a pose: the twist ``(v, w)`` with ``exp_se3(xi) = T``."""
+    T = np.asarray(T, dtype=float)
+    w = rot_log(T[:3, :3])
+    v = np.linalg.solve(_left_jacobian(w), T[:3, 3])
+    return np.concatenate([v, w])
+
+
+def make_pose(R: ArrayLike, t: ArrayLike) -> Array:
+    """4x4 pose from a rotation matrix and a translation."""
+    T = np.eye(4)
+    T[:3, :3] = np.asarray(R, dtype=float)
+    T[:3, 3] = np.asarray(t, dtype=float)
+    return T
+
+
+def inv_pose(T: ArrayLike) -> Array:
+    """Inverse of a rigid transform, using ``R^T``."""
+    T = np.asarray(T, dtype=float)
+    R, t = T[:3, :3], T[:3, 3]
+    out = np.eye(4)
+    out[:3, :3] = R.T
+    out[:3, 3] = -R.T @ t
+    return out
+
+
+def adjoint(T: ArrayLike) -> Array:
+    """Adjoint of ``aTb`` acting on twists ``(v, w)``: ``xi_a = adjoint(aTb) @ xi_b``."""
+    T = np.asarray(T, dtype=float)
+    R, t = T[:3, :3], T[:3, 3]
+    A = np.zeros((6, 6))
+    A[:3, :3] = R
+    A[:3, 3:] = skew(t) @ R
+    A[3:, 3:] = R
+    return A
+
+
+def rpy_to_matrix(rpy: ArrayLike) -> Array:
+    """Rotation ``Rz(yaw) @ Ry(pitch) @ Rx(roll)`` from ``(roll, pitch, yaw)`` in radians."""
+    r, p, y = np.asarray(rpy, dtype=float)
+    cr, sr, cp, sp, cy, sy = np.cos(r), np.sin(r), np.cos(p), np.sin(p), np.cos(y), np.sin(y)
+    Rx = np.array([[1, 0, 0], [0, cr, -sr], [0, sr, cr]])
+    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]])
+    Rz = np.array([[cy, -sy, 0], [sy, cy, 0], [0, 0, 1]])
+    return Rz @ Ry @ Rx
+
+
+def pose_distance(Ta: ArrayLike, Tb: ArrayLike) -> tuple[float, float]:
+    """Translation distance (m) and rotation angle (rad) between two poses."""
+    Ta, Tb = np.asarray(Ta, dtype=float), np.asarray(Tb, dtype=float)
+    dt = float(np.linalg.norm(Ta[:3, 3] - Tb[:3, 3]))
+    dR = Ta[:3, :3].T @ Tb[:3, :3]
+    return dt, float(np.linalg.norm(rot_log(dR)))

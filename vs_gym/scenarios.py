@@ -1,0 +1,249 @@
+"""Scenarios: YAML files in ``configs/scenarios/`` turned into validated, frozen dataclasses."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from vs_gym.camera import Camera
+from vs_gym.geometry import make_pose, rpy_to_matrix
+from vs_gym.targets import TargetModel
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "configs" / "scenarios"
+if not SCENARIO_DIR.is_dir():  # installed as a package: scenarios shipped inside vs_gym
+    SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+
+
+class ScenarioError(ValueError):
+    """A scenario file is missing or malformed; the message names the file and the key."""
+
+
+@dataclass(frozen=True, eq=False)
+class Obstacle:
+    """An occluding body, given in the target frame: a ``box`` (``size`` full extents) or a ``sphere``."""
+
+    shape: str
+    position: np.ndarray
+    size: np.ndarray | None = None
+    radius: float | None = None
+    rgba: tuple[float, float, float, float] = (0.5, 0.5, 0.5, 1.0)
+
+
+@dataclass(frozen=True, eq=False)
+class Scenario:
+    """Everything that defines a task instance (see ``configs/scenarios/*.yaml`` for the documented keys)."""
+
+    name: str
+    path: str
+    target: TargetModel
+    camera: Camera
+    goal_pose: np.ndarray
+    init_translation: np.ndarray  # (3, 2) ranges of the camera offset from the goal, goal camera frame
+    init_rpy: np.ndarray  # (3, 2) ranges of the camera rotation offset (roll, pitch, yaw)
+    init_min_margin_px: float
+    dt: float
+    max_linear_speed: float
+    max_angular_speed: float
+    success_threshold_px: float
+    fov_margin_px: float
+    max_episode_steps: int
+    reward_scale_px: float
+    failure_penalty: float
+    body: dict[str, Any]
+    world_target_pose: np.ndarray  # wTo for the Panda scene
+    table_height: float
+    obstacles: tuple[Obstacle, ...] = field(default=())
+    colors: dict[str, Any] = field(default_factory=dict)
+
+
+_TOP_KEYS = {
+    "name": True, "description": False, "target": True, "camera": True, "goal_pose": True, "initial": True,
+    "dt": True, "max_linear_speed": True, "max_angular_speed": True, "success_threshold_px": True,
+    "fov_margin_px": False, "max_episode_steps": True, "reward_scale_px": False, "failure_penalty": False,
+    "body": False, "world": False, "obstacles": False, "colors": False,
+}
+
+
+def available_scenarios() -> list[str]:
+    """Names of the scenarios shipped in ``configs/scenarios``."""
+    return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def resolve_scenario_path(name_or_path: str | Path) -> Path:
+    """A scenario name (``configs/scenarios/<name>.yaml``) or a path to a YAML file."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml"):
+        if not p.is_file():
+            raise ScenarioError(f"scenario file {str(p)!r} does not exist")
+        return p
+    cand = SCENARIO_DIR / f"{name_or_path}.yaml"
+    if not cand.is_file():
+        raise ScenarioError(
+            f"unknown scenario {str(name_or_path)!r}; known: {available_scenarios()} (or give a .yaml path)"
+        )
+    return cand
+
+
+class _Reader:
+    def __init__(self, path: Path, data: dict[str, Any]) -> None:
+        self.path, self.data = path, data
+
+    def err(self, key: str, msg: str) -> ScenarioError:
+        return ScenarioError(f"scenario {str(self.path)!r}: key {key!r}: {msg}")
+
+    def get(self, d: dict[str, Any], key: str, where: str, default: Any = ...) -> Any:
+        if key not in d:
+            if default is ...:
+                raise self.err(f"{where}{key}", "is missing")
+            return default
+        return d[key]
+
+    def num(self, d: dict[str, Any], key: str, where: str = "", default: Any = ..., positive: bool = False) -> float:
+        v = self.get(d, key, where, default)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise self.err(f"{where}{key}", f"must be a finite number, got {v!r}")
+        if positive and v <= 0:
+            raise self.err(f"{where}{key}", f"must be > 0, got {v!r}")
+        return float(v)
+
+    def arr(self, v: Any, key: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
+        try:
+            a = np.array(v, dtype=float)
+        except (TypeError, ValueError) as e:
+            raise self.err(key, f"must be numeric, got {v!r}") from e
+        if shape is not None and a.shape != shape:
+            raise self.err(key, f"must have shape {shape}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise self.err(key, f"must be finite, got {v!r}")
+        return a
+
+    def pose(self, d: Any, key: str) -> np.ndarray:
+        if not isinstance(d, dict):
+            raise self.err(key, "must be a mapping with 'translation' and 'rpy'")
+        extra = set(d) - {"translation", "rpy"}
+        if extra:
+            raise self.err(f"{key}.{sorted(extra)[0]}", "unknown key (allowed: translation, rpy)")
+        t = self.arr(self.get(d, "translation", f"{key}."), f"{key}.translation", (3,))
+        rpy = self.arr(d.get("rpy", [0.0, 0.0, 0.0]), f"{key}.rpy", (3,))
+        return make_pose(rpy_to_matrix(rpy), t)
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load and validate a scenario; every error names the file and the key."""
+    path = resolve_scenario_path(name_or_path)
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise ScenarioError(f"scenario {str(path)!r} is not valid YAML: {e}") from e
+    if not isinstance(data, dict):
+        raise ScenarioError(f"scenario {str(path)!r} must be a YAML mapping, got {type(data).__name__}")
+    r = _Reader(path, data)
+    for key in data:
+        if key not in _TOP_KEYS:
+            raise r.err(key, f"unknown key (allowed: {sorted(_TOP_KEYS)})")
+    for key, required in _TOP_KEYS.items():
+        if required and key not in data:
+            raise r.err(key, "is missing")
+
+    tgt = data["target"]
+    if not isinstance(tgt, dict):
+        raise r.err("target", "must be a mapping")
+    try:
+        target = TargetModel(**{k: v for k, v in tgt.items()})
+    except TypeError as e:
+        raise r.err("target", f"unknown field: {e}") from e
+    except ValueError as e:
+        raise r.err("target", str(e)) from e
+
+    cam = data["camera"]
+    if not isinstance(cam, dict):
+        raise r.err("camera", "must be a mapping")
+    allowed_cam = {"fx", "fy", "cx", "cy", "width", "height", "near", "far"}
+    for k in cam:
+        if k not in allowed_cam:
+            raise r.err(f"camera.{k}", f"unknown key (allowed: {sorted(allowed_cam)})")
+    try:
+        camera = Camera(**cam)
+    except TypeError as e:
+        raise r.err("camera", str(e)) from e
+    except ValueError as e:
+        raise r.err("camera", str(e)) from e
+
+    init = data["initial"]
+    if not isinstance(init, dict):
+        raise r.err("initial", "must be a mapping")
+    for k in init:
+        if k not in ("translation", "rpy", "min_margin_px"):
+            raise r.err(f"initial.{k}", "unknown key (allowed: translation, rpy, min_margin_px)")
+    init_t = r.arr(r.get(init, "translation", "initial."), "initial.translation", (3, 2))
+    init_rpy = r.arr(r.get(init, "rpy", "initial."), "initial.rpy", (3, 2))
+    if np.any(init_t[:, 0] > init_t[:, 1]) or np.any(init_rpy[:, 0] > init_rpy[:, 1]):
+        raise r.err("initial", "each range must be [low, high] with low <= high")
+
+    world = data.get("world", {}) or {}
+    if not isinstance(world, dict):
+        raise r.err("world", "must be a mapping")
+    for k in world:
+        if k not in ("target_pose", "table_height"):
+            raise r.err(f"world.{k}", "unknown key (allowed: target_pose, table_height)")
+    wTo = r.pose(world["target_pose"], "world.target_pose") if "target_pose" in world else make_pose(
+        rpy_to_matrix([math.pi, 0.0, 0.0]), [0.5, 0.0, 0.1]
+    )
+    table_height = r.num(world, "table_height", "world.", default=0.0)
+
+    obstacles = []
+    for i, ob in enumerate(data.get("obstacles", []) or []):
+        key = f"obstacles[{i}]"
+        if not isinstance(ob, dict):
+            raise r.err(key, "must be a mapping")
+        shape = ob.get("shape")
+        if shape not in ("box", "sphere"):
+            raise r.err(f"{key}.shape", f"must be 'box' or 'sphere', got {shape!r}")
+        pos = r.arr(r.get(ob, "position", f"{key}."), f"{key}.position", (3,))
+        rgba = tuple(r.arr(ob.get("rgba", [0.5, 0.5, 0.5, 1.0]), f"{key}.rgba", (4,)).tolist())
+        if shape == "box":
+            size = r.arr(r.get(ob, "size", f"{key}."), f"{key}.size", (3,))
+            if np.any(size <= 0):
+                raise r.err(f"{key}.size", "must be > 0")
+            obstacles.append(Obstacle("box", pos, size=size, rgba=rgba))
+        else:
+            obstacles.append(Obstacle("sphere", pos, radius=r.num(ob, "radius", f"{key}.", positive=True), rgba=rgba))
+
+    max_steps = r.get(data, "max_episode_steps", "")
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
+        raise r.err("max_episode_steps", f"must be a positive integer, got {max_steps!r}")
+    body = data.get("body", {}) or {}
+    if not isinstance(body, dict):
+        raise r.err("body", "must be a mapping")
+    name = data["name"]
+    if not isinstance(name, str):
+        raise r.err("name", f"must be a string, got {name!r}")
+
+    return Scenario(
+        name=name,
+        path=str(path),
+        target=target,
+        camera=camera,
+        goal_pose=r.pose(data["goal_pose"], "goal_pose"),
+        init_translation=init_t,
+        init_rpy=init_rpy,
+        init_min_margin_px=r.num(init, "min_margin_px", "initial.", default=10.0),
+        dt=r.num(data, "dt", positive=True),
+        max_linear_speed=r.num(data, "max_linear_speed", positive=True),
+        max_angular_speed=r.num(data, "max_angular_speed", positive=True),
+        success_threshold_px=r.num(data, "success_threshold_px", positive=True),
+        fov_margin_px=r.num(data, "fov_margin_px", default=0.0),
+        max_episode_steps=max_steps,
+        reward_scale_px=r.num(data, "reward_scale_px", default=100.0, positive=True),
+        failure_penalty=r.num(data, "failure_penalty", default=50.0),
+        body=body,
+        world_target_pose=wTo,
+        table_height=table_height,
+        obstacles=tuple(obstacles),
+        colors=data.get("colors", {}) or {},
+    )

@@ -1,0 +1,82 @@
+"""What is seen: features inside the image, facing, mutual occlusion, occlusion by obstacles (ray tests)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vs_gym.camera import Camera
+from vs_gym.features.base import FeatureSet
+from vs_gym.scenarios import Obstacle
+
+Array = NDArray[np.float64]
+
+
+def segment_hits_box(p0: Array, p1: Array, center: Array, half: Array) -> bool:
+    """True if the open segment ``p0 -> p1`` meets the axis-aligned box ``center +- half`` (slab test)."""
+    d = p1 - p0
+    lo, hi = center - half - p0, center + half - p0
+    t0, t1 = 1e-9, 1.0 - 1e-9
+    for k in range(3):
+        if abs(d[k]) < 1e-15:
+            if lo[k] > 0.0 or hi[k] < 0.0:
+                return False
+            continue
+        a, b = lo[k] / d[k], hi[k] / d[k]
+        if a > b:
+            a, b = b, a
+        t0, t1 = max(t0, a), min(t1, b)
+        if t0 > t1:
+            return False
+    return True
+
+
+def segment_hits_sphere(p0: Array, p1: Array, center: Array, radius: float) -> bool:
+    """True if the open segment ``p0 -> p1`` meets the ball ``|p - center| < radius``."""
+    d = p1 - p0
+    dd = d @ d
+    t = np.clip((center - p0) @ d / dd, 0.0, 1.0)
+    q = p0 + t * d - center
+    return bool(q @ q < radius * radius)
+
+
+def occluded_by_obstacles(cTo: Array, samples_o: Array, obstacles: tuple[Obstacle, ...]) -> bool:
+    """True if an obstacle lies between the pinhole and any target sample point (all in the target frame)."""
+    if not obstacles:
+        return False
+    R, t = cTo[:3, :3], cTo[:3, 3]
+    eye = -R.T @ t
+    for ob in obstacles:
+        for p in samples_o:
+            if ob.shape == "box":
+                hit = segment_hits_box(eye, p, ob.position, 0.5 * ob.size)
+            else:
+                hit = segment_hits_sphere(eye, p, ob.position, float(ob.radius))
+            if hit:
+                return True
+    return False
+
+
+def check_visibility(
+    features: FeatureSet,
+    cTo: Array,
+    camera: Camera,
+    margin_px: float,
+    obstacles: tuple[Obstacle, ...] = (),
+) -> tuple[str | None, float, Array | None]:
+    """``(reason, min_margin_px, s)``: reason is None, ``"fov"``, ``"self_occlusion"`` or ``"occlusion"``.
+
+    ``s`` is the exact feature vector (None when the target reaches the camera plane, which counts as ``"fov"``).
+    ``min_margin_px`` is the smallest distance of a key point to the image border (negative outside).
+    """
+    if features.min_depth(cTo) <= camera.near:
+        return "fov", -np.inf, None
+    s = features.project(cTo)
+    margin = float(np.min(camera.fov_margin_px(camera.to_pixels(features.keypoints(s)))))
+    if margin < margin_px:
+        return "fov", margin, s
+    if not features.facing(cTo):
+        return "self_occlusion", margin, s
+    if features.mutual_occlusion(cTo) or occluded_by_obstacles(cTo, features.occlusion_samples(cTo), obstacles):
+        return "occlusion", margin, s
+    return None, margin, s
