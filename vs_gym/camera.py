@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -52,7 +53,7 @@ class Camera:
         """3x3 intrinsic matrix (seed 001 eq. (1))."""
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
-    @property
+    @cached_property
     def normalized_bounds(self) -> tuple[float, float, float, float]:
         """Image borders in normalised coordinates: ``(x_min, x_max, y_min, y_max)``."""
         return (

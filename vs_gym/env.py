@@ -72,7 +72,7 @@ class VisualServoEnv(gym.Env):
     def __init__(
         self,
         scenario: str | Path | Scenario = "pointsface",
-        robot: str = "free",
+        robot: str = "panda",
         control: str = "twist",
         reward_type: str = "dense",
         feature_noise_px: float = 0.0,
@@ -146,6 +146,9 @@ class VisualServoEnv(gym.Env):
             self.feature_noise_px / np.where(np.array(self.features.kinds) == "x", self.camera.fx, self.camera.fy),
             0.0,
         )
+        self._custom_goal = False
+        self._goal32 = self.model.desired_features.astype(np.float32)
+        self._goal_kp = self.features.keypoints(self.model.desired_features)
         self._cTo: Array | None = None
         self._s_obs: Array = self.model.desired_features.copy()
         self._steps = 0
@@ -207,11 +210,14 @@ class VisualServoEnv(gym.Env):
             raise ValueError(f"action must be {n} numbers, got {action!r}") from e
         if a.shape != (n,):
             raise ValueError(f"action must have shape ({n},), got shape {a.shape}: {action!r}")
-        if not np.all(np.isfinite(a)):
-            raise ValueError(f"action contains NaN or inf: {a.tolist()}")
-        if np.any(np.abs(a) > 1.0 + 1e-6):
-            raise ValueError(f"action components must lie in [-1, 1], got {a.tolist()}")
-        return np.clip(a, -1.0, 1.0)
+        peak = float(np.abs(a).max())
+        if not peak <= 1.0:  # False for NaN too
+            if not math.isfinite(peak) or not np.all(np.isfinite(a)):
+                raise ValueError(f"action contains NaN or inf: {a.tolist()}")
+            if peak > 1.0 + 1e-6:
+                raise ValueError(f"action components must lie in [-1, 1], got {a.tolist()}")
+            a = np.clip(a, -1.0, 1.0)
+        return a
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
@@ -222,8 +228,11 @@ class VisualServoEnv(gym.Env):
             raise ValueError(f"unknown reset option(s) {sorted(extra)}; allowed: ['goal_pose', 'initial_pose']")
         if "goal_pose" in options:
             self.model = self._make_model(_as_pose(options["goal_pose"], "goal_pose"))
-        elif self.model.goal_pose is not self.scenario.goal_pose:
+        elif self._custom_goal:
             self.model = self._make_model(self.scenario.goal_pose)
+        self._custom_goal = "goal_pose" in options
+        self._goal32 = self.model.desired_features.astype(np.float32)
+        self._goal_kp = self.features.keypoints(self.model.desired_features)
         sc = self.scenario
         if "initial_pose" in options:
             cTo = _as_pose(options["initial_pose"], "initial_pose")
@@ -291,7 +300,8 @@ class VisualServoEnv(gym.Env):
                 else:
                     s_obs = s_meas
         self._s_obs = s_obs
-        err_true = float(self._error_px(s_true, self.model.desired_features))
+        err_true = self._error_to_goal_px(s_true)
+        err_obs = err_true if s_obs is s_true else self._error_to_goal_px(s_obs)
         success = reason is None and err_true < sc.success_threshold_px
         if success:
             reason = "success"
@@ -307,11 +317,13 @@ class VisualServoEnv(gym.Env):
             "steps": self._steps,
         }
         obs = self._observation(s_obs, pixels)
-        reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)) if not initial else 0.0
+        reward = 0.0 if initial else self._reward(err_obs, info["termination_reason"])
         return obs, reward, terminated, info
 
     def _observation(self, s: Array, pixels: NDArray[np.uint8] | None) -> dict[str, Any]:
-        s32 = np.clip(s, -_OBS_BOUND, _OBS_BOUND).astype(np.float32)
+        s32 = s.astype(np.float32)
+        if not float(np.abs(s32).max()) < _OBS_BOUND:  # keep within the observation space (terminal states only)
+            s32 = np.clip(np.nan_to_num(s32, nan=0.0), -_OBS_BOUND, _OBS_BOUND)
         obs: dict[str, Any] = {}
         if self.obs_mode != "pixels":
             if self.control == "joints":
@@ -319,7 +331,7 @@ class VisualServoEnv(gym.Env):
             else:
                 obs["observation"] = s32.copy()
         obs["achieved_goal"] = s32
-        obs["desired_goal"] = self.model.desired_features.astype(np.float32)
+        obs["desired_goal"] = self._goal32.copy()
         if pixels is not None:
             obs["pixels"] = pixels
         return obs
@@ -329,7 +341,21 @@ class VisualServoEnv(gym.Env):
         """Largest pixel distance between corresponding key points (conventions, 'Key points')."""
         ka = self.features.keypoints(np.asarray(achieved, dtype=float))
         kd = self.features.keypoints(np.asarray(desired, dtype=float))
-        return np.max(np.linalg.norm((ka - kd) * self._px_scale, axis=-1), axis=-1)
+        d = (ka - kd) * self._px_scale
+        return np.sqrt(np.max(np.sum(d * d, axis=-1), axis=-1))
+
+    def _reward(self, err_px: float, reason: str | None) -> float:
+        """Scalar form of :meth:`compute_reward` (same formula, for the step loop)."""
+        sc = self.scenario
+        if self.reward_type == "dense":
+            r = -min(err_px / sc.reward_scale_px, 1.0)
+        else:
+            r = -float(err_px >= sc.success_threshold_px)
+        return r - (sc.failure_penalty if reason not in (None, "success") else 0.0)
+
+    def _error_to_goal_px(self, s: Array) -> float:
+        d = (self.features.keypoints(s) - self._goal_kp) * self._px_scale
+        return math.sqrt(float(np.max(np.sum(d * d, axis=-1))))
 
     def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
         """Dense: ``-min(err_px / reward_scale_px, 1)``; sparse: ``-1`` until success. Minus ``failure_penalty``

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -57,12 +59,35 @@ def _left_jacobian(w: Array) -> Array:
 
 
 def exp_se3(xi: ArrayLike) -> Array:
-    """Exponential of the twist ``xi = (v, w)``: the 4x4 pose reached by moving with ``xi`` for unit time."""
-    xi = np.asarray(xi, dtype=float)
-    T = np.eye(4)
-    T[:3, :3] = rot_exp(xi[3:])
-    T[:3, 3] = _left_jacobian(xi[3:]) @ xi[:3]
-    return T
+    """Exponential of the twist ``xi = (v, w)``: the 4x4 pose reached by moving with ``xi`` for unit time.
+
+    ``R = I + a W + b W^2``, ``t = (I + b W + c W^2) v`` with ``a = sin th / th``, ``b = (1 - cos th) / th^2``,
+    ``c = (th - sin th) / th^3`` (closed form, scalar arithmetic for speed; Taylor series near ``th = 0``).
+    """
+    vx, vy, vz, wx, wy, wz = (float(c) for c in np.asarray(xi, dtype=float).reshape(6))
+    th2 = wx * wx + wy * wy + wz * wz
+    if th2 < 1e-10:
+        a, b, c = 1.0 - th2 / 6.0, 0.5 - th2 / 24.0, 1.0 / 6.0 - th2 / 120.0
+    else:
+        th = math.sqrt(th2)
+        st, ct = math.sin(th), math.cos(th)
+        a, b, c = st / th, (1.0 - ct) / th2, (th - st) / (th2 * th)
+    # W^2 = w w^T - th2 I
+    xx, yy, zz, xy, xz, yz = wx * wx, wy * wy, wz * wz, wx * wy, wx * wz, wy * wz
+    r00, r01, r02 = 1.0 + b * (xx - th2), -a * wz + b * xy, a * wy + b * xz
+    r10, r11, r12 = a * wz + b * xy, 1.0 + b * (yy - th2), -a * wx + b * yz
+    r20, r21, r22 = -a * wy + b * xz, a * wx + b * yz, 1.0 + b * (zz - th2)
+    j00, j01, j02 = 1.0 + c * (xx - th2), -b * wz + c * xy, b * wy + c * xz
+    j10, j11, j12 = b * wz + c * xy, 1.0 + c * (yy - th2), -b * wx + c * yz
+    j20, j21, j22 = -b * wy + c * xz, b * wx + c * yz, 1.0 + c * (zz - th2)
+    return np.array(
+        [
+            [r00, r01, r02, j00 * vx + j01 * vy + j02 * vz],
+            [r10, r11, r12, j10 * vx + j11 * vy + j12 * vz],
+            [r20, r21, r22, j20 * vx + j21 * vy + j22 * vz],
+            [0.0, 0.0, 0.0, 1.0],
+        ]
+    )
 
 
 def log_se3(T: ArrayLike) -> Array:

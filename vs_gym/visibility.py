@@ -57,6 +57,16 @@ def occluded_by_obstacles(cTo: Array, samples_o: Array, obstacles: tuple[Obstacl
     return False
 
 
+def image_margin_px(camera: Camera, keypoints: Array) -> float:
+    """Smallest signed distance (pixels) of normalised key points ``(k, 2)`` to the image border (> 0 inside)."""
+    xmin, xmax, ymin, ymax = camera.normalized_bounds
+    x, y = keypoints[:, 0], keypoints[:, 1]
+    return min(
+        float(min(x.min() - xmin, xmax - x.max())) * camera.fx,
+        float(min(y.min() - ymin, ymax - y.max())) * camera.fy,
+    )
+
+
 def check_visibility(
     features: FeatureSet,
     cTo: Array,
@@ -69,14 +79,16 @@ def check_visibility(
     ``s`` is the exact feature vector (None when the target reaches the camera plane, which counts as ``"fov"``).
     ``min_margin_px`` is the smallest distance of a key point to the image border (negative outside).
     """
-    if features.min_depth(cTo) <= camera.near:
+    s, _ = features.project_checked(cTo, camera.near)
+    if s is None:
         return "fov", -np.inf, None
-    s = features.project(cTo)
-    margin = float(np.min(camera.fov_margin_px(camera.to_pixels(features.keypoints(s)))))
+    margin = image_margin_px(camera, features.keypoints(s))
     if margin < margin_px:
         return "fov", margin, s
     if not features.facing(cTo):
         return "self_occlusion", margin, s
-    if features.mutual_occlusion(cTo) or occluded_by_obstacles(cTo, features.occlusion_samples(cTo), obstacles):
+    if features.mutual_occlusion(cTo) or (
+        obstacles and occluded_by_obstacles(cTo, features.occlusion_samples(cTo), obstacles)
+    ):
         return "occlusion", margin, s
     return None, margin, s

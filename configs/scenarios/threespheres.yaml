@@ -1,14 +1,15 @@
-# Three balls (seed paper 001, section 4.2 numbers; AMB-001-12: O3 x = 128.5265 mm).
+# Three balls (seed paper 001, section 4.2 numbers; AMB-001-12: O3 x = 128.5265 mm). Image 2u x 2v = 658 x 492
+# as in the paper (SPEC II.14; at 640 x 480 the third ball would sit 5 px from the border in the goal image).
 # Target frame = the goal camera frame's axes, origin at the mean of the three centres (0.0349758, -0.0138088, 0.3904747).
 name: threespheres
-description: Three balls of radius 2 cm seen by the paper's 640x480 camera (f = 851.77 px).
+description: Three balls of radius 2 cm seen by the paper's camera (f = 851.77 px).
 target:
   kind: spheres
   centers: [[-0.0099575, 0.0138083, -0.0456340], [-0.0835932, 0.0113947, 0.0217237], [0.0935507, -0.0252029, 0.0239102]]
   radii: [0.02, 0.02, 0.02]
 body:
   shape: spheres_on_posts
-camera: {fx: 851.76868, fy: 851.76868, cx: 329.0, cy: 246.0, width: 640, height: 480, near: 0.01, far: 5.0}
+camera: {fx: 851.76868, fy: 851.76868, cx: 329.0, cy: 246.0, width: 658, height: 492, near: 0.01, far: 5.0}
 goal_pose: {translation: [0.0349758, -0.0138088, 0.3904747], rpy: [0.0, 0.0, 0.0]}
 initial:
   translation: [[-0.05, 0.05], [-0.05, 0.05], [-0.05, 0.10]]

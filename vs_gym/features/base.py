@@ -41,6 +41,11 @@ class FeatureSet(ABC):
     def min_depth(self, cTo: ArrayLike) -> float:
         """Smallest depth (m) of any part of the target that is imaged."""
 
+    def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
+        """``(s, min_depth)``; ``s`` is None when part of the target is closer than ``near`` (or behind)."""
+        d = self.min_depth(cTo)
+        return (self.project(cTo) if d > near else None), d
+
     def facing(self, cTo: ArrayLike) -> bool:
         """False when the target's face is turned away from the camera (self-occlusion); True if not planar."""
         return True

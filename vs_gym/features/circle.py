@@ -33,8 +33,12 @@ class CircleFeature(FeatureSet):
 
     def project(self, cTo: ArrayLike) -> Array:
         c, n, m = self._camera_frame(cTo)
-        K, _ = circle_conic(c, n, self.radius)
-        return np.concatenate([conic_moments(K), m[:2] / m[2]])
+        return _circle_features(c, n, self.radius, m)
+
+    def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
+        c, n, m = self._camera_frame(cTo)
+        d = float(c[2] - self.radius * np.sqrt(max(0.0, 1.0 - n[2] * n[2])))
+        return (_circle_features(c, n, self.radius, m) if d > near else None), d
 
     def interaction(self, cTo: ArrayLike) -> Array:
         c, n, m = self._camera_frame(cTo)
@@ -45,7 +49,10 @@ class CircleFeature(FeatureSet):
 
     def keypoints(self, s: ArrayLike) -> Array:
         s = np.asarray(s, dtype=float)
-        return np.concatenate([ellipse_keypoints(s[..., :5]), s[..., None, 5:7]], axis=-2)
+        out = np.empty(s.shape[:-1] + (6, 2))
+        out[..., :5, :] = ellipse_keypoints(s[..., :5])
+        out[..., 5, :] = s[..., 5:7]
+        return out
 
     def min_depth(self, cTo: ArrayLike) -> float:
         c, n, _ = self._camera_frame(cTo)
@@ -58,3 +65,25 @@ class CircleFeature(FeatureSet):
     def facing(self, cTo: ArrayLike) -> bool:
         c, n, _ = self._camera_frame(cTo)
         return bool(c @ n > 0.0)
+
+
+def _circle_features(c: Array, n: Array, r: float, m: Array) -> Array:
+    """Scalar-arithmetic version of :func:`circle_conic` + :func:`conic_moments` + the marker (for speed)."""
+    x0, y0, z0 = float(c[0]), float(c[1]), float(c[2])
+    al, be, ga = float(n[0]), float(n[1]), float(n[2])
+    delta = al * x0 + be * y0 + ga * z0
+    a, b, cc = al / delta, be / delta, ga / delta
+    lam = x0 * x0 + y0 * y0 + z0 * z0 - r * r
+    K0 = a * a * lam + 1.0 - 2.0 * a * x0
+    K1 = b * b * lam + 1.0 - 2.0 * b * y0
+    K2 = a * b * lam - b * x0 - a * y0
+    K3 = a * cc * lam - cc * x0 - a * z0
+    K4 = b * cc * lam - cc * y0 - b * z0
+    K5 = cc * cc * lam + 1.0 - 2.0 * cc * z0
+    det = K0 * K1 - K2 * K2
+    xg = (K2 * K4 - K1 * K3) / det
+    yg = (K2 * K3 - K0 * K4) / det
+    kappa = K0 * xg * xg + 2.0 * K2 * xg * yg + K1 * yg * yg - K5
+    sc = kappa / (4.0 * det)
+    mz = float(m[2])
+    return np.array([xg, yg, sc * K1, -sc * K2, sc * K0, float(m[0]) / mz, float(m[1]) / mz])

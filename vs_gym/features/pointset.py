@@ -23,6 +23,13 @@ class PointsFeature(FeatureSet):
         pc = transform_points(cTo, self.points)
         return (pc[:, :2] / pc[:, 2:3]).reshape(-1)
 
+    def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
+        cTo = np.asarray(cTo, dtype=float)
+        pc = self.points @ cTo[:3, :3].T + cTo[:3, 3]
+        z = pc[:, 2]
+        d = float(z.min())
+        return ((pc[:, :2] / z[:, None]).reshape(-1) if d > near else None), d
+
     def interaction(self, cTo: ArrayLike) -> Array:
         pc = transform_points(cTo, self.points)
         return point_interaction(pc[:, :2] / pc[:, 2:3], pc[:, 2])

@@ -17,6 +17,8 @@ class SpheresFeature(FeatureSet):
         self.centers = np.array(centers, dtype=float)
         self.radii = np.array(radii, dtype=float)
         k = self.centers.shape[0]
+        self._r2 = self.radii**2
+        self._pairs = np.array([(i, j) for i in range(k) for j in range(i + 1, k)], dtype=int).reshape(-1, 2)
         self.names = tuple(f"{c}{i + 1}" for i in range(k) for c in ("xg", "yg", "a"))
         self.kinds = ("x", "y", "a") * k
 
@@ -25,9 +27,23 @@ class SpheresFeature(FeatureSet):
         cc = transform_points(cTo, self.centers)
         return np.array([conic_moments(sphere_conic(c, r)[0]) for c, r in zip(cc, self.radii)])
 
+    def _closed_form(self, cc: Array) -> Array:
+        """``[xg, yg, a]`` per sphere from the closed forms of SPEC II.4 (``mu = 4 n``)."""
+        x0, y0, z0 = cc[:, 0], cc[:, 1], cc[:, 2]
+        den = z0 * z0 - self._r2
+        out = np.empty((cc.shape[0], 3))
+        out[:, 0] = x0 * z0 / den
+        out[:, 1] = y0 * z0 / den
+        out[:, 2] = self._r2 * (x0 * x0 + y0 * y0 + 2.0 * (z0 * z0 - self._r2)) / (8.0 * den * den)
+        return out.reshape(-1)
+
     def project(self, cTo: ArrayLike) -> Array:
-        m = self.moments(cTo)
-        return np.column_stack([m[:, 0], m[:, 1], 0.5 * (m[:, 2] + m[:, 4])]).reshape(-1)
+        return self._closed_form(transform_points(cTo, self.centers))
+
+    def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
+        cc = transform_points(cTo, self.centers)
+        d = float((cc[:, 2] - self.radii).min())
+        return (self._closed_form(cc) if d > near else None), d
 
     def interaction(self, cTo: ArrayLike) -> Array:
         cc = transform_points(cTo, self.centers)
@@ -46,9 +62,15 @@ class SpheresFeature(FeatureSet):
         """
         s = np.asarray(s, dtype=float)
         blk = s.reshape(*s.shape[:-1], -1, 3)
-        m = np.stack([blk[..., 0], blk[..., 1], blk[..., 2], np.zeros_like(blk[..., 2]), blk[..., 2]], axis=-1)
-        kp = ellipse_keypoints(m)
-        return kp.reshape(*s.shape[:-1], -1, 2)
+        x, y = blk[..., 0], blk[..., 1]
+        h = 2.0 * np.sqrt(np.maximum(blk[..., 2], 0.0))
+        out = np.empty(blk.shape[:-1] + (5, 2))
+        out[..., 0, 0], out[..., 0, 1] = x, y
+        out[..., 1, 0], out[..., 1, 1] = x + h, y
+        out[..., 2, 0], out[..., 2, 1] = x - h, y
+        out[..., 3, 0], out[..., 3, 1] = x, y + h
+        out[..., 4, 0], out[..., 4, 1] = x, y - h
+        return out.reshape(*s.shape[:-1], -1, 2)
 
     def min_depth(self, cTo: ArrayLike) -> float:
         cc = transform_points(cTo, self.centers)
@@ -63,13 +85,9 @@ class SpheresFeature(FeatureSet):
 
     def mutual_occlusion(self, cTo: ArrayLike) -> bool:
         cc = transform_points(cTo, self.centers)
-        d = np.linalg.norm(cc, axis=1)
-        half = np.arcsin(np.clip(self.radii / d, 0.0, 1.0))
-        u = cc / d[:, None]
-        k = len(self.radii)
-        for i in range(k):
-            for j in range(i + 1, k):
-                ang = np.arccos(np.clip(u[i] @ u[j], -1.0, 1.0))
-                if ang < half[i] + half[j]:
-                    return True
-        return False
+        d = np.sqrt(np.sum(cc * cc, axis=1))
+        half = np.arcsin(np.minimum(self.radii / d, 1.0))
+        i, j = self._pairs[:, 0], self._pairs[:, 1]
+        cos_ang = np.sum(cc[i] * cc[j], axis=1) / (d[i] * d[j])
+        # discs overlap iff the angle between centres is below the sum of angular radii
+        return bool(np.any(cos_ang > np.cos(np.minimum(half[i] + half[j], np.pi))))

@@ -1,0 +1,215 @@
+"""Image-based visual servoing (IBVS): ``v = -lambda L^+ (s - s*)`` (Chaumette & Hutchinson 2006; SPEC I, ref. law).
+
+The interaction matrix is built from the feature *values* and a depth model, never from the true pose:
+
+* ``interaction="current"``: ``L = L(s, Z)``; ``"desired"``: ``L = L(s*, Z*)`` (constant, its pseudo-inverse is
+  precomputed); ``"mean"``: ``L = (L(s, Z) + L(s*, Z*)) / 2`` (Malis 2004).
+* ``depth="desired"`` (default, the classical choice): the goal depths / goal plane of ``model.goal_pose``;
+  ``depth=<float>``: one constant depth (plane ``1/Z = 1/d``); ``depth="estimated"``: depths / plane from a pose
+  estimated from the image (:class:`baselines.pbvs.PoseEstimator`: PnP for points, VVS for circle and spheres).
+* Points: :func:`point_interaction` (SPEC II.5). Circle: :func:`ellipse_interaction` of ``(xg, yg, n20, n11, n02)``
+  with the plane, and the marked point's row at the plane's depth ``1/Z = A xm + B ym + C``. Spheres: rows
+  ``[L_xg; L_yg; (L_n20 + L_n02)/2]`` with the limb plane; the image gives only ``a``, so with a constant or goal
+  depth ``n20 = n02 = a, n11 = 0`` (exact on the optical axis), with an estimated pose its moments.
+
+Gain: a constant ``gain`` or ``adaptive_gain=(l0, l_inf, slope0)``, ViSP's
+``lambda(e) = (l0 - l_inf) exp(-slope0 |e|_inf / (l0 - l_inf)) + l_inf``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import ArrayLike
+
+from baselines.base import Array, BasePolicy
+from baselines.pbvs import PoseEstimator
+from vs_gym.features.ellipse import circle_conic, conic_moments, ellipse_interaction, sphere_conic
+from vs_gym.features.points import point_interaction, transform_points
+
+INTERACTIONS = ("current", "desired", "mean")
+DEPTHS = ("desired", "estimated")
+
+# ---------------------------------------------------------------------------------------------- pure functions
+
+
+def adaptive_gain(err_norm: float, l0: float, linf: float, slope0: float) -> float:
+    """ViSP's adaptive gain ``(l0 - linf) exp(-slope0 e / (l0 - linf)) + linf`` (``lambda(0) = l0``)."""
+    d = l0 - linf
+    if d == 0.0:
+        return l0
+    return d * np.exp(-slope0 * err_norm / d) + linf
+
+
+def points_L(s: ArrayLike, Z: ArrayLike) -> Array:
+    """``(2N, 6)`` interaction of ``[x1, y1, ...]`` with depths ``Z`` (scalar or ``(N,)``) (SPEC II.5)."""
+    return point_interaction(np.asarray(s, dtype=float).reshape(-1, 2), Z)
+
+
+def circle_L(s: ArrayLike, plane: ArrayLike) -> Array:
+    """``(7, 6)`` interaction of ``[xg, yg, n20, n11, n02, xm, ym]`` for the circle plane ``1/Z = Ax + By + C``."""
+    s = np.asarray(s, dtype=float)
+    A, B, C = plane
+    inv_zm = A * s[5] + B * s[6] + C
+    Lp = point_interaction(s[None, 5:7], 1.0 / inv_zm)
+    return np.vstack([ellipse_interaction(s[:5], plane), Lp])
+
+
+def spheres_L(s: ArrayLike, planes: ArrayLike, moments: ArrayLike | None = None) -> Array:
+    """``(3k, 6)`` interaction of ``[xg, yg, a]*k`` for limb planes ``(k, 3)`` (SPEC II.5, sphere rows).
+
+    ``moments`` ``(k, 3)`` are ``(n20, n11, n02)`` per sphere; without them ``n20 = n02 = a, n11 = 0``.
+    """
+    blk = np.asarray(s, dtype=float).reshape(-1, 3)
+    planes = np.broadcast_to(np.asarray(planes, dtype=float), (blk.shape[0], 3))
+    rows = []
+    for i, (xg, yg, a) in enumerate(blk):
+        n = (a, 0.0, a) if moments is None else moments[i]
+        L = ellipse_interaction((xg, yg, n[0], n[1], n[2]), planes[i])
+        rows += [L[0], L[1], 0.5 * (L[2] + L[4])]
+    return np.array(rows)
+
+
+def depth_model(target: Any, cTo: ArrayLike) -> tuple[Array, Array | None]:
+    """Depth information at the pose ``cTo``: per-point depths, the circle plane, or the spheres' limb planes
+    ``(k, 3)`` with their moments ``(k, 3)`` (the second item, else ``None``)."""
+    cTo = np.asarray(cTo, dtype=float)
+    R, t = cTo[:3, :3], cTo[:3, 3]
+    if target.kind == "points":
+        return transform_points(cTo, target.points)[:, 2], None
+    if target.kind == "circle":
+        return circle_conic(R @ target.center + t, R @ target.normal, target.radius)[1], None
+    planes, moms = [], []
+    for c, r in zip(transform_points(cTo, target.centers), target.radii):
+        K, plane = sphere_conic(c, r)
+        m = conic_moments(K)
+        planes.append(plane)
+        moms.append(m[2:5])
+    return np.array(planes), np.array(moms)
+
+
+def constant_depth_model(target: Any, depth: float) -> tuple[Array, Array | None]:
+    """Depth information for one constant depth: ``Z = d`` for points, the fronto-parallel plane ``(0, 0, 1/d)``."""
+    if target.kind == "points":
+        return np.full(len(target.points), float(depth)), None
+    plane = np.array([0.0, 0.0, 1.0 / float(depth)])
+    if target.kind == "circle":
+        return plane, None
+    return np.tile(plane, (len(target.radii), 1)), None
+
+
+def interaction_from(kind: str, s: ArrayLike, depth: Array, moments: Array | None = None) -> Array:
+    """Interaction matrix of the feature values ``s`` with the depth information of :func:`depth_model`."""
+    if kind == "points":
+        return points_L(s, depth)
+    if kind == "circle":
+        return circle_L(s, depth)
+    return spheres_L(s, depth, moments)
+
+
+# ---------------------------------------------------------------------------------------------- policy
+
+
+class IBVSPolicy(BasePolicy):
+    """Classical IBVS ``xi = -lambda L^+ (s - s*)`` on ``obs["achieved_goal"]`` and ``obs["desired_goal"]``.
+
+    Options: ``interaction`` (``"current" | "desired" | "mean"``, default ``"desired"``), ``depth``
+    (``"desired" | "estimated" | float``, default ``"desired"``), ``gain`` (default 1.0) or ``adaptive_gain``
+    ``(l0, l_inf, slope0)``. With ``oracle_pose=True`` and ``depth="estimated"`` the true pose gives the depths.
+    """
+
+    name = "ibvs"
+    supported_targets = ("points", "circle", "spheres")
+
+    def __init__(
+        self,
+        env: gym.Env,
+        oracle_pose: bool = False,
+        interaction: str = "desired",
+        depth: str | float = "desired",
+        gain: float = 1.0,
+        adaptive_gain: tuple[float, float, float] | None = None,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(env, oracle_pose=oracle_pose, **kwargs)
+        kind = self.model.target.kind
+        if kind not in self.supported_targets:
+            raise ValueError(f"policy {self.name!r} does not support target kind {kind!r}")
+        if interaction not in INTERACTIONS:
+            raise ValueError(f"interaction={interaction!r}; choose one of {list(INTERACTIONS)}")
+        if isinstance(depth, str):
+            if depth not in DEPTHS:
+                raise ValueError(f"depth={depth!r}; choose one of {list(DEPTHS)} or a positive number (metres)")
+        elif isinstance(depth, bool) or not isinstance(depth, (int, float)) or not (np.isfinite(depth) and depth > 0):
+            raise ValueError(f"depth={depth!r} must be 'desired', 'estimated' or a positive number (metres)")
+        if isinstance(gain, bool) or not isinstance(gain, (int, float)) or not (np.isfinite(gain) and gain > 0):
+            raise ValueError(f"gain must be a positive number, got {gain!r}")
+        if adaptive_gain is not None:
+            try:
+                l0, linf, slope = (float(v) for v in adaptive_gain)
+            except (TypeError, ValueError) as e:
+                raise ValueError(f"adaptive_gain must be (l0, l_inf, slope0), got {adaptive_gain!r}") from e
+            if not (l0 >= linf > 0 and slope > 0):
+                raise ValueError(f"adaptive_gain needs l0 >= l_inf > 0 and slope0 > 0, got {adaptive_gain!r}")
+            self._adaptive: tuple[float, float, float] | None = (l0, linf, slope)
+        else:
+            self._adaptive = None
+        self.kind = kind
+        self.interaction = interaction
+        self.depth = depth if isinstance(depth, str) else float(depth)
+        self.gain = float(gain)
+        self._cache_key: tuple[Any, bytes] | None = None
+        self._estimator: PoseEstimator | None = None
+
+    # ------------------------------------------------------------------ goal-dependent precomputation
+    def reset(self) -> None:
+        super().reset()
+        self._cache_key = None
+        self._estimator = None
+
+    def _prepare(self, s_star: Array) -> None:
+        """Everything that depends only on the goal: ``L*``, ``-pinv(L*)``, the goal/constant depth model."""
+        model = self.model
+        self._cache_key = (model, s_star.tobytes())
+        self._s_star = s_star.copy()
+        goal_depth, goal_moms = depth_model(model.target, model.goal_pose)
+        if isinstance(self.depth, float):
+            self._depth_c, self._moms_c = constant_depth_model(model.target, self.depth)
+            d_star, m_star = self._depth_c, None
+        else:
+            self._depth_c, self._moms_c = goal_depth, None  # current features with the goal depths
+            d_star, m_star = goal_depth, goal_moms
+        self._L_star = interaction_from(self.kind, s_star, d_star, m_star)
+        self._neg_pinv_star = -np.linalg.pinv(self._L_star)
+        self._estimator = PoseEstimator(model) if self.depth == "estimated" else None
+
+    def _current_L(self, s: Array) -> Array:
+        if self.depth == "estimated":
+            cTo = self.true_pose() if self.oracle_pose else self._estimator.estimate(s)
+            d, m = depth_model(self.model.target, cTo)
+            return interaction_from(self.kind, s, d, m)
+        return interaction_from(self.kind, s, self._depth_c, self._moms_c)
+
+    def interaction_matrix(self, obs: dict[str, Array]) -> Array:
+        """The ``L`` the law inverts for this observation."""
+        s, s_star = obs["achieved_goal"], obs["desired_goal"]
+        if self._cache_key is None or self._cache_key[0] is not self.model or not np.array_equal(s_star, self._s_star):
+            self._prepare(np.asarray(s_star, dtype=float))
+        if self.interaction == "desired":
+            return self._L_star
+        Lc = self._current_L(np.asarray(s, dtype=float))
+        return Lc if self.interaction == "current" else 0.5 * (Lc + self._L_star)
+
+    # ------------------------------------------------------------------ law
+    def twist(self, obs: dict[str, Array]) -> Array:
+        s, s_star = obs["achieved_goal"], obs["desired_goal"]
+        key = self._cache_key
+        if key is None or key[0] is not self.model or not np.array_equal(s_star, self._s_star):
+            self._prepare(np.asarray(s_star, dtype=float))
+        e = s - self._s_star
+        lam = self.gain if self._adaptive is None else adaptive_gain(float(np.max(np.abs(e))), *self._adaptive)
+        if self.interaction == "desired":
+            return lam * (self._neg_pinv_star @ e)
+        return -lam * (np.linalg.pinv(self.interaction_matrix(obs)) @ e)

@@ -1,0 +1,25 @@
+# SAC hyperparameters, RL-Zoo style: 'default' updated by the env id's entry. Keys handled by agents/train.py:
+# n_timesteps, policy, normalize (VecNormalize; bool or kwargs), her (HerReplayBuffer; bool or kwargs), n_envs,
+# eval_freq, eval_episodes, checkpoint_freq, env_kwargs, reward_shaping (training-only reward, see ShapedReward).
+# Everything else goes to stable_baselines3.SAC(...).
+default:
+  policy: MultiInputPolicy
+  n_timesteps: 200000
+  normalize: true
+  gamma: 0.98
+  learning_rate: 0.001
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 2000
+  tau: 0.01
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  policy_kwargs: {net_arch: [128, 128]}
+  reward_shaping: {scale_px: 100.0, cap: 3.0, bonus: 10.0}
+  eval_freq: 10000
+  eval_episodes: 20
+  checkpoint_freq: 20000
+vs_gym/PointsFace-v0: {}
+vs_gym/CirclePoint-v0: {}
+vs_gym/ThreeSpheres-v0: {}
