@@ -6,7 +6,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from vs_gym.features.base import Array, FeatureSet
-from vs_gym.features.ellipse import conic_moments, ellipse_interaction, ellipse_keypoints, sphere_conic
+from vs_gym.features.ellipse import conic_moments, ellipse_interaction, sphere_conic
 from vs_gym.features.points import transform_points
 
 
