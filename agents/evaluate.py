@@ -209,7 +209,8 @@ def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int) -> tuple
         "step_time_ms": 1e3 * compute / max(steps, 1),
     }
     goal_kp = keypoints_px(u, u.model.goal_pose)
-    return metrics, {"keypoints_px": np.array(feats), "camera": cams_a, "goal_camera": goal_cam, "goal_keypoints_px": goal_kp}
+    traj = {"keypoints_px": np.array(feats), "camera": cams_a, "goal_camera": goal_cam, "goal_keypoints_px": goal_kp}
+    return metrics, traj
 
 
 def evaluate_policy(suite: Suite, spec: str, record: bool = False) -> dict[str, Any]:

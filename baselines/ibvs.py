@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from baselines.base import Array, BasePolicy
-from baselines.pbvs import PoseEstimator
+from baselines.pbvs import PoseEstimator, executed_twist
 from vs_gym.features.ellipse import circle_conic, conic_moments, ellipse_interaction, sphere_conic
 from vs_gym.features.points import point_interaction, transform_points
 
@@ -115,7 +115,8 @@ def interaction_from(kind: str, s: ArrayLike, depth: Array, moments: Array | Non
 class IBVSPolicy(BasePolicy):
     """Classical IBVS ``xi = -lambda L^+ (s - s*)`` on ``obs["achieved_goal"]`` and ``obs["desired_goal"]``.
 
-    Options: ``interaction`` (``"current" | "desired" | "mean"``, default ``"desired"``), ``depth``
+    Options: ``interaction`` (``"current" | "desired" | "mean"``, default ``"mean"``, which converges on all
+    three scenarios; ``"desired"`` is the cheapest but its ``L*`` has rank 4 at the CirclePoint goal), ``depth``
     (``"desired" | "estimated" | float``, default ``"desired"``), ``gain`` (default 1.0) or ``adaptive_gain``
     ``(l0, l_inf, slope0)``. With ``oracle_pose=True`` and ``depth="estimated"`` the true pose gives the depths.
     """
@@ -127,7 +128,7 @@ class IBVSPolicy(BasePolicy):
         self,
         env: gym.Env,
         oracle_pose: bool = False,
-        interaction: str = "desired",
+        interaction: str = "mean",
         depth: str | float = "desired",
         gain: float = 1.0,
         adaptive_gain: tuple[float, float, float] | None = None,
@@ -212,4 +213,8 @@ class IBVSPolicy(BasePolicy):
         lam = self.gain if self._adaptive is None else adaptive_gain(float(np.max(np.abs(e))), *self._adaptive)
         if self.interaction == "desired":
             return lam * (self._neg_pinv_star @ e)
-        return -lam * (np.linalg.pinv(self.interaction_matrix(obs)) @ e)
+        # lstsq = the minimum-norm least-squares solution L^+ e, without forming L^+
+        xi = -lam * np.linalg.lstsq(self.interaction_matrix(obs), e, rcond=None)[0]
+        if self._estimator is not None and np.all(np.isfinite(xi)):
+            self._estimator.note_motion(executed_twist(self.unwrapped, xi), self.model.dt)
+        return xi

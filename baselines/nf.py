@@ -46,7 +46,7 @@ class ChartGradientPolicy(BasePolicy):
 
     name = "chart-gradient"
     #: default gains per order: order 1 -> rate (1/s); order 2 -> (stiffness 1/s^2, damping 1/s)
-    DEFAULT_GAIN = {1: 4.0, 2: 16.0}
+    DEFAULT_GAIN = {1: 6.0, 2: 16.0}
     DEFAULT_DAMPING = 8.0
     #: True if the potential is only defined on the chart box (NF): zero twist outside, and the step guard
     box_domain = False
@@ -205,8 +205,8 @@ class NavigationFunctionPolicy(ChartGradientPolicy):
     name = "nf"
     box_domain = True
 
-    def __init__(self, env: gym.Env, ell: float | None = None, boost: float = 1.0, boost_above: float = 0.1,
-                 angle_gain: float = 1.0, **kwargs: Any) -> None:
+    def __init__(self, env: gym.Env, ell: float | None = None, angle_gain: float = 2.0, boost: float = 1.0,
+                 boost_above: float = 0.3, **kwargs: Any) -> None:
         self._ell_arg = ell
         self.boost, self.boost_above, self.angle_gain = float(boost), float(boost_above), float(angle_gain)
         super().__init__(env, **kwargs)

@@ -204,7 +204,6 @@ class PlannedIBVSPolicy(BasePolicy):
     def twist(self, obs: dict[str, Array]) -> Array:
         s = np.asarray(obs["achieved_goal"], dtype=float)
         if self.plan is None:
-            self.model = self.unwrapped.model  # the goal may change at reset
             cands = self._estimate(s)
             self.estimated_initial_pose = cands[0]
             self._hyp = [T.copy() for T in cands] if len(cands) > 1 else []
