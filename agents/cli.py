@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import functools
 import sys
 from pathlib import Path
 from typing import Any
@@ -27,7 +28,7 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--no-progress", action="store_true", help="no progress bar (e.g. for logs)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     p.add_argument("-v", "--verbose", type=int, default=0)
-    p.set_defaults(func=_train)
+    p.set_defaults(func=functools.partial(_guarded, "train", _train))
 
     p = subparsers.add_parser("evaluate", help="evaluate one policy on a seeded suite",
                               description="Run a reference policy, a saved agent or zoo:ALGO on fixed starts.")
@@ -40,7 +41,7 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V")
     p.add_argument("--out", default=None, help="output directory (default results/<suite>/)")
     p.add_argument("--overwrite", action="store_true")
-    p.set_defaults(func=_evaluate)
+    p.set_defaults(func=functools.partial(_guarded, "evaluate", _evaluate))
 
     p = subparsers.add_parser("compare", help="leaderboard of several policies on one suite",
                               description="Markdown table, JSON/CSV and plots for several policies on one suite.")
@@ -49,7 +50,7 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--episode", type=int, default=0, help="episode drawn in the trajectory plots")
     p.add_argument("--out", default=None, help="output directory (default results/compare-<suite>/)")
     p.add_argument("--overwrite", action="store_true")
-    p.set_defaults(func=_compare)
+    p.set_defaults(func=functools.partial(_guarded, "compare", _compare))
 
 
 def _train(a: argparse.Namespace) -> int:
@@ -97,12 +98,12 @@ def _compare(a: argparse.Namespace) -> int:
     return 0
 
 
-def run(args: argparse.Namespace) -> int:
-    """Dispatch a parsed namespace; user errors become a one-line message and exit status 2."""
+def _guarded(name: str, fn: Any, args: argparse.Namespace) -> int:
+    """Run a subcommand; user errors become a one-line message and exit status 2 (no traceback)."""
     try:
-        return int(args.func(args) or 0)
+        return int(fn(args) or 0)
     except (ValueError, FileNotFoundError, FileExistsError) as e:
-        print(f"vs-gym {args.command}: error: {e}", file=sys.stderr)
+        print(f"vs-gym {name}: error: {e}", file=sys.stderr)
         return 2
 
 
@@ -111,7 +112,8 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="vs-gym")
     sub = parser.add_subparsers(dest="command", required=True)
     add_subcommands(sub)
-    return run(parser.parse_args(argv))
+    args = parser.parse_args(argv)
+    return int(args.func(args))
 
 
 if __name__ == "__main__":

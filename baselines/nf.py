@@ -175,15 +175,18 @@ class ChartGradientPolicy(BasePolicy):
         s = 1.0 if peak <= 1.0 else 1.0 / peak
         if peak < 1.0 and self.order == 1:
             s = min(1.0 / max(peak, 1e-300), self._boost(q))
-        if self.box_domain:
-            a = nm.b1(q, self.alpha, self.gamma, self._ell)[:5]
-            da = nm.db1(q, self.alpha, self.gamma, self._ell)[:5] * qdot[:5] * (self.dt * s)
-            moving = np.abs(da) > 0.0
-            if np.any(moving):
-                room = 1.0 - a[moving] * np.sign(da[moving])
-                ratio = float(np.min(self.step_fraction * room / np.abs(da[moving])))
-                if ratio < 1.0:
-                    s *= ratio
+        if self.box_domain:  # one step moves no coordinate a = b1(q) by more than step_fraction of its room to +-1
+            ell, h = self._ell, math.pi / 2.0
+            q1 = float(q[0])
+            a = ((q1 - ell) / (q1 + ell), q[1] / self.alpha, q[2] / self.gamma, q[3] / h, q[4] / h)
+            da = (2.0 * ell / (q1 + ell) ** 2 * qdot[0], qdot[1] / self.alpha, qdot[2] / self.gamma,
+                  qdot[3] / h, qdot[4] / h)
+            for ak, dak in zip(a, da):
+                step = abs(float(dak)) * self.dt * s
+                if step > 0.0:
+                    limit = self.step_fraction * (1.0 - float(ak) * (1.0 if dak > 0 else -1.0))
+                    if step > limit:
+                        s *= limit / step
         return s
 
     def _boost(self, q: Array) -> float:

@@ -195,14 +195,10 @@ def chart_h_inv(cTo: ArrayLike, d: float, variant: Variant = "paper") -> Array:
 
 def in_chart_box(q: ArrayLike, alpha: float, gamma: float) -> bool:
     """``q`` inside the Table-1 box: ``q1 > 0``, ``|q2| < alpha``, ``|q3| < gamma``, ``|q4|, |q5| < pi/2``."""
-    q = np.asarray(q, dtype=float)
+    q1, q2, q3, q4, q5, q6 = (float(v) for v in q)
     return bool(
-        np.all(np.isfinite(q))
-        and q[0] > 0.0
-        and abs(q[1]) < alpha
-        and abs(q[2]) < gamma
-        and abs(q[3]) < HALF_PI
-        and abs(q[4]) < HALF_PI
+        q1 > 0.0 and abs(q2) < alpha and abs(q3) < gamma and abs(q4) < HALF_PI and abs(q5) < HALF_PI
+        and math.isfinite(q1) and math.isfinite(q6)
     )
 
 
@@ -212,39 +208,50 @@ def chart_jacobian(q: ArrayLike, d: float, variant: Variant = "paper") -> Array:
     ``dH/dq_k H^{-1} = [[w_k]x, v_k; 0, 0]``, ``v_k = dT/dq_k - w_k x T`` (SPEC I.8 table).
 
     Pinhole variant: the columns 1-3 gain the rotation of ``R2(psi(T))``, ``w = e_y dpsi2 - Ry(psi2) e_x dpsi3``.
+    Written with scalars: it runs in every control step.
     """
     _check_variant(variant)
-    q1, q2, q3, q4, q5, _ = (float(v) for v in q)
-    c2, s2, c3, s3, c4, s4, c5, s5 = (
-        math.cos(q2), math.sin(q2), math.cos(q3), math.sin(q3),
-        math.cos(q4), math.sin(q4), math.cos(q5), math.sin(q5),
-    )
-    T = np.array([q1 * s2 * c3, q1 * s3, d + q1 * c2 * c3])
-    dT = np.zeros((3, 6))
-    dT[:, 0] = (s2 * c3, s3, c2 * c3)
-    dT[:, 1] = (q1 * c2 * c3, 0.0, -q1 * s2 * c3)
-    dT[:, 2] = (-q1 * s2 * s3, q1 * c3, -q1 * c2 * s3)
-    W = np.zeros((3, 6))
+    q1, q2, q3, q4, q5 = float(q[0]), float(q[1]), float(q[2]), float(q[3]), float(q[4])
+    c2, s2, c3, s3 = math.cos(q2), math.sin(q2), math.cos(q3), math.sin(q3)
+    c4, s4, c5, s5 = math.cos(q4), math.sin(q4), math.cos(q5), math.sin(q5)
+    T = (q1 * s2 * c3, q1 * s3, d + q1 * c2 * c3)
+    dT = [(s2 * c3, s3, c2 * c3), (q1 * c2 * c3, 0.0, -q1 * s2 * c3), (-q1 * s2 * s3, q1 * c3, -q1 * c2 * s3)]
     if variant == "paper":
         p2, p3 = q2, q3
-        W[:, 1] = (0.0, 1.0, 0.0)
-        W[:, 2] = (-c2, 0.0, s2)
+        W = [(0.0, 0.0, 0.0), (0.0, 1.0, 0.0), (-c2, 0.0, s2)]
     else:
         p2, p3 = _psi_of(T)
         cp2, sp2 = math.cos(p2), math.sin(p2)
         rxz = T[0] * T[0] + T[2] * T[2]
         nT2 = rxz + T[1] * T[1]
-        g2 = np.array([T[2], 0.0, -T[0]]) / rxz  # d psi2 / dT
-        g3 = (np.array([0.0, nT2, 0.0]) - T[1] * T) / (nT2 * math.sqrt(rxz))  # d psi3 / dT
-        dpsi2 = g2 @ dT[:, :3]
-        dpsi3 = g3 @ dT[:, :3]
-        W[:, :3] = np.outer([0.0, 1.0, 0.0], dpsi2) + np.outer([-cp2, 0.0, sp2], dpsi3)
-    Ra = r2_matrix(p2, p3)
-    W[:, 3] = -Ra[:, 0]
-    W[:, 4] = -Ra @ np.array([0.0, c4, -s4])
-    W[:, 5] = -Ra @ np.array([-s5, s4 * c5, c4 * c5])
-    V = dT - np.cross(W.T, T).T
-    return np.vstack([V, W])
+        k3 = 1.0 / (nT2 * math.sqrt(rxz))
+        W = []
+        for t in dT:  # d psi2 = (Tz, 0, -Tx) . dT / rxz ; d psi3 = (|T|^2 e_y - Ty T) . dT / (|T|^2 sqrt(rxz))
+            dp2 = (T[2] * t[0] - T[0] * t[2]) / rxz
+            dp3 = (nT2 * t[1] - T[1] * (T[0] * t[0] + T[1] * t[1] + T[2] * t[2])) * k3
+            W.append((-cp2 * dp3, dp2, sp2 * dp3))
+    cb2, sb2, cb3, sb3 = math.cos(p2), math.sin(p2), math.cos(p3), math.sin(p3)
+    # R2(p2, p3) rows: [cb2, -sb2 sb3, sb2 cb3], [0, cb3, sb3], [-sb2, -cb2 sb3, cb2 cb3]
+    def r2(a: float, b: float, c: float) -> tuple[float, float, float]:
+        return (cb2 * a - sb2 * sb3 * b + sb2 * cb3 * c, cb3 * b + sb3 * c, -sb2 * a - cb2 * sb3 * b + cb2 * cb3 * c)
+
+    w4 = r2(-1.0, 0.0, 0.0)
+    w5 = r2(0.0, -c4, s4)
+    w6 = r2(s5, -s4 * c5, -c4 * c5)
+    cols_w = [W[0], W[1], W[2], w4, w5, w6]
+    cols_dt = [dT[0], dT[1], dT[2], (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), (0.0, 0.0, 0.0)]
+    Tx, Ty, Tz = T
+    J = np.empty((6, 6))
+    for k in range(6):
+        wx, wy, wz = cols_w[k]
+        tx, ty, tz = cols_dt[k]
+        J[0, k] = tx - (wy * Tz - wz * Ty)
+        J[1, k] = ty - (wz * Tx - wx * Tz)
+        J[2, k] = tz - (wx * Ty - wy * Tx)
+        J[3, k] = wx
+        J[4, k] = wy
+        J[5, k] = wz
+    return J
 
 
 def camera_twist(J: ArrayLike, qdot: ArrayLike) -> Array:

@@ -36,19 +36,22 @@ def pose_from_normalized_points(
         n, rvecs, tvecs, errs = cv2.solvePnPGeneric(obj, img, _K_IDENTITY, None, flags=cv2.SOLVEPNP_IPPE)
     except cv2.error:
         return None, float("inf")
-    best: tuple[int, float, Array, Array] | None = None  # (rank, err, R, t); rank 0 = in front and facing
+    # IPPE sorts its solutions by reprojection error: take the first one in front and facing, else the first in front
+    best: tuple[float, Array, Array] | None = None
     for k in range(int(n)):
         R, _ = cv2.Rodrigues(rvecs[k])
         t = tvecs[k].reshape(3)
-        if np.min(obj @ R[2] + t[2]) <= 0.0:
+        if float(np.min(obj @ R[2])) + float(t[2]) <= 0.0:
             continue
-        rank = 0 if float(t @ R[:, 2]) > 0.0 else 1
         err = float(errs[k, 0]) if errs is not None else 0.0
-        if best is None or (rank, err) < (best[0], best[1]):
-            best = (rank, err, R, t)
+        if float(t @ R[:, 2]) > 0.0:
+            best = (err, R, t)
+            break
+        if best is None:
+            best = (err, R, t)
     if best is None:
         return None, float("inf")
-    _, err, R, t = best
+    err, R, t = best
     if refine:
         rvec, _ = cv2.Rodrigues(R)
         rvec, tvec = cv2.solvePnPRefineLM(obj, img, _K_IDENTITY, None, rvec, t.reshape(3, 1).copy())

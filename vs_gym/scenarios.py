@@ -14,9 +14,8 @@ from vs_gym.camera import Camera
 from vs_gym.geometry import make_pose, rpy_to_matrix
 from vs_gym.targets import TargetModel
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "configs" / "scenarios"
-if not SCENARIO_DIR.is_dir():  # installed as a package: scenarios shipped inside vs_gym
-    SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+# ``vs_gym/scenarios`` links to ``configs/scenarios`` in a checkout and holds a copy in an installed wheel.
+SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
 
 class ScenarioError(ValueError):
