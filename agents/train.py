@@ -76,17 +76,20 @@ def _policy_kwargs(pk: dict[str, Any] | None) -> dict[str, Any]:
 
 # ---------------------------------------------------------------------------------------------- environments
 class ShapedReward(gym.Wrapper):
-    """Training-only reward: ``-min(err/scale_px, cap) - penalty*failed + bonus*success`` (vectorised, HER-safe).
+    """Training-only reward (vectorised, HER-safe)::
+
+        -min(err/scale_px, cap) - log_weight*log(1 + err/log_px) - penalty*failed + bonus*success
 
     The env's dense reward saturates at 100 px; most PointsFace starts are 80-260 px away, so the saturated
     reward is flat there. Evaluation always uses the unwrapped env's own reward and success criterion.
     """
 
     def __init__(self, env: gym.Env, scale_px: float = 100.0, cap: float = 3.0, bonus: float = 0.0,
-                 penalty: float | None = None) -> None:
+                 penalty: float | None = None, log_weight: float = 0.0, log_px: float = 2.0) -> None:
         super().__init__(env)
         u = env.unwrapped
         self.scale_px, self.cap, self.bonus = float(scale_px), float(cap), float(bonus)
+        self.log_weight, self.log_px = float(log_weight), float(log_px)
         self.penalty = float(u.scenario.failure_penalty if penalty is None else penalty)
         self._px = np.array([u.camera.fx, u.camera.fy])
 
@@ -102,6 +105,8 @@ class ShapedReward(gym.Wrapper):
         failed = np.array([r is not None and r != "success" for r in reasons.ravel()], dtype=float).reshape(err.shape)
         thr = self.env.unwrapped.scenario.success_threshold_px
         r = -np.minimum(err / self.scale_px, self.cap) - self.penalty * failed
+        if self.log_weight:
+            r = r - self.log_weight * np.log1p(err / self.log_px)
         return r + self.bonus * ((err < thr) & (failed == 0))
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict]:
@@ -234,6 +239,10 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         eval_env = VecNormalize(eval_env, training=False, norm_obs=norm_kw["norm_obs"], norm_reward=False,
                                 norm_obs_keys=norm_kw["norm_obs_keys"])
 
+    if "pixels" in eval_env.observation_space.spaces:  # SB3 wraps the training env the same way
+        from stable_baselines3.common.vec_env import VecTransposeImage
+
+        eval_env = VecTransposeImage(eval_env)
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
     kwargs = {k: v for k, v in hp.items() if k not in SPECIAL_KEYS}
     kwargs["policy_kwargs"] = _policy_kwargs(kwargs.get("policy_kwargs"))

@@ -108,12 +108,20 @@ def load_agent(spec: str, env_id: str, env: Any = None) -> AgentPolicy:
         kw["custom_objects"] = {"replay_buffer_class": None, "replay_buffer_kwargs": {}}
     model = cls.load(str(path), **kw)
     obs_rms = None
-    norm = sidecar(path, "vecnormalize.pkl")
+    norm = checkpoint_vecnormalize(path) or sidecar(path, "vecnormalize.pkl")
     if norm.is_file():
         with open(norm, "rb") as f:
             vn = pickle.load(f)
         obs_rms = (vn.obs_rms, vn.clip_obs, vn.epsilon)
     return AgentPolicy(model, obs_rms, name=spec)
+
+
+def checkpoint_vecnormalize(path: Path) -> Path | None:
+    """``checkpoints/ckpt_<N>_steps.zip`` -> its ``ckpt_vecnormalize_<N>_steps.pkl`` (None for other files)."""
+    import re
+
+    m = re.fullmatch(r"ckpt_(\d+)_steps\.zip", Path(path).name)
+    return Path(path).with_name(f"ckpt_vecnormalize_{m.group(1)}_steps.pkl") if m else None
 
 
 def _guess_algo(path: Path) -> str:
@@ -129,3 +137,34 @@ def read_metadata(model_path: Path) -> dict[str, Any]:
     """The metadata JSON (timesteps, wall clock) saved beside a model."""
     path = sidecar(model_path, "metadata.json")
     return json.loads(path.read_text()) if path.is_file() else {}
+
+
+def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra: dict[str, Any] | None = None,
+               zoo_dir: Path | None = None) -> Path:
+    """Copy a run's model (or one of its checkpoints, with its VecNormalize stats) into the zoo as
+    ``<zoo>/<env-short>/<algo>.zip`` with ``<algo>.config.yaml``, ``<algo>.vecnormalize.pkl`` and
+    ``<algo>.metadata.json`` beside it."""
+    import re
+    import shutil
+
+    run_dir = Path(run_dir)
+    cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
+    algo, env_id = cfg["algo"], cfg["env_id"]
+    dest = (zoo_dir or ZOO_DIR) / env_short(env_id)
+    dest.mkdir(parents=True, exist_ok=True)
+    meta = read_metadata(run_dir / "model.zip")
+    if checkpoint is None:
+        src, norm = run_dir / "model.zip", run_dir / "vecnormalize.pkl"
+    else:
+        src = Path(checkpoint)
+        m = re.search(r"_(\d+)_steps", src.name)
+        steps = int(m.group(1)) if m else None
+        norm = src.with_name(f"ckpt_vecnormalize_{steps}_steps.pkl")
+        meta["timesteps_shipped"] = steps
+    shutil.copyfile(src, dest / f"{algo}.zip")
+    if norm.is_file():
+        shutil.copyfile(norm, dest / f"{algo}.vecnormalize.pkl")
+    shutil.copyfile(run_dir / "config.yaml", dest / f"{algo}.config.yaml")
+    meta.update(extra or {})
+    (dest / f"{algo}.metadata.json").write_text(json.dumps(meta, indent=2))
+    return dest / f"{algo}.zip"

@@ -43,6 +43,19 @@ def adaptive_gain(err_norm: float, l0: float, linf: float, slope0: float) -> flo
     return d * np.exp(-slope0 * err_norm / d) + linf
 
 
+def pinv_solve(L: Array, e: Array) -> Array:
+    """``L^+ e``: normal equations through a Cholesky factor when ``L`` is well conditioned (the diagonal ratio
+    of the factor, about ``1/cond(L)``, above 1e-4: error ~ cond^2 eps < 1e-8), else minimum-norm least squares."""
+    G = L.T @ L
+    try:
+        c = np.diagonal(np.linalg.cholesky(G))
+        if c.min() > 1e-4 * c.max():
+            return np.linalg.solve(G, L.T @ e)
+    except np.linalg.LinAlgError:
+        pass
+    return np.linalg.lstsq(L, e, rcond=None)[0]
+
+
 def points_L(s: ArrayLike, Z: ArrayLike) -> Array:
     """``(2N, 6)`` interaction of ``[x1, y1, ...]`` with depths ``Z`` (scalar or ``(N,)``) (SPEC II.5)."""
     return point_interaction(np.asarray(s, dtype=float).reshape(-1, 2), Z)
@@ -193,28 +206,31 @@ class IBVSPolicy(BasePolicy):
             return interaction_from(self.kind, s, d, m)
         return interaction_from(self.kind, s, self._depth_c, self._moms_c)
 
-    def interaction_matrix(self, obs: dict[str, Array]) -> Array:
-        """The ``L`` the law inverts for this observation."""
-        s, s_star = obs["achieved_goal"], obs["desired_goal"]
-        if self._cache_key is None or self._cache_key[0] is not self.model or not np.array_equal(s_star, self._s_star):
-            self._prepare(np.asarray(s_star, dtype=float))
-        if self.interaction == "desired":
-            return self._L_star
-        Lc = self._current_L(np.asarray(s, dtype=float))
-        return Lc if self.interaction == "current" else 0.5 * (Lc + self._L_star)
-
-    # ------------------------------------------------------------------ law
-    def twist(self, obs: dict[str, Array]) -> Array:
-        s, s_star = obs["achieved_goal"], obs["desired_goal"]
+    def _ensure_goal(self, s_star: Array) -> None:
         key = self._cache_key
         if key is None or key[0] is not self.model or not np.array_equal(s_star, self._s_star):
             self._prepare(np.asarray(s_star, dtype=float))
+
+    def _L(self, s: Array) -> Array:
+        if self.interaction == "desired":
+            return self._L_star
+        Lc = self._current_L(s)
+        return Lc if self.interaction == "current" else 0.5 * (Lc + self._L_star)
+
+    def interaction_matrix(self, obs: dict[str, Array]) -> Array:
+        """The ``L`` the law inverts for this observation."""
+        self._ensure_goal(obs["desired_goal"])
+        return self._L(np.asarray(obs["achieved_goal"], dtype=float))
+
+    # ------------------------------------------------------------------ law
+    def twist(self, obs: dict[str, Array]) -> Array:
+        s = obs["achieved_goal"]
+        self._ensure_goal(obs["desired_goal"])
         e = s - self._s_star
         lam = self.gain if self._adaptive is None else adaptive_gain(float(np.max(np.abs(e))), *self._adaptive)
         if self.interaction == "desired":
             return lam * (self._neg_pinv_star @ e)
-        # lstsq = the minimum-norm least-squares solution L^+ e, without forming L^+
-        xi = -lam * np.linalg.lstsq(self.interaction_matrix(obs), e, rcond=None)[0]
+        xi = -lam * pinv_solve(self._L(s), e)
         if self._estimator is not None and np.all(np.isfinite(xi)):
             self._estimator.note_motion(executed_twist(self.unwrapped, xi), self.model.dt)
         return xi

@@ -13,10 +13,15 @@ Design choices (documented, SPEC [MINE] where marked):
 * Length unit of ``b1``: ``ell = q1*`` (the goal's distance from the apex; SPEC I.6 allows any ``ell > 0``), so the
   goal maps to ``a1* = 0`` and the radial coordinate is symmetric in ``log(q1 / q1*)``.
 * Gain: ``K_p = gain * diag(Hess Phi(q*))^{-1}`` [MINE, any ``K_p > 0`` keeps a descent flow, SPEC I.7], so that every
-  coordinate converges at the rate ``gain`` (1/s) near the goal. The twist is then scaled *uniformly* (direction kept,
-  still a descent flow) so that it respects the speed limits, and so that one sampled step moves no model coordinate
-  more than ``step_fraction`` of its distance to the box boundary (a discrete-time guard; the continuous flow never
-  leaves the box).
+  coordinate converges at the rate ``gain`` (default 6/s) near the goal; the entry of ``q6`` is multiplied by
+  ``angle_gain`` (default 2): the saddle at ``q6* + pi`` repels at only ``1/9`` of the rate at which the minimum
+  attracts (SPEC I.4), which made starts near the saddle the slowest.
+* Sampled-loop guards, each a uniform scaling of the twist (direction kept, so still a descent flow): (a) fit the speed
+  limits (``model.speed_limits``; ``twist_to_action`` then never clips); (b) one step moves no model coordinate by
+  more than ``step_fraction`` of its distance to the box boundary (the continuous flow never leaves the box, a sampled
+  one could); (c) ``line_search``: Armijo backtracking on the potential at the pose predicted by the free-camera model
+  ``exp(-xi^ dt) cTo``, which makes ``Phi`` decrease at every step and removes the period-2 chatter of a fixed step at
+  the speed limit. ``boost > 1`` optionally scales a slow twist up (by at most ``boost``, while ``Phi >= boost_above``).
 * ``order=2`` (SPEC I.7, Appendix A): ``qddot = -k K grad Phi - B qdot`` with ``K = diag(Hess Phi(q*))^{-1}``; the
   policy integrates its own ``qdot`` with ``dt = model.dt`` (semi-implicit Euler), resets it in :meth:`reset`, and
   stores back the velocity actually commanded after the uniform scaling.
@@ -46,8 +51,8 @@ class ChartGradientPolicy(BasePolicy):
 
     name = "chart-gradient"
     #: default gains per order: order 1 -> rate (1/s); order 2 -> (stiffness 1/s^2, damping 1/s)
-    DEFAULT_GAIN = {1: 6.0, 2: 16.0}
-    DEFAULT_DAMPING = 8.0
+    DEFAULT_GAIN = {1: 6.0, 2: 36.0}
+    DEFAULT_DAMPING = 12.0
     #: True if the potential is only defined on the chart box (NF): zero twist outside, and the step guard
     box_domain = False
 
@@ -61,6 +66,7 @@ class ChartGradientPolicy(BasePolicy):
         margin_px: float | None = None,
         step_fraction: float = 0.5,
         refine_pose: bool = False,
+        line_search: bool = True,
         oracle_pose: bool = False,
         **kwargs: Any,
     ) -> None:
@@ -82,6 +88,7 @@ class ChartGradientPolicy(BasePolicy):
         self.margin_px = margin_px
         self.step_fraction = float(step_fraction)
         self.refine_pose = bool(refine_pose)
+        self.line_search = bool(line_search)
         self._qdot = np.zeros(6)
         self._model_ref: Any = None
         self._setup(self.unwrapped.model)
@@ -117,7 +124,8 @@ class ChartGradientPolicy(BasePolicy):
     def _grad(self, q: Array, H: Array, y: Array) -> Array:
         raise NotImplementedError
 
-    def _value(self, q: Array, H: Array, y: Array) -> float:
+    def value(self, cTo: Array) -> float:
+        """The potential at the pose ``cTo`` (features predicted with the model)."""
         raise NotImplementedError
 
     # ------------------------------------------------------------------ interface
@@ -160,6 +168,8 @@ class ChartGradientPolicy(BasePolicy):
         J = nm.chart_jacobian(q, self.d, self.chart)
         xi = -J @ qdot  # SPEC I.8 case 2
         s = self._scale(xi, q, qdot)
+        if self.line_search and self.order == 1:
+            s = self._armijo(H, xi, s, float(g @ qdot))
         xi = xi * s
         self._qdot = qdot * s
         self.last = {"q": q, "in_domain": True, "qdot": self._qdot, "scale": s}
@@ -189,6 +199,21 @@ class ChartGradientPolicy(BasePolicy):
                         s *= limit / step
         return s
 
+    def _armijo(self, H: Array, xi: Array, s: float, slope: float, c: float = 0.1, halvings: int = 8) -> float:
+        """Backtrack the uniform factor until the predicted next pose ``exp(-s xi^ dt) H`` (free-camera model,
+        SPEC I.8) decreases the potential by at least ``c`` times the first-order prediction (Armijo rule).
+
+        A positive scalar factor keeps the sampled loop a descent method, without the overshoot (period-2 chatter)
+        that a fixed step at the speed limit shows in narrow valleys."""
+        if not slope < 0.0:
+            return s
+        u0 = self.value(H)
+        for _ in range(halvings):
+            if self.value(nm.apply_camera_twist(H, xi * s, self.dt)) <= u0 + c * s * self.dt * slope:
+                return s
+            s *= 0.5
+        return s
+
     def _boost(self, q: Array) -> float:
         """Largest up-scaling of a twist below the speed limits (a positive time rescaling of the flow)."""
         return 1.0
@@ -200,9 +225,10 @@ class ChartGradientPolicy(BasePolicy):
 class NavigationFunctionPolicy(ChartGradientPolicy):
     """Seed paper 000's NF controller (eqs. (7)-(8), SPEC I.6-I.8): the descent flow of ``Phi = varphi o b2 o b1``.
 
-    kwargs: ``order`` (1: eq. (8); 2: Appendix A), ``gain`` (order 1: rate 1/s; order 2: stiffness ``k``),
-    ``damping`` (order 2: ``B``), ``chart`` ("paper" | "pinhole"), ``ell`` (length unit of ``b1``; default ``q1*``),
-    ``margin_px``, ``step_fraction``, ``refine_pose``, ``oracle_pose``.
+    kwargs: ``order`` (1: eq. (8); 2: Appendix A), ``gain`` (order 1: rate 1/s, default 6; order 2: stiffness ``k``,
+    default 36), ``damping`` (order 2: ``B``, default 12), ``angle_gain`` (extra factor on ``q6``, default 2),
+    ``chart`` ("paper" | "pinhole"), ``ell`` (length unit of ``b1``; default ``q1*``), ``margin_px``,
+    ``step_fraction``, ``line_search``, ``boost``, ``boost_above``, ``refine_pose``, ``oracle_pose``.
     """
 
     name = "nf"
@@ -225,9 +251,6 @@ class NavigationFunctionPolicy(ChartGradientPolicy):
 
     def _grad(self, q: Array, H: Array, y: Array) -> Array:
         return self.nf.grad(q)
-
-    def _value(self, q: Array, H: Array, y: Array) -> float:
-        return self.nf.value(q)
 
     def value(self, cTo: Array) -> float:
         """``phi(cTo) = Phi(h^{-1}(cTo))`` (1 outside the domain)."""

@@ -375,24 +375,38 @@ class NavigationFunction:
 
     def grad(self, q: ArrayLike) -> Array:
         """``dPhi/dq_k = dvarphi/dz_k m'_k(a_k) b1'_k(q_k)`` (SPEC I.6); zero outside the box."""
-        q = np.asarray(q, dtype=float)
         if not self.in_domain(q):
             return np.zeros(6)
-        ell, s = self.ell, self._s
-        a = q * self._inv
-        a[0] = (q[0] - ell) / (q[0] + ell)
-        den = 1.0 - a[:5] * s
-        z = np.empty(6)
-        z[:5] = (a[:5] - s) / den
-        z[5] = q[5] - self.astar[5]
-        dz = np.empty(6)
-        dz[:5] = self._one_m_s2 / den**2 * self._inv[:5]
-        dz[0] = self._one_m_s2[0] / den[0] ** 2 * (2.0 * ell / (q[0] + ell) ** 2)
-        dz[5] = 1.0
-        return grad_phi(z) * dz
+        ell = self.ell
+        q1 = float(q[0])
+        a = ((q1 - ell) / (q1 + ell), q[1] * self._inv[1], q[2] * self._inv[2], q[3] * self._inv[3],
+             q[4] * self._inv[4])
+        b1p = (2.0 * ell / (q1 + ell) ** 2, self._inv[1], self._inv[2], self._inv[3], self._inv[4])
+        # z = b2(a), dz/dq = m'(a) b1'(q), then grad varphi(z) with D = prod(1 - z^2), N = |z|^2 + 1 - cos(theta)
+        z, dz = [0.0] * 5, [0.0] * 5
+        D, N = 1.0, 0.0
+        for k in range(5):
+            sk = float(self._s[k])
+            den = 1.0 - float(a[k]) * sk
+            zk = (float(a[k]) - sk) / den
+            z[k] = zk
+            dz[k] = float(self._one_m_s2[k]) / (den * den) * float(b1p[k])
+            D *= 1.0 - zk * zk
+            N += zk * zk
+        th = float(q[5]) - float(self.astar[5])
+        N += 1.0 - math.cos(th)
+        if not D > 0.0:
+            return np.zeros(6)
+        c = D / (D + N) ** 2  # grad phi_tilde / (1 + N/D)^2
+        g = np.empty(6)
+        for k in range(5):
+            omz = 1.0 - z[k] * z[k]
+            g[k] = 2.0 * z[k] * (omz + N) / omz * c * dz[k]
+        g[5] = math.sin(th) * c
+        return g
 
     def hessian_diag_at_goal(self) -> Array:
-        """``Hess Phi(q*)`` (diagonal): ``diag(2, 2, 2, 2, 2, 1) * (m'_k(a*_k) b1'_k(q*_k))^2`` (``grad varphi = 0``)."""
+        """``Hess Phi(q*)`` (diagonal): ``diag(2, 2, 2, 2, 2, 1) * (m'_k(a*_k) b1'_k(q*_k))^2`` (grad varphi = 0)."""
         dz = db2(self.astar, self.astar) * db1(self.qstar, self.alpha, self.gamma, self.ell)
         return PHI_HESS_AT_MIN * dz**2
 

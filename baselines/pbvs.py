@@ -2,16 +2,20 @@
 
 Pose from the image (only the observation and ``env.unwrapped.model`` are read):
 
-* points: ``cv2.solvePnP`` with ``SOLVEPNP_IPPE`` for coplanar points (``SQPNP`` otherwise), in normalised
+* points: :func:`baselines.pose.pose_from_normalized_points` (IPPE), else the private ``cv2.solvePnP`` with
+  ``SOLVEPNP_IPPE`` for coplanar points (``SQPNP`` otherwise), in normalised
   coordinates (``K = I``); of the two IPPE solutions the one with the smaller reprojection error is kept, and the one
   closer to the previous estimate when both fit.
 * spheres: every sphere's centre follows in closed form from its ``(xg, yg, a)`` and known radius (see
   :func:`sphere_centers_from_features`), the pose from the three centres by absolute orientation (Kabsch), then a
   few virtual-visual-servoing (VVS) iterations polish it.
-* circle with a marked point: VVS (SPEC II.6, seed 001 eq. (6)), warm-started from the previous estimate, from the
-  goal pose at the start of an episode (the paper's virtual camera at ``F*``). Ellipse + marker still has the
-  two-fold circle-pose ambiguity (SPEC II.6 caveat); starting from the goal / the previous pose picks the branch
-  the camera is on.
+* circle with a marked point: ellipse + marker is produced by two poses (the circle-pose ambiguity, SPEC II.6
+  caveat). Both are found at the first image (:func:`baselines.vvs.circle_pose_candidates`, else VVS from the goal
+  and tilted copies of it) and tracked by VVS warm starts; the twist the policy commands predicts the next image of
+  each, and the branch with the smaller (exponentially forgotten) misprediction is used (:class:`PoseEstimator`).
+  The branches merge near a frontal view (the goal), so the twin is re-added from the analytic pair
+  (:func:`baselines.vvs.circle_poses_from_image`) whenever one is left: under image noise a tracker that kept
+  one branch would slip onto the mirrored one there, and PBVS on the mirrored pose drives the camera away.
 
 Control law: Chaumette & Hutchinson (2006), section V-B, the variant ``s = (c*t_c, theta u)`` with
 ``c*T_c = cTo* . (cTo)^-1``:
@@ -133,15 +137,23 @@ def pnp_points(points_o: ArrayLike, xy: ArrayLike, prior: ArrayLike | None = Non
     q = np.ascontiguousarray(np.asarray(xy, dtype=np.float64).reshape(-1, 1, 2))
     K = np.eye(3)
     coplanar = bool(np.allclose(P[:, 2], 0.0)) and len(P) >= 4
-    flag = cv2.SOLVEPNP_IPPE if coplanar else cv2.SOLVEPNP_SQPNP
-    try:
-        n, rvecs, tvecs, errs = cv2.solvePnPGeneric(P, q, K, None, flags=flag)
-    except cv2.error:
+    cands: list[Array] = []
+    errs: Any = []
+    # IPPE returns NaN on rare exact inputs (seen with OpenCV 5.1): fall back to SQPnP then
+    for flag in (cv2.SOLVEPNP_IPPE, cv2.SOLVEPNP_SQPNP) if coplanar else (cv2.SOLVEPNP_SQPNP,):
+        try:
+            n, rvecs, tvecs, errs = cv2.solvePnPGeneric(P, q, K, None, flags=flag)
+        except cv2.error:
+            continue
+        cands = [make_pose(cv2.Rodrigues(r)[0], t.ravel()) for r, t in zip(rvecs, tvecs)][: int(n)]
+        if cands and all(np.all(np.isfinite(c)) for c in cands):
+            break
+        cands = []
+    if not cands:
         return None
-    if n == 0:
-        return None
-    cands = [make_pose(cv2.Rodrigues(r)[0], t.ravel()) for r, t in zip(rvecs, tvecs)]
     errs = np.asarray(errs, dtype=float).ravel()
+    if errs.shape != (len(cands),) or not np.all(np.isfinite(errs)):
+        errs = np.zeros(len(cands))
     best = int(np.argmin(errs))
     if prior is not None and len(cands) > 1:
         # both fit the image equally well (noise level): keep the branch we are tracking
@@ -153,6 +165,17 @@ def pnp_points(points_o: ArrayLike, xy: ArrayLike, prior: ArrayLike | None = Non
 
 
 # ---------------------------------------------------------------------------------------------- estimator
+# The shared estimators (baselines.pose: IPPE; baselines.vvs: VVS and both circle poses) are used when they import;
+# the private versions above are the fallback.
+try:
+    from baselines import pose as _pose
+except Exception:  # noqa: BLE001 - a missing or broken module of another engineer
+    _pose = None  # type: ignore[assignment]
+try:
+    from baselines import vvs as _vvs
+except Exception:  # noqa: BLE001
+    _vvs = None  # type: ignore[assignment]
+
 
 
 class PoseEstimator:
@@ -160,7 +183,8 @@ class PoseEstimator:
 
     For the circle, whose pose is two-fold ambiguous in a single image, both branches are tracked as hypotheses;
     once the camera has moved (:meth:`note_motion`, the twist the policy commanded), the branch whose predicted
-    image ``s(exp(-xi dt) cTo)`` matches the new image best wins (the wrong branch mispredicts the motion).
+    images ``s(exp(-xi dt) cTo)`` matched the new images best (score forgotten by ``_FORGET`` per step) wins: the
+    wrong branch mispredicts the motion.
     """
 
     #: pose distance (m, rad) under which two hypotheses are the same
@@ -193,18 +217,30 @@ class PoseEstimator:
         kind = self.target.kind
         prior = self.last if self.last is not None else self.goal
         if kind == "points":
-            T = pnp_points(self.target.points, s.reshape(-1, 2), prior)
+            T = None
+            if _pose is not None and len(self.target.points) >= 4:
+                T = _pose.pose_from_normalized_points(s.reshape(-1, 2), self.target.points)[0]
+            if T is None or not np.all(np.isfinite(T)):
+                T = pnp_points(self.target.points, s.reshape(-1, 2), prior)
             ok = T is not None
             if not ok:
-                T, ok, _ = vvs(self.features, s, prior)
+                T, ok = self._refine(s, prior, max_iter=100)
         elif kind == "spheres":
             T0 = absolute_orientation(self.target.centers, sphere_centers_from_features(s, self.target.radii))
-            T, ok, _ = vvs(self.features, s, T0, max_iter=10)
+            T, ok = self._refine(s, T0)
         else:
             T, ok = self._track_circle(s)
         self._motion = None
         self.last, self.last_converged = T, bool(ok)
         return T
+
+    def _refine(self, s: Array, init: Array, max_iter: int = 12) -> tuple[Array, bool]:
+        """VVS from ``init`` (the shared :func:`baselines.vvs.virtual_visual_servoing` when available)."""
+        if _vvs is not None:  # warm starts need a few Gauss-Newton steps; more only crawl on float32 data
+            res = _vvs.virtual_visual_servoing(_vvs.feature_set_of(self.model), s, init, max_iter=max_iter)
+            return np.asarray(res.cTo, dtype=float), bool(res.converged)
+        T, ok, _ = vvs(self.features, s, init, max_iter=max_iter)
+        return T, ok
 
     # ------------------------------------------------------------------ circle: two hypotheses
     def _distinct(self, T: Array, poses: list[Array]) -> bool:
@@ -213,8 +249,14 @@ class PoseEstimator:
         )
 
     def _branches(self, s: Array) -> list[Array]:
-        """All poses that explain ``s``, searched by VVS from the goal and from tilted copies of it."""
+        """All poses that explain ``s``: the shared analytic pair, else VVS from the goal and tilted copies of it."""
         found: list[Array] = []
+        if _vvs is not None:
+            for T, ok in _vvs.circle_pose_candidates(s, self.model):
+                if ok and self._distinct(np.asarray(T, dtype=float), found):
+                    found.append(np.asarray(T, dtype=float))
+            if found:
+                return found
         inits = [self.goal] + [exp_se3(np.r_[0.0, 0.0, 0.0, w]) @ self.goal for w in _TILTS]
         for T0 in inits:
             T, ok, _ = vvs(self.features, s, T0)
@@ -229,31 +271,45 @@ class PoseEstimator:
             self._hyps = self._branches(s)
             self._scores = [0.0] * len(self._hyps)
             if not self._hyps:
-                T, ok, _ = vvs(self.features, s, self.last if self.last is not None else self.goal)
-                return T, ok
+                return self._refine(s, self.last if self.last is not None else self.goal, 100)
             return self._hyps[0], True
         hyps, scores = [], []
+        cands = []  # (prediction, its image error, accumulated score)
         for T, sc in zip(self._hyps, self._scores):
             pred = T if self._motion is None else self._motion @ T
             try:
-                sc += float(np.sum((self.features.project(pred) - s) ** 2))
+                err = float(np.sum((self.features.project(pred) - s) ** 2))
             except ValueError:
                 continue
-            Tn, ok, _ = vvs(self.features, s, pred)
+            cands.append((pred, err, sc + err))
+        if not cands or min(c[1] for c in cands) > _JUMP_RMS**2 * len(s):  # a new episode without reset()
+            self._hyps = []
+            return self._track_circle(s)
+        for pred, _, sc in cands:
+            Tn, ok = self._refine(s, pred)
             if ok and self._distinct(Tn, hyps):
                 hyps.append(Tn)
-                scores.append(sc)
+                scores.append(_FORGET * sc)
         if not hyps:  # lost every branch: search again
             self._hyps = []
             return self._track_circle(s)
+        if len(hyps) < 2 and _vvs is not None:  # the twin branch came back (they merge near a frontal view)
+            for T in _vvs.circle_poses_from_image(s, self.target):
+                T = np.asarray(T, dtype=float)
+                if self.features.facing(T) and self._distinct(T, hyps):
+                    Tn, ok = self._refine(s, T)
+                    if ok and self._distinct(Tn, hyps):
+                        hyps.append(Tn)
+                        scores.append(min(scores))  # no evidence against it yet
+                        break
         best = int(np.argmin(scores))
-        if len(hyps) > 1 and self._motion is not None:  # drop branches that mispredict the motion by far
-            keep = [i for i in range(len(hyps)) if scores[i] <= 100.0 * scores[best] + 1e-10]
-            hyps, scores, best = [hyps[i] for i in keep], [scores[i] for i in keep], keep.index(best)
         self._hyps, self._scores = hyps, scores
         return hyps[best], True
 
-
+#: forgetting factor of the circle branches' misprediction scores (per step)
+_FORGET = 0.95
+#: RMS image misprediction (normalised) above which the circle tracker restarts its search (~10 px)
+_JUMP_RMS = 0.02
 #: rotation vectors (rad) of the goal copies the circle-branch search starts from
 _TILTS = [np.array(v) for v in ([0.35, 0, 0], [-0.35, 0, 0], [0, 0.35, 0], [0, -0.35, 0])]
 

@@ -8,7 +8,8 @@ The path (SPEC II.7, eqs. (11)-(13), AMB-001-6): in a reference frame ``F_ref`` 
 so ``{R(0), t(0)} = {I, 0}`` and ``{R(1), t(1)} = {R, t}``. The translation is exactly linear (the straight line);
 only ``b`` bends the rotation profile. Two readings (AMB-001-7), both with an explicit frame and end points:
 
-* reading ``"I"``: ``F_ref = F°`` (the initial camera), ``w = 0`` at ``F°``, ``w = 1`` at ``F*``; tracking ``w = sigma``;
+* reading ``"I"``: ``F_ref = F°`` (the initial camera), ``w = 0`` at ``F°``, ``w = 1`` at ``F*``; tracking
+  ``w = sigma``;
 * reading ``"II"``: ``F_ref = F*`` (the goal camera), ``w = 0`` at ``F*``, ``w = 1`` at ``F°``; tracking
   ``w = 1 - sigma``. This one reproduces the paper's Fig. 3(d) (the ``b = 0`` plan leaves the image).
 
@@ -64,18 +65,21 @@ def pmul(*ps: ArrayLike) -> Array:
 
 
 def poly_min_01(p: ArrayLike) -> tuple[float, float]:
-    """``(min, argmin)`` of a polynomial on ``[0, 1]``: real roots of ``p'`` in ``(0, 1)`` and the end points (25)."""
-    p = np.trim_zeros(np.asarray(p, dtype=float), "f")
+    """``(min, argmin)`` of a polynomial on ``[0, 1]``: real roots of ``p'`` in ``(0, 1)`` and the end points (25).
+
+    Leading coefficients below ``1e-14`` of the largest are dropped from ``p'`` before its roots are taken: on
+    ``[0, 1]`` a monomial is at most its coefficient, so this changes ``p'`` by less than ``1e-12`` relative.
+    """
+    p = np.asarray(p, dtype=float)
     cand = [0.0, 1.0]
     if len(p) > 2:
         dp = np.polyder(p)
         scale = np.max(np.abs(dp))
         if scale > 0:
-            roots = np.roots(dp / scale)
-            tol = 1e-6
-            cand += [float(z.real) for z in roots if abs(z.imag) < tol and 0.0 < z.real < 1.0]
-    if len(p) == 0:
-        return 0.0, 0.0
+            dp = dp / scale
+            dp = dp[int(np.argmax(np.abs(dp) >= 1e-14)):]
+            roots = np.roots(dp) if len(dp) > 1 else []
+            cand += [float(z.real) for z in roots if abs(z.imag) < 1e-6 and 0.0 < z.real < 1.0]
     vals = np.polyval(p, np.array(cand))
     i = int(np.argmin(vals))
     return float(vals[i]), cand[i]
@@ -137,11 +141,13 @@ class StraightLinePath:
         if self.reading not in READINGS:
             raise ValueError(f"reading must be one of {READINGS}, got {self.reading!r}")
         object.__setattr__(self, "b", np.asarray(self.b, dtype=float).reshape(4))
+        object.__setattr__(self, "_q_end", quat_from_matrix(self.ref_T_end[:3, :3]))
+        object.__setattr__(self, "_U", np.column_stack([self._q_end - E4 - self.b, self.b, E4]))
 
     @property
     def q_end(self) -> Array:
         """``qbar``: unit quaternion of ``R(1)`` with ``qw >= 0``."""
-        return quat_from_matrix(self.ref_T_end[:3, :3])
+        return self._q_end.copy()
 
     @property
     def t_end(self) -> Array:
@@ -150,7 +156,7 @@ class StraightLinePath:
     @property
     def U(self) -> Array:
         """``U = [qbar - e4 - b, b, e4]`` (4 x 3, columns multiply ``w^2, w, 1``; AMB-001-6)."""
-        return np.column_stack([self.q_end - E4 - self.b, self.b, E4])
+        return self._U.copy()
 
     @property
     def V(self) -> Array:
@@ -163,7 +169,7 @@ class StraightLinePath:
     def quaternion(self, w: ArrayLike) -> Array:
         """Unnormalised ``q(w)`` (``(..., 4)``)."""
         w = np.asarray(w, dtype=float)
-        return np.stack([w * w, w, np.ones_like(w)], axis=-1) @ self.U.T
+        return np.stack([w * w, w, np.ones_like(w)], axis=-1) @ self._U.T
 
     def ref_T_c(self, w: ArrayLike) -> Array:
         """Camera poses ``(..., 4, 4)`` in the reference frame (unit-normalised rotation)."""
@@ -338,7 +344,7 @@ def fov_polynomials(k: list[Array], g1: Array, bounds: ArrayLike, form: str = "Q
     return G
 
 
-def default_length_scale(path: StraightLinePath, bodies: list[Body]) -> float:
+def default_length_scale(bodies: list[Body]) -> float:
     """Mean distance of the bodies from the reference origin: makes the polynomial coefficients O(1)."""
     return float(np.mean([np.linalg.norm(bd.center) for bd in bodies])) or 1.0
 
@@ -346,7 +352,7 @@ def default_length_scale(path: StraightLinePath, bodies: list[Body]) -> float:
 def path_polynomials(path: StraightLinePath, bodies: list[Body], bounds: ArrayLike, form: str = "Q",
                      length_scale: float | None = None) -> list[dict[int, Array]]:
     """``g1..g8`` for every body (one dict per body)."""
-    ls = default_length_scale(path, bodies) if length_scale is None else float(length_scale)
+    ls = default_length_scale(bodies) if length_scale is None else float(length_scale)
     out = []
     for bd in bodies:
         cp = conic_polynomials(path, bd, ls)
@@ -440,15 +446,27 @@ class Plan:
 
 
 def optimise_b(path: StraightLinePath, bodies: list[Body], bounds: ArrayLike, n_grid: int = 101,
-               reg: float = 1e-3, maxiter: int = 1500, b0: ArrayLike | None = None) -> tuple[Array, int]:
-    """Nelder-Mead on ``b`` maximising ``min_margin - reg |b|^2`` over a ``w`` grid (SPEC II.11 recommended)."""
+               reg: float = 1e-3, maxiter: int = 1500, b0: ArrayLike | None = None, good_enough: float = 0.9
+               ) -> tuple[Array, int]:
+    """Nelder-Mead on ``b`` maximising ``min_margin - reg |b|^2`` over a ``w`` grid (SPEC II.11 recommended).
+
+    ``b`` does not move the end views, so their margin bounds the path's; the search stops once the path reaches
+    ``good_enough`` times that bound (the paper stops as soon as ``g* > 0``, which leaves almost no margin).
+    """
     wg = np.linspace(0.0, 1.0, n_grid)
+    ends = float(np.min(margins_along(path, bodies, bounds, np.array([0.0, 1.0]))))
+    target = good_enough * ends if ends > 0 else np.inf
 
     def cost(b: Array) -> float:
         return -min_margin(path.with_b(b), bodies, bounds, wg) + reg * float(b @ b)
 
+    def stop(intermediate_result: Any) -> None:
+        x = intermediate_result.x
+        if -intermediate_result.fun + reg * float(x @ x) >= target:
+            raise StopIteration
+
     x0 = np.zeros(4) if b0 is None else np.asarray(b0, dtype=float)
-    res = minimize(cost, x0, method="Nelder-Mead",
+    res = minimize(cost, x0, method="Nelder-Mead", callback=stop,
                    options={"xatol": 1e-5, "fatol": 1e-7, "maxiter": maxiter, "initial_simplex": x0 + np.vstack(
                        [np.zeros(4), 0.1 * np.eye(4)])})
     return np.asarray(res.x, dtype=float), int(res.nfev)

@@ -55,8 +55,9 @@ class ImagePotentialPolicy(_ImageGradientPolicy):
     def _grad_y(self, y: Array) -> Array:
         return nm.image_potential_grad_y(y, self.ystar)
 
-    def _value(self, q: Array, H: Array, y: Array) -> float:
-        return nm.image_potential(y, self.ystar)
+    def value(self, cTo: Array) -> float:
+        y, Z = nm.project(cTo, self.points)
+        return nm.image_potential(y, self.ystar) if np.all(Z > 0) else np.inf
 
 
 class BarrierPotentialPolicy(_ImageGradientPolicy):
@@ -71,5 +72,6 @@ class BarrierPotentialPolicy(_ImageGradientPolicy):
     def _grad_y(self, y: Array) -> Array:
         return nm.barrier_potential_grad_y(y, self.ystar)
 
-    def _value(self, q: Array, H: Array, y: Array) -> float:
-        return nm.barrier_potential(y, self.ystar)
+    def value(self, cTo: Array) -> float:
+        y, Z = nm.project(cTo, self.points)
+        return nm.barrier_potential(y, self.ystar) if np.all(Z > 0) else np.inf

@@ -6,19 +6,20 @@ renders the exact features ``s`` and interaction matrix ``L`` of the target mode
 :mod:`vs_gym.conventions`) until ``||s - s_meas|| < eps``.
 
 The paper uses ``lambda = 0.15`` (about 150 iterations). Here ``lambda = 1`` (a Gauss-Newton step) with
-backtracking: a step is halved until the residual decreases and the target stays in front of the camera, and
-each step is capped in rotation and in translation (relative to the target's depth), so the virtual camera cannot
-jump into the basin of the second solution of the circle-pose ambiguity (SPEC II.6 caveat). On exact data the true
-pose is recovered in about 10 iterations (a few ms).
+backtracking: a step is halved until the residual decreases and the target stays in front of the camera (and
+facing it), and each step is capped in rotation and in translation (relative to the target's depth). The step is
+solved with the translation in units of the target depth, which makes the iteration scale-free: at a symmetric
+start (a centred, fronto-parallel circle, as at the goal) ``L`` loses rank and the minimum-norm step would
+otherwise depend on the length unit. On exact data the pose is recovered in about 10 iterations (1-3 ms).
 
 Residuals are weighted as in seed 001: the moment rows use ``mu = 4 n`` (SPEC AMB-001-3), so the weights are 4 on
 ``n20, n11, n02`` and on the sphere feature ``a`` (``(mu20 + mu02) / 2 = 4 a``, AMB-001-5).
 
-Caveat (SPEC II.6): an ellipse plus one point on the circle are produced by two poses (the two-fold circle-pose
-ambiguity: the second circle plane, turned about its normal so that the marker lands on the same image point).
-Starting from the goal pose the iteration falls into the solution nearer to the goal, which is the true one for
-the paper's scenario (marker at 270 degrees) and for the env's ``circlepoint`` scenario; it is not guaranteed in
-general. ``converged`` says that features were matched, not which of the two poses was found.
+Caveat (SPEC II.6): an ellipse plus one point on the circle are produced by two poses (the two circular sections
+of the image cone, each turned about its normal so that the marker lands on the same image point), whatever the
+marker's position. Starting from the goal pose, VVS finds the true one for the paper's scenario, but the other one
+for about 1 in 6 of the env's random ``circlepoint`` starts. ``converged`` says that the features were matched,
+not which pose was found; :func:`circle_pose_candidates` returns both (closed form, then polished by VVS).
 """
 
 from __future__ import annotations
@@ -110,9 +111,12 @@ def virtual_visual_servoing(
         if f < eps:
             it -= 1
             break
-        L = W[:, None] * features.interaction(T)
-        xi = -gain * np.linalg.lstsq(L, e, rcond=None)[0]
+        # translation in units of the target depth: the (minimum-norm) step is then scale-free; it matters at a
+        # symmetric start such as a centred fronto-parallel circle, where L loses rank (v_x ~ w_y, v_y ~ w_x)
         depth = max(float(np.linalg.norm(T[:3, 3])), 1e-9)
+        D = np.array([depth] * 3 + [1.0] * 3)
+        L = W[:, None] * features.interaction(T) * D
+        xi = -gain * D * np.linalg.lstsq(L, e, rcond=None)[0]
         cap = max(np.linalg.norm(xi[3:]) / max_rotation_step, np.linalg.norm(xi[:3]) / (max_translation_step * depth))
         if cap > 1.0:
             xi = xi / cap
@@ -143,7 +147,7 @@ def virtual_visual_servoing(
 
 
 def _cone_matrix(m: Array) -> Array:
-    """3x3 conic ``p^T Q p = 0`` of the ellipse with moments ``(xg, yg, n20, n11, n02)`` (``Sigma = 4 N``, SPEC II.3)."""
+    """3x3 conic ``p^T Q p = 0`` of the ellipse with moments ``(xg, yg, n20, n11, n02)`` (``Sigma = 4 N``, II.3)."""
     g = m[:2]
     M = np.linalg.inv(4.0 * np.array([[m[2], m[3]], [m[3], m[4]]]))
     Q = np.empty((3, 3))

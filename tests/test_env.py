@@ -190,3 +190,18 @@ def test_sampled_starts_are_visible_and_vary(env_id: str) -> None:
         assert info["min_fov_margin_px"] >= env.unwrapped.scenario.init_min_margin_px
         poses.append(info["target_pose_cam"])
     assert len({p.tobytes() for p in poses}) == 20
+
+
+def test_free_camera_never_touches_pybullet() -> None:
+    code = textwrap.dedent(
+        """
+        import sys, numpy as np, gymnasium as gym, vs_gym
+        env = gym.make("vs_gym/CirclePoint-v0", robot="free")
+        env.reset(seed=0)
+        for _ in range(20):
+            env.step(np.zeros(6, dtype=np.float32))
+        print("pybullet" in sys.modules)
+        """
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "False"

@@ -1,0 +1,23 @@
+# PPO hyperparameters, RL-Zoo style: 'default' updated by the env id's entry (keys: see sac.yaml).
+# Everything not handled by agents/train.py goes to stable_baselines3.PPO(...).
+default:
+  policy: MultiInputPolicy
+  n_timesteps: 1000000
+  normalize: true
+  n_envs: 1
+  n_steps: 2048
+  batch_size: 64
+  n_epochs: 10
+  gamma: 0.98
+  gae_lambda: 0.95
+  learning_rate: 0.0003
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: {net_arch: [128, 128], activation_fn: tanh, log_std_init: -1.0}
+  reward_shaping: {scale_px: 100.0, cap: 3.0, bonus: 10.0}
+  eval_freq: 20000
+  eval_episodes: 20
+  checkpoint_freq: 50000
+vs_gym/PointsFace-v0: {}
+vs_gym/CirclePoint-v0: {}
+vs_gym/ThreeSpheres-v0: {}

@@ -1,0 +1,302 @@
+"""Learned agents and the comparison harness: real SB3 training on tiny budgets, seeded suites, leaderboard."""
+
+from __future__ import annotations
+
+import json
+import pickle
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+import gymnasium as gym  # noqa: E402
+
+import vs_gym  # noqa: E402, F401
+from agents import cli, zoo  # noqa: E402
+from agents.compare import COLUMNS, compare, parse_markdown_table  # noqa: E402
+from agents.evaluate import (  # noqa: E402
+    Suite,
+    camera_position,
+    evaluate_policy,
+    load_suite,
+    make_policy,
+    make_suite_env,
+    suite_starts,
+)
+from agents.train import ShapedReward, latest_checkpoint, load_hyperparams, train  # noqa: E402
+
+ENV = "vs_gym/PointsFace-v0"
+TINY = {
+    "ppo": {"n_steps": 64, "batch_size": 32, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
+    "sac": {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000, "policy_kwargs": {"net_arch": [16]}},
+    "td3": {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000, "action_noise": 0.1,
+            "policy_kwargs": {"net_arch": [16]}},
+}
+COMMON = {"normalize": True, "gamma": 0.98, "eval_freq": 100, "eval_episodes": 1, "checkpoint_freq": 100,
+          "reward_shaping": {"scale_px": 100.0, "cap": 3.0, "bonus": 10.0}}
+
+
+def tiny_config(tmp_path, algo, **extra):
+    path = tmp_path / f"{algo}-tiny.yaml"
+    path.write_text(yaml.safe_dump({"default": {**COMMON, **TINY[algo], **extra}, ENV: {}}))
+    return path
+
+
+def small_suite(episodes=3, seed=7, **kw):
+    return Suite(name="tiny", env_id=ENV, env_kwargs={"robot": "free", **kw}, seed=seed, episodes=episodes)
+
+
+def strip_time(episodes):
+    return [{k: v for k, v in e.items() if k != "step_time_ms"} for e in episodes]
+
+
+@pytest.fixture(scope="module")
+def sac_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("sac")
+    model = train("sac", ENV, n_timesteps=300, seed=3, config=tiny_config(tmp, "sac"), out=tmp / "run",
+                  progress_bar=False)
+    return model
+
+
+# ------------------------------------------------------------------------------------------------ training
+@pytest.mark.parametrize("algo", ["ppo", "td3"])
+def test_train_writes_model_config_logs_and_evaluate_loads_it(tmp_path, algo):
+    model = train(algo, ENV, n_timesteps=200, seed=1, config=tiny_config(tmp_path, algo), out=tmp_path / "run",
+                  progress_bar=False)
+    _check_run(model, algo, 200)
+
+
+def test_sac_run_is_complete_and_loads(sac_run):
+    _check_run(sac_run, "sac", 300)
+
+
+def _check_run(model, algo, steps):
+    out = model.parent
+    assert model.is_file() and (out / "vecnormalize.pkl").is_file()
+    cfg = yaml.safe_load((out / "config.yaml").read_text())
+    assert cfg["algo"] == algo and cfg["env_id"] == ENV and cfg["n_timesteps"] == steps
+    assert cfg["env_kwargs"] == {"robot": "free"} and cfg["hyperparams"]["gamma"] == 0.98
+    assert any((out / "tb").rglob("events.out.tfevents*"))
+    assert latest_checkpoint(out) is not None
+    assert "successes" in np.load(out / "eval" / "evaluations.npz")
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["timesteps"] >= steps and meta["wall_clock_s"] > 0
+    # the saved config reproduces the hyperparameters
+    assert load_hyperparams(algo, ENV, out / "config.yaml") == cfg["hyperparams"]
+    res = evaluate_policy(small_suite(2), str(model))
+    assert len(res["episodes"]) == 2
+    for e in res["episodes"]:
+        assert e["outcome"] in ("success", "fov", "occlusion", "self_occlusion", "collision", "timeout")
+        assert 1 <= e["steps"] <= 200 and e["final_error_px"] >= 0
+
+
+def test_loaded_agent_normalises_like_vecnormalize(sac_run):
+    """AgentPolicy acts on raw observations exactly as the trained model does on VecNormalize'd ones."""
+    with open(sac_run.parent / "vecnormalize.pkl", "rb") as f:
+        vn = pickle.load(f)
+    agent = zoo.load_agent(str(sac_run), ENV)
+    env = gym.make(ENV, robot="free")
+    obs, _ = env.reset(seed=0)
+    a1, _ = agent.predict(obs)
+    norm = {k: np.clip((obs[k] - vn.obs_rms[k].mean) / np.sqrt(vn.obs_rms[k].var + vn.epsilon), -vn.clip_obs,
+                       vn.clip_obs).astype(np.float32) for k in obs}
+    a2, _ = agent.model.predict(norm, deterministic=True)
+    np.testing.assert_allclose(a1, a2, atol=1e-6)
+    assert np.all(np.abs(a1) <= 1.0)
+
+
+def test_sac_with_her_trains(tmp_path):
+    model = train("sac", ENV, n_timesteps=200, config=tiny_config(tmp_path, "sac", her={"n_sampled_goal": 2}),
+                  out=tmp_path / "her", progress_bar=False)
+    from stable_baselines3.common.save_util import load_from_zip_file
+
+    data, _, _ = load_from_zip_file(str(model))
+    assert data["replay_buffer_class"].__name__ == "HerReplayBuffer"
+    assert evaluate_policy(small_suite(1), str(model))["episodes"][0]["steps"] >= 1  # loads without the buffer
+
+
+def test_resume_continues_from_last_checkpoint(tmp_path):
+    cfg = tiny_config(tmp_path, "sac")
+    out = tmp_path / "run"
+    train("sac", ENV, n_timesteps=200, config=cfg, out=out, progress_bar=False)
+    assert latest_checkpoint(out)[1] == 200
+    train("sac", ENV, n_timesteps=300, out=out, resume=True, progress_bar=False)
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["timesteps"] == 300 and meta["resumed_from"] == 200
+    assert latest_checkpoint(out)[1] == 300
+
+
+def test_shaped_reward_is_vectorised_and_matches_env_error():
+    env = ShapedReward(gym.make(ENV, robot="free"), scale_px=100.0, cap=3.0, bonus=10.0)
+    u = env.unwrapped
+    rng = np.random.default_rng(0)
+    ach = u.model.desired_features + rng.normal(scale=0.05, size=(16, u.features.dim))
+    des = np.tile(u.model.desired_features, (16, 1))
+    infos = [{"termination_reason": r} for r in ([None, "fov", "success", None] * 4)]
+    batch = env.compute_reward(ach, des, np.array(infos))
+    one = [env.compute_reward(a, d, i) for a, d, i in zip(ach, des, infos)]
+    np.testing.assert_allclose(batch, one)
+    err = u._error_px(ach, des)
+    assert np.allclose(batch[0], -min(err[0] / 100, 3)) and np.allclose(batch[1], -min(err[1] / 100, 3) - 50)
+    assert env.compute_reward(des[0], des[0], {"termination_reason": "success"}) == pytest.approx(10.0)
+
+
+# ------------------------------------------------------------------------------------------------ evaluation
+def test_suite_starts_are_the_env_samples_and_identical_for_every_policy(sac_run):
+    suite = small_suite(3)
+    starts = suite_starts(suite)
+    fresh = gym.make(ENV, robot="free")
+    for i, cTo in enumerate(starts):
+        np.testing.assert_array_equal(cTo, fresh.reset(seed=suite.seed + i)[1]["target_pose_cam"])
+    a = evaluate_policy(suite, "ibvs", record=True)
+    b = evaluate_policy(suite, str(sac_run), record=True)
+    for i, cTo in enumerate(starts):
+        for r in (a, b):
+            np.testing.assert_allclose(r["trajectories"][i]["camera"][0], camera_position(cTo), atol=1e-12)
+            assert r["episodes"][i]["initial_error_px"] == a["episodes"][i]["initial_error_px"]
+    assert len({tuple(np.round(s[:3, 3], 6)) for s in starts}) == 3  # distinct starts
+
+
+@pytest.mark.parametrize("spec", ["ibvs", "agent"])
+def test_evaluation_is_a_pure_function_of_suite_and_policy(sac_run, spec):
+    spec = str(sac_run) if spec == "agent" else spec
+    suite = small_suite(3)
+    assert strip_time(evaluate_policy(suite, spec)["episodes"]) == strip_time(evaluate_policy(suite, spec)["episodes"])
+
+
+def test_episode_metrics_are_consistent():
+    res = evaluate_policy(small_suite(4), "ibvs", record=True)
+    env = make_suite_env(small_suite(1))
+    thr = env.unwrapped.model.success_threshold_px
+    for e, tr in zip(res["episodes"], res["trajectories"]):
+        assert e["success"] == (e["outcome"] == "success") == (e["final_error_px"] < thr)
+        path = np.sum(np.linalg.norm(np.diff(tr["camera"], axis=0), axis=1))
+        assert e["path_length_m"] == pytest.approx(path)
+        assert e["path_ratio"] == pytest.approx(path / np.linalg.norm(tr["goal_camera"] - tr["camera"][0]))
+        assert tr["camera"].shape == (e["steps"] + 1, 3) and e["min_fov_margin_px"] > 0
+    # IBVS converges from these starts: a known outcome for the reference controller
+    assert res["summary"]["success_pct"] == 100.0
+
+
+def test_camera_position_is_the_translation_of_the_inverse_pose():
+    from vs_gym.geometry import inv_pose, make_pose, rpy_to_matrix
+
+    rng = np.random.default_rng(1)
+    for _ in range(20):
+        T = make_pose(rpy_to_matrix(rng.uniform(-1, 1, 3)), rng.uniform(-1, 1, 3))
+        np.testing.assert_allclose(camera_position(T), inv_pose(T)[:3, 3], atol=1e-12)
+
+
+# ------------------------------------------------------------------------------------------------ compare
+def test_compare_writes_table_plots_and_table_equals_json(tmp_path, sac_run):
+    suite = small_suite(3)
+    specs = ["ibvs", str(sac_run)]
+    for name in ("nf", "image-potential"):
+        try:
+            make_policy(name, make_suite_env(suite), ENV)
+            specs.append(name)
+        except Exception:  # a baseline being written by someone else: skip it
+            pass
+    paths = compare(suite, specs, tmp_path / "cmp", episode=1)
+    for p in paths.values():
+        assert p.is_file() and p.stat().st_size > 0
+    board = json.loads(paths["json"].read_text())["policies"]
+    table = parse_markdown_table(paths["markdown"].read_text())
+    assert set(table) == set(specs)
+    for spec in specs:
+        for _, key, d in COLUMNS:
+            v = board[spec][key]
+            assert (table[spec][key] is None) if v is None else table[spec][key] == pytest.approx(round(v, d))
+        per_policy = json.loads((tmp_path / "cmp" / f"{_label(spec)}.json").read_text())
+        assert per_policy["summary"] == board[spec]
+        assert sum(e["success"] for e in per_policy["episodes"]) / 3 * 100 == pytest.approx(board[spec]["success_pct"])
+
+
+def _label(spec):
+    from agents.evaluate import policy_label
+
+    return policy_label(spec)
+
+
+# ------------------------------------------------------------------------------------------------ bad input
+def test_unknown_algorithm_is_a_clear_error(tmp_path, capsys):
+    with pytest.raises(ValueError, match="unknown algorithm 'dqn'"):
+        train("dqn", ENV, out=tmp_path / "x")
+    assert cli.main(["train", "--algo", "dqn", "--env", ENV, "--out", str(tmp_path / "y")]) == 2
+    assert "unknown algorithm 'dqn'" in capsys.readouterr().err
+
+
+def test_unknown_policy_and_missing_model_are_clear_errors(tmp_path, capsys, monkeypatch):
+    with pytest.raises(ValueError, match="unknown policy 'nope'"):
+        evaluate_policy(small_suite(1), "nope")
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        evaluate_policy(small_suite(1), str(tmp_path / "missing.zip"))
+    monkeypatch.setattr(zoo, "ZOO_DIR", tmp_path)
+    with pytest.raises(FileNotFoundError, match="no shipped agent 'zoo:td3'"):
+        evaluate_policy(small_suite(1), "zoo:td3")
+    with pytest.raises(ValueError, match="unknown algorithm 'foo'"):
+        zoo.resolve_model_path("zoo:foo", ENV)
+    args = ["evaluate", "--env", ENV, "--policy", "nope", "--episodes", "1", "--out", str(tmp_path / "e")]
+    assert cli.main(args) == 2
+    assert "unknown policy 'nope'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("text, match", [
+    ("env_id: [unclosed", "not valid YAML"),
+    ("- a list", "expected a mapping"),
+    ("env_id: vs_gym/Nope-v0\nseed: 1\nepisodes: 3", "not a registered env id"),
+    (f"env_id: {ENV}\nepisodes: 0", "episodes must be a positive integer"),
+    (f"env_id: {ENV}\nseed: -1", "seed must be a non-negative integer"),
+    (f"env_id: {ENV}\nepisode: 3", "unknown key"),
+    (f"env_id: {ENV}\nenv_kwargs: 3", "env_kwargs must be a mapping"),
+])
+def test_malformed_suite_is_a_clear_error(tmp_path, text, match):
+    p = tmp_path / "bad.yaml"
+    p.write_text(text)
+    with pytest.raises(ValueError, match=match):
+        load_suite(p)
+    with pytest.raises(FileNotFoundError):
+        load_suite(tmp_path / "none.yaml")
+
+
+def test_existing_out_dir_is_never_overwritten_silently(tmp_path, capsys):
+    out = tmp_path / "run"
+    out.mkdir()
+    (out / "keep.txt").write_text("x")
+    with pytest.raises(FileExistsError, match="--overwrite"):
+        train("sac", ENV, n_timesteps=10, out=out)
+    assert (out / "keep.txt").is_file()
+    with pytest.raises(FileExistsError):
+        compare(small_suite(1), ["ibvs"], out)
+    args = ["evaluate", "--env", ENV, "--policy", "ibvs", "--episodes", "1", "--out", str(out)]
+    assert cli.main(args) == 2 and "exists" in capsys.readouterr().err
+    assert cli.main([*args, "--overwrite"]) == 0 and (out / "ibvs.json").is_file()
+    with pytest.raises(FileNotFoundError, match="no config.yaml"):
+        train("sac", ENV, out=tmp_path / "fresh", resume=True)
+
+
+def test_shipped_suites_load():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent / "configs" / "suites"
+    for name, env_id in [("pointsface-free", ENV), ("circlepoint-free", "vs_gym/CirclePoint-v0"),
+                         ("threespheres-free", "vs_gym/ThreeSpheres-v0")]:
+        s = load_suite(root / f"{name}.yaml")
+        assert s.env_id == env_id and s.env_kwargs.get("robot") == "free" and s.episodes >= 20
+
+
+# ------------------------------------------------------------------------------------------------ pixels
+def test_pixel_observation_training(tmp_path):
+    pytest.importorskip("vs_gym.sensor")
+    kw = {"obs_mode": "pixels", "image_size": [64, 48]}
+    try:
+        gym.make(ENV, **kw).reset(seed=0)
+    except Exception as e:  # the sensor exists but cannot render here
+        pytest.skip(f"pixel observations unavailable: {e}")
+    cfg = tiny_config(tmp_path, "ppo", env_kwargs=kw, eval_freq=10_000)
+    model = train("ppo", ENV, n_timesteps=64, config=cfg, out=tmp_path / "px", progress_bar=False)
+    suite = Suite(name="px", env_id=ENV, env_kwargs={"robot": "free", **kw}, seed=0, episodes=1, max_steps=10)
+    res = evaluate_policy(suite, str(model))
+    assert 1 <= res["episodes"][0]["steps"] <= 10

@@ -1,0 +1,200 @@
+"""Robustness wrappers: deterministic per seed, and doing what they claim."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import vs_gym  # noqa: F401  (registers the ids)
+from vs_gym.wrappers import (
+    CalibrationError,
+    DetectionDropout,
+    FeatureNoise,
+    ImageNoise,
+    feature_blocks,
+    perturbed_camera,
+    renormalize,
+)
+
+ACTION = np.array([0.2, -0.1, 0.1, 0.05, -0.05, 0.1], dtype=np.float32)
+
+
+def rollout(env: gym.Env, seed: int, steps: int = 10) -> tuple[list[dict], list[dict], list[float]]:
+    obs, info = env.reset(seed=seed)
+    obs_l, info_l, rew = [obs], [info], []
+    for _ in range(steps):
+        obs, r, terminated, truncated, info = env.step(ACTION)
+        obs_l.append(obs)
+        info_l.append(info)
+        rew.append(r)
+        if terminated or truncated:
+            break
+    return obs_l, info_l, rew
+
+
+def same(a: list[dict], b: list[dict]) -> bool:
+    return len(a) == len(b) and all(
+        x.keys() == y.keys() and all(np.array_equal(x[k], y[k]) for k in x) for x, y in zip(a, b)
+    )
+
+
+WRAPPERS = {
+    "noise": lambda e: FeatureNoise(e, sigma_px=2.0, sigma_moment=0.01),
+    "dropout": lambda e: DetectionDropout(e, p=0.3),
+    "calibration": lambda e: CalibrationError(e, rel_error=0.05),
+}
+
+
+@pytest.mark.parametrize("name", list(WRAPPERS))
+@pytest.mark.parametrize("env_id", ["vs_gym/PointsFace-v0", "vs_gym/CirclePoint-v0"])
+def test_wrappers_are_deterministic_per_seed(name: str, env_id: str) -> None:
+    make = lambda: WRAPPERS[name](gym.make(env_id, robot="free"))  # noqa: E731
+    a, b, c = rollout(make(), 7), rollout(make(), 7), rollout(make(), 8)
+    assert same(a[0], b[0]) and a[2] == b[2]
+    assert not same(a[0], c[0])
+
+
+def test_feature_noise_has_the_claimed_standard_deviation() -> None:
+    env = FeatureNoise(gym.make("vs_gym/PointsFace-v0", robot="free"), sigma_px=1.5)
+    cam = env.unwrapped.camera
+    env.reset(seed=0)
+    dev = []
+    for _ in range(150):
+        obs, r, terminated, truncated, info = env.step(np.zeros(6, dtype=np.float32))
+        dev.append(info["features_px"] - info["features_px_true"])
+        s_px = np.asarray(obs["achieved_goal"], dtype=float) * np.repeat([[cam.fx, cam.fy]], 4, 0).ravel()
+        assert np.allclose(s_px + np.tile([cam.cx, cam.cy], 4), info["features_px"], atol=1e-3)
+        assert np.array_equal(obs["observation"], obs["achieved_goal"])
+    std = np.std(np.array(dev))
+    assert 1.3 < std < 1.7
+    env.close()
+
+
+def test_zero_noise_is_the_identity() -> None:
+    a = rollout(FeatureNoise(gym.make("vs_gym/ThreeSpheres-v0", robot="free"), sigma_px=0.0), 3)
+    b = rollout(gym.make("vs_gym/ThreeSpheres-v0", robot="free"), 3)
+    assert all(np.allclose(x["achieved_goal"], y["achieved_goal"], atol=1e-6) for x, y in zip(a[0], b[0]))
+
+
+def test_feature_blocks_cover_every_component_once() -> None:
+    for env_id in vs_gym.ENV_IDS:
+        u = gym.make(env_id, robot="free").unwrapped
+        idx = np.concatenate(feature_blocks(u.features.kinds, u.model.target.kind))
+        assert np.array_equal(np.sort(idx), np.arange(u.features.dim))
+
+
+def test_dropout_hold_keeps_the_last_value_of_lost_blocks() -> None:
+    env = DetectionDropout(gym.make("vs_gym/PointsFace-v0", robot="free"), p=0.4, mode="hold")
+    obs, info = env.reset(seed=1)
+    prev = obs["achieved_goal"].copy()
+    n_lost, n_all = 0, 0
+    for _ in range(60):
+        obs, r, terminated, truncated, info = env.step(np.zeros(6, dtype=np.float32))
+        s = obs["achieved_goal"]
+        true = (info["features_px_true"] - env.unwrapped._feat_offset) / env.unwrapped._feat_scale
+        for b, blk in enumerate(env.blocks):
+            if b in info["dropped"]:
+                assert np.array_equal(s[blk], prev[blk])
+            else:
+                assert np.allclose(s[blk], true[blk], atol=1e-6)
+        n_lost += len(info["dropped"])
+        n_all += len(env.blocks)
+        prev = s.copy()
+        assert not terminated
+    assert 0.3 < n_lost / n_all < 0.5
+    env.close()
+
+
+def test_dropout_terminate_ends_the_episode_with_occlusion_and_the_penalty() -> None:
+    env = DetectionDropout(gym.make("vs_gym/CirclePoint-v0", robot="free"), p=1.0, mode="terminate")
+    env.reset(seed=2)
+    obs, r, terminated, truncated, info = env.step(np.zeros(6, dtype=np.float32))
+    assert terminated and info["termination_reason"] == "occlusion" and not info["is_success"]
+    assert r <= -env.unwrapped.scenario.failure_penalty
+    env = DetectionDropout(gym.make("vs_gym/CirclePoint-v0", robot="free"), p=0.0, mode="terminate")
+    a = rollout(env, 2, 5)
+    b = rollout(gym.make("vs_gym/CirclePoint-v0", robot="free"), 2, 5)
+    assert a[2] == b[2]
+    with pytest.raises(ValueError):
+        DetectionDropout(gym.make("vs_gym/CirclePoint-v0", robot="free"), mode="sometimes")
+
+
+def test_renormalize_is_the_pixel_round_trip() -> None:
+    env = gym.make("vs_gym/CirclePoint-v0", robot="free")
+    u = env.unwrapped
+    cam = u.camera
+    model_cam = perturbed_camera(cam, [0.04, -0.03, 0.02, -0.05])
+    s = u.model.desired_features
+    s2 = renormalize(s, u.features.kinds, cam, model_cam)
+    px_true = s * u._feat_scale + u._feat_offset
+    sc2, off2 = u.features.pixel_affine(model_cam)
+    assert np.allclose(s2 * sc2 + off2, px_true, rtol=1e-12, atol=1e-9)
+    assert np.allclose(renormalize(s2, u.features.kinds, model_cam, cam), s)
+
+
+def test_calibration_error_perturbs_the_model_not_the_simulator() -> None:
+    plain = gym.make("vs_gym/PointsFace-v0", robot="free")
+    env = CalibrationError(gym.make("vs_gym/PointsFace-v0", robot="free"), rel_error=0.05)
+    a, b = rollout(env, 3, 8), rollout(plain, 3, 8)
+    u = env.unwrapped
+    true, model = u.camera, u.model.camera
+    assert model is env.model_camera and model != true
+    e = np.array([model.fx / true.fx, model.fy / true.fy, model.cx / true.cx, model.cy / true.cy]) - 1.0
+    assert np.allclose(e, env.errors) and np.all(np.abs(e) <= 0.05) and np.any(np.abs(e) > 1e-3)
+    # the simulator's projection and rewards are untouched; the controller's features are re-normalised
+    for x, _y, ix, iy in zip(a[0], b[0], a[1], b[1]):
+        assert np.allclose(ix["features_px_true"], iy["features_px_true"])
+        assert np.allclose(ix["features_px"], iy["features_px"])
+        sc2, off2 = u.features.pixel_affine(model)
+        assert np.allclose(np.asarray(x["achieved_goal"], dtype=float) * sc2 + off2, ix["features_px"], atol=1e-3)
+        assert np.allclose(np.asarray(x["desired_goal"], dtype=float) * sc2 + off2,
+                           u.model.desired_features * u._feat_scale + u._feat_offset, atol=1e-3)
+    assert a[2] == b[2]
+
+
+def test_calibration_error_resampling() -> None:
+    env = CalibrationError(gym.make("vs_gym/PointsFace-v0", robot="free"), rel_error=0.1, resample="once")
+    env.reset(seed=0)
+    e0 = env.errors.copy()
+    env.reset(seed=1)
+    assert np.array_equal(env.errors, e0)
+    env = CalibrationError(gym.make("vs_gym/PointsFace-v0", robot="free"), rel_error=0.1)
+    env.reset(seed=0)
+    e0 = env.errors.copy()
+    env.reset()
+    assert not np.array_equal(env.errors, e0)
+    env = CalibrationError(gym.make("vs_gym/PointsFace-v0", robot="free"), errors=[0.01, 0.02, 0.03, 0.04])
+    env.reset(seed=5)
+    assert np.allclose(env.errors, [0.01, 0.02, 0.03, 0.04])
+
+
+def test_image_noise_is_deterministic_and_has_the_claimed_noise() -> None:
+    make = lambda **kw: ImageNoise(  # noqa: E731
+        gym.make("vs_gym/PointsFace-v0", robot="free", obs_mode="pixels", image_size=(64, 48)), **kw
+    )
+    a, b, c = rollout(make(), 4, 4), rollout(make(), 4, 4), rollout(make(), 5, 4)
+    assert same(a[0], b[0]) and not same(a[0], c[0])
+    clean = rollout(gym.make("vs_gym/PointsFace-v0", robot="free", obs_mode="pixels", image_size=(64, 48)), 4, 4)[0]
+    noisy = rollout(make(noise_std=6.0, brightness=0.0, color=0.0, gradient=0.0), 4, 4)[0]
+    d = np.concatenate([n["pixels"].astype(float) - c["pixels"] for n, c in zip(noisy, clean)])
+    mid = d[np.abs(d) < 40]  # values clipped at 255 are excluded by construction (white is rare here)
+    assert 5.0 < mid.std() < 7.0 and abs(mid.mean()) < 0.5
+    lit = rollout(make(noise_std=0.0, brightness=0.3, color=0.0, gradient=0.0), 4, 1)[0]
+    ratio = lit[0]["pixels"].astype(float).mean() / clean[0]["pixels"].astype(float).mean()
+    assert abs(ratio - 1.0) > 1e-3 and 0.69 < ratio < 1.31
+
+
+def test_image_noise_reaches_rendered_features() -> None:
+    make = lambda: gym.make("vs_gym/PointsFace-v0", robot="free", feature_source="rendered",
+                                  image_size=(320, 240))  # noqa: E731
+    env = ImageNoise(make(), noise_std=40.0, brightness=0.2)  # strong: some marker pixels lose their hue
+    plain = make()
+    _, ia, _ = rollout(env, 1, 5)
+    _, ib, _ = rollout(plain, 1, 5)
+    da = [np.abs(x["features_px"] - x["features_px_true"]).max() for x in ia[1:]]
+    db = [np.abs(x["features_px"] - x["features_px_true"]).max() for x in ib[1:]]
+    assert da != db, "the measured features come from the perturbed image"
+    assert max(da) < 5.0, "noisy images still give usable features"
+    with pytest.raises(ValueError):
+        ImageNoise(gym.make("vs_gym/PointsFace-v0", robot="free"))

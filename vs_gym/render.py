@@ -1,0 +1,494 @@
+"""Render-only PyBullet scenes (TinyRenderer, DIRECT) for the eye-in-hand camera, and the external view.
+
+The render scene holds only what the camera can see: the target (same bodies, colours and poses as
+:mod:`vs_gym.scene` builds for the simulation), the table top, the scenario's obstacles and, for the Panda, low-poly
+stand-ins of the arm's links that are switched on only while a frustum test says they can be in view. It lives in its
+own DIRECT client and is kept in step with the simulation by moving the camera (the view matrix) and, for the Panda,
+the few stand-ins that are in view.
+
+Geometry is built so that the *image* agrees with the analytic camera model (:mod:`vs_gym.features`):
+
+* discs (point markers, the circle, the circle's marker) are regular polygons with the area of the disc
+  (:func:`polygon_radius`), lying exactly in the target face ``z = 0`` of the target frame; the target body behind
+  them is recessed by :data:`FACE_RECESS` and the circle's marker is lifted by :data:`MARKER_LIFT` (parallax below
+  0.1 px). The simulation scene (:mod:`vs_gym.scene`) lifts its markers by about 1 mm to avoid z-fighting in the
+  arm's scene; that would bias rendered centroids by up to ~1 px, so the render scene does not copy the lift.
+* balls (target spheres and spherical obstacles) are view-facing discs ("billboards"): a disc of the ball's radius,
+  perpendicular to the eye-centre line at distance ``sqrt(d^2 - r^2)`` from the eye, is a cross-section of the
+  ball's tangent cone, so its image *is* the ball's image (an exact ellipse, SPEC II.3 sphere conic), whatever the
+  direction. PyBullet's tessellated ``GEOM_SPHERE`` renders ~7 % too small in TinyRenderer.
+* the table top is not rasterised (a full-screen quad costs ~40 ms at 640x480 in TinyRenderer): it is filled into
+  the background analytically (the projected table rectangle, clipped at the near plane) with the colour the
+  renderer's lighting gives a horizontal face.
+
+All PyBullet matrices come from :meth:`vs_gym.camera.Camera.opengl_view_matrix` / ``opengl_projection_matrix``.
+"""
+
+from __future__ import annotations
+
+import math
+import weakref
+from dataclasses import dataclass
+from typing import Any
+
+import cv2
+import numpy as np
+import pybullet as p
+from numpy.typing import ArrayLike, NDArray
+
+from vs_gym import scene
+from vs_gym.camera import Camera
+from vs_gym.geometry import inv_pose, make_pose
+from vs_gym.scenarios import Scenario
+
+Array = NDArray[np.float64]
+
+#: TinyRenderer lighting (world-fixed directional light, no specular so colours keep their hue)
+LIGHT_DIRECTION = (0.4, -0.3, 1.0)
+LIGHT_AMBIENT = 0.6
+LIGHT_DIFFUSE = 0.4
+#: the target body's face is this far (m) behind the face plane z = 0, so the markers drawn in the plane win
+FACE_RECESS = 1e-4
+#: the circle's marker dot is this far (m) in front of the circle disc
+MARKER_LIFT = 1e-4
+#: polygon sides of small markers, of the circle and of ball billboards
+MARKER_SIDES = 24
+CIRCLE_SIDES = 96
+BALL_SIDES = 64
+POST_SIDES = 8
+#: colour of the arm's stand-ins
+ARM_RGBA = (0.93, 0.93, 0.93, 1.0)
+BACKGROUND_RGB = (255, 255, 255)
+
+
+# ---------------------------------------------------------------------------------------------- meshes (pure)
+def polygon_radius(radius: float, sides: int) -> float:
+    """Circumradius of the regular ``sides``-gon with the area of a disc of ``radius``."""
+    a = 2.0 * math.pi / sides
+    return radius * math.sqrt(a / math.sin(a))
+
+
+def _plane_basis(normal: ArrayLike) -> tuple[Array, Array, Array]:
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(helper, n)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(n, e1), n
+
+
+def disc_mesh(center: ArrayLike, normal: ArrayLike, radius: float, sides: int) -> tuple[Array, list[int], Array]:
+    """Regular polygon of the disc's area in the plane through ``center`` orthogonal to ``normal``; its front face
+    (counter-clockwise seen from there) looks towards ``+normal``. Returns ``(vertices, indices, normals)``.
+
+    Large polygons are cut into concentric bands of compact triangles (one ring per 24 sides): TinyRenderer tests
+    every pixel of a triangle's bounding box, so a fan of thin wedges costs twice as much to fill."""
+    e1, e2, n = _plane_basis(normal)
+    R = polygon_radius(radius, sides)
+    c = np.asarray(center, dtype=float)
+    levels = max(1, sides // 24)
+    V = [c]
+    idx: list[int] = []
+    prev = [0]
+    for level in range(1, levels + 1):
+        m = sides if level == levels else max(6, sides * level // levels)
+        ang = 2.0 * math.pi * np.arange(m) / m
+        r = R * level / levels
+        cur = list(range(len(V), len(V) + m))
+        V += list(c + r * (np.outer(np.cos(ang), e1) + np.outer(np.sin(ang), e2)))
+        if len(prev) == 1:
+            for i in range(m):
+                idx += [0, cur[i], cur[(i + 1) % m]]
+        else:
+            pm, i, j = len(prev), 0, 0
+            while i < pm or j < m:
+                if i >= pm or (j < m and (j + 1) / m <= (i + 1) / pm):
+                    idx += [prev[i % pm], cur[j], cur[(j + 1) % m]]
+                    j += 1
+                else:
+                    idx += [prev[i % pm], cur[j % m], prev[(i + 1) % pm]]
+                    i += 1
+        prev = cur
+    return np.array(V), idx, np.tile(n, (len(V), 1))
+
+
+def prism_mesh(bottom: ArrayLike, top: ArrayLike, radius: float, sides: int) -> tuple[Array, list[int], Array]:
+    """Open prism (side faces only, outward) between two points, for posts."""
+    b, t = np.asarray(bottom, dtype=float), np.asarray(top, dtype=float)
+    e1, e2, _ = _plane_basis(t - b)
+    ang = 2.0 * math.pi * (np.arange(sides) + 0.5) / sides
+    ring = radius * (np.outer(np.cos(ang), e1) + np.outer(np.sin(ang), e2))
+    V, N, idx = [], [], []
+    for i in range(sides):
+        j = (i + 1) % sides
+        nrm = ring[i] + ring[j]
+        nrm /= np.linalg.norm(nrm)
+        k = len(V)
+        V += [b + ring[i], b + ring[j], t + ring[j], t + ring[i]]
+        N += [nrm] * 4
+        idx += [k, k + 1, k + 2, k, k + 2, k + 3]
+    return np.array(V), idx, np.array(N)
+
+
+def hull_mesh(points: ArrayLike) -> tuple[Array, list[int], Array]:
+    """Convex hull of ``points`` as a flat-shaded triangle mesh with outward (counter-clockwise) faces."""
+    from scipy.spatial import ConvexHull
+
+    P = np.asarray(points, dtype=float)
+    hull = ConvexHull(P)
+    centre = P[hull.vertices].mean(axis=0)
+    V, N, idx = [], [], []
+    for tri in hull.simplices:
+        a, b, c = P[tri]
+        nrm = np.cross(b - a, c - a)
+        if nrm @ (a - centre) < 0.0:
+            b, c = c, b
+            nrm = -nrm
+        nrm /= np.linalg.norm(nrm) + 1e-300
+        k = len(V)
+        V += [a, b, c]
+        N += [nrm] * 3
+        idx += [k, k + 1, k + 2]
+    return np.array(V), idx, np.array(N)
+
+
+def shaded_rgb(rgb: ArrayLike, normal_w: ArrayLike) -> NDArray[np.uint8]:
+    """The colour TinyRenderer gives a face of colour ``rgb`` (0..1) with world normal ``normal_w`` (no specular)."""
+    l_dir = np.asarray(LIGHT_DIRECTION, dtype=float)
+    l_dir = l_dir / np.linalg.norm(l_dir)
+    n = np.asarray(normal_w, dtype=float)
+    k = LIGHT_AMBIENT + LIGHT_DIFFUSE * max(0.0, float(n @ l_dir) / float(np.linalg.norm(n)))
+    return np.clip(np.asarray(rgb[:3], dtype=float) * 255.0 * k, 0, 255).astype(np.uint8)
+
+
+def clip_polygon_near(P_c: Array, near: float) -> Array:
+    """Sutherland-Hodgman clip of a camera-frame polygon ``(n, 3)`` to ``z >= near``."""
+    out = []
+    n = len(P_c)
+    for i in range(n):
+        a, b = P_c[i], P_c[(i + 1) % n]
+        ina, inb = a[2] >= near, b[2] >= near
+        if ina:
+            out.append(a)
+        if ina != inb:
+            t = (near - a[2]) / (b[2] - a[2])
+            out.append(a + t * (b - a))
+    return np.array(out).reshape(-1, 3)
+
+
+def look_at(eye: ArrayLike, target: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)) -> Array:
+    """``wTc`` of a camera (x right, y down, z forward) at ``eye`` looking at ``target`` with ``up`` upwards."""
+    e, t = np.asarray(eye, dtype=float), np.asarray(target, dtype=float)
+    z = t - e
+    z /= np.linalg.norm(z)
+    x = np.cross(z, np.asarray(up, dtype=float))
+    x /= np.linalg.norm(x)
+    return make_pose(np.column_stack([x, np.cross(z, x), z]), e)
+
+
+def tinyrenderer_kwargs() -> dict[str, Any]:
+    """``getCameraImage`` options: TinyRenderer, no segmentation mask, no shadow, fixed light."""
+    return dict(
+        renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK, shadow=0,
+        lightDirection=list(LIGHT_DIRECTION), lightAmbientCoeff=LIGHT_AMBIENT, lightDiffuseCoeff=LIGHT_DIFFUSE,
+        lightSpecularCoeff=0.0,
+    )
+
+
+def render_client(client: int, camera: Camera, wTc: ArrayLike) -> tuple[NDArray[np.uint8], NDArray[np.float32]]:
+    """Render ``client`` with ``camera`` at ``wTc``: ``(rgb uint8 HxWx3, depth buffer HxW)``."""
+    W, H = int(camera.width), int(camera.height)
+    out = p.getCameraImage(
+        W, H, camera.opengl_view_matrix(wTc), camera.opengl_projection_matrix(), physicsClientId=client,
+        **tinyrenderer_kwargs(),
+    )
+    rgba = np.asarray(out[2], dtype=np.uint8).reshape(H, W, 4)
+    depth = np.asarray(out[3], dtype=np.float32).reshape(H, W)
+    return np.ascontiguousarray(rgba[..., :3]), depth
+
+
+# ---------------------------------------------------------------------------------------------- bodies
+def _mesh_body(client: int, mesh: tuple[Array, list[int], Array], rgba: Any, wTb: ArrayLike | None = None) -> int:
+    V, idx, N = mesh
+    vis = p.createVisualShape(
+        p.GEOM_MESH, vertices=np.asarray(V).tolist(), indices=list(idx), normals=np.asarray(N).tolist(),
+        rgbaColor=list(rgba), physicsClientId=client,
+    )
+    pos, quat = scene.pose_to_pybullet(np.eye(4) if wTb is None else wTb)
+    return p.createMultiBody(baseVisualShapeIndex=vis, basePosition=pos, baseOrientation=quat, physicsClientId=client)
+
+
+def _box_body(client: int, wTb: ArrayLike, size: ArrayLike, rgba: Any) -> int:
+    half = (0.5 * np.asarray(size, dtype=float)).tolist()
+    vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba), physicsClientId=client)
+    pos, quat = scene.pose_to_pybullet(wTb)
+    return p.createMultiBody(baseVisualShapeIndex=vis, basePosition=pos, baseOrientation=quat, physicsClientId=client)
+
+
+@dataclass
+class _Billboard:
+    body: int
+    center_w: Array
+    radius: float
+
+
+class RenderScene:
+    """A DIRECT client with the target, obstacles and (optionally) the target body; see the module docstring.
+
+    ``draw_body=False`` leaves out the target's box/plate: it cannot hide a marker on its own front face (the
+    markers are culled with the face when it turns away), so measuring features does not need it; pixel
+    observations and views need it. Balls always face the last camera rendered.
+    """
+
+    def __init__(self, scenario: Scenario, draw_body: bool = True) -> None:
+        self.scenario = scenario
+        self.client = scene.connect()
+        self.wTo = np.asarray(scenario.world_target_pose, dtype=float)
+        self.bodies: dict[str, int] = {}
+        self._billboards: list[_Billboard] = []
+        self._build_target(draw_body)
+        self._build_obstacles()
+        center, half = scene.table_top_box(scenario)
+        z = float(scenario.table_height)
+        self._table_corners = np.array(
+            [[center[0] + sx * half[0], center[1] + sy * half[1], z] for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+        )
+        self.table_rgb = shaded_rgb(scene.TABLE_RGBA, (0.0, 0.0, 1.0))
+        self._finalizer = weakref.finalize(self, scene.disconnect, self.client)
+
+    # ------------------------------------------------------------------ construction
+    def _build_target(self, draw_body: bool) -> None:
+        sc, cl, wTo = self.scenario, self.client, self.wTo
+        tgt, colors = sc.target, sc.colors
+        out_o = np.array([0.0, 0.0, -1.0])  # face normal pointing out of the body (target frame)
+        if tgt.kind in ("points", "circle") and draw_body:
+            size = scene.target_body_size(sc)
+            depth = float(size[2]) - FACE_RECESS
+            T = wTo @ make_pose(np.eye(3), [0.0, 0.0, FACE_RECESS + 0.5 * depth])
+            rgba = scene._rgba(sc.body.get("rgba"), scene.BODY_RGBA)
+            self.bodies["body"] = _box_body(cl, T, [size[0], size[1], depth], rgba)
+        if tgt.kind == "points":
+            r = float(sc.body.get("marker_radius", scene.POINT_MARKER_RADIUS))
+            cols = scene._color_list(colors, "points", len(tgt.points), (1.0, 0.0, 0.0, 1.0))
+            for i, (pt, c) in enumerate(zip(tgt.points, cols)):
+                self.bodies[f"point{i}"] = _mesh_body(cl, disc_mesh(pt, out_o, r, MARKER_SIDES), c, wTo)
+        elif tgt.kind == "circle":
+            n_out = -np.asarray(tgt.normal, dtype=float)
+            circle_rgba = scene._rgba(colors.get("circle"), (1, 0, 0, 1))
+            self.bodies["circle"] = _mesh_body(
+                cl, disc_mesh(tgt.center, n_out, float(tgt.radius), CIRCLE_SIDES), circle_rgba, wTo
+            )
+            r = float(sc.body.get("marker_radius", scene.CIRCLE_MARKER_RADIUS))
+            marker_rgba = scene._rgba(colors.get("marker"), (0, 0, 1, 1))
+            self.bodies["marker"] = _mesh_body(
+                cl, disc_mesh(np.asarray(tgt.marker) + MARKER_LIFT * n_out, n_out, r, MARKER_SIDES), marker_rgba, wTo
+            )
+        elif tgt.kind == "spheres":
+            cols = scene._color_list(colors, "spheres", len(tgt.centers), (1.0, 0.0, 0.0, 1.0))
+            for i, (c, r, col) in enumerate(zip(tgt.centers, tgt.radii, cols)):
+                self._add_ball(f"sphere{i}", wTo[:3, :3] @ c + wTo[:3, 3], float(r), col)
+            for i, (top, bottom) in enumerate(scene.post_segments(sc)):
+                self.bodies[f"post{i}"] = _mesh_body(
+                    cl, prism_mesh(bottom, top, scene.POST_RADIUS, POST_SIDES), scene.POST_RGBA
+                )
+
+    def _build_obstacles(self) -> None:
+        wTo = self.wTo
+        for i, ob in enumerate(self.scenario.obstacles):
+            if ob.shape == "box":
+                self.bodies[f"obstacle{i}"] = _box_body(self.client, wTo @ make_pose(np.eye(3), ob.position), ob.size,
+                                                        ob.rgba)
+            else:
+                self._add_ball(f"obstacle{i}", wTo[:3, :3] @ ob.position + wTo[:3, 3], float(ob.radius), ob.rgba)
+
+    def _add_ball(self, name: str, center_w: Array, radius: float, rgba: Any) -> None:
+        body = _mesh_body(self.client, disc_mesh(np.zeros(3), [0.0, 0.0, 1.0], radius, BALL_SIDES), rgba)
+        self.bodies[name] = body
+        self._billboards.append(_Billboard(body, np.asarray(center_w, dtype=float), radius))
+
+    # ------------------------------------------------------------------ per frame
+    def face_balls(self, eye_w: ArrayLike) -> None:
+        """Turn every ball's disc towards ``eye_w``, at the cross-section of its tangent cone of radius ``r``."""
+        eye = np.asarray(eye_w, dtype=float)
+        for bb in self._billboards:
+            d_vec = eye - bb.center_w
+            d = float(np.linalg.norm(d_vec))
+            if d <= bb.radius * 1.0001:  # eye inside the ball: nothing sensible to draw
+                continue
+            u = d_vec / d
+            pos = bb.center_w + (d - math.sqrt(d * d - bb.radius * bb.radius)) * u
+            e1, e2, n = _plane_basis(u)
+            scene.set_body_pose(self.client, bb.body, make_pose(np.column_stack([e1, e2, n]), pos))
+
+    def table_background(self, camera: Camera, wTc: ArrayLike) -> NDArray[np.uint8]:
+        """Background image: white, with the table top's projection filled in its shaded colour."""
+        img = np.empty((int(camera.height), int(camera.width), 3), dtype=np.uint8)
+        img[:] = BACKGROUND_RGB
+        cTw = inv_pose(wTc)
+        P_c = self._table_corners @ cTw[:3, :3].T + cTw[:3, 3]
+        poly = clip_polygon_near(P_c, camera.near)
+        if len(poly) >= 3:
+            uv = camera.project(poly)
+            # fixed-point vertices: (u, v) pixel centres -> cv2 coordinates with 4 fractional bits
+            pts = np.round(uv * 16.0).astype(np.int64)
+            lim = 1 << 28
+            pts = np.clip(pts, -lim, lim).astype(np.int32)
+            cv2.fillConvexPoly(img, pts, tuple(int(c) for c in self.table_rgb), lineType=cv2.LINE_8, shift=4)
+        return img
+
+    def render(self, camera: Camera, wTc: ArrayLike, background: bool = True) -> NDArray[np.uint8]:
+        """RGB image (uint8, HxWx3) seen by ``camera`` at ``wTc``; ``background=False`` leaves the table out
+        (white background), which is all feature measurement needs."""
+        wTc = np.asarray(wTc, dtype=float)
+        self.face_balls(wTc[:3, 3])
+        rgb, depth = render_client(self.client, camera, wTc)
+        if background:
+            bg = self.table_background(camera, wTc)
+            mask = (depth >= 1.0).view(np.uint8)
+            rgb = cv2.copyTo(bg, mask, rgb)
+        return rgb
+
+    def add_mesh(self, mesh: tuple[Array, list[int], Array], rgba: Any, wTb: ArrayLike | None = None) -> int:
+        """An extra visual-only body (e.g. a camera marker or an arm stand-in); returns its id."""
+        return _mesh_body(self.client, mesh, rgba, wTb)
+
+    def close(self) -> None:
+        self._finalizer()
+
+
+# ---------------------------------------------------------------------------------------------- arm stand-ins
+class ArmStandIns:
+    """Low-poly convex hulls of the Panda's links (its collision hulls) in a render scene, shown only when in view.
+
+    A link is shown while its convex hull meets the camera's viewing pyramid ``near <= z <= max_depth``: a cheap
+    pre-test on the plant's conservative covering spheres, then the exact separating-plane test on the hull's
+    vertices (a convex set misses the pyramid if all its vertices lie outside one of the pyramid's planes; the test
+    is conservative, never hiding a link that is in view). Stand-ins out of view are made transparent (alpha 0),
+    which TinyRenderer skips. ``update`` returns how many links are shown.
+    """
+
+    def __init__(self, render_scene: RenderScene, plant: Any) -> None:
+        from vs_gym.plants import panda
+
+        self.scene, self.plant = render_scene, plant
+        self.kin = plant.kin
+        hulls = panda._link_hull_vertices()
+        self.links: list[tuple[int, Array, int, Array]] = []  # (fk frame index, frameTlink, body, hull vertices)
+        for j, V in sorted(hulls.items()):
+            if j == -1:
+                fi, T = 0, np.eye(4)
+            elif j < panda.N_ARM_JOINTS:
+                fi, T = j + 1, np.eye(4)
+            else:
+                fi, T = panda.N_ARM_JOINTS, self.kin.link7_T[j]
+            body = render_scene.add_mesh(hull_mesh(V), (*ARM_RGBA[:3], 0.0))
+            from scipy.spatial import ConvexHull
+
+            Vh = V[ConvexHull(V).vertices]
+            self.links.append((fi, T, body, Vh @ T[:3, :3].T + T[:3, 3]))
+        self._shown = np.zeros(len(self.links), dtype=bool)
+        sm = plant.spheres
+        self._spheres_of = [np.flatnonzero(sm.frame_idx == fi) for fi, _, _, _ in self.links]
+        self._housing = len(sm.radii) - 1  # the plant's last sphere covers the camera housing (behind the pinhole)
+
+    @staticmethod
+    def _pyramid(camera: Camera, max_depth: float) -> tuple[Array, Array]:
+        """Inward unit normals ``(k, 3)`` and offsets of the viewing pyramid's planes (camera frame): ``n . p >= d``."""
+        x0, x1, y0, y1 = camera.normalized_bounds
+        N = np.array([[1.0, 0.0, -x0], [-1.0, 0.0, x1], [0.0, 1.0, -y0], [0.0, -1.0, y1], [0.0, 0.0, 1.0]])
+        d = np.array([0.0, 0.0, 0.0, 0.0, camera.near])
+        if np.isfinite(max_depth):
+            N = np.vstack([N, [0.0, 0.0, -1.0]])
+            d = np.append(d, -max_depth)
+        norm = np.linalg.norm(N, axis=1)
+        return N / norm[:, None], d / norm
+
+    def visible_links(self, F: Array, wTc: Array, camera: Camera, max_depth: float) -> Array:
+        """Boolean per stand-in: its hull may meet the viewing pyramid up to ``max_depth`` (conservative)."""
+        N, d = self._pyramid(camera, max_depth)
+        sm = self.plant.spheres
+        Pc = (sm.world_centres(F) - wTc[:3, 3]) @ wTc[:3, :3]
+        near = np.all(Pc @ N.T - d > -sm.radii[:, None], axis=1)
+        near[self._housing] = False
+        show = np.zeros(len(self.links), dtype=bool)
+        cTw = inv_pose(wTc)
+        for k, (fi, _, _, Vf) in enumerate(self.links):
+            if not near[self._spheres_of[k]].any():
+                continue
+            M = cTw @ F[fi]
+            Vc = Vf @ M[:3, :3].T + M[:3, 3]
+            show[k] = not np.any(np.all(Vc @ N.T - d < 0.0, axis=0))
+        return show
+
+    def update(self, wTc: Array, camera: Camera, max_depth: float) -> int:
+        """Pose and show the stand-ins in view, hide the others; returns the number shown."""
+        F = self.kin.fk(self.plant.joint_positions())
+        show = self.visible_links(F, wTc, camera, max_depth)
+        cl = self.scene.client
+        for k, (fi, T, body, _) in enumerate(self.links):
+            if show[k]:
+                scene.set_body_pose(cl, body, F[fi] @ T)
+            if show[k] != self._shown[k]:
+                p.changeVisualShape(body, -1, rgbaColor=[*ARM_RGBA[:3], 1.0 if show[k] else 0.0], physicsClientId=cl)
+        self._shown = show
+        return int(show.sum())
+
+
+# ---------------------------------------------------------------------------------------------- external view
+EXTERNAL_SIZE = (640, 480)
+EXTERNAL_FOV_X = math.radians(60.0)
+_EXTERNAL_SCENES: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+
+
+def external_camera(width: int = EXTERNAL_SIZE[0], height: int = EXTERNAL_SIZE[1]) -> Camera:
+    """Pinhole camera of the external view."""
+    f = 0.5 * width / math.tan(0.5 * EXTERNAL_FOV_X)
+    return Camera(f, f, 0.5 * (width - 1), 0.5 * (height - 1), width, height, 0.02, 10.0)
+
+
+def external_pose(env: Any) -> Array:
+    """Fixed viewpoint ``wTc``: for the Panda, the arm and the target from the front right; for the free camera,
+    the target from the side, at a distance that keeps the goal camera in view."""
+    wTo = np.asarray(env.scenario.world_target_pose, dtype=float)
+    target = wTo[:3, 3]
+    if env.robot == "panda":
+        return look_at(target + np.array([0.75, -0.9, 0.55]), [0.3, 0.0, 0.25])
+    eye_goal = (wTo @ inv_pose(env.model.goal_pose))[:3, 3]
+    reach = max(0.3, float(np.linalg.norm(eye_goal - target)))
+    mid = 0.5 * (target + eye_goal)
+    return look_at(mid + reach * np.array([1.2, -1.5, 0.6]), mid)
+
+
+def camera_marker_mesh(size: float = 0.03) -> tuple[Array, list[int], Array]:
+    """A small pyramid (apex at the pinhole, base ``size`` ahead along +z) plus a housing box behind it."""
+    h = 0.5 * size
+    base = np.array([[-h, -0.75 * h, size], [h, -0.75 * h, size], [h, 0.75 * h, size], [-h, 0.75 * h, size]])
+    box = np.array([[sx * h, sy * h, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-size, 0.0)])
+    V1, i1, N1 = hull_mesh(np.vstack([np.zeros(3), base]))
+    V2, i2, N2 = hull_mesh(box)
+    return np.vstack([V1, V2]), i1 + [k + len(V1) for k in i2], np.vstack([N1, N2])
+
+
+class _FreeView:
+    def __init__(self, env: Any) -> None:
+        self.scene = RenderScene(env.scenario, draw_body=True)
+        self.marker = self.scene.add_mesh(camera_marker_mesh(), (0.15, 0.15, 0.15, 1.0))
+
+
+def external_view(env: Any, width: int = EXTERNAL_SIZE[0], height: int = EXTERNAL_SIZE[1]) -> NDArray[np.uint8]:
+    """An external view of the scene (uint8 HxWx3) from a fixed viewpoint: for the Panda the simulation scene
+    itself (arm included); for the free camera the target plus a small camera marker at the camera's pose."""
+    env = getattr(env, "unwrapped", env)
+    cam = external_camera(width, height)
+    wTv = external_pose(env)
+    if env.robot == "panda":
+        env.plant.sync_bodies()
+        rgb, depth = render_client(env.plant.client, cam, wTv)
+        return rgb
+    view = _EXTERNAL_SCENES.get(env)
+    if view is None:
+        view = _EXTERNAL_SCENES[env] = _FreeView(env)
+    wTo = np.asarray(env.scenario.world_target_pose, dtype=float)
+    cTo = env.plant.cTo
+    scene.set_body_pose(view.scene.client, view.marker, wTo @ inv_pose(cTo))
+    return view.scene.render(cam, wTv, background=True)

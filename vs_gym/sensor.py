@@ -1,0 +1,144 @@
+"""The eye-in-hand camera as a sensor: renders the camera image and, optionally, measures features from it.
+
+:class:`CameraSensor` is what :class:`vs_gym.env.VisualServoEnv` builds for ``obs_mode != "features"`` or
+``feature_source="rendered"``; ``observe(cTo, s_true, analytic_reason) -> (s | None, pixels | None, reason | None)``.
+
+* The image comes from a render-only scene (:class:`vs_gym.render.RenderScene`, its own DIRECT client): target,
+  table top, obstacles and, for the Panda, stand-ins of the arm links that a frustum test finds in view.
+* It is rendered at ``image_size = (W, H)`` with the scenario camera's intrinsics scaled (``Camera.scaled``), or at
+  the native size.
+* Measured features are returned in normalised coordinates, which do not depend on the resolution: pixels of the
+  render camera are converted back with its own (scaled) intrinsics (:mod:`vs_gym.vision`).
+* A feature block that is not detected or whose blob touches the image border is lost: ``s = None`` and the reason
+  is ``"fov"`` for a cut blob (or when the analytic check already says ``"fov"``), else the analytic reason if there
+  is one, else ``"occlusion"``.
+
+``image_transform`` (None or ``rgb -> rgb``) is applied to every rendered image before it is measured or returned;
+:class:`vs_gym.wrappers.ImageNoise` installs one, so that image noise also reaches rendered features.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vs_gym import scene, vision
+from vs_gym.camera import Camera
+from vs_gym.features.base import FeatureSet
+from vs_gym.geometry import inv_pose
+from vs_gym.render import ArmStandIns, RenderScene
+from vs_gym.scenarios import Scenario
+
+Array = NDArray[np.float64]
+
+
+def blob_specs(scenario: Scenario) -> tuple[vision.BlobSpec, ...]:
+    """The blobs that make up the target's feature vector, in feature order (colours from ``scenario.colors``)."""
+    tgt, colors = scenario.target, scenario.colors
+    if tgt.kind == "points":
+        cols = scene._color_list(colors, "points", len(tgt.points), (1.0, 0.0, 0.0, 1.0))
+        specs = [vision.BlobSpec(f"point{i}", vision.hue_of(c), "point") for i, c in enumerate(cols)]
+    elif tgt.kind == "circle":
+        specs = [
+            vision.BlobSpec("circle", vision.hue_of(scene._rgba(colors.get("circle"), (1, 0, 0, 1))), "ellipse", 1),
+            vision.BlobSpec("marker", vision.hue_of(scene._rgba(colors.get("marker"), (0, 0, 1, 1))), "point"),
+        ]
+    else:
+        cols = scene._color_list(colors, "spheres", len(tgt.centers), (1.0, 0.0, 0.0, 1.0))
+        specs = [vision.BlobSpec(f"sphere{i}", vision.hue_of(c), "ellipse") for i, c in enumerate(cols)]
+    hues = [s.hue for s in specs]
+    for i in range(len(hues)):
+        for j in range(i + 1, len(hues)):
+            d = abs(hues[i] - hues[j])
+            if min(d, 180 - d) <= 2 * vision.HUE_TOL:
+                raise ValueError(
+                    f"scenario {scenario.name!r}: colours of {specs[i].name} and {specs[j].name} are too close in hue "
+                    f"to tell apart (need > {2 * vision.HUE_TOL} OpenCV hue units)"
+                )
+    return tuple(specs)
+
+
+def assemble_features(kind: str, blobs: list[vision.Blob], camera: Camera) -> Array:
+    """Feature vector (conventions, 'Feature vectors') from the measured blobs of :func:`blob_specs`."""
+    if kind == "points":
+        return np.concatenate([vision.normalized_point(b, camera) for b in blobs])
+    if kind == "circle":
+        return np.concatenate([vision.normalized_moments(blobs[0], camera), vision.normalized_point(blobs[1], camera)])
+    out = []
+    for b in blobs:
+        m = vision.normalized_moments(b, camera)
+        out += [m[0], m[1], 0.5 * (m[2] + m[4])]
+    return np.array(out)
+
+
+class CameraSensor:
+    """Renders the eye-in-hand image and measures features (module docstring)."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        features: FeatureSet,
+        plant: Any,
+        obs_mode: str = "pixels",
+        feature_source: str = "analytic",
+        image_size: tuple[int, int] | None = None,
+    ) -> None:
+        self.scenario, self.features, self.plant = scenario, features, plant
+        self.obs_mode, self.feature_source = obs_mode, feature_source
+        self.native_camera = scenario.camera
+        self.camera = scenario.camera if image_size is None else scenario.camera.scaled(*image_size)
+        self.wants_pixels = obs_mode != "features"
+        self.pixel_shape = (int(self.camera.height), int(self.camera.width), 3) if self.wants_pixels else None
+        self.measures = feature_source == "rendered"
+        self.specs = blob_specs(scenario) if self.measures else ()
+        self.wTo = np.asarray(scenario.world_target_pose, dtype=float)
+        # a features-only sensor never shows its image: the target body and the table are left out (module doc)
+        self.render_scene = RenderScene(scenario, draw_body=self.wants_pixels)
+        self.arm = ArmStandIns(self.render_scene, plant) if hasattr(plant, "kin") else None
+        self.image_transform: Callable[[NDArray[np.uint8]], NDArray[np.uint8]] | None = None
+        self.links_in_view = 0
+        self._far = self._target_far_distance()
+
+    def _target_far_distance(self) -> float:
+        """Bound on the distance from the target origin to any target point (m), for the arm's depth test."""
+        return float(self.scenario.target.extent) + 0.01
+
+    def camera_pose(self, cTo: Array) -> Array:
+        """``wTc`` of the camera in the render scene (the target sits at ``world_target_pose``)."""
+        return self.wTo @ inv_pose(np.asarray(cTo, dtype=float))
+
+    def render(self, cTo: Array) -> NDArray[np.uint8]:
+        """The camera image at ``cTo`` (uint8 HxWx3), after ``image_transform``."""
+        wTc = self.camera_pose(cTo)
+        if self.arm is not None:
+            depth = float(np.asarray(cTo)[2, 3]) + self._far
+            self.links_in_view = self.arm.update(wTc, self.camera, np.inf if self.wants_pixels else depth)
+        rgb = self.render_scene.render(self.camera, wTc, background=self.wants_pixels)
+        if self.image_transform is not None:
+            rgb = np.ascontiguousarray(self.image_transform(rgb), dtype=np.uint8)
+        return rgb
+
+    def measure(self, rgb: NDArray[np.uint8], analytic_reason: str | None = None) -> tuple[Array | None, str | None]:
+        """``(s, None)`` from the image, or ``(None, reason)`` if a feature block is lost (module docstring)."""
+        blobs = vision.measure_blobs(rgb, self.specs)
+        if any(b is not None and b.on_border for b in blobs):
+            return None, "fov"
+        if any(b is None for b in blobs):
+            return None, analytic_reason or "occlusion"
+        return assemble_features(self.scenario.target.kind, blobs, self.camera), None
+
+    def observe(
+        self, cTo: Array, s_true: Array | None = None, analytic_reason: str | None = None
+    ) -> tuple[Array | None, NDArray[np.uint8] | None, str | None]:
+        """Render at ``cTo``; return ``(s_measured | None, pixels | None, reason | None)``."""
+        rgb = self.render(cTo)
+        s, reason = (None, None)
+        if self.measures:
+            s, reason = self.measure(rgb, analytic_reason)
+        return s, (rgb if self.wants_pixels else None), reason
+
+    def close(self) -> None:
+        self.render_scene.close()
