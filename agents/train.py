@@ -78,18 +78,25 @@ def _policy_kwargs(pk: dict[str, Any] | None) -> dict[str, Any]:
 class ShapedReward(gym.Wrapper):
     """Training-only reward (vectorised, HER-safe)::
 
-        -min(err/scale_px, cap) - log_weight*log(1 + err/log_px) - penalty*failed + bonus*success
+        -linear_weight*min(err/scale_px, cap) - log_weight*min(log(1 + err/log_px) / log(1 + log_cap_px/log_px), 1)
+        - penalty*failed + bonus*success
+
+    The log term is bounded by 1 per step (so a failure, ``penalty``, stays worse than a slow episode) and is
+    steep near the goal (2 px vs 10 px: 0.22 per step, against 0.08 for the linear term), which the strict 2 px
+    success criterion needs.
 
     The env's dense reward saturates at 100 px; most PointsFace starts are 80-260 px away, so the saturated
     reward is flat there. Evaluation always uses the unwrapped env's own reward and success criterion.
     """
 
     def __init__(self, env: gym.Env, scale_px: float = 100.0, cap: float = 3.0, bonus: float = 0.0,
-                 penalty: float | None = None, log_weight: float = 0.0, log_px: float = 2.0) -> None:
+                 penalty: float | None = None, log_weight: float = 0.0, log_px: float = 2.0,
+                 log_cap_px: float = 300.0, linear_weight: float = 1.0) -> None:
         super().__init__(env)
         u = env.unwrapped
         self.scale_px, self.cap, self.bonus = float(scale_px), float(cap), float(bonus)
-        self.log_weight, self.log_px = float(log_weight), float(log_px)
+        self.log_weight, self.log_px, self.log_cap_px = float(log_weight), float(log_px), float(log_cap_px)
+        self.linear_weight = float(linear_weight)
         self.penalty = float(u.scenario.failure_penalty if penalty is None else penalty)
         self._px = np.array([u.camera.fx, u.camera.fy])
 
@@ -104,9 +111,10 @@ class ShapedReward(gym.Wrapper):
         reasons = _reasons(info, np.shape(err))
         failed = np.array([r is not None and r != "success" for r in reasons.ravel()], dtype=float).reshape(err.shape)
         thr = self.env.unwrapped.scenario.success_threshold_px
-        r = -np.minimum(err / self.scale_px, self.cap) - self.penalty * failed
+        r = -self.linear_weight * np.minimum(err / self.scale_px, self.cap) - self.penalty * failed
         if self.log_weight:
-            r = r - self.log_weight * np.log1p(err / self.log_px)
+            log_err = np.log1p(err / self.log_px) / np.log1p(self.log_cap_px / self.log_px)
+            r = r - self.log_weight * np.minimum(log_err, 1.0)
         return r + self.bonus * ((err < thr) & (failed == 0))
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict]:

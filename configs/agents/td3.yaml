@@ -16,7 +16,7 @@ default:
   policy_delay: 2
   action_noise: 0.1
   policy_kwargs: {net_arch: [128, 128]}
-  reward_shaping: {scale_px: 100.0, cap: 3.0, bonus: 10.0}
+  reward_shaping: {linear_weight: 0.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0, bonus: 10.0}
   eval_freq: 10000
   eval_episodes: 20
   checkpoint_freq: 20000

@@ -1,0 +1,126 @@
+"""Throughput of the camera sensor: env steps/s with rendered features and with pixel observations, and the cost of
+one render of the render-only scene against one render of the FULL simulation scene (arm included), at 128x128 and
+at the scenario's native size, for both robots. Prints a Markdown table.
+
+    python3 benchmarks/render_throughput.py [--steps 200] [--native-steps 40] [--robots free panda] [--out FILE]
+
+Both renders use the same camera, TinyRenderer, ``ER_NO_SEGMENTATION_MASK`` and ``shadow=0``; the full scene is a
+:class:`vs_gym.plants.panda.PandaPlant`'s own client (table, target, obstacles, arm meshes, camera housing) posed
+at the same camera pose (for the free camera, a Panda scene with the arm at its seed configuration).
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
+
+import vs_gym  # noqa: E402
+from vs_gym import render  # noqa: E402
+
+
+def _steps_per_second(env: gym.Env, steps: int, seed: int = 0) -> tuple[float, dict[str, Any]]:
+    rng = np.random.default_rng(seed)
+    env.reset(seed=seed)
+    links = 0
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        a = rng.uniform(-0.3, 0.3, size=6).astype(np.float32)
+        _, _, terminated, truncated, _ = env.step(a)
+        sensor = getattr(env.unwrapped, "_sensor", None)
+        links += int(getattr(sensor, "links_in_view", 0) > 0)
+        if terminated or truncated:
+            env.reset()
+    dt = time.perf_counter() - t0
+    return steps / dt, {"link_frames": links}
+
+
+def _render_ms(fn: Any, repeats: int) -> float:
+    fn()
+    t0 = time.perf_counter()
+    for _ in range(repeats):
+        fn()
+    return (time.perf_counter() - t0) / repeats * 1e3
+
+
+def bench_one(env_id: str, robot: str, size: tuple[int, int] | None, steps: int, ref_plant: Any) -> dict[str, Any]:
+    kw: dict[str, Any] = {"robot": robot, "image_size": size}
+    row: dict[str, Any] = {"env": env_id.split("/")[1], "robot": robot}
+    env = gym.make(env_id, feature_source="rendered", **kw)
+    row["rendered_sps"], extra = _steps_per_second(env, steps)
+    row["link_frames"] = extra["link_frames"]
+    env.close()
+    env = gym.make(env_id, obs_mode="pixels", **kw)
+    row["pixels_sps"], extra = _steps_per_second(env, steps)
+    row["link_frames"] += extra["link_frames"]
+    # one render of each scene at the same camera pose
+    u = env.unwrapped
+    sensor = u._sensor
+    cam = sensor.camera
+    row["size"] = f"{cam.width}x{cam.height}"
+    wTc = sensor.camera_pose(u.plant.cTo)
+    repeats = max(5, steps // 10)
+    row["scene_ms"] = _render_ms(lambda: sensor.render(u.plant.cTo), repeats)
+    plant = u.plant if robot == "panda" else ref_plant
+
+    def full() -> None:
+        plant.sync_bodies()
+        render.render_client(plant.client, cam, wTc)
+
+    row["full_ms"] = _render_ms(full, repeats)
+    env.close()
+    env = gym.make(env_id, **kw)
+    row["analytic_sps"], _ = _steps_per_second(env, steps)
+    env.close()
+    return row
+
+
+def main(argv: list[str] | None = None) -> str:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--steps", type=int, default=200, help="env steps per configuration at 128x128")
+    ap.add_argument("--native-steps", type=int, default=40, help="env steps per configuration at native size")
+    ap.add_argument("--robots", nargs="+", default=["free", "panda"])
+    ap.add_argument("--envs", nargs="+", default=list(vs_gym.ENV_IDS))
+    ap.add_argument("--out", default=None, help="also write the table to this file")
+    args = ap.parse_args(argv)
+    from vs_gym.plants.panda import PandaPlant
+
+    rows = []
+    for env_id in args.envs:
+        ref = PandaPlant(vs_gym.load_scenario(vs_gym.ENV_SCENARIOS[env_id]))
+        for robot in args.robots:
+            for size, steps in (((128, 128), args.steps), (None, args.native_steps)):
+                rows.append(bench_one(env_id, robot, size, steps, ref))
+        ref.close()
+    lines = [
+        f"Render throughput ({platform.processor() or platform.machine()}, {time.strftime('%Y-%m-%d %H:%M')}; "
+        "steps/s include the whole env step; render ms = one frame)",
+        "",
+        "| env | robot | image | analytic steps/s | rendered-features steps/s | pixels steps/s | render scene ms | "
+        "full scene ms | full / render | frames with arm links in view |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
+    ]
+    for r in rows:
+        lines.append(
+            f"| {r['env']} | {r['robot']} | {r['size']} | {r['analytic_sps']:.0f} | {r['rendered_sps']:.0f} | "
+            f"{r['pixels_sps']:.0f} | {r['scene_ms']:.2f} | {r['full_ms']:.2f} | {r['full_ms'] / r['scene_ms']:.1f}x | "
+            f"{r['link_frames']} |"
+        )
+    table = "\n".join(lines)
+    print(table)
+    if args.out:
+        with open(args.out, "w") as fh:
+            fh.write(table + "\n")
+    return table
+
+
+if __name__ == "__main__":
+    main()
