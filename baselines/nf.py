@@ -21,7 +21,8 @@ Design choices (documented, SPEC [MINE] where marked):
   more than ``step_fraction`` of its distance to the box boundary (the continuous flow never leaves the box, a sampled
   one could); (c) ``line_search``: Armijo backtracking on the potential at the pose predicted by the free-camera model
   ``exp(-xi^ dt) cTo``, which makes ``Phi`` decrease at every step and removes the period-2 chatter of a fixed step at
-  the speed limit. ``boost > 1`` optionally scales a slow twist up (by at most ``boost``, while ``Phi >= boost_above``).
+  the speed limit. (d) ``boost`` (default 2): a twist below the speed limits is scaled up by at most ``boost`` while
+  ``Phi >= boost_above`` (0.3), a positive time rescaling that speeds up the escape from the saddle region (order 1).
 * ``order=2`` (SPEC I.7, Appendix A): ``qddot = -k K grad Phi - B qdot`` with ``K = diag(Hess Phi(q*))^{-1}``; the
   policy integrates its own ``qdot`` with ``dt = model.dt`` (semi-implicit Euler), resets it in :meth:`reset`, and
   stores back the velocity actually commanded after the uniform scaling.
@@ -50,6 +51,7 @@ class ChartGradientPolicy(BasePolicy):
     """
 
     name = "chart-gradient"
+    supported_targets = ("points",)
     #: default gains per order: order 1 -> rate (1/s); order 2 -> (stiffness 1/s^2, damping 1/s)
     DEFAULT_GAIN = {1: 6.0, 2: 36.0}
     DEFAULT_DAMPING = 12.0
@@ -228,13 +230,13 @@ class NavigationFunctionPolicy(ChartGradientPolicy):
     kwargs: ``order`` (1: eq. (8); 2: Appendix A), ``gain`` (order 1: rate 1/s, default 6; order 2: stiffness ``k``,
     default 36), ``damping`` (order 2: ``B``, default 12), ``angle_gain`` (extra factor on ``q6``, default 2),
     ``chart`` ("paper" | "pinhole"), ``ell`` (length unit of ``b1``; default ``q1*``), ``margin_px``,
-    ``step_fraction``, ``line_search``, ``boost``, ``boost_above``, ``refine_pose``, ``oracle_pose``.
+    ``step_fraction``, ``line_search``, ``boost`` (default 2), ``boost_above`` (0.3), ``refine_pose``, ``oracle_pose``.
     """
 
     name = "nf"
     box_domain = True
 
-    def __init__(self, env: gym.Env, ell: float | None = None, angle_gain: float = 2.0, boost: float = 1.0,
+    def __init__(self, env: gym.Env, ell: float | None = None, angle_gain: float = 2.0, boost: float = 2.0,
                  boost_above: float = 0.3, **kwargs: Any) -> None:
         self._ell_arg = ell
         self.boost, self.boost_above, self.angle_gain = float(boost), float(boost_above), float(angle_gain)

@@ -10,6 +10,8 @@ runs (so machine load hits all rows alike). Prints a Markdown table with the rat
 from __future__ import annotations
 
 import argparse
+import contextlib
+import os
 import shlex
 import statistics
 import sys
@@ -28,11 +30,28 @@ REFERENCE_ID = "PandaReach-v3"
 TARGET_RATIO = {"free": 20.0, "panda": 5.0}
 
 
+@contextlib.contextmanager
+def _quiet_stdout():
+    """Silence C-level prints (PyBullet's ``argv[...]`` lines) so that stdout stays a clean Markdown table."""
+    sys.stdout.flush()
+    saved = os.dup(1)
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, 1)
+        yield
+    finally:
+        sys.stdout.flush()
+        os.dup2(saved, 1)
+        os.close(devnull)
+        os.close(saved)
+
+
 def make_reference() -> gym.Env:
     """panda-gym's PandaReach-v3 (PyBullet, DIRECT mode)."""
     import panda_gym  # noqa: F401  (registers PandaReach-v3)
 
-    return gym.make(REFERENCE_ID)
+    with _quiet_stdout():
+        return gym.make(REFERENCE_ID)
 
 
 def run_steps(env: gym.Env, n_steps: int, seed: int) -> tuple[float, float, int]:

@@ -26,12 +26,17 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 import vs_gym  # noqa: E402
 from vs_gym import render  # noqa: E402
 
+#: the clock: process CPU time by default (PyBullet DIRECT renders in this process), so that other work on a shared
+#: machine does not count; ``--clock wall`` for wall-clock time
+CLOCK = {"cpu": time.process_time, "wall": time.perf_counter}
+_clock = CLOCK["cpu"]
+
 
 def _steps_per_second(env: gym.Env, steps: int, seed: int = 0) -> tuple[float, dict[str, Any]]:
     rng = np.random.default_rng(seed)
     env.reset(seed=seed)
     links = 0
-    t0 = time.perf_counter()
+    t0 = _clock()
     for _ in range(steps):
         a = rng.uniform(-0.3, 0.3, size=6).astype(np.float32)
         _, _, terminated, truncated, _ = env.step(a)
@@ -39,44 +44,48 @@ def _steps_per_second(env: gym.Env, steps: int, seed: int = 0) -> tuple[float, d
         links += int(getattr(sensor, "links_in_view", 0) > 0)
         if terminated or truncated:
             env.reset()
-    dt = time.perf_counter() - t0
+    dt = _clock() - t0
     return steps / dt, {"link_frames": links}
 
 
 def _render_ms(fn: Any, repeats: int) -> float:
     fn()
-    t0 = time.perf_counter()
+    t0 = _clock()
     for _ in range(repeats):
         fn()
-    return (time.perf_counter() - t0) / repeats * 1e3
+    return (_clock() - t0) / repeats * 1e3
 
 
 def bench_one(env_id: str, robot: str, size: tuple[int, int] | None, steps: int, ref_plant: Any) -> dict[str, Any]:
     kw: dict[str, Any] = {"robot": robot, "image_size": size}
     row: dict[str, Any] = {"env": env_id.split("/")[1], "robot": robot}
-    env = gym.make(env_id, feature_source="rendered", **kw)
-    row["rendered_sps"], extra = _steps_per_second(env, steps)
-    row["link_frames"] = extra["link_frames"]
-    env.close()
-    env = gym.make(env_id, obs_mode="pixels", **kw)
-    row["pixels_sps"], extra = _steps_per_second(env, steps)
-    row["link_frames"] += extra["link_frames"]
-    # one render of each scene at the same camera pose
-    u = env.unwrapped
-    sensor = u._sensor
-    cam = sensor.camera
-    row["size"] = f"{cam.width}x{cam.height}"
-    wTc = sensor.camera_pose(u.plant.cTo)
     repeats = max(5, steps // 10)
-    row["scene_ms"] = _render_ms(lambda: sensor.render(u.plant.cTo), repeats)
+    envs = {
+        "rendered": gym.make(env_id, feature_source="rendered", **kw),
+        "pixels": gym.make(env_id, obs_mode="pixels", **kw),
+    }
+    row["link_frames"] = 0
+    for mode, env in envs.items():
+        row[f"{mode}_sps"], extra = _steps_per_second(env, steps)
+        row["link_frames"] += extra["link_frames"]
+    # one render of each scene at the same camera pose (the pixel env's current pose)
+    u = envs["pixels"].unwrapped
+    cTo = u.plant.cTo
+    cam = u._sensor.camera
+    row["size"] = f"{cam.width}x{cam.height}"
+    for mode, env in envs.items():
+        sensor = env.unwrapped._sensor
+        row[f"{mode}_ms"] = _render_ms(lambda s=sensor: s.render(cTo), repeats)
     plant = u.plant if robot == "panda" else ref_plant
+    wTc = u._sensor.camera_pose(cTo)
 
     def full() -> None:
         plant.sync_bodies()
         render.render_client(plant.client, cam, wTc)
 
     row["full_ms"] = _render_ms(full, repeats)
-    env.close()
+    for env in envs.values():
+        env.close()
     env = gym.make(env_id, **kw)
     row["analytic_sps"], _ = _steps_per_second(env, steps)
     env.close()
@@ -90,7 +99,10 @@ def main(argv: list[str] | None = None) -> str:
     ap.add_argument("--robots", nargs="+", default=["free", "panda"])
     ap.add_argument("--envs", nargs="+", default=list(vs_gym.ENV_IDS))
     ap.add_argument("--out", default=None, help="also write the table to this file")
+    ap.add_argument("--clock", choices=sorted(CLOCK), default="cpu", help="process CPU time (default) or wall time")
     args = ap.parse_args(argv)
+    global _clock  # noqa: PLW0603
+    _clock = CLOCK[args.clock]
     from vs_gym.plants.panda import PandaPlant
 
     rows = []
@@ -102,17 +114,17 @@ def main(argv: list[str] | None = None) -> str:
         ref.close()
     lines = [
         f"Render throughput ({platform.processor() or platform.machine()}, {time.strftime('%Y-%m-%d %H:%M')}; "
-        "steps/s include the whole env step; render ms = one frame)",
+        f"{args.clock} clock; steps/s include the whole env step; render ms = one frame)",
         "",
-        "| env | robot | image | analytic steps/s | rendered-features steps/s | pixels steps/s | render scene ms | "
-        "full scene ms | full / render | frames with arm links in view |",
+        "| env | robot | image | analytic steps/s | rendered-features steps/s | pixels steps/s | "
+        "render ms (features / pixels) | full scene ms | full / render (features / pixels) | frames with arm in view |",
         "|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
             f"| {r['env']} | {r['robot']} | {r['size']} | {r['analytic_sps']:.0f} | {r['rendered_sps']:.0f} | "
-            f"{r['pixels_sps']:.0f} | {r['scene_ms']:.2f} | {r['full_ms']:.2f} | {r['full_ms'] / r['scene_ms']:.1f}x | "
-            f"{r['link_frames']} |"
+            f"{r['pixels_sps']:.0f} | {r['rendered_ms']:.2f} / {r['pixels_ms']:.2f} | {r['full_ms']:.2f} | "
+            f"{r['full_ms'] / r['rendered_ms']:.1f}x / {r['full_ms'] / r['pixels_ms']:.1f}x | {r['link_frames']} |"
         )
     table = "\n".join(lines)
     print(table)

@@ -61,11 +61,12 @@ def sac_run(tmp_path_factory):
 
 
 # ------------------------------------------------------------------------------------------------ training
-@pytest.mark.parametrize("algo", ["ppo", "td3"])
-def test_train_writes_model_config_logs_and_evaluate_loads_it(tmp_path, algo):
+@pytest.mark.parametrize("algo, n_envs", [("ppo", 2), ("td3", 1)])
+def test_train_writes_model_config_logs_and_evaluate_loads_it(tmp_path, algo, n_envs):
     model = train(algo, ENV, n_timesteps=200, seed=1, config=tiny_config(tmp_path, algo), out=tmp_path / "run",
-                  progress_bar=False)
+                  progress_bar=False, n_envs=n_envs)
     _check_run(model, algo, 200)
+    assert yaml.safe_load((model.parent / "config.yaml").read_text())["n_envs"] == n_envs
 
 
 def test_sac_run_is_complete_and_loads(sac_run):
@@ -141,6 +142,20 @@ def test_shaped_reward_is_vectorised_and_matches_env_error():
     err = u._error_px(ach, des)
     assert np.allclose(batch[0], -min(err[0] / 100, 3)) and np.allclose(batch[1], -min(err[1] / 100, 3) - 50)
     assert env.compute_reward(des[0], des[0], {"termination_reason": "success"}) == pytest.approx(10.0)
+
+
+def test_log_shaped_reward_is_bounded_monotone_and_keeps_failure_worst():
+    env = ShapedReward(gym.make(ENV, robot="free"), linear_weight=0.0, log_weight=1.0, log_px=2.0, log_cap_px=300.0)
+    u = env.unwrapped
+    d = u.model.desired_features
+    errs = np.linspace(2.5, 600.0, 60)
+    ach = np.tile(d, (60, 1))
+    ach[:, 0] += errs / u.camera.fx  # one point moved by err px along x
+    r = env.compute_reward(ach, np.tile(d, (60, 1)), [{}] * 60)
+    assert np.all(np.diff(r) <= 1e-12) and np.all(r >= -1.0) and np.all(r < 0)
+    assert r[-1] == pytest.approx(-1.0)
+    # a slow episode of 200 steps at the worst reward, discounted (0.98), costs less than one failure
+    assert -sum(0.98 ** k for k in range(200)) > -u.scenario.failure_penalty
 
 
 # ------------------------------------------------------------------------------------------------ evaluation

@@ -205,3 +205,15 @@ def test_free_camera_never_touches_pybullet() -> None:
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip().splitlines()[-1] == "False"
+
+
+def test_pointsface_starts_lie_in_the_nf_domain() -> None:
+    """The env's V' sampler (vs_gym.visibility) agrees with the NF's own chart domain (baselines.nf_math)."""
+    from baselines import nf_math as nm
+
+    env = gym.make("vs_gym/PointsFace-v0", robot="free")
+    pol = __import__("baselines").make("nf", env)
+    for seed in range(100):
+        _, info = env.reset(seed=seed)
+        q = nm.chart_h_inv(info["target_pose_cam"], pol.d)
+        assert nm.in_chart_box(q, pol.alpha, pol.gamma)

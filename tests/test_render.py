@@ -174,16 +174,22 @@ def test_rendered_features_are_resolution_independent(pixel_convention_ok: None)
 
 
 # ---------------------------------------------------------------------------------------------- pixels
-def test_background_fill_matches_a_rasterised_table() -> None:
+@pytest.mark.parametrize("far", [False, True])
+def test_background_fill_matches_a_rasterised_table(far: bool) -> None:
     """The analytically filled table top equals TinyRenderer's own rendering of the table box (>= 99 % of pixels
-    within 2 grey levels; the rest are on edges)."""
+    within 2 grey levels; the rest are on edges), both when the table fills the image and when its edges show."""
     from vs_gym import scene
 
     sc = load_scenario("pointsface")
     rs = render.RenderScene(sc)
     try:
-        wTc = sc.world_target_pose @ inv_pose(make_pose(rpy_to_matrix([0.3, -0.2, 0.5]), [0.03, 0.02, 0.4]))
+        if far:
+            wTc = render.look_at([2.2, 1.6, 1.4], sc.world_target_pose[:3, 3])
+        else:
+            wTc = sc.world_target_pose @ inv_pose(make_pose(rpy_to_matrix([0.3, -0.2, 0.5]), [0.03, 0.02, 0.4]))
         filled = rs.render(sc.camera, wTc, background=True)
+        white = np.all(filled == 255, axis=2).mean()
+        assert (0.05 < white < 0.95) if far else white == 0.0
         center, half = scene.table_top_box(sc)
         render._box_body(rs.client, make_pose(np.eye(3), center), 2 * half, scene.TABLE_RGBA)
         raster = rs.render(sc.camera, wTc, background=False)

@@ -186,8 +186,9 @@ def test_image_noise_is_deterministic_and_has_the_claimed_noise() -> None:
 
 
 def test_image_noise_reaches_rendered_features() -> None:
-    make = lambda: gym.make("vs_gym/PointsFace-v0", robot="free", feature_source="rendered",
-                                  image_size=(320, 240))  # noqa: E731
+    def make() -> gym.Env:
+        return gym.make("vs_gym/PointsFace-v0", robot="free", feature_source="rendered", image_size=(320, 240))
+
     env = ImageNoise(make(), noise_std=40.0, brightness=0.2)  # strong: some marker pixels lose their hue
     plain = make()
     _, ia, _ = rollout(env, 1, 5)

@@ -21,7 +21,7 @@ from vs_gym.geometry import inv_pose, make_pose, rpy_to_matrix
 from vs_gym.model import TaskModel
 from vs_gym.plants.base import Plant
 from vs_gym.scenarios import Scenario, load_scenario
-from vs_gym.visibility import check_visibility
+from vs_gym.visibility import admissible_cone, check_visibility, in_admissible_set
 
 Array = NDArray[np.float64]
 
@@ -247,15 +247,16 @@ class VisualServoEnv(gym.Env):
         obs, _, _, info = self._evaluate(initial=True)
         return obs, info
 
-    def _sample_initial_pose(self, max_tries: int = 2000) -> None:
+    def _sample_initial_pose(self, max_tries: int = 5000) -> None:
         sc, rng = self.scenario, self.np_random
         last_err = "no candidate was visible"
+        cone = admissible_cone(sc.camera, sc.target.extent) if sc.init_admissible else None
         for _ in range(max_tries):
             t = rng.uniform(sc.init_translation[:, 0], sc.init_translation[:, 1])
             rpy = rng.uniform(sc.init_rpy[:, 0], sc.init_rpy[:, 1])
             cTo = inv_pose(make_pose(rpy_to_matrix(rpy), t)) @ self.model.goal_pose
             reason, _, _ = check_visibility(self.features, cTo, sc.camera, sc.init_min_margin_px, sc.obstacles)
-            if reason is not None:
+            if reason is not None or (cone is not None and not in_admissible_set(cTo, *cone)):
                 continue
             try:
                 self.plant.reset(cTo)

@@ -17,9 +17,9 @@ Geometry is built so that the *image* agrees with the analytic camera model (:mo
   perpendicular to the eye-centre line at distance ``sqrt(d^2 - r^2)`` from the eye, is a cross-section of the
   ball's tangent cone, so its image *is* the ball's image (an exact ellipse, SPEC II.3 sphere conic), whatever the
   direction. PyBullet's tessellated ``GEOM_SPHERE`` renders ~7 % too small in TinyRenderer.
-* the table top is not rasterised (a full-screen quad costs ~40 ms at 640x480 in TinyRenderer): it is filled into
-  the background analytically (the projected table rectangle, clipped at the near plane) with the colour the
-  renderer's lighting gives a horizontal face.
+* the table is not rasterised (a full-screen quad costs ~40 ms at 640x480 in TinyRenderer): its visible faces are
+  filled into the background analytically (projected, clipped at the near plane) with the colours the renderer's
+  lighting gives them; nothing in the scene is behind the table, so this is exact up to edge pixels.
 
 All PyBullet matrices come from :meth:`vs_gym.camera.Camera.opengl_view_matrix` / ``opengl_projection_matrix``.
 """
@@ -176,6 +176,25 @@ def clip_polygon_near(P_c: Array, near: float) -> Array:
     return np.array(out).reshape(-1, 3)
 
 
+def _box_faces(center: Array, half: Array, rgba: Any) -> list[tuple[Array, Array, NDArray[np.uint8]]]:
+    """The six faces of an axis-aligned box: ``(corners (4, 3), outward normal, shaded colour)``."""
+    faces = []
+    for axis in range(3):
+        for sign in (-1.0, 1.0):
+            n = np.zeros(3)
+            n[axis] = sign
+            u, v = [k for k in range(3) if k != axis]
+            corners = []
+            for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
+                c = np.array(center, dtype=float)
+                c[axis] += sign * half[axis]
+                c[u] += a * half[u]
+                c[v] += b * half[v]
+                corners.append(c)
+            faces.append((np.array(corners), n, shaded_rgb(rgba, n)))
+    return faces
+
+
 def look_at(eye: ArrayLike, target: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)) -> Array:
     """``wTc`` of a camera (x right, y down, z forward) at ``eye`` looking at ``target`` with ``up`` upwards."""
     e, t = np.asarray(eye, dtype=float), np.asarray(target, dtype=float)
@@ -253,7 +272,9 @@ class RenderScene:
         self._table_corners = np.array(
             [[center[0] + sx * half[0], center[1] + sy * half[1], z] for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
         )
+        self._table_faces = _box_faces(center, half, scene.TABLE_RGBA)
         self.table_rgb = shaded_rgb(scene.TABLE_RGBA, (0.0, 0.0, 1.0))
+        self._plain_table: NDArray[np.uint8] | None = None
         self._finalizer = weakref.finalize(self, scene.disconnect, self.client)
 
     # ------------------------------------------------------------------ construction
@@ -320,20 +341,40 @@ class RenderScene:
             e1, e2, n = _plane_basis(u)
             scene.set_body_pose(self.client, bb.body, make_pose(np.column_stack([e1, e2, n]), pos))
 
+    def _table_covers_image(self, camera: Camera, wTc: Array) -> bool:
+        """True when the rays through the four image corners all meet the table top (then so do all rays)."""
+        x0, x1, y0, y1 = camera.normalized_bounds
+        rays = np.array([[x0, y0, 1.0], [x1, y0, 1.0], [x1, y1, 1.0], [x0, y1, 1.0]]) @ wTc[:3, :3].T
+        eye = wTc[:3, 3]
+        h = float(self.scenario.table_height)
+        if eye[2] <= h or np.any(rays[:, 2] >= 0.0):
+            return False
+        hit = eye[:2] + rays[:, :2] * ((h - eye[2]) / rays[:, 2])[:, None]
+        lo, hi = self._table_corners[0, :2], self._table_corners[2, :2]
+        return bool(np.all((hit >= lo) & (hit <= hi)))
+
     def table_background(self, camera: Camera, wTc: ArrayLike) -> NDArray[np.uint8]:
-        """Background image: white, with the table top's projection filled in its shaded colour."""
-        img = np.empty((int(camera.height), int(camera.width), 3), dtype=np.uint8)
+        """Background image: white, with the table box's visible faces (projected, clipped at the near plane)
+        filled in the colours TinyRenderer's lighting gives them; a constant image when the top fills the view."""
+        wTc = np.asarray(wTc, dtype=float)
+        shape = (int(camera.height), int(camera.width), 3)
+        if self._table_covers_image(camera, wTc):
+            if self._plain_table is None or self._plain_table.shape != shape:
+                self._plain_table = np.empty(shape, dtype=np.uint8)
+                self._plain_table[:] = self.table_rgb
+            return self._plain_table
+        img = np.empty(shape, dtype=np.uint8)
         img[:] = BACKGROUND_RGB
         cTw = inv_pose(wTc)
-        P_c = self._table_corners @ cTw[:3, :3].T + cTw[:3, 3]
-        poly = clip_polygon_near(P_c, camera.near)
-        if len(poly) >= 3:
-            uv = camera.project(poly)
-            # fixed-point vertices: (u, v) pixel centres -> cv2 coordinates with 4 fractional bits
-            pts = np.round(uv * 16.0).astype(np.int64)
-            lim = 1 << 28
-            pts = np.clip(pts, -lim, lim).astype(np.int32)
-            cv2.fillConvexPoly(img, pts, tuple(int(c) for c in self.table_rgb), lineType=cv2.LINE_8, shift=4)
+        eye = wTc[:3, 3]
+        for corners, normal, rgb in self._table_faces:
+            if (eye - corners.mean(axis=0)) @ normal <= 0.0:  # back face
+                continue
+            poly = clip_polygon_near(corners @ cTw[:3, :3].T + cTw[:3, 3], camera.near)
+            if len(poly) >= 3:
+                # fixed-point vertices (4 fractional bits); cv2 pixel centres are integers, as in the camera model
+                pts = np.clip(np.round(camera.project(poly) * 16.0), -(1 << 28), 1 << 28).astype(np.int32)
+                cv2.fillConvexPoly(img, pts, tuple(int(c) for c in rgb), lineType=cv2.LINE_8, shift=4)
         return img
 
     def render(self, camera: Camera, wTc: ArrayLike, background: bool = True) -> NDArray[np.uint8]:

@@ -45,6 +45,7 @@ class Scenario:
     init_translation: np.ndarray  # (3, 2) ranges of the camera offset from the goal, goal camera frame
     init_rpy: np.ndarray  # (3, 2) ranges of the camera rotation offset (roll, pitch, yaw)
     init_min_margin_px: float
+    init_admissible: bool  # starts restricted to seed 000's V' (points targets only)
     dt: float
     max_linear_speed: float
     max_angular_speed: float
@@ -177,8 +178,13 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if not isinstance(init, dict):
         raise r.err("initial", "must be a mapping")
     for k in init:
-        if k not in ("translation", "rpy", "min_margin_px"):
-            raise r.err(f"initial.{k}", "unknown key (allowed: translation, rpy, min_margin_px)")
+        if k not in ("translation", "rpy", "min_margin_px", "admissible"):
+            raise r.err(f"initial.{k}", "unknown key (allowed: admissible, min_margin_px, rpy, translation)")
+    admissible = init.get("admissible", False)
+    if not isinstance(admissible, bool):
+        raise r.err("initial.admissible", f"must be true or false, got {admissible!r}")
+    if admissible and target.kind != "points":
+        raise r.err("initial.admissible", "is only defined for planar point targets (seed 000's V')")
     init_t = r.arr(r.get(init, "translation", "initial."), "initial.translation", (3, 2))
     init_rpy = r.arr(r.get(init, "rpy", "initial."), "initial.rpy", (3, 2))
     if np.any(init_t[:, 0] > init_t[:, 1]) or np.any(init_rpy[:, 0] > init_rpy[:, 1]):
@@ -232,6 +238,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         init_translation=init_t,
         init_rpy=init_rpy,
         init_min_margin_px=r.num(init, "min_margin_px", "initial.", default=10.0),
+        init_admissible=admissible,
         dt=r.num(data, "dt", positive=True),
         max_linear_speed=r.num(data, "max_linear_speed", positive=True),
         max_angular_speed=r.num(data, "max_angular_speed", positive=True),

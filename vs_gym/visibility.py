@@ -92,3 +92,37 @@ def check_visibility(
     ):
         return "occlusion", margin, s
     return None, margin, s
+
+
+def admissible_cone(camera: Camera, rho: float, margin_px: float = 0.5) -> tuple[float, float, float]:
+    """``(alpha, beta, d)`` of seed 000's modelled visible set ``V'`` for this camera and a target of radius ``rho``.
+
+    ``W_c`` is the normalised rectangle ``|x| < tan(alpha)``, ``|y| < tan(beta) / cos(alpha)`` inside the image with
+    ``margin_px`` to spare (SPEC I.2, AMB-000-1); the apex offset is ``d = rho / min(sin alpha, sin beta')``,
+    ``tan beta' = tan beta / cos alpha`` (SPEC FIX-000-1).
+    """
+    xmin, xmax, ymin, ymax = camera.normalized_bounds
+    margin = margin_px / max(camera.fx, camera.fy)
+    tx, ty = min(-xmin, xmax) - margin, min(-ymin, ymax) - margin
+    alpha = float(np.arctan(tx))
+    beta = float(np.arctan(ty * np.cos(alpha)))
+    beta_p = float(np.arctan(np.tan(beta) / np.cos(alpha)))
+    return alpha, beta, float(rho) / min(np.sin(alpha), np.sin(beta_p))
+
+
+def in_admissible_set(cTo: Array, alpha: float, beta: float, d: float) -> bool:
+    """True when ``cTo`` lies in the domain of seed 000's chart (SPEC I.5, Table 1 with ``gamma = beta``) and faces
+    the camera: with ``u = (T - d e3) / |T - d e3|``, ``|atan2(u_x, u_z)| < alpha``, ``|asin(u_y)| < beta``,
+    ``u . r3 > 0`` (``|q4|, |q5| < pi/2``) and ``T . r3 > 0`` (``F``)."""
+    T, r3 = cTo[:3, 3], cTo[:3, 2]
+    w = T - np.array([0.0, 0.0, d])
+    n = float(np.linalg.norm(w))
+    if not n > 0.0:
+        return False
+    u = w / n
+    return bool(
+        abs(np.arctan2(u[0], u[2])) < alpha
+        and abs(np.arcsin(np.clip(u[1], -1.0, 1.0))) < beta
+        and u @ r3 > 0.0
+        and T @ r3 > 0.0
+    )

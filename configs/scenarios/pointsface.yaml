@@ -13,6 +13,7 @@ initial:                  # camera offset from the goal camera, in the goal came
   translation: [[-0.08, 0.08], [-0.08, 0.08], [-0.10, 0.15]]
   rpy: [[-0.25, 0.25], [-0.25, 0.25], [-0.8, 0.8]]
   min_margin_px: 10.0     # sampled starts keep every feature this far inside the image
+  admissible: true        # and lie in seed 000's modelled visible set V' (SPEC I.2, FIX-000-1), the NF's domain
 dt: 0.05
 max_linear_speed: 0.2
 max_angular_speed: 1.0

@@ -336,20 +336,54 @@ class SphereModel:
             self.bound_r = max(float(np.linalg.norm(x - self.bound_c)) + rr for x, rr in prims)
         else:
             self.bound_c, self.bound_r = np.zeros(3), -np.inf
+        self._single_box = len(self.box_t) == 1 and not len(self.ball_c) and not len(self.seg_a)
+        self._drop_static_spheres(kin)
         #: a joint step dq moves every sphere centre by at most dq @ rho (m)
         self.rho = kin.motion_bounds(self.frame_idx, self.centres_local)
+
+    def _drop_static_spheres(self, kin: PandaKinematics) -> None:
+        """Remove the spheres of link0 (fixed) and link1 (turning about the vertical base axis, so at a constant
+        height and distance from that axis) if no joint configuration can bring them near the table or the target."""
+        T = kin.joint_origins[0]
+        if not (np.allclose(T[:3, 2], [0.0, 0.0, 1.0]) and np.allclose(T[:2, 3], 0.0)):
+            return  # joint 1 is not a vertical axis through the origin: keep everything
+        static = self.frame_idx <= 1
+        c = np.where(static[:, None], self.centres_local @ T[:3, :3].T + T[:3, 3], 0.0)
+        c[self.frame_idx == 0] = self.centres_local[self.frame_idx == 0]
+        clear = True
+        for k in np.flatnonzero(static):
+            z, rho_h = c[k, 2], float(np.linalg.norm(c[k, :2]))
+            if self.frame_idx[k] == 1 and z - self.radii[k] <= self.table_height:
+                clear = False
+            if np.isfinite(self.bound_r):
+                b = self.bound_c
+                gap = math.hypot(float(np.linalg.norm(b[:2])) - rho_h, float(b[2] - z))
+                if self.frame_idx[k] == 0:
+                    gap = float(np.linalg.norm(b - c[k]))
+                if gap - self.radii[k] - self.bound_r <= 0.0:
+                    clear = False
+        if clear:
+            keep = ~static
+            self.frame_idx, self.centres_local = self.frame_idx[keep], self.centres_local[keep]
+            self.centres_h, self.hull_radii = self.centres_h[keep], self.hull_radii[keep]
+            self.radii, self.not_base, self.table_radii = self.radii[keep], self.not_base[keep], self.table_radii[keep]
 
     def world_centres(self, F: Array) -> Array:
         """Sphere centres in the world (N x 3) for the link frames ``F`` of :meth:`PandaKinematics.fk`."""
         return np.matmul(F[self.frame_idx, :3, :], self.centres_h)[:, :, 0]
 
     def clearance(self, F: Array) -> float:
-        """A lower bound (m) on how far every inflated sphere is from the table and the target's bounding ball;
-        ``<= 0`` means "look closer" (:meth:`near`)."""
+        """A lower bound (m) on the gap between every inflated sphere and the table and target; ``<= 0`` means
+        "look closer" (:meth:`near`). The target is its box when it is a single box (points, circle), else the
+        ball bounding all its primitives."""
         W = self.world_centres(F)
         table = float((W[:, 2] - self.table_radii).min()) - self.table_height
-        d = W - self.bound_c
-        target = float((np.sqrt(np.einsum("ij,ij->i", d, d)) - self.radii).min()) - self.bound_r
+        if self._single_box:
+            e = np.maximum(np.abs((W - self.box_t[0]) @ self.box_R[0]) - self.box_half[0], 0.0)
+            target = float((np.sqrt(np.einsum("ij,ij->i", e, e)) - self.radii).min())
+        else:
+            d = W - self.bound_c
+            target = float((np.sqrt(np.einsum("ij,ij->i", d, d)) - self.radii).min()) - self.bound_r
         return min(table, target)
 
     def near(self, F: Array) -> bool:
@@ -440,7 +474,8 @@ class PandaPlant(Plant):
             p.setCollisionFilterPair(self.robot, self.camera_body, link, -1, 0, **kw)
         self.spheres = SphereModel(self.kin, sc, BROADPHASE_PAD)
         self._camera_box_offset = make_pose(np.eye(3), [0.0, 0.0, -0.5 * CAMERA_BOX[2]])
-        self._cTw = np.eye(4)
+        self._cTo_template = np.eye(4)
+        self._t_buf = np.zeros((3, 4))
         self._q = HOME_Q.copy()
         self._budget = -1.0  # clearance left before the broad phase must look again (m)
         self._set_q(HOME_Q.copy())
@@ -457,15 +492,17 @@ class PandaPlant(Plant):
     def _set_q(self, q: Array, F: Array | None = None) -> None:
         """Adopt joint positions ``q`` (``F = fk(q)`` if known): FK, camera pose, ``cTo``; the collision budget
         shrinks by the bound on how far any sphere can have moved."""
-        self._budget -= float(np.abs(q - self._q) @ self.spheres.rho)
+        if self._budget > 0.0:
+            self._budget -= float(np.abs(q - self._q) @ self.spheres.rho)
         self._q = q
         self._F = F = self.kin.fk(q) if F is None else F
         self._wTc = wTc = F[N_ARM_JOINTS] @ self.kin.link7_T_camera
-        cTw = self._cTw.copy()
-        Rt = wTc[:3, :3].T
-        cTw[:3, :3] = Rt
-        cTw[:3, 3] = Rt @ -wTc[:3, 3]
-        self._cTo = cTw @ self.wTo
+        T = self._t_buf.copy()
+        T[:, 3] = wTc[:3, 3]
+        D = self.wTo[:3] - T  # [R_o | t_o - t]
+        cTo = self._cTo_template.copy()
+        cTo[:3] = wTc[:3, :3].T @ D  # inv(wTc) @ wTo = [R^T R_o | R^T (t_o - t)]
+        self._cTo = cTo
         self._synced = False
         self._collision: bool | None = None
 
@@ -619,8 +656,20 @@ class PandaPlant(Plant):
         return qdot
 
     def apply_twist(self, xi: Array, dt: float) -> None:
-        qdot = self.joint_velocities_for_twist(xi, dt)
-        self._set_q(np.minimum(np.maximum(self._q + qdot * dt, self.lower), self.upper))
+        """Move with the camera twist ``xi`` for ``dt`` seconds: ``q <- q + qdot dt`` with the limited DLS joint
+        velocities of :meth:`joint_velocities_for_twist` (inlined here for speed)."""
+        wTc = self._wTc
+        Jt = self.kin.world_jacobian_t(self._F, wTc[:3, 3])
+        xi_w = (np.asarray(xi, dtype=float).reshape(2, 3) @ wTc[:3, :3].T).ravel()
+        qdot = dls_solve(Jt, xi_w)
+        ratio = float(np.maximum.reduce(np.abs(qdot) * self._inv_vmax))
+        if ratio > 1.0:
+            qdot /= ratio
+        q_new = self._q + qdot * dt
+        if float(np.maximum.reduce(np.abs(q_new - self._q_mid) - self._q_half)) > 0.0:
+            qdot = self._redistribute(Jt, xi_w, qdot, np.abs(q_new - self._q_mid) > self._q_half, dt)
+            q_new = np.minimum(np.maximum(self._q + qdot * dt, self.lower), self.upper)
+        self._set_q(q_new)
 
     def apply_joint_velocities(self, qdot: Array, dt: float) -> None:
         """``qdot`` in ``[-1, 1]^7`` is scaled by the Panda's joint velocity limits (2.175 / 2.61 rad/s); positions
