@@ -8,9 +8,12 @@ out of the image). ``cTo = inv(wTc(q)) @ wTo``.
 Speed. Everything a step needs is numpy: forward kinematics and the geometric Jacobian from the URDF joint origins
 (read once from PyBullet's ``getJointInfo``, verified against ``getLinkState`` / ``calculateJacobian`` in
 ``tests/test_panda.py``), damped least squares, and a conservative sphere model of the arm for the collision
-broad phase. PyBullet (``getClosestPoints`` on the real collision hulls) is consulted only when a sphere is within
-:data:`BROADPHASE_PAD` of the table or the target, so ``in_collision`` is exactly PyBullet's answer. PyBullet's
-body state is synchronised lazily (:meth:`PandaPlant.sync_bodies`), e.g. for rendering.
+broad phase (spheres fitted once to PyBullet's collision hulls; link0/link1, which cannot come near, are dropped).
+PyBullet (``getClosestPoints`` on the real collision hulls) is consulted only when an inflated sphere comes within
+:data:`BROADPHASE_PAD` + :data:`COLLISION_MARGIN` of the table or the target, so ``in_collision`` is exactly
+PyBullet's answer; and the sphere test itself is skipped while the joint motion since its last look (bounded by
+``sum_i |dq_i| rho_i``) cannot have used up the clearance it found. PyBullet's body state is synchronised lazily
+(:meth:`PandaPlant.sync_bodies`), e.g. for rendering. Not modelled: self-collision of the arm.
 
 Motion (``apply_twist``). The camera twist ``xi = (v, w)`` (camera frame) is mapped to joint velocities with the
 camera body Jacobian ``J_c = Ad(cTf) J_f`` (the flange body Jacobian moved to the camera by the adjoint) and
@@ -58,11 +61,10 @@ COLLISION_MARGIN = 0.005
 BROADPHASE_PAD = 0.01
 #: damped least squares: lambda^2 = DLS_LAMBDA_MAX^2 (1 - w / DLS_W0)^2 when the manipulability w < DLS_W0
 DLS_LAMBDA_MAX = 0.05
-DLS_W0 = 0.01
+DLS_W0 = 0.01  # typical w = sqrt(det(J J^T)) over the scenarios' start poses: 0.014 .. 0.09
 IK_TOL_POS = 1e-3  # m (the acceptance threshold of reset)
 IK_TOL_ROT = 1e-3  # rad
 IK_NEWTON_TOL = 1e-9  # m / rad: Newton stops when every component of the pose error is below this
-
 
 
 # ---------------------------------------------------------------------------------------------- kinematic model
@@ -735,7 +737,10 @@ class PandaPlant(Plant):
         scene.disconnect(client)
 
     def __del__(self) -> None:
-        self.close()
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown: the pybullet module may already be gone
+            pass
 
     def __getstate__(self) -> dict[str, Any]:
         return {"scenario": self.scenario, "q": self._q.copy()}
