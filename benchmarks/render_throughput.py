@@ -6,7 +6,9 @@ at the scenario's native size, for both robots. Prints a Markdown table.
 
 Both renders use the same camera, TinyRenderer, ``ER_NO_SEGMENTATION_MASK`` and ``shadow=0``; the full scene is a
 :class:`vs_gym.plants.panda.PandaPlant`'s own client (table, target, obstacles, arm meshes, camera housing) posed
-at the same camera pose (for the free camera, a Panda scene with the arm at its seed configuration).
+at the same camera pose (for the free camera, a Panda scene with the arm at its seed configuration). "empty scene"
+is the floor: ``getCameraImage`` on a client with no bodies (PyBullet clearing and copying its buffers, ~20-25 ns
+per pixel), which bounds the full/render ratio at large sizes.
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
 
 import vs_gym  # noqa: E402
-from vs_gym import render  # noqa: E402
+from vs_gym import render, scene  # noqa: E402
 
 #: the clock: process CPU time by default (PyBullet DIRECT renders in this process), so that other work on a shared
 #: machine does not count; ``--clock wall`` for wall-clock time
@@ -84,6 +86,9 @@ def bench_one(env_id: str, robot: str, size: tuple[int, int] | None, steps: int,
         render.render_client(plant.client, cam, wTc)
 
     row["full_ms"] = _render_ms(full, repeats)
+    empty = scene.connect()  # the floor: TinyRenderer clearing and copying buffers with nothing to draw
+    row["empty_ms"] = _render_ms(lambda: render.render_client(empty, cam, wTc), repeats)
+    scene.disconnect(empty)
     for env in envs.values():
         env.close()
     env = gym.make(env_id, **kw)
@@ -117,13 +122,15 @@ def main(argv: list[str] | None = None) -> str:
         f"{args.clock} clock; steps/s include the whole env step; render ms = one frame)",
         "",
         "| env | robot | image | analytic steps/s | rendered-features steps/s | pixels steps/s | "
-        "render ms (features / pixels) | full scene ms | full / render (features / pixels) | frames with arm in view |",
-        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|",
+        "render ms (features / pixels) | empty scene ms | full scene ms | full / render (features / pixels) | "
+        "frames with arm in view |",
+        "|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     for r in rows:
         lines.append(
             f"| {r['env']} | {r['robot']} | {r['size']} | {r['analytic_sps']:.0f} | {r['rendered_sps']:.0f} | "
-            f"{r['pixels_sps']:.0f} | {r['rendered_ms']:.2f} / {r['pixels_ms']:.2f} | {r['full_ms']:.2f} | "
+            f"{r['pixels_sps']:.0f} | {r['rendered_ms']:.2f} / {r['pixels_ms']:.2f} | {r['empty_ms']:.2f} | "
+            f"{r['full_ms']:.2f} | "
             f"{r['full_ms'] / r['rendered_ms']:.1f}x / {r['full_ms'] / r['pixels_ms']:.1f}x | {r['link_frames']} |"
         )
     table = "\n".join(lines)

@@ -153,7 +153,7 @@ def test_compute_reward_is_vectorised_and_matches_step(env_id: str) -> None:
                 break
         batch = env.unwrapped.compute_reward(np.array(ach), np.array(des), np.array(infos))
         assert batch.shape == (len(rewards),)
-        assert np.allclose(batch, rewards, atol=1e-5)
+        assert np.array_equal(batch, np.array(rewards))  # bit-identical: HER relabels with compute_reward
         # HER relabelling: a goal equal to the achieved features is a success (reward 0)
         same = env.unwrapped.compute_reward(np.array(ach), np.array(ach), np.array([{}] * len(ach)))
         assert np.all(same == 0.0)

@@ -121,6 +121,8 @@ def test_twist_step_moves_the_camera_as_the_exponential(plants, v, w, seed):
     xi = np.array(v + w)
     rng = np.random.default_rng(seed)
     pl.reset(_sample_start(pl, rng))
+    while np.any(np.abs(pl.joint_velocities_for_twist(xi, 1e-3)) >= pl.max_velocity * (1 - 1e-9)):
+        xi = 0.5 * xi  # stay below the joint speed limits (saturation scales the twist: tested separately)
     state = pl.get_state()
     errors = []
     for dt in (1e-3, 1e-4):
@@ -343,6 +345,17 @@ def test_sphere_broad_phase_never_misses_a_pybullet_collision(plants, env_id):
     assert exact_hits > 5
 
 
+@settings(max_examples=60, deadline=None)
+@given(u=joint_vectors, du=st.lists(st.floats(-0.3, 0.3), min_size=N_ARM_JOINTS, max_size=N_ARM_JOINTS))
+def test_sphere_motion_bound_holds(plant, u, du):
+    """The collision budget relies on: a joint step dq moves no sphere centre farther than |dq| @ rho."""
+    q0 = _q_from_unit(plant, u)
+    q1 = q0 + np.asarray(du)
+    sm = plant.spheres
+    moved = np.linalg.norm(sm.world_centres(plant.kin.fk(q1)) - sm.world_centres(plant.kin.fk(q0)), axis=1)
+    assert moved.max() <= np.abs(q1 - q0) @ sm.rho + 1e-12
+
+
 def test_in_collision_equals_pybullet_along_trajectories(plants):
     pl = plants["vs_gym/CirclePoint-v0"]  # the closest target
     rng = np.random.default_rng(9)
@@ -464,9 +477,13 @@ def test_scene_builders_place_the_target_at_wTo(env_id):
     sc = load_scenario(SCENARIOS[env_id])
     client = scene.connect()
     try:
-        assert client != 0 or p.getConnectionInfo(0)["isConnected"]  # never relies on the default client
+        other = scene.connect()
         table = scene.build_table(client, sc)
         bodies = scene.build_target_bodies(client, sc)
+        # every body went into this client, none into another one
+        assert p.getNumBodies(physicsClientId=client) == 1 + len(bodies)
+        assert p.getNumBodies(physicsClientId=other) == 0
+        scene.disconnect(other)
         wTo = sc.world_target_pose
         eye = (wTo @ inv_pose(sc.goal_pose))[:3, 3]  # the goal camera
         # the table top is at table_height: a vertical ray far from the target hits it there

@@ -187,12 +187,14 @@ def test_background_fill_matches_a_rasterised_table(far: bool) -> None:
             wTc = render.look_at([2.2, 1.6, 1.4], sc.world_target_pose[:3, 3])
         else:
             wTc = sc.world_target_pose @ inv_pose(make_pose(rpy_to_matrix([0.3, -0.2, 0.5]), [0.03, 0.02, 0.4]))
-        filled = rs.render(sc.camera, wTc, background=True)
+        filled = rs.render(sc.camera, wTc, background=True)  # table and target body filled in analytically
+        assert not rs._body_rasterised
         white = np.all(filled == 255, axis=2).mean()
         assert (0.05 < white < 0.95) if far else white == 0.0
         center, half = scene.table_top_box(sc)
         render._box_body(rs.client, make_pose(np.eye(3), center), 2 * half, scene.TABLE_RGBA)
         raster = rs.render(sc.camera, wTc, background=False)
+        assert rs._body_rasterised
         close = np.all(np.abs(filled.astype(int) - raster.astype(int)) <= 2, axis=2)
         assert close.mean() > 0.99
     finally:
@@ -356,6 +358,32 @@ def test_panda_link_stand_ins_are_shown_only_in_view() -> None:
     arm.update(render.look_at(eye, eye + [1.0, 0, 0]), sensor.camera, np.inf)
     _, depth = render.render_client(sensor.render_scene.client, sensor.camera, wTv)
     assert (depth < 1.0).mean() < 0.005, "hidden stand-ins are not drawn"
+    # from random viewpoints around the arm: the shown subset draws exactly what all stand-ins draw (the test is
+    # conservative), and the stand-ins cover the arm's own meshes (simulation scene, segmentation mask)
+    plant, cl = env.unwrapped.plant, sensor.render_scene.client
+    plant.sync_bodies()
+    rng = np.random.default_rng(0)
+    for _ in range(4):
+        look = F[rng.integers(1, 8)][:3, 3]
+        d = rng.normal(size=3)
+        d[2] = abs(d[2])
+        wTv = render.look_at(look + 0.6 * d / np.linalg.norm(d), look)
+        arm.update(wTv, sensor.camera, np.inf)
+        _, depth_subset = render.render_client(cl, sensor.camera, wTv)
+        for fi, T, body, _ in arm.links:
+            render.scene.set_body_pose(cl, body, F[fi] @ T)
+            render.p.changeVisualShape(body, -1, rgbaColor=[1, 1, 1, 1], physicsClientId=cl)
+        _, depth_all = render.render_client(cl, sensor.camera, wTv)
+        arm._shown[:] = True
+        assert np.array_equal(depth_subset < 1.0, depth_all < 1.0)
+        cam = sensor.camera
+        seg = render.p.getCameraImage(
+            cam.width, cam.height, cam.opengl_view_matrix(wTv), cam.opengl_projection_matrix(),
+            renderer=render.p.ER_TINY_RENDERER, physicsClientId=plant.client,
+        )[4]
+        arm_px = (np.reshape(seg, depth_all.shape) & ((1 << 24) - 1)) == plant.robot
+        iou = (arm_px & (depth_all < 1.0)).sum() / max(1, (arm_px | (depth_all < 1.0)).sum())
+        assert iou > 0.75
     env.close()
 
 

@@ -55,6 +55,15 @@ def test_wrappers_are_deterministic_per_seed(name: str, env_id: str) -> None:
     assert not same(a[0], c[0])
 
 
+@pytest.mark.parametrize("name", list(WRAPPERS))
+def test_wrappers_are_deterministic_on_the_panda(name: str) -> None:
+    pytest.importorskip("vs_gym.plants.panda")
+    env = WRAPPERS[name](gym.make("vs_gym/ThreeSpheres-v0", robot="panda"))
+    a, b = rollout(env, 7, 5), rollout(env, 7, 5)
+    assert same(a[0], b[0]) and a[2] == b[2]
+    env.close()
+
+
 def test_feature_noise_has_the_claimed_standard_deviation() -> None:
     env = FeatureNoise(gym.make("vs_gym/PointsFace-v0", robot="free"), sigma_px=1.5)
     cam = env.unwrapped.camera

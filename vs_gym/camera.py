@@ -120,13 +120,16 @@ class Camera:
     def opengl_projection_matrix(self) -> list[float]:
         """PyBullet ``projectionMatrix`` (16 floats, column-major) reproducing ``fx, fy, cx, cy``.
 
-        Pixel centres are at integer coordinates, so the image spans ``[-0.5, W - 0.5]`` horizontally.
+        PyBullet's TinyRenderer samples pixel ``(i, j)`` at window coordinates ``(i, H - 1 - j)``, i.e. at the pixel
+        *corner* rather than at its centre as OpenGL does. With pixel centres at integer coordinates (conventions),
+        the principal-point terms are therefore ``1 - 2 cx / W`` and ``2 (cy + 1) / H - 1`` (measured: the
+        OpenGL-centre form renders every image shifted by (+0.5, -0.5) px; ``tests/test_render.py``).
         """
         W, H, n, f = float(self.width), float(self.height), self.near, self.far
         P = np.array(
             [
-                [2.0 * self.fx / W, 0.0, 1.0 - 2.0 * (self.cx + 0.5) / W, 0.0],
-                [0.0, 2.0 * self.fy / H, 2.0 * (self.cy + 0.5) / H - 1.0, 0.0],
+                [2.0 * self.fx / W, 0.0, 1.0 - 2.0 * self.cx / W, 0.0],
+                [0.0, 2.0 * self.fy / H, 2.0 * (self.cy + 1.0) / H - 1.0, 0.0],
                 [0.0, 0.0, -(f + n) / (f - n), -2.0 * f * n / (f - n)],
                 [0.0, 0.0, -1.0, 0.0],
             ]

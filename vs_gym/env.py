@@ -147,10 +147,9 @@ class VisualServoEnv(gym.Env):
             0.0,
         )
         self._custom_goal = False
-        self._goal32 = self.model.desired_features.astype(np.float32)
-        self._goal_kp = self.features.keypoints(self.model.desired_features)
+        self._set_goal_cache()
         self._cTo: Array | None = None
-        self._s_obs: Array = self.model.desired_features.copy()
+        self._s_obs: Array = self._goal_true.copy()
         self._steps = 0
 
     # ------------------------------------------------------------------ construction helpers
@@ -160,6 +159,7 @@ class VisualServoEnv(gym.Env):
         if reason is not None:
             raise ValueError(f"goal_pose is not visible ({reason}, min margin {margin:.1f} px)")
         s_goal.setflags(write=False)
+        self._goal_features = s_goal
         gp = np.array(goal_pose, dtype=float)
         gp.setflags(write=False)
         return TaskModel(
@@ -168,6 +168,13 @@ class VisualServoEnv(gym.Env):
             max_angular_speed=sc.max_angular_speed, success_threshold_px=sc.success_threshold_px,
             fov_margin_px=sc.fov_margin_px, max_episode_steps=sc.max_episode_steps,
         )
+
+    def _set_goal_cache(self) -> None:
+        """The simulator's own copy of the goal (wrappers may replace ``model`` to mislead a controller)."""
+        self._goal_true = self._goal_features
+        self._goal32 = self._goal_true.astype(np.float32)
+        self._goal_kp = self.features.keypoints(self._goal_true)
+        self._goal_kp32 = self.features.keypoints(self._goal32.astype(float))
 
     def _make_plant(self) -> Plant:
         if self.robot == "free":
@@ -231,8 +238,7 @@ class VisualServoEnv(gym.Env):
         elif self._custom_goal:
             self.model = self._make_model(self.scenario.goal_pose)
         self._custom_goal = "goal_pose" in options
-        self._goal32 = self.model.desired_features.astype(np.float32)
-        self._goal_kp = self.features.keypoints(self.model.desired_features)
+        self._set_goal_cache()
         sc = self.scenario
         if "initial_pose" in options:
             cTo = _as_pose(options["initial_pose"], "initial_pose")
@@ -301,8 +307,7 @@ class VisualServoEnv(gym.Env):
                 else:
                     s_obs = s_meas
         self._s_obs = s_obs
-        err_true = self._error_to_goal_px(s_true)
-        err_obs = err_true if s_obs is s_true else self._error_to_goal_px(s_obs)
+        err_true = self._error_to_goal_px(s_true, self._goal_kp)
         success = reason is None and err_true < sc.success_threshold_px
         if success:
             reason = "success"
@@ -318,6 +323,8 @@ class VisualServoEnv(gym.Env):
             "steps": self._steps,
         }
         obs = self._observation(s_obs, pixels)
+        # the reward is computed from the float32 observation, bit-identical to compute_reward(obs, ...) (HER)
+        err_obs = self._error_to_goal_px(obs["achieved_goal"].astype(float), self._goal_kp32)
         reward = 0.0 if initial else self._reward(err_obs, info["termination_reason"])
         return obs, reward, terminated, info
 
@@ -343,7 +350,7 @@ class VisualServoEnv(gym.Env):
         ka = self.features.keypoints(np.asarray(achieved, dtype=float))
         kd = self.features.keypoints(np.asarray(desired, dtype=float))
         d = (ka - kd) * self._px_scale
-        return np.sqrt(np.max(np.sum(d * d, axis=-1), axis=-1))
+        return np.sqrt(np.max(np.sum(d * d, axis=-1), axis=-1))  # same operations as _error_to_goal_px
 
     def _reward(self, err_px: float, reason: str | None) -> float:
         """Scalar form of :meth:`compute_reward` (same formula, for the step loop)."""
@@ -354,9 +361,9 @@ class VisualServoEnv(gym.Env):
             r = -float(err_px >= sc.success_threshold_px)
         return r - (sc.failure_penalty if reason not in (None, "success") else 0.0)
 
-    def _error_to_goal_px(self, s: Array) -> float:
-        d = (self.features.keypoints(s) - self._goal_kp) * self._px_scale
-        return math.sqrt(float(np.max(np.sum(d * d, axis=-1))))
+    def _error_to_goal_px(self, s: Array, goal_kp: Array) -> float:
+        d = (self.features.keypoints(s) - goal_kp) * self._px_scale
+        return float(np.sqrt(np.max(np.sum(d * d, axis=-1), axis=-1)))
 
     def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
         """Dense: ``-min(err_px / reward_scale_px, 1)``; sparse: ``-1`` until success. Minus ``failure_penalty``

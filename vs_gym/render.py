@@ -19,7 +19,9 @@ Geometry is built so that the *image* agrees with the analytic camera model (:mo
   direction. PyBullet's tessellated ``GEOM_SPHERE`` renders ~7 % too small in TinyRenderer.
 * the table is not rasterised (a full-screen quad costs ~40 ms at 640x480 in TinyRenderer): its visible faces are
   filled into the background analytically (projected, clipped at the near plane) with the colours the renderer's
-  lighting gives them; nothing in the scene is behind the table, so this is exact up to edge pixels.
+  lighting gives them; nothing in the scene is behind the table, so this is exact up to edge pixels. For pixel
+  observations the target's box/plate is filled in the same way whenever that is exact (no obstacles, no arm
+  stand-in shown): it is convex, and only its own markers are drawn over it. Feature measurement leaves both out.
 
 All PyBullet matrices come from :meth:`vs_gym.camera.Camera.opengl_view_matrix` / ``opengl_projection_matrix``.
 """
@@ -176,8 +178,13 @@ def clip_polygon_near(P_c: Array, near: float) -> Array:
     return np.array(out).reshape(-1, 3)
 
 
-def _box_faces(center: Array, half: Array, rgba: Any) -> list[tuple[Array, Array, NDArray[np.uint8]]]:
-    """The six faces of an axis-aligned box: ``(corners (4, 3), outward normal, shaded colour)``."""
+def _box_faces(
+    center: ArrayLike, half: ArrayLike, rgba: Any, wTb: ArrayLike | None = None
+) -> list[tuple[Array, Array, NDArray[np.uint8]]]:
+    """The six faces of a box (``center``, ``half`` extents in the frame ``b``, placed at ``wTb``; default world):
+    ``(world corners (4, 3), outward world normal, shaded colour)``."""
+    T = np.eye(4) if wTb is None else np.asarray(wTb, dtype=float)
+    center, half = np.asarray(center, dtype=float), np.asarray(half, dtype=float)
     faces = []
     for axis in range(3):
         for sign in (-1.0, 1.0):
@@ -186,13 +193,29 @@ def _box_faces(center: Array, half: Array, rgba: Any) -> list[tuple[Array, Array
             u, v = [k for k in range(3) if k != axis]
             corners = []
             for a, b in ((-1, -1), (1, -1), (1, 1), (-1, 1)):
-                c = np.array(center, dtype=float)
+                c = center.copy()
                 c[axis] += sign * half[axis]
                 c[u] += a * half[u]
                 c[v] += b * half[v]
                 corners.append(c)
-            faces.append((np.array(corners), n, shaded_rgb(rgba, n)))
+            n_w = T[:3, :3] @ n
+            faces.append((np.array(corners) @ T[:3, :3].T + T[:3, 3], n_w, shaded_rgb(rgba, n_w)))
     return faces
+
+
+def paint_faces(img: NDArray[np.uint8], faces: list, camera: Camera, wTc: Array) -> None:
+    """Fill the front faces of a convex body into ``img`` (projected, clipped at the near plane); front faces of
+    a convex body do not overlap in the image, so their order does not matter."""
+    cTw = inv_pose(wTc)
+    eye = wTc[:3, 3]
+    for corners, normal, rgb in faces:
+        if (eye - corners.mean(axis=0)) @ normal <= 0.0:  # back face
+            continue
+        poly = clip_polygon_near(corners @ cTw[:3, :3].T + cTw[:3, 3], camera.near)
+        if len(poly) >= 3:
+            # fixed-point vertices (4 fractional bits); cv2 pixel centres are integers, as in the camera model
+            pts = np.clip(np.round(camera.project(poly) * 16.0), -(1 << 28), 1 << 28).astype(np.int32)
+            cv2.fillConvexPoly(img, pts, tuple(int(c) for c in rgb), lineType=cv2.LINE_8, shift=4)
 
 
 def look_at(eye: ArrayLike, target: ArrayLike, up: ArrayLike = (0.0, 0.0, 1.0)) -> Array:
@@ -265,6 +288,8 @@ class RenderScene:
         self.wTo = np.asarray(scenario.world_target_pose, dtype=float)
         self.bodies: dict[str, int] = {}
         self._billboards: list[_Billboard] = []
+        self._body_faces: list | None = None
+        self._body_rasterised = True
         self._build_target(draw_body)
         self._build_obstacles()
         center, half = scene.table_top_box(scenario)
@@ -288,6 +313,8 @@ class RenderScene:
             T = wTo @ make_pose(np.eye(3), [0.0, 0.0, FACE_RECESS + 0.5 * depth])
             rgba = scene._rgba(sc.body.get("rgba"), scene.BODY_RGBA)
             self.bodies["body"] = _box_body(cl, T, [size[0], size[1], depth], rgba)
+            self._body_rgba = rgba
+            self._body_faces = _box_faces(np.zeros(3), [0.5 * size[0], 0.5 * size[1], 0.5 * depth], rgba, T)
         if tgt.kind == "points":
             r = float(sc.body.get("marker_radius", scene.POINT_MARKER_RADIUS))
             cols = scene._color_list(colors, "points", len(tgt.points), (1.0, 0.0, 0.0, 1.0))
@@ -365,29 +392,40 @@ class RenderScene:
             return self._plain_table
         img = np.empty(shape, dtype=np.uint8)
         img[:] = BACKGROUND_RGB
-        cTw = inv_pose(wTc)
-        eye = wTc[:3, 3]
-        for corners, normal, rgb in self._table_faces:
-            if (eye - corners.mean(axis=0)) @ normal <= 0.0:  # back face
-                continue
-            poly = clip_polygon_near(corners @ cTw[:3, :3].T + cTw[:3, 3], camera.near)
-            if len(poly) >= 3:
-                # fixed-point vertices (4 fractional bits); cv2 pixel centres are integers, as in the camera model
-                pts = np.clip(np.round(camera.project(poly) * 16.0), -(1 << 28), 1 << 28).astype(np.int32)
-                cv2.fillConvexPoly(img, pts, tuple(int(c) for c in rgb), lineType=cv2.LINE_8, shift=4)
+        paint_faces(img, self._table_faces, camera, wTc)
         return img
 
-    def render(self, camera: Camera, wTc: ArrayLike, background: bool = True) -> NDArray[np.uint8]:
+    def render(
+        self, camera: Camera, wTc: ArrayLike, background: bool = True, analytic_body: bool = True
+    ) -> NDArray[np.uint8]:
         """RGB image (uint8, HxWx3) seen by ``camera`` at ``wTc``; ``background=False`` leaves the table out
-        (white background), which is all feature measurement needs."""
+        (white background), which is all feature measurement needs.
+
+        With ``analytic_body`` (and ``background``), the target's box/plate is filled in like the table instead of
+        being rasterised, when that is exact: the body is convex, sits on the table and only the markers on its face
+        are drawn over it, so this holds unless the scene has obstacles or the caller shows other bodies (arm
+        stand-ins) that could be behind it."""
         wTc = np.asarray(wTc, dtype=float)
         self.face_balls(wTc[:3, 3])
+        paint = background and analytic_body and self._body_faces is not None and not self.scenario.obstacles
+        self._set_body_rasterised(not paint)
         rgb, depth = render_client(self.client, camera, wTc)
         if background:
             bg = self.table_background(camera, wTc)
+            if paint:
+                if bg is self._plain_table:
+                    bg = bg.copy()
+                paint_faces(bg, self._body_faces, camera, wTc)
             mask = (depth >= 1.0).view(np.uint8)
             rgb = cv2.copyTo(bg, mask, rgb)
         return rgb
+
+    def _set_body_rasterised(self, on: bool) -> None:
+        if "body" not in self.bodies or on == self._body_rasterised:
+            return
+        rgba = [*self._body_rgba[:3], 1.0 if on else 0.0]
+        p.changeVisualShape(self.bodies["body"], -1, rgbaColor=rgba, physicsClientId=self.client)
+        self._body_rasterised = on
 
     def add_mesh(self, mesh: tuple[Array, list[int], Array], rgba: Any, wTb: ArrayLike | None = None) -> int:
         """An extra visual-only body (e.g. a camera marker or an arm stand-in); returns its id."""
@@ -402,13 +440,15 @@ class ArmStandIns:
     """Low-poly convex hulls of the Panda's links (its collision hulls) in a render scene, shown only when in view.
 
     A link is shown while its convex hull meets the camera's viewing pyramid ``near <= z <= max_depth``: a cheap
-    pre-test on the plant's conservative covering spheres, then the exact separating-plane test on the hull's
-    vertices (a convex set misses the pyramid if all its vertices lie outside one of the pyramid's planes; the test
-    is conservative, never hiding a link that is in view). Stand-ins out of view are made transparent (alpha 0),
+    pre-test on the hull's bounding sphere, then the separating-plane test on the hull's vertices (a convex set
+    misses the pyramid if all its vertices lie outside one of the pyramid's planes; the test is conservative, never
+    hiding a link that is in view). Stand-ins out of view are made transparent (alpha 0),
     which TinyRenderer skips. ``update`` returns how many links are shown.
     """
 
     def __init__(self, render_scene: RenderScene, plant: Any) -> None:
+        from scipy.spatial import ConvexHull
+
         from vs_gym.plants import panda
 
         self.scene, self.plant = render_scene, plant
@@ -423,14 +463,14 @@ class ArmStandIns:
             else:
                 fi, T = panda.N_ARM_JOINTS, self.kin.link7_T[j]
             body = render_scene.add_mesh(hull_mesh(V), (*ARM_RGBA[:3], 0.0))
-            from scipy.spatial import ConvexHull
-
             Vh = V[ConvexHull(V).vertices]
             self.links.append((fi, T, body, Vh @ T[:3, :3].T + T[:3, 3]))
         self._shown = np.zeros(len(self.links), dtype=bool)
-        sm = plant.spheres
-        self._spheres_of = [np.flatnonzero(sm.frame_idx == fi) for fi, _, _, _ in self.links]
-        self._housing = len(sm.radii) - 1  # the plant's last sphere covers the camera housing (behind the pinhole)
+        # one bounding sphere per stand-in (fk frame): centre of its hull vertices, radius to the farthest one
+        self._centres = np.array([Vf.mean(axis=0) for _, _, _, Vf in self.links])
+        self._radii = np.array([np.linalg.norm(Vf - c, axis=1).max() for (_, _, _, Vf), c in
+                                zip(self.links, self._centres)])
+        self._frames = np.array([fi for fi, _, _, _ in self.links])
 
     @staticmethod
     def _pyramid(camera: Camera, max_depth: float) -> tuple[Array, Array]:
@@ -447,14 +487,14 @@ class ArmStandIns:
     def visible_links(self, F: Array, wTc: Array, camera: Camera, max_depth: float) -> Array:
         """Boolean per stand-in: its hull may meet the viewing pyramid up to ``max_depth`` (conservative)."""
         N, d = self._pyramid(camera, max_depth)
-        sm = self.plant.spheres
-        Pc = (sm.world_centres(F) - wTc[:3, 3]) @ wTc[:3, :3]
-        near = np.all(Pc @ N.T - d > -sm.radii[:, None], axis=1)
-        near[self._housing] = False
+        Fk = F[self._frames]
+        W = np.einsum("kij,kj->ki", Fk[:, :3, :3], self._centres) + Fk[:, :3, 3]
+        Pc = (W - wTc[:3, 3]) @ wTc[:3, :3]
+        near = np.all(Pc @ N.T - d > -self._radii[:, None], axis=1)
         show = np.zeros(len(self.links), dtype=bool)
         cTw = inv_pose(wTc)
         for k, (fi, _, _, Vf) in enumerate(self.links):
-            if not near[self._spheres_of[k]].any():
+            if not near[k]:
                 continue
             M = cTw @ F[fi]
             Vc = Vf @ M[:3, :3].T + M[:3, 3]
@@ -532,4 +572,4 @@ def external_view(env: Any, width: int = EXTERNAL_SIZE[0], height: int = EXTERNA
     wTo = np.asarray(env.scenario.world_target_pose, dtype=float)
     cTo = env.plant.cTo
     scene.set_body_pose(view.scene.client, view.marker, wTo @ inv_pose(cTo))
-    return view.scene.render(cam, wTv, background=True)
+    return view.scene.render(cam, wTv, background=True, analytic_body=False)

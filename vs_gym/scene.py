@@ -1,12 +1,13 @@
 """PyBullet scene: client lifecycle, the table, the target bodies, obstacles, ray tests (no physics stepping).
 
 Every scene lives in its own ``DIRECT`` client (:func:`connect`); nothing here ever touches PyBullet's global default
-client. The builders are shared by the Panda plant (:mod:`vs_gym.plants.panda`) and by render-only scenes:
+client. The builders are shared by the Panda plant (:mod:`vs_gym.plants.panda`) and by render-only scenes::
 
->>> client = connect()
->>> table = build_table(client, scenario)
->>> bodies = build_target_bodies(client, scenario)   # {"body": id, "point0": id, ..., "obstacle0": id}
->>> disconnect(client)
+    client = connect()
+    table = build_table(client, scenario)
+    bodies = build_target_bodies(client, scenario)   # {"body": id, "point0": id, ..., "obstacle0": id}
+    hits = ray_test(client, starts, ends)            # [(body id or -1, fraction, hit point), ...]
+    disconnect(client)
 
 Frames (:mod:`vs_gym.conventions`): the target frame ``o`` is placed at ``scenario.world_target_pose`` (``wTo``); its
 z axis points *into* the body (down for the shipped scenarios). Obstacles are given in the target frame.

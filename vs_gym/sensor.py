@@ -116,7 +116,8 @@ class CameraSensor:
         if self.arm is not None:
             depth = float(np.asarray(cTo)[2, 3]) + self._far
             self.links_in_view = self.arm.update(wTc, self.camera, np.inf if self.wants_pixels else depth)
-        rgb = self.render_scene.render(self.camera, wTc, background=self.wants_pixels)
+        rgb = self.render_scene.render(self.camera, wTc, background=self.wants_pixels,
+                                       analytic_body=self.links_in_view == 0)
         if self.image_transform is not None:
             rgb = np.ascontiguousarray(self.image_transform(rgb), dtype=np.uint8)
         return rgb

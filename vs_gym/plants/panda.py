@@ -340,6 +340,8 @@ class SphereModel:
             self.bound_c, self.bound_r = np.zeros(3), -np.inf
         self._single_box = len(self.box_t) == 1 and not len(self.ball_c) and not len(self.seg_a)
         self._drop_static_spheres(kin)
+        #: indices of the spheres covering the camera housing (the last ones)
+        self.housing = np.arange(len(self.radii) - 3, len(self.radii))
         #: a joint step dq moves every sphere centre by at most dq @ rho (m)
         self.rho = kin.motion_bounds(self.frame_idx, self.centres_local)
 
