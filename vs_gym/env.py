@@ -307,7 +307,11 @@ class VisualServoEnv(gym.Env):
                 else:
                     s_obs = s_meas
         self._s_obs = s_obs
-        err_true = self._error_to_goal_px(s_true, self._goal_kp)
+        obs = self._observation(s_obs, pixels)
+        # the reward is computed from the float32 observation, bit-identical to compute_reward(obs, ...) (HER)
+        err_obs = self._error_to_goal_px(obs["achieved_goal"].astype(float), self._goal_kp32)
+        # success is judged on the true features (the same numbers, up to float32 rounding, without noise)
+        err_true = err_obs if s_obs is s_true else self._error_to_goal_px(s_true, self._goal_kp)
         success = reason is None and err_true < sc.success_threshold_px
         if success:
             reason = "success"
@@ -322,9 +326,6 @@ class VisualServoEnv(gym.Env):
             "min_fov_margin_px": margin,
             "steps": self._steps,
         }
-        obs = self._observation(s_obs, pixels)
-        # the reward is computed from the float32 observation, bit-identical to compute_reward(obs, ...) (HER)
-        err_obs = self._error_to_goal_px(obs["achieved_goal"].astype(float), self._goal_kp32)
         reward = 0.0 if initial else self._reward(err_obs, info["termination_reason"])
         return obs, reward, terminated, info
 

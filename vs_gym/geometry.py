@@ -64,7 +64,7 @@ def exp_se3(xi: ArrayLike) -> Array:
     ``R = I + a W + b W^2``, ``t = (I + b W + c W^2) v`` with ``a = sin th / th``, ``b = (1 - cos th) / th^2``,
     ``c = (th - sin th) / th^3`` (closed form, scalar arithmetic for speed; Taylor series near ``th = 0``).
     """
-    vx, vy, vz, wx, wy, wz = (float(c) for c in np.asarray(xi, dtype=float).reshape(6))
+    vx, vy, vz, wx, wy, wz = np.asarray(xi, dtype=float).reshape(6).tolist()
     th2 = wx * wx + wy * wy + wz * wz
     if th2 < 1e-10:
         a, b, c = 1.0 - th2 / 6.0, 0.5 - th2 / 24.0, 1.0 / 6.0 - th2 / 120.0
