@@ -111,3 +111,13 @@ def test_scaled_camera_keeps_normalised_geometry() -> None:
     uv, uv_s = cam.project(p)[0], small.project(p)[0]
     # same point in relative image position (pixel centres at integers)
     assert np.allclose((uv + 0.5) / [640, 480], (uv_s + 0.5) / [128, 96])
+
+
+@settings(max_examples=100, deadline=None)
+@given(arrays(np.float64, 3, elements=st.floats(-3.0, 3.0)))
+def test_rpy_matches_scipy_intrinsic_zyx(rpy: np.ndarray) -> None:
+    from scipy.spatial.transform import Rotation
+
+    from vs_gym.geometry import rpy_to_matrix
+
+    assert np.allclose(rpy_to_matrix(rpy), Rotation.from_euler("ZYX", rpy[::-1]).as_matrix(), atol=1e-12)

@@ -78,18 +78,19 @@ def ellipse_keypoints(m: ArrayLike) -> Array:
     The point of largest X is ``(xg + sqrt(mu20), yg + mu11 / sqrt(mu20))`` with ``mu = 4 n``.
     """
     m = np.asarray(m, dtype=float)
-    xg, yg, n20, n11, n02 = m[..., 0], m[..., 1], m[..., 2], m[..., 3], m[..., 4]
-    s20 = np.sqrt(np.maximum(n20, 1e-300))
-    s02 = np.sqrt(np.maximum(n02, 1e-300))
-    ax, ay = 2.0 * s20, 2.0 * n11 / s20  # offset of the x-extreme point
-    bx, by = 2.0 * n11 / s02, 2.0 * s02  # offset of the y-extreme point
-    out = np.empty(m.shape[:-1] + (5, 2))
-    out[..., 0, 0], out[..., 0, 1] = xg, yg
-    out[..., 1, 0], out[..., 1, 1] = xg + ax, yg + ay
-    out[..., 2, 0], out[..., 2, 1] = xg - ax, yg - ay
-    out[..., 3, 0], out[..., 3, 1] = xg + bx, yg + by
-    out[..., 4, 0], out[..., 4, 1] = xg - bx, yg - by
-    return out
+    n11 = m[..., 3]
+    s20 = np.sqrt(np.maximum(m[..., 2], 1e-300))
+    s02 = np.sqrt(np.maximum(m[..., 4], 1e-300))
+    off = np.empty(m.shape[:-1] + (2, 2))
+    off[..., 0, 0] = 2.0 * s20  # x-extreme point - centroid
+    off[..., 0, 1] = 2.0 * n11 / s20
+    off[..., 1, 0] = 2.0 * n11 / s02  # y-extreme point - centroid
+    off[..., 1, 1] = 2.0 * s02
+    # rows: centroid, centroid +- x-offset, centroid +- y-offset
+    return m[..., None, 0:2] + _KP_SIGNS @ off
+
+
+_KP_SIGNS = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 
 
 def ellipse_interaction(m: ArrayLike, plane: ArrayLike) -> Array:

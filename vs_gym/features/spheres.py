@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -18,7 +20,8 @@ class SpheresFeature(FeatureSet):
         self.radii = np.array(radii, dtype=float)
         k = self.centers.shape[0]
         self._r2 = self.radii**2
-        self._pairs = np.array([(i, j) for i in range(k) for j in range(i + 1, k)], dtype=int).reshape(-1, 2)
+        self._pairs = [(i, j) for i in range(k) for j in range(i + 1, k)]
+        self._radii_list = self.radii.tolist()
         self.names = tuple(f"{c}{i + 1}" for i in range(k) for c in ("xg", "yg", "a"))
         self.kinds = ("x", "y", "a") * k
 
@@ -62,14 +65,8 @@ class SpheresFeature(FeatureSet):
         """
         s = np.asarray(s, dtype=float)
         blk = s.reshape(*s.shape[:-1], -1, 3)
-        x, y = blk[..., 0], blk[..., 1]
-        h = 2.0 * np.sqrt(np.maximum(blk[..., 2], 0.0))
-        out = np.empty(blk.shape[:-1] + (5, 2))
-        out[..., 0, 0], out[..., 0, 1] = x, y
-        out[..., 1, 0], out[..., 1, 1] = x + h, y
-        out[..., 2, 0], out[..., 2, 1] = x - h, y
-        out[..., 3, 0], out[..., 3, 1] = x, y + h
-        out[..., 4, 0], out[..., 4, 1] = x, y - h
+        h = 2.0 * np.sqrt(np.maximum(blk[..., 2:3], 0.0))  # image radius, as (..., k, 1)
+        out = blk[..., None, :2] + _KP_DIRECTIONS * h[..., None]
         return out.reshape(*s.shape[:-1], -1, 2)
 
     def min_depth(self, cTo: ArrayLike) -> float:
@@ -84,10 +81,20 @@ class SpheresFeature(FeatureSet):
         return self.centers + self.radii[:, None] * d / np.linalg.norm(d, axis=1, keepdims=True)
 
     def mutual_occlusion(self, cTo: ArrayLike) -> bool:
-        cc = transform_points(cTo, self.centers)
-        d = np.sqrt(np.sum(cc * cc, axis=1))
-        half = np.arcsin(np.minimum(self.radii / d, 1.0))
-        i, j = self._pairs[:, 0], self._pairs[:, 1]
-        cos_ang = np.sum(cc[i] * cc[j], axis=1) / (d[i] * d[j])
+        cc = transform_points(cTo, self.centers).tolist()
+        dist, half = [], []
+        for (x, y, z), r in zip(cc, self._radii_list):
+            d = math.sqrt(x * x + y * y + z * z)
+            dist.append(d)
+            half.append(math.asin(min(r / d, 1.0)))
         # discs overlap iff the angle between centres is below the sum of angular radii
-        return bool(np.any(cos_ang > np.cos(np.minimum(half[i] + half[j], np.pi))))
+        for i, j in self._pairs:
+            a, b = cc[i], cc[j]
+            cos_ang = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / (dist[i] * dist[j])
+            if cos_ang > math.cos(min(half[i] + half[j], math.pi)):
+                return True
+        return False
+
+
+#: centre and the four axis-aligned extreme points of a disc of unit radius
+_KP_DIRECTIONS = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])

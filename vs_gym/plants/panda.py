@@ -346,55 +346,59 @@ class SphereModel:
         self.rho = kin.motion_bounds(self.frame_idx, self.centres_local)
 
     def _drop_static_spheres(self, kin: PandaKinematics) -> None:
-        """Remove the spheres of link0 (fixed) and link1 (turning about the vertical base axis, so at a constant
-        height and distance from that axis) if no joint configuration can bring them near the table or the target."""
+        """Leave out of the collision tests the spheres of link0 (fixed) and link1 (turning about the vertical base
+        axis, so at a constant height and distance from that axis) if no configuration can bring them near the table
+        or the target. The public arrays keep every sphere (render stand-ins use them)."""
+        keep = np.ones(len(self.radii), dtype=bool)
         T = kin.joint_origins[0]
-        if not (np.allclose(T[:3, 2], [0.0, 0.0, 1.0]) and np.allclose(T[:2, 3], 0.0)):
-            return  # joint 1 is not a vertical axis through the origin: keep everything
-        static = self.frame_idx <= 1
-        c = np.where(static[:, None], self.centres_local @ T[:3, :3].T + T[:3, 3], 0.0)
-        c[self.frame_idx == 0] = self.centres_local[self.frame_idx == 0]
-        clear = True
-        for k in np.flatnonzero(static):
-            z, rho_h = c[k, 2], float(np.linalg.norm(c[k, :2]))
-            if self.frame_idx[k] == 1 and z - self.radii[k] <= self.table_height:
-                clear = False
-            if np.isfinite(self.bound_r):
-                b = self.bound_c
-                gap = math.hypot(float(np.linalg.norm(b[:2])) - rho_h, float(b[2] - z))
-                if self.frame_idx[k] == 0:
-                    gap = float(np.linalg.norm(b - c[k]))
-                if gap - self.radii[k] - self.bound_r <= 0.0:
+        if np.allclose(T[:3, 2], [0.0, 0.0, 1.0]) and np.allclose(T[:2, 3], 0.0):
+            static = self.frame_idx <= 1
+            c = np.where(static[:, None], self.centres_local @ T[:3, :3].T + T[:3, 3], 0.0)
+            c[self.frame_idx == 0] = self.centres_local[self.frame_idx == 0]
+            clear = True
+            for k in np.flatnonzero(static):
+                z, rho_h = c[k, 2], float(np.linalg.norm(c[k, :2]))
+                if self.frame_idx[k] == 1 and z - self.radii[k] <= self.table_height:
                     clear = False
-        if clear:
-            keep = ~static
-            self.frame_idx, self.centres_local = self.frame_idx[keep], self.centres_local[keep]
-            self.centres_h, self.hull_radii = self.centres_h[keep], self.hull_radii[keep]
-            self.radii, self.not_base, self.table_radii = self.radii[keep], self.not_base[keep], self.table_radii[keep]
+                if np.isfinite(self.bound_r):
+                    b = self.bound_c
+                    if self.frame_idx[k] == 0:
+                        gap = float(np.linalg.norm(b - c[k]))
+                    else:
+                        gap = math.hypot(float(np.linalg.norm(b[:2])) - rho_h, float(b[2] - z))
+                    if gap - self.radii[k] - self.bound_r <= 0.0:
+                        clear = False
+            if clear:
+                keep = ~static
+        self._frame_idx, self._centres_h = self.frame_idx[keep], self.centres_h[keep]
+        self._radii, self._table_radii = self.radii[keep], self.table_radii[keep]
 
     def world_centres(self, F: Array) -> Array:
         """Sphere centres in the world (N x 3) for the link frames ``F`` of :meth:`PandaKinematics.fk`."""
         return np.matmul(F[self.frame_idx, :3, :], self.centres_h)[:, :, 0]
 
+    def _tested_centres(self, F: Array) -> Array:
+        return np.matmul(F[self._frame_idx, :3, :], self._centres_h)[:, :, 0]
+
     def clearance(self, F: Array) -> float:
         """A lower bound (m) on the gap between every inflated sphere and the table and target; ``<= 0`` means
         "look closer" (:meth:`near`). The target is its box when it is a single box (points, circle), else the
         ball bounding all its primitives."""
-        W = self.world_centres(F)
-        table = float((W[:, 2] - self.table_radii).min()) - self.table_height
+        W = self._tested_centres(F)
+        table = float((W[:, 2] - self._table_radii).min()) - self.table_height
         if self._single_box:
             e = np.maximum(np.abs((W - self.box_t[0]) @ self.box_R[0]) - self.box_half[0], 0.0)
-            target = float((np.sqrt(np.einsum("ij,ij->i", e, e)) - self.radii).min())
+            target = float((np.sqrt(np.einsum("ij,ij->i", e, e)) - self._radii).min())
         else:
             d = W - self.bound_c
-            target = float((np.sqrt(np.einsum("ij,ij->i", d, d)) - self.radii).min()) - self.bound_r
+            target = float((np.sqrt(np.einsum("ij,ij->i", d, d)) - self._radii).min()) - self.bound_r
         return min(table, target)
 
     def near(self, F: Array) -> bool:
         """True if any inflated sphere reaches the table plane or a target/obstacle primitive."""
-        W = self.world_centres(F)
-        r = self.radii
-        if float((W[:, 2] - self.table_radii).min()) < self.table_height:
+        W = self._tested_centres(F)
+        r = self._radii
+        if float((W[:, 2] - self._table_radii).min()) < self.table_height:
             return True
         for R, t, h in zip(self.box_R, self.box_t, self.box_half):
             e = np.maximum(np.abs((W - t) @ R) - h, 0.0)
