@@ -166,3 +166,15 @@ def test_sphere_occlusion_cone_test() -> None:
     side[:3, 3] = [0.0, 0.0, 0.4]
     side[:3, :3] = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])  # look from the side
     assert not f.mutual_occlusion(side)
+
+
+@settings(max_examples=50, deadline=None)
+@given(cTo=poses(depth=(0.3, 0.8)))
+def test_sphere_closed_form_matches_conic_moments(cTo: np.ndarray) -> None:
+    f = FEATURES["spheres"]
+    assume(f.min_depth(cTo) > 0.05)
+    m = f.moments(cTo)
+    ref = np.column_stack([m[:, 0], m[:, 1], 0.5 * (m[:, 2] + m[:, 4])]).reshape(-1)
+    cc = f.centers @ cTo[:3, :3].T + cTo[:3, 3]
+    assert np.allclose(f.project(cTo), ref, rtol=1e-10, atol=1e-14)
+    assert np.allclose(f._closed_form_vectorised(cc), ref, rtol=1e-10, atol=1e-14)

@@ -17,11 +17,11 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from vs_gym.features import make_feature_set
-from vs_gym.geometry import inv_pose, make_pose, rpy_to_matrix
+from vs_gym.geometry import rpy_to_matrix
 from vs_gym.model import TaskModel
 from vs_gym.plants.base import Plant
 from vs_gym.scenarios import Scenario, load_scenario
-from vs_gym.visibility import admissible_cone, check_visibility, in_admissible_set
+from vs_gym.visibility import admissible_cone, check_visibility, in_admissible_set, observe_view
 
 Array = NDArray[np.float64]
 
@@ -171,10 +171,9 @@ class VisualServoEnv(gym.Env):
 
     def _set_goal_cache(self) -> None:
         """The simulator's own copy of the goal (wrappers may replace ``model`` to mislead a controller)."""
-        self._goal_true = self._goal_features
-        self._goal32 = self._goal_true.astype(np.float32)
+        self._goal32 = self._goal_features.astype(np.float32)
+        self._goal_true = self._goal32.astype(np.float64)  # float32-exact, like the observation
         self._goal_kp = self.features.keypoints(self._goal_true)
-        self._goal_kp32 = self.features.keypoints(self._goal32.astype(float))
 
     def _make_plant(self) -> Plant:
         if self.robot == "free":
@@ -254,25 +253,35 @@ class VisualServoEnv(gym.Env):
         return obs, info
 
     def _sample_initial_pose(self, max_tries: int = 5000) -> None:
+        """Rejection-sample a start: camera offset ``(t, rpy)`` from the goal camera, uniform in the scenario's
+        ranges, until every feature is inside the image with ``init_min_margin_px`` (and, if asked, inside V')."""
         sc, rng = self.scenario, self.np_random
         last_err = "no candidate was visible"
         cone = admissible_cone(sc.camera, sc.target.extent) if sc.init_admissible else None
-        for _ in range(max_tries):
-            t = rng.uniform(sc.init_translation[:, 0], sc.init_translation[:, 1])
-            rpy = rng.uniform(sc.init_rpy[:, 0], sc.init_rpy[:, 1])
-            cTo = inv_pose(make_pose(rpy_to_matrix(rpy), t)) @ self.model.goal_pose
-            reason, _, _ = check_visibility(self.features, cTo, sc.camera, sc.init_min_margin_px, sc.obstacles)
-            if reason is not None or (cone is not None and not in_admissible_set(cTo, *cone)):
-                continue
-            try:
-                self.plant.reset(cTo)
-            except ValueError as e:
-                last_err = str(e)
-                continue
-            if self.plant.in_collision():
-                last_err = "the arm collides at the sampled start"
-                continue
-            return
+        lo = np.concatenate([sc.init_translation[:, 0], sc.init_rpy[:, 0]])
+        span = np.concatenate([sc.init_translation[:, 1], sc.init_rpy[:, 1]]) - lo
+        gR, gt = self.model.goal_pose[:3, :3], self.model.goal_pose[:3, 3]
+        tries = 0
+        while tries < max_tries:
+            for p in lo + rng.random((8, 6)) * span:  # candidates in small batches: fewer RNG calls
+                tries += 1
+                Rt = rpy_to_matrix(p[3:]).T
+                cTo = np.empty((4, 4))
+                cTo[:3, :3] = Rt @ gR  # inv([R, t]) @ goal
+                cTo[:3, 3] = Rt @ (gt - p[:3])
+                cTo[3] = (0.0, 0.0, 0.0, 1.0)
+                reason, _, _ = check_visibility(self.features, cTo, sc.camera, sc.init_min_margin_px, sc.obstacles)
+                if reason is not None or (cone is not None and not in_admissible_set(cTo, *cone)):
+                    continue
+                try:
+                    self.plant.reset(cTo)
+                except ValueError as e:
+                    last_err = str(e)
+                    continue
+                if self.plant.in_collision():
+                    last_err = "the arm collides at the sampled start"
+                    continue
+                return
         raise RuntimeError(f"could not sample a valid initial pose in {max_tries} tries ({last_err})")
 
     def step(self, action: Any) -> tuple[dict, float, bool, bool, dict]:
@@ -291,13 +300,15 @@ class VisualServoEnv(gym.Env):
     def _evaluate(self, initial: bool = False) -> tuple[dict, float, bool, dict]:
         sc, cTo = self.scenario, self._cTo
         reason = "collision" if (not initial and self.plant.in_collision()) else None
-        vis_reason, margin, s_true = check_visibility(self.features, cTo, sc.camera, sc.fov_margin_px, sc.obstacles)
-        reason = reason or vis_reason
+        # features rounded to float32 (the observation's precision): reward == compute_reward(obs, ...) exactly
+        view = observe_view(self.features, cTo, sc.camera, sc.fov_margin_px, sc.obstacles, quantize=True)
+        reason, margin, s_true, kp_true = reason or view.reason, view.margin_px, view.s, view.keypoints
         if s_true is None:  # target at or behind the camera plane: keep the last observation
             s_true = self._s_obs
+            kp_true = self.features.keypoints(s_true)
         s_obs = s_true
         if self._noise_std.any():
-            s_obs = s_true + self.np_random.normal(size=s_true.shape) * self._noise_std
+            s_obs = (s_true + self.np_random.normal(size=s_true.shape) * self._noise_std).astype(np.float32)
         pixels = None
         if self._sensor is not None:
             s_meas, pixels, sensor_reason = self._sensor.observe(cTo, s_true, reason)
@@ -305,13 +316,15 @@ class VisualServoEnv(gym.Env):
                 if s_meas is None:
                     reason = reason or sensor_reason or "occlusion"
                 else:
-                    s_obs = s_meas
-        self._s_obs = s_obs
+                    s_obs = np.asarray(s_meas, dtype=np.float32)
         obs = self._observation(s_obs, pixels)
-        # the reward is computed from the float32 observation, bit-identical to compute_reward(obs, ...) (HER)
-        err_obs = self._error_to_goal_px(obs["achieved_goal"].astype(float), self._goal_kp32)
-        # success is judged on the true features (the same numbers, up to float32 rounding, without noise)
-        err_true = err_obs if s_obs is s_true else self._error_to_goal_px(s_true, self._goal_kp)
+        s_obs = obs["achieved_goal"].astype(np.float64)  # exactly what the agent sees
+        self._s_obs = s_obs
+        # success is judged on the true features, the reward on the observed ones (the same without noise)
+        err_true = self._error_to_goal_px(kp_true)
+        err_obs = err_true if s_obs is s_true or np.array_equal(s_obs, s_true) else self._error_to_goal_px(
+            self.features.keypoints(s_obs)
+        )
         success = reason is None and err_true < sc.success_threshold_px
         if success:
             reason = "success"
@@ -362,8 +375,8 @@ class VisualServoEnv(gym.Env):
             r = -float(err_px >= sc.success_threshold_px)
         return r - (sc.failure_penalty if reason not in (None, "success") else 0.0)
 
-    def _error_to_goal_px(self, s: Array, goal_kp: Array) -> float:
-        d = (self.features.keypoints(s) - goal_kp) * self._px_scale
+    def _error_to_goal_px(self, keypoints: Array) -> float:
+        d = (keypoints - self._goal_kp) * self._px_scale
         return float(np.sqrt(np.max(np.sum(d * d, axis=-1), axis=-1)))
 
     def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -67,6 +69,44 @@ def image_margin_px(camera: Camera, keypoints: Array) -> float:
     )
 
 
+class View(NamedTuple):
+    """What the camera sees at one pose: the first failed check, the FOV margin, features and their key points."""
+
+    reason: str | None  # None, "fov", "self_occlusion" or "occlusion"
+    margin_px: float  # smallest distance of a key point to the image border (negative outside)
+    s: Array | None  # exact features (None when the target reaches the camera plane: "fov")
+    keypoints: Array | None
+
+
+def observe_view(
+    features: FeatureSet,
+    cTo: Array,
+    camera: Camera,
+    margin_px: float,
+    obstacles: tuple[Obstacle, ...] = (),
+    quantize: bool = False,
+) -> View:
+    """Project and check, in order: in front of the camera, inside the image (with ``margin_px``), facing,
+    mutual occlusion, obstacles. ``quantize`` rounds ``s`` to float32 first (the observation's precision), so that
+    everything computed from it equals what a consumer of the observation computes."""
+    s, _ = features.project_checked(cTo, camera.near)
+    if s is None:
+        return View("fov", -np.inf, None, None)
+    if quantize:
+        s = s.astype(np.float32).astype(np.float64)
+    kp = features.keypoints(s)
+    margin = image_margin_px(camera, kp)
+    if margin < margin_px:
+        return View("fov", margin, s, kp)
+    if not features.facing(cTo):
+        return View("self_occlusion", margin, s, kp)
+    if features.mutual_occlusion(cTo) or (
+        obstacles and occluded_by_obstacles(cTo, features.occlusion_samples(cTo), obstacles)
+    ):
+        return View("occlusion", margin, s, kp)
+    return View(None, margin, s, kp)
+
+
 def check_visibility(
     features: FeatureSet,
     cTo: Array,
@@ -74,24 +114,10 @@ def check_visibility(
     margin_px: float,
     obstacles: tuple[Obstacle, ...] = (),
 ) -> tuple[str | None, float, Array | None]:
-    """``(reason, min_margin_px, s)``: reason is None, ``"fov"``, ``"self_occlusion"`` or ``"occlusion"``.
-
-    ``s`` is the exact feature vector (None when the target reaches the camera plane, which counts as ``"fov"``).
-    ``min_margin_px`` is the smallest distance of a key point to the image border (negative outside).
-    """
-    s, _ = features.project_checked(cTo, camera.near)
-    if s is None:
-        return "fov", -np.inf, None
-    margin = image_margin_px(camera, features.keypoints(s))
-    if margin < margin_px:
-        return "fov", margin, s
-    if not features.facing(cTo):
-        return "self_occlusion", margin, s
-    if features.mutual_occlusion(cTo) or (
-        obstacles and occluded_by_obstacles(cTo, features.occlusion_samples(cTo), obstacles)
-    ):
-        return "occlusion", margin, s
-    return None, margin, s
+    """``(reason, min_margin_px, s)`` of :func:`observe_view`: reason is None, ``"fov"``, ``"self_occlusion"`` or
+    ``"occlusion"``; ``s`` is None when the target reaches the camera plane (which counts as ``"fov"``)."""
+    v = observe_view(features, cTo, camera, margin_px, obstacles)
+    return v.reason, v.margin_px, v.s
 
 
 def admissible_cone(camera: Camera, rho: float, margin_px: float = 0.5) -> tuple[float, float, float]:

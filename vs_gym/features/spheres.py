@@ -22,6 +22,7 @@ class SpheresFeature(FeatureSet):
         self._r2 = self.radii**2
         self._pairs = [(i, j) for i in range(k) for j in range(i + 1, k)]
         self._radii_list = self.radii.tolist()
+        self._r2_list = self._r2.tolist()
         self.names = tuple(f"{c}{i + 1}" for i in range(k) for c in ("xg", "yg", "a"))
         self.kinds = ("x", "y", "a") * k
 
@@ -32,6 +33,15 @@ class SpheresFeature(FeatureSet):
 
     def _closed_form(self, cc: Array) -> Array:
         """``[xg, yg, a]`` per sphere from the closed forms of SPEC II.4 (``mu = 4 n``)."""
+        out_list = []
+        for (x0, y0, z0), r2 in zip(cc.tolist(), self._r2_list):
+            den = z0 * z0 - r2
+            a = r2 * (x0 * x0 + y0 * y0 + 2.0 * (z0 * z0 - r2)) / (8.0 * den * den)
+            out_list += [x0 * z0 / den, y0 * z0 / den, a]
+        return np.array(out_list)
+
+    def _closed_form_vectorised(self, cc: Array) -> Array:
+        """Array version of :meth:`_closed_form` (same formulas)."""
         x0, y0, z0 = cc[:, 0], cc[:, 1], cc[:, 2]
         den = z0 * z0 - self._r2
         out = np.empty((cc.shape[0], 3))
