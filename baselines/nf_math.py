@@ -31,6 +31,8 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from vs_gym.features.points import point_interaction, project_points
+
 Array = NDArray[np.float64]
 Variant = Literal["paper", "pinhole"]
 VARIANTS: tuple[str, ...] = ("paper", "pinhole")
@@ -462,38 +464,15 @@ def barrier_potential_grad_y(y: ArrayLike, ystar: ArrayLike) -> Array:
     return g / den
 
 
-def point_image_jacobian(P_cam: ArrayLike) -> Array:
-    """Point interaction matrix ``L`` (2N x 6) at camera-frame points ``P_cam`` (N, 3): ``y_dot = L xi_c``
-    (Chaumette 1998, SPEC II.5)."""
-    P = np.asarray(P_cam, dtype=float)
-    iz = 1.0 / P[:, 2]
-    x, y = P[:, 0] * iz, P[:, 1] * iz
-    L = np.zeros((P.shape[0], 2, 6))
-    L[:, 0, 0] = -iz
-    L[:, 0, 2] = x * iz
-    L[:, 0, 3] = x * y
-    L[:, 0, 4] = -(1.0 + x * x)
-    L[:, 0, 5] = y
-    L[:, 1, 1] = -iz
-    L[:, 1, 2] = y * iz
-    L[:, 1, 3] = 1.0 + y * y
-    L[:, 1, 4] = -x * y
-    L[:, 1, 5] = -x
-    return L.reshape(-1, 6)
-
-
 def image_jacobian_q(cTo: ArrayLike, points_o: ArrayLike, J: ArrayLike) -> Array:
     """``dy/dq = -L(y, Z) J(q)`` (2N x 6): the chain rule through the projection (AMB-000-7)."""
-    H = np.asarray(cTo, dtype=float)
-    P = np.asarray(points_o, dtype=float) @ H[:3, :3].T + H[:3, 3]
-    return -point_image_jacobian(P) @ np.asarray(J, dtype=float)
+    y, Z = project(cTo, points_o)
+    return -point_interaction(y, Z) @ np.asarray(J, dtype=float)
 
 
 def project(cTo: ArrayLike, points_o: ArrayLike) -> tuple[Array, Array]:
     """Normalised image points ``(N, 2)`` and depths ``(N,)`` of target-frame points (SPEC I.1)."""
-    H = np.asarray(cTo, dtype=float)
-    P = np.asarray(points_o, dtype=float) @ H[:3, :3].T + H[:3, 3]
-    return P[:, :2] / P[:, 2:3], P[:, 2]
+    return project_points(cTo, points_o)
 
 
 def potential_q(kind: str, q: ArrayLike, points_o: ArrayLike, ystar: ArrayLike, d: float,

@@ -665,19 +665,9 @@ class PandaPlant(Plant):
 
     def apply_twist(self, xi: Array, dt: float) -> None:
         """Move with the camera twist ``xi`` for ``dt`` seconds: ``q <- q + qdot dt`` with the limited DLS joint
-        velocities of :meth:`joint_velocities_for_twist` (inlined here for speed)."""
-        wTc = self._wTc
-        Jt = self.kin.world_jacobian_t(self._F, wTc[:3, 3])
-        xi_w = (np.asarray(xi, dtype=float).reshape(2, 3) @ wTc[:3, :3].T).ravel()
-        qdot = dls_solve(Jt, xi_w)
-        ratio = float(np.maximum.reduce(np.abs(qdot) * self._inv_vmax))
-        if ratio > 1.0:
-            qdot /= ratio
-        q_new = self._q + qdot * dt
-        if float(np.maximum.reduce(np.abs(q_new - self._q_mid) - self._q_half)) > 0.0:
-            qdot = self._redistribute(Jt, xi_w, qdot, np.abs(q_new - self._q_mid) > self._q_half, dt)
-            q_new = np.minimum(np.maximum(self._q + qdot * dt, self.lower), self.upper)
-        self._set_q(q_new)
+        velocities of :meth:`joint_velocities_for_twist`."""
+        qdot = self.joint_velocities_for_twist(xi, dt)
+        self._set_q(np.minimum(np.maximum(self._q + qdot * dt, self.lower), self.upper))
 
     def apply_joint_velocities(self, qdot: Array, dt: float) -> None:
         """``qdot`` in ``[-1, 1]^7`` is scaled by the Panda's joint velocity limits (2.175 / 2.61 rad/s); positions
