@@ -20,8 +20,8 @@ max_angular_speed: 1.0
 success_threshold_px: 2.0
 fov_margin_px: 0.0
 max_episode_steps: 200
-reward_scale_px: 100.0
-failure_penalty: 50.0
+reward_scale_px: 200.0     # dense reward -min(err_px / 200, 1): typical starts are 100-250 px away
+failure_penalty: 100.0    # > 1/(1 - gamma) for gamma <= 0.99: leaving the view is always worse than staying
 world:                    # Panda scene: table top at z = 0, arm base at the origin
   target_pose: {translation: [0.5, 0.0, 0.06], rpy: [3.141592653589793, 0.0, 0.0]}
   table_height: 0.0
