@@ -57,13 +57,29 @@ def run_demo(env_id: str, policy: str, robot: str, seed: int, episodes: int, env
     return 0
 
 
+def _default_env_for(policy: str) -> str:
+    """PointsFace-v0, or the first registered id whose target kind the policy supports."""
+    import importlib
+
+    import baselines
+    import vs_gym
+
+    module, cls = baselines.POLICIES[policy].split(":")
+    supported = getattr(getattr(importlib.import_module(module), cls), "supported_targets", None)
+    for env_id in vs_gym.ENV_IDS:
+        if supported is None or vs_gym.load_scenario(vs_gym.ENV_SCENARIOS[env_id]).target.kind in supported:
+            return env_id
+    raise SystemExit(f"vs-gym: policy {policy!r} supports none of {vs_gym.ENV_IDS}")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     import vs_gym
 
     parser = argparse.ArgumentParser(prog="vs-gym", description="Constrained visual-servoing benchmark.")
     sub = parser.add_subparsers(dest="command", required=True)
     demo = sub.add_parser("demo", help="run a reference policy on the default scenario and print the outcome")
-    demo.add_argument("--env", default="vs_gym/PointsFace-v0", choices=vs_gym.ENV_IDS)
+    demo.add_argument("--env", default=None, choices=vs_gym.ENV_IDS,
+                      help="default: PointsFace, or the first id whose target the policy supports")
     demo.add_argument("--policy", default="ibvs", help="a name from baselines.POLICIES")
     demo.add_argument("--robot", default="panda", choices=("panda", "free"))
     demo.add_argument("--seed", type=int, default=0)
@@ -86,7 +102,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         if args.policy not in baselines.POLICIES:
             parser.error(f"unknown policy {args.policy!r}; known: {sorted(baselines.POLICIES)}")
-        return run_demo(args.env, args.policy, args.robot, args.seed, args.episodes, _parse_kv(args.env_kwargs))
+        env_id = args.env or _default_env_for(args.policy)
+        return run_demo(env_id, args.policy, args.robot, args.seed, args.episodes, _parse_kv(args.env_kwargs))
     rc = args.func(args)
     return int(rc or 0)
 
