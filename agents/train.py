@@ -64,10 +64,85 @@ def load_hyperparams(algo: str, env_id: str, config: str | Path | None = None) -
     return hp
 
 
-def _policy_kwargs(pk: dict[str, Any] | None) -> dict[str, Any]:
+def error_scale(env: gym.Env) -> list[float]:
+    """Per-component factor turning a feature error into (roughly) pixels: ``fx``/``fy`` for coordinates,
+    ``f / sqrt(n*)`` for moments (a disc of radius ``r = 2 f sqrt(n)`` px changes ``n`` by ``sqrt(n) dr / f``)."""
+    u = env.unwrapped
+    scale, _ = u.features.pixel_affine(u.camera)
+    kinds = list(u.features.kinds)
+    goal = np.abs(np.asarray(u.model.desired_features, dtype=float))
+    moments = [i for i, k in enumerate(kinds) if k in ("n20", "n02", "a")]
+    typical = float(np.median(goal[moments])) if moments else 1.0
+    out = []
+    for i, k in enumerate(kinds):
+        if k in ("x", "y"):
+            out.append(float(scale[i]))
+        else:
+            f = float(np.sqrt(scale[i]))
+            out.append(f / float(np.sqrt(max(goal[i], typical, 1e-9))))
+    return out
+
+
+def _error_features_class() -> Any:
+    import torch
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+
+    class ErrorFeatures(BaseFeaturesExtractor):
+        """Goal-error features computed inside the network (so HER relabelling stays consistent)::
+
+            [sign(e) log(1 + |e| / zoom_px), 3 s, 3 s*, extra observation],  e = (s - s*) * error_scale (px)
+
+        The log zoom makes a 2 px error an O(1) input change; raw normalised features are ~0.01 per pixel.
+        """
+
+        def __init__(self, observation_space: Any, scale: list[float], zoom_px: float = 2.0) -> None:
+            dim = observation_space["achieved_goal"].shape[0]
+            has_obs = "observation" in observation_space.spaces
+            self._extra = observation_space["observation"].shape[0] - dim if has_obs else 0
+            super().__init__(observation_space, features_dim=3 * dim + self._extra)
+            self.register_buffer("scale", torch.as_tensor(scale, dtype=torch.float32))
+            self.zoom_px = float(zoom_px)
+
+        def forward(self, obs: dict[str, Any]) -> Any:
+            s, g = obs["achieved_goal"], obs["desired_goal"]
+            e = (s - g) * self.scale
+            parts = [torch.sign(e) * torch.log1p(e.abs() / self.zoom_px), 3.0 * s, 3.0 * g]
+            if self._extra:
+                parts.append(obs["observation"][:, -self._extra:])
+            return torch.cat(parts, dim=1)
+
+    ErrorFeatures.__module__ = __name__  # pickled by reference: agents.train.ErrorFeatures (module __getattr__)
+    ErrorFeatures.__qualname__ = "ErrorFeatures"
+    return ErrorFeatures
+
+
+_ERROR_FEATURES: Any = None
+
+
+def error_features_class() -> Any:
+    """The ``ErrorFeatures`` extractor class (built lazily: torch is imported only when training/loading)."""
+    global _ERROR_FEATURES
+    if _ERROR_FEATURES is None:
+        _ERROR_FEATURES = _error_features_class()
+    return _ERROR_FEATURES
+
+
+def __getattr__(name: str) -> Any:
+    if name == "ErrorFeatures":
+        return error_features_class()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _policy_kwargs(pk: dict[str, Any] | None, env: Any = None) -> dict[str, Any]:
     import torch.nn as nn
 
     pk = dict(pk or {})
+    fe = pk.pop("features_extractor", None)
+    if fe == "error":
+        pk["features_extractor_class"] = error_features_class()
+        pk["features_extractor_kwargs"] = {"scale": error_scale(env), "zoom_px": float(pk.pop("zoom_px", 2.0))}
+    elif fe is not None:
+        raise ValueError(f"unknown features_extractor {fe!r}; known: 'error'")
     if isinstance(pk.get("activation_fn"), str):
         name = pk["activation_fn"]
         pk["activation_fn"] = getattr(nn, ACTIVATIONS.get(name, name))
@@ -253,7 +328,9 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         eval_env = VecTransposeImage(eval_env)
     cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
     kwargs = {k: v for k, v in hp.items() if k not in SPECIAL_KEYS}
-    kwargs["policy_kwargs"] = _policy_kwargs(kwargs.get("policy_kwargs"))
+    probe = make_env(env_id, run["env_kwargs"])
+    kwargs["policy_kwargs"] = _policy_kwargs(kwargs.get("policy_kwargs"), probe)
+    probe.close()
     if algo == "td3" and isinstance(kwargs.get("action_noise"), (int, float)):
         from stable_baselines3.common.noise import NormalActionNoise
 

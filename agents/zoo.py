@@ -161,6 +161,8 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
         steps = int(m.group(1)) if m else None
         norm = src.with_name(f"ckpt_vecnormalize_{steps}_steps.pkl")
         meta["timesteps_shipped"] = steps
+        # wall clock from the run's start (config.yaml written) to this checkpoint
+        meta["wall_clock_to_checkpoint_s"] = round(src.stat().st_mtime - (run_dir / "config.yaml").stat().st_mtime, 1)
     shutil.copyfile(src, dest / f"{algo}.zip")
     if norm.is_file():
         shutil.copyfile(norm, dest / f"{algo}.vecnormalize.pkl")

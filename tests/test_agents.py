@@ -108,13 +108,28 @@ def test_loaded_agent_normalises_like_vecnormalize(sac_run):
     assert np.all(np.abs(a1) <= 1.0)
 
 
+def test_shipped_zoo_agent_behaves_like_its_run(sac_run, tmp_path, monkeypatch):
+    monkeypatch.setattr(zoo, "ZOO_DIR", tmp_path / "zoo")
+    ckpt, steps = latest_checkpoint(sac_run.parent)
+    shipped = zoo.ship_agent(sac_run.parent, ckpt)
+    assert shipped == tmp_path / "zoo" / "pointsface" / "sac.zip"
+    for ext in ("config.yaml", "vecnormalize.pkl", "metadata.json"):
+        assert (shipped.parent / f"sac.{ext}").is_file()
+    assert json.loads((shipped.parent / "sac.metadata.json").read_text())["timesteps_shipped"] == steps
+    suite = small_suite(2)
+    a, b = evaluate_policy(suite, "zoo:sac")["episodes"], evaluate_policy(suite, str(ckpt))["episodes"]
+    assert strip_time(a) == strip_time(b)
+
+
 def test_sac_with_her_trains(tmp_path):
-    model = train("sac", ENV, n_timesteps=200, config=tiny_config(tmp_path, "sac", her={"n_sampled_goal": 2}),
-                  out=tmp_path / "her", progress_bar=False)
+    cfg = tiny_config(tmp_path, "sac", her={"n_sampled_goal": 2}, normalize=False,
+                      policy_kwargs={"net_arch": [16], "features_extractor": "error"})
+    model = train("sac", ENV, n_timesteps=200, config=cfg, out=tmp_path / "her", progress_bar=False)
     from stable_baselines3.common.save_util import load_from_zip_file
 
     data, _, _ = load_from_zip_file(str(model))
     assert data["replay_buffer_class"].__name__ == "HerReplayBuffer"
+    assert data["policy_kwargs"]["features_extractor_class"].__name__ == "ErrorFeatures"
     assert evaluate_policy(small_suite(1), str(model))["episodes"][0]["steps"] >= 1  # loads without the buffer
 
 
@@ -157,6 +172,32 @@ def test_log_shaped_reward_is_bounded_monotone_and_keeps_failure_worst():
     assert r[-1] == pytest.approx(-1.0)
     # a slow episode of 200 steps at the worst reward, discounted (0.98), costs less than one failure
     assert -sum(0.98 ** k for k in range(200)) > -u.scenario.failure_penalty
+
+
+def test_error_features_measure_pixels_and_are_zero_at_the_goal():
+    import torch
+
+    from agents.train import ErrorFeatures, error_scale
+
+    env = gym.make(ENV, robot="free")
+    u = env.unwrapped
+    scale = np.array(error_scale(env))
+    goal_px = u.model.desired_features * u.features.pixel_affine(u.camera)[0] + u.features.pixel_affine(u.camera)[1]
+    for seed in range(5):
+        obs, info = env.reset(seed=seed)
+        e = (obs["achieved_goal"].astype(float) - obs["desired_goal"].astype(float)) * scale
+        np.testing.assert_allclose(e, info["features_px"] - goal_px, atol=1e-3)  # float32 observation
+    fe = ErrorFeatures(env.observation_space, scale=list(scale), zoom_px=2.0)
+    g = torch.as_tensor(u.model.desired_features, dtype=torch.float32)[None]
+    at_goal = fe({"observation": g, "achieved_goal": g, "desired_goal": g})
+    assert at_goal.shape == (1, 3 * u.features.dim) and torch.all(at_goal[0, : u.features.dim] == 0)
+    moved = g.clone()
+    moved[0, 0] += 2.0 / u.camera.fx  # 2 px to the right
+    out = fe({"observation": moved, "achieved_goal": moved, "desired_goal": g})
+    assert float(out[0, 0]) == pytest.approx(np.log(2.0), rel=1e-4)  # sign(e) log(1 + 2/2)
+    import agents.train as tr
+
+    assert tr.ErrorFeatures is ErrorFeatures and pickle.loads(pickle.dumps(ErrorFeatures)) is ErrorFeatures
 
 
 # ------------------------------------------------------------------------------------------------ evaluation

@@ -178,3 +178,13 @@ def test_sphere_closed_form_matches_conic_moments(cTo: np.ndarray) -> None:
     cc = f.centers @ cTo[:3, :3].T + cTo[:3, 3]
     assert np.allclose(f.project(cTo), ref, rtol=1e-10, atol=1e-14)
     assert np.allclose(f._closed_form_vectorised(cc), ref, rtol=1e-10, atol=1e-14)
+
+
+def test_sphere_keypoints_scalar_and_batch_paths_agree() -> None:
+    f = FEATURES["spheres"]
+    rng = np.random.default_rng(0)
+    S = rng.uniform(0.0, 0.2, size=(7, f.dim))
+    batch = f.keypoints(S)
+    assert batch.shape == (7, 15, 2)
+    for i in range(7):
+        assert np.array_equal(f.keypoints(S[i]), batch[i])

@@ -148,6 +148,7 @@ class VisualServoEnv(gym.Env):
         )
         self._custom_goal = False
         self._set_goal_cache()
+        self._noisy = bool(self._noise_std.any())
         self._cTo: Array | None = None
         self._s_obs: Array = self._goal_true.copy()
         self._steps = 0
@@ -306,9 +307,10 @@ class VisualServoEnv(gym.Env):
         if s_true is None:  # target at or behind the camera plane: keep the last observation
             s_true = self._s_obs
             kp_true = self.features.keypoints(s_true)
-        s_obs = s_true
-        if self._noise_std.any():
+        s_obs, altered = s_true, False
+        if self._noisy:
             s_obs = (s_true + self.np_random.normal(size=s_true.shape) * self._noise_std).astype(np.float32)
+            altered = True
         pixels = None
         if self._sensor is not None:
             s_meas, pixels, sensor_reason = self._sensor.observe(cTo, s_true, reason)
@@ -316,15 +318,15 @@ class VisualServoEnv(gym.Env):
                 if s_meas is None:
                     reason = reason or sensor_reason or "occlusion"
                 else:
-                    s_obs = np.asarray(s_meas, dtype=np.float32)
-        obs = self._observation(s_obs, pixels)
-        s_obs = obs["achieved_goal"].astype(np.float64)  # exactly what the agent sees
+                    s_obs, altered = np.asarray(s_meas, dtype=np.float32), True
+        obs = self._observation(s_obs, pixels, clip=reason is not None)
+        if altered or reason is not None:
+            s_obs = obs["achieved_goal"].astype(np.float64)  # exactly what the agent sees
+            altered = not np.array_equal(s_obs, s_true)
         self._s_obs = s_obs
         # success is judged on the true features, the reward on the observed ones (the same without noise)
         err_true = self._error_to_goal_px(kp_true)
-        err_obs = err_true if s_obs is s_true or np.array_equal(s_obs, s_true) else self._error_to_goal_px(
-            self.features.keypoints(s_obs)
-        )
+        err_obs = self._error_to_goal_px(self.features.keypoints(s_obs)) if altered else err_true
         success = reason is None and err_true < sc.success_threshold_px
         if success:
             reason = "success"
@@ -342,9 +344,11 @@ class VisualServoEnv(gym.Env):
         reward = 0.0 if initial else self._reward(err_obs, info["termination_reason"])
         return obs, reward, terminated, info
 
-    def _observation(self, s: Array, pixels: NDArray[np.uint8] | None) -> dict[str, Any]:
+    def _observation(self, s: Array, pixels: NDArray[np.uint8] | None, clip: bool = False) -> dict[str, Any]:
+        """The observation Dict; ``clip`` keeps a terminal state's features inside the space (a visible target's
+        features always are: they lie inside the image)."""
         s32 = s.astype(np.float32)
-        if not float(np.abs(s32).max()) < _OBS_BOUND:  # keep within the observation space (terminal states only)
+        if clip and not float(np.abs(s32).max()) < _OBS_BOUND:
             s32 = np.clip(np.nan_to_num(s32, nan=0.0), -_OBS_BOUND, _OBS_BOUND)
         obs: dict[str, Any] = {}
         if self.obs_mode != "pixels":
@@ -364,7 +368,8 @@ class VisualServoEnv(gym.Env):
         ka = self.features.keypoints(np.asarray(achieved, dtype=float))
         kd = self.features.keypoints(np.asarray(desired, dtype=float))
         d = (ka - kd) * self._px_scale
-        return np.sqrt(np.max(np.sum(d * d, axis=-1), axis=-1))  # same operations as _error_to_goal_px
+        d *= d
+        return np.sqrt(np.max(d[..., 0] + d[..., 1], axis=-1))  # same operations as _error_to_goal_px
 
     def _reward(self, err_px: float, reason: str | None) -> float:
         """Scalar form of :meth:`compute_reward` (same formula, for the step loop)."""
@@ -377,7 +382,8 @@ class VisualServoEnv(gym.Env):
 
     def _error_to_goal_px(self, keypoints: Array) -> float:
         d = (keypoints - self._goal_kp) * self._px_scale
-        return float(np.sqrt(np.max(np.sum(d * d, axis=-1), axis=-1)))
+        d *= d
+        return math.sqrt(float((d[:, 0] + d[:, 1]).max()))
 
     def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
         """Dense: ``-min(err_px / reward_scale_px, 1)``; sparse: ``-1`` until success. Minus ``failure_penalty``

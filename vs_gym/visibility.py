@@ -62,11 +62,8 @@ def occluded_by_obstacles(cTo: Array, samples_o: Array, obstacles: tuple[Obstacl
 def image_margin_px(camera: Camera, keypoints: Array) -> float:
     """Smallest signed distance (pixels) of normalised key points ``(k, 2)`` to the image border (> 0 inside)."""
     xmin, xmax, ymin, ymax = camera.normalized_bounds
-    x, y = keypoints[:, 0], keypoints[:, 1]
-    return min(
-        float(min(x.min() - xmin, xmax - x.max())) * camera.fx,
-        float(min(y.min() - ymin, ymax - y.max())) * camera.fy,
-    )
+    (x0, y0), (x1, y1) = keypoints.min(axis=0).tolist(), keypoints.max(axis=0).tolist()
+    return min(min(x0 - xmin, xmax - x1) * camera.fx, min(y0 - ymin, ymax - y1) * camera.fy)
 
 
 class View(NamedTuple):

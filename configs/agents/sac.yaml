@@ -19,7 +19,7 @@ default:
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto
-  policy_kwargs: {net_arch: [128, 128]}
+  policy_kwargs: {net_arch: [128, 128], features_extractor: error}
   reward_shaping: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0, bonus: 10.0,
                    penalty: 100.0}
   eval_freq: 10000

@@ -23,6 +23,7 @@ class SpheresFeature(FeatureSet):
         self._pairs = [(i, j) for i in range(k) for j in range(i + 1, k)]
         self._radii_list = self.radii.tolist()
         self._r2_list = self._r2.tolist()
+        self._centers_list = self.centers.tolist()
         self.names = tuple(f"{c}{i + 1}" for i in range(k) for c in ("xg", "yg", "a"))
         self.kinds = ("x", "y", "a") * k
 
@@ -31,10 +32,18 @@ class SpheresFeature(FeatureSet):
         cc = transform_points(cTo, self.centers)
         return np.array([conic_moments(sphere_conic(c, r)[0]) for c, r in zip(cc, self.radii)])
 
-    def _closed_form(self, cc: Array) -> Array:
+    def _centers_cam(self, cTo: ArrayLike) -> list[list[float]]:
+        """Camera-frame centres as Python floats (three balls: scalar arithmetic beats array calls)."""
+        (r00, r01, r02, tx), (r10, r11, r12, ty), (r20, r21, r22, tz) = np.asarray(cTo, dtype=float)[:3].tolist()
+        return [
+            [r00 * x + r01 * y + r02 * z + tx, r10 * x + r11 * y + r12 * z + ty, r20 * x + r21 * y + r22 * z + tz]
+            for x, y, z in self._centers_list
+        ]
+
+    def _closed_form(self, cc: list[list[float]]) -> Array:
         """``[xg, yg, a]`` per sphere from the closed forms of SPEC II.4 (``mu = 4 n``)."""
         out_list = []
-        for (x0, y0, z0), r2 in zip(cc.tolist(), self._r2_list):
+        for (x0, y0, z0), r2 in zip(cc, self._r2_list):
             den = z0 * z0 - r2
             a = r2 * (x0 * x0 + y0 * y0 + 2.0 * (z0 * z0 - r2)) / (8.0 * den * den)
             out_list += [x0 * z0 / den, y0 * z0 / den, a]
@@ -51,11 +60,11 @@ class SpheresFeature(FeatureSet):
         return out.reshape(-1)
 
     def project(self, cTo: ArrayLike) -> Array:
-        return self._closed_form(transform_points(cTo, self.centers))
+        return self._closed_form(self._centers_cam(cTo))
 
     def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
-        cc = transform_points(cTo, self.centers)
-        d = float((cc[:, 2] - self.radii).min())
+        cc = self._centers_cam(cTo)
+        d = min(c[2] - r for c, r in zip(cc, self._radii_list))
         return (self._closed_form(cc) if d > near else None), d
 
     def interaction(self, cTo: ArrayLike) -> Array:
@@ -74,6 +83,13 @@ class SpheresFeature(FeatureSet):
         ellipse whose elongation is second order in the off-axis angle).
         """
         s = np.asarray(s, dtype=float)
+        if s.ndim == 1:  # one observation (the step loop): scalar arithmetic is faster than array calls
+            v, out_list = s.tolist(), []
+            for i in range(0, len(v), 3):
+                x, y, a = v[i], v[i + 1], v[i + 2]
+                h = 2.0 * math.sqrt(a) if a > 0.0 else 0.0
+                out_list += [x, y, x + h, y, x - h, y, x, y + h, x, y - h]
+            return np.array(out_list).reshape(-1, 2)
         blk = s.reshape(*s.shape[:-1], -1, 3)
         h = 2.0 * np.sqrt(np.maximum(blk[..., 2:3], 0.0))  # image radius, as (..., k, 1)
         out = blk[..., None, :2] + _KP_DIRECTIONS * h[..., None]
@@ -91,7 +107,7 @@ class SpheresFeature(FeatureSet):
         return self.centers + self.radii[:, None] * d / np.linalg.norm(d, axis=1, keepdims=True)
 
     def mutual_occlusion(self, cTo: ArrayLike) -> bool:
-        cc = transform_points(cTo, self.centers).tolist()
+        cc = self._centers_cam(cTo)
         dist, half = [], []
         for (x, y, z), r in zip(cc, self._radii_list):
             d = math.sqrt(x * x + y * y + z * z)
