@@ -392,3 +392,28 @@ def test_vs_gym_registers_the_sensor_kwargs() -> None:
         env = gym.make(env_id, robot="free", obs_mode="pixels", image_size=(40, 36))
         assert env.observation_space["pixels"].shape == (36, 40, 3)
         env.close()
+
+
+@pytest.mark.parametrize("robot", ["free", "panda"])
+@pytest.mark.parametrize("env_id", vs_gym.ENV_IDS)
+def test_windowed_render_equals_full_frame(env_id: str, robot: str) -> None:
+    """Rendering only the target's window (the default) gives the full-frame image and the same features."""
+    env = gym.make(env_id, robot=robot, obs_mode="features+pixels", feature_source="rendered")
+    sensor = env.unwrapped._sensor
+    windowed = 0
+    for seed in range(6):
+        _, info = env.reset(seed=seed)
+        cTo = info["target_pose_cam"]
+        windowed += sensor.window(cTo) is not None
+        sensor.use_window = True
+        win = sensor.render(cTo)
+        s_win, _ = sensor.measure(win)
+        sensor.use_window = False
+        full = sensor.render(cTo)
+        s_full, _ = sensor.measure(full)
+        same = np.all(win == full, axis=-1).mean()
+        assert same > 0.999, same
+        px = env.unwrapped.camera.fx
+        assert np.abs(s_win - s_full)[:2].max() * px < 0.05
+    assert windowed >= 1  # (a close target covers more than half the image: then the full frame is rendered)
+    env.close()

@@ -117,19 +117,24 @@ class Camera:
         view = _CV_TO_GL @ inv_pose(wTc)
         return view.flatten(order="F").tolist()
 
-    def opengl_projection_matrix(self) -> list[float]:
+    def opengl_projection_matrix(self, window: tuple[int, int, int, int] | None = None) -> list[float]:
         """PyBullet ``projectionMatrix`` (16 floats, column-major) reproducing ``fx, fy, cx, cy``.
 
         PyBullet's TinyRenderer samples pixel ``(i, j)`` at window coordinates ``(i, H - 1 - j)``, i.e. at the pixel
         *corner* rather than at its centre as OpenGL does. With pixel centres at integer coordinates (conventions),
         the principal-point terms are therefore ``1 - 2 cx / W`` and ``2 (cy + 1) / H - 1`` (measured: the
         OpenGL-centre form renders every image shifted by (+0.5, -0.5) px; ``tests/test_render.py``).
+
+        ``window = (u0, v0, w, h)`` renders only the pixels ``[u0, u0 + w) x [v0, v0 + h)`` of this camera's image,
+        into a ``w x h`` image (the same pixel positions: the principal point moves to ``(cx - u0, cy - v0)``).
         """
-        W, H, n, f = float(self.width), float(self.height), self.near, self.far
+        u0, v0, w, h = (0, 0, self.width, self.height) if window is None else window
+        cx, cy = self.cx - u0, self.cy - v0
+        W, H, n, f = float(w), float(h), self.near, self.far
         P = np.array(
             [
-                [2.0 * self.fx / W, 0.0, 1.0 - 2.0 * self.cx / W, 0.0],
-                [0.0, 2.0 * self.fy / H, 2.0 * (self.cy + 1.0) / H - 1.0, 0.0],
+                [2.0 * self.fx / W, 0.0, 1.0 - 2.0 * cx / W, 0.0],
+                [0.0, 2.0 * self.fy / H, 2.0 * (cy + 1.0) / H - 1.0, 0.0],
                 [0.0, 0.0, -(f + n) / (f - n), -2.0 * f * n / (f - n)],
                 [0.0, 0.0, -1.0, 0.0],
             ]

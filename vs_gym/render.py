@@ -237,11 +237,14 @@ def tinyrenderer_kwargs() -> dict[str, Any]:
     )
 
 
-def render_client(client: int, camera: Camera, wTc: ArrayLike) -> tuple[NDArray[np.uint8], NDArray[np.float32]]:
-    """Render ``client`` with ``camera`` at ``wTc``: ``(rgb uint8 HxWx3, depth buffer HxW)``."""
-    W, H = int(camera.width), int(camera.height)
+def render_client(
+    client: int, camera: Camera, wTc: ArrayLike, window: tuple[int, int, int, int] | None = None
+) -> tuple[NDArray[np.uint8], NDArray[np.float32]]:
+    """Render ``client`` with ``camera`` at ``wTc``: ``(rgb uint8 HxWx3, depth buffer HxW)``; with
+    ``window = (u0, v0, w, h)`` only that part of the image (``w x h``)."""
+    W, H = (int(camera.width), int(camera.height)) if window is None else (int(window[2]), int(window[3]))
     out = p.getCameraImage(
-        W, H, camera.opengl_view_matrix(wTc), camera.opengl_projection_matrix(), physicsClientId=client,
+        W, H, camera.opengl_view_matrix(wTc), camera.opengl_projection_matrix(window), physicsClientId=client,
         **tinyrenderer_kwargs(),
     )
     rgba = np.asarray(out[2], dtype=np.uint8).reshape(H, W, 4)
@@ -396,7 +399,8 @@ class RenderScene:
         return img
 
     def render(
-        self, camera: Camera, wTc: ArrayLike, background: bool = True, analytic_body: bool = True
+        self, camera: Camera, wTc: ArrayLike, background: bool = True, analytic_body: bool = True,
+        window: tuple[int, int, int, int] | None = None,
     ) -> NDArray[np.uint8]:
         """RGB image (uint8, HxWx3) seen by ``camera`` at ``wTc``; ``background=False`` leaves the table out
         (white background), which is all feature measurement needs.
@@ -404,11 +408,16 @@ class RenderScene:
         With ``analytic_body`` (and ``background``), the target's box/plate is filled in like the table instead of
         being rasterised, when that is exact: the body is convex, sits on the table and only the markers on its face
         are drawn over it, so this holds unless the scene has obstacles or the caller shows other bodies (arm
-        stand-ins) that could be behind it."""
+        stand-ins) that could be behind it.
+
+        ``window = (u0, v0, w, h)``: the caller guarantees that every rasterised body outside it is invisible or
+        painted analytically; TinyRenderer then draws only that part of the image (its cost grows with pixels)."""
         wTc = np.asarray(wTc, dtype=float)
         self.face_balls(wTc[:3, 3])
         paint = background and analytic_body and self._body_faces is not None and not self.scenario.obstacles
         self._set_body_rasterised(not paint)
+        if window is not None:
+            return self._render_window(camera, wTc, background, paint, window)
         rgb, depth = render_client(self.client, camera, wTc)
         if background:
             bg = self.table_background(camera, wTc)
@@ -419,6 +428,23 @@ class RenderScene:
             mask = (depth >= 1.0).view(np.uint8)
             rgb = cv2.copyTo(bg, mask, rgb)
         return rgb
+
+    def _render_window(
+        self, camera: Camera, wTc: Array, background: bool, paint: bool, window: tuple[int, int, int, int]
+    ) -> NDArray[np.uint8]:
+        """:meth:`render` drawing only ``window`` with TinyRenderer, the rest from the background."""
+        u0, v0, w, h = window
+        if background:
+            img = self.table_background(camera, wTc).copy()
+            if paint:
+                paint_faces(img, self._body_faces, camera, wTc)
+        else:
+            img = np.empty((int(camera.height), int(camera.width), 3), dtype=np.uint8)
+            img[:] = BACKGROUND_RGB
+        rgb, depth = render_client(self.client, camera, wTc, window)
+        hit = depth < 1.0
+        img[v0:v0 + h, u0:u0 + w][hit] = rgb[hit]
+        return img
 
     def _set_body_rasterised(self, on: bool) -> None:
         if "body" not in self.bodies or on == self._body_rasterised:

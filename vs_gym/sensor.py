@@ -28,6 +28,8 @@ from numpy.typing import NDArray
 from vs_gym import scene, vision
 from vs_gym.camera import Camera
 from vs_gym.features.base import FeatureSet
+from vs_gym.features.ellipse import ellipse_extremes
+from vs_gym.features.spheres import SpheresFeature
 from vs_gym.geometry import inv_pose
 from vs_gym.render import ArmStandIns, RenderScene
 from vs_gym.scenarios import Scenario
@@ -101,6 +103,54 @@ class CameraSensor:
         self.image_transform: Callable[[NDArray[np.uint8]], NDArray[np.uint8]] | None = None
         self.links_in_view = 0
         self._far = self._target_far_distance()
+        self._outline = self._outline_samples()
+        self.use_window = True  # render only the part of the image that holds the target (see window())
+
+    def _outline_samples(self) -> Array:
+        """Target-frame points whose images bound every rasterised body of the render scene (markers, circle disc;
+        for pixel observations of balls, the posts), each a little outside its body; balls are added exactly."""
+        sc, tgt = self.scenario, self.scenario.target
+        ang = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+        ring = np.column_stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)])
+        if tgt.kind == "points":
+            r = 1.15 * float(sc.body.get("marker_radius", scene.POINT_MARKER_RADIUS))
+            return (tgt.points[:, None, :] + r * ring[None]).reshape(-1, 3)
+        if tgt.kind == "circle":
+            e1 = (tgt.marker - tgt.center) / tgt.radius
+            e2 = np.cross(tgt.normal, e1)
+            basis = np.column_stack([e1, e2, tgt.normal])
+            rm = 1.15 * float(sc.body.get("marker_radius", scene.CIRCLE_MARKER_RADIUS))
+            return np.vstack([tgt.center + 1.02 * tgt.radius * ring @ basis.T, tgt.marker + rm * ring @ basis.T])
+        if not self.wants_pixels:
+            return np.zeros((0, 3))
+        oTw = inv_pose(self.wTo)
+        ends = [q for seg in scene.post_segments(sc) for q in seg]
+        return np.array([oTw[:3, :3] @ q + oTw[:3, 3] for q in ends]).reshape(-1, 3)
+
+    def window(self, cTo: Array) -> tuple[int, int, int, int] | None:
+        """The part ``(u0, v0, w, h)`` of the image that holds every rasterised body, or None when the whole image
+        must be rendered (obstacles, arm links in view, a body at the camera plane, or a window over half the image)."""
+        if self.scenario.obstacles or self.links_in_view:
+            return None
+        cam, cTo = self.camera, np.asarray(cTo, dtype=float)
+        pc = self._outline @ cTo[:3, :3].T + cTo[:3, 3]
+        if np.any(pc[:, 2] <= cam.near):
+            return None
+        uv = cam.project(pc) if len(pc) else np.zeros((0, 2))
+        pad = 3.0 + (scene.POST_RADIUS * max(cam.fx, cam.fy) / float(pc[:, 2].min()) if len(pc) and
+                     self.scenario.target.kind == "spheres" else 0.0)
+        lo, hi = (uv.min(axis=0) - pad, uv.max(axis=0) + pad) if len(uv) else (np.full(2, np.inf), np.full(2, -np.inf))
+        if isinstance(self.features, SpheresFeature):
+            if self.features.min_depth(cTo) <= cam.near:
+                return None
+            ext = ellipse_extremes(self.features.moments(cTo))  # exact image extremes of every ball
+            box = cam.to_pixels(np.column_stack([ext[:, [0, 1]].ravel(), ext[:, [2, 3]].ravel()]))
+            lo, hi = np.minimum(lo, box.min(axis=0) - 3.0), np.maximum(hi, box.max(axis=0) + 3.0)
+        u0, v0 = max(0, int(np.floor(lo[0]))), max(0, int(np.floor(lo[1])))
+        u1, v1 = min(cam.width, int(np.ceil(hi[0])) + 1), min(cam.height, int(np.ceil(hi[1])) + 1)
+        if u1 <= u0 or v1 <= v0 or (u1 - u0) * (v1 - v0) > 0.5 * cam.width * cam.height:
+            return None
+        return u0, v0, u1 - u0, v1 - v0
 
     def _target_far_distance(self) -> float:
         """Bound on the distance from the target origin to any target point (m), for the arm's depth test."""
@@ -116,8 +166,9 @@ class CameraSensor:
         if self.arm is not None:
             depth = float(np.asarray(cTo)[2, 3]) + self._far
             self.links_in_view = self.arm.update(wTc, self.camera, np.inf if self.wants_pixels else depth)
+        window = self.window(cTo) if self.use_window else None
         rgb = self.render_scene.render(self.camera, wTc, background=self.wants_pixels,
-                                       analytic_body=self.links_in_view == 0)
+                                       analytic_body=self.links_in_view == 0, window=window)
         if self.image_transform is not None:
             rgb = np.ascontiguousarray(self.image_transform(rgb), dtype=np.uint8)
         return rgb
