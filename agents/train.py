@@ -314,6 +314,8 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
     venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, shaping)
     eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + 10_000)  # the env's own reward
     norm = hp.get("normalize", False)
+    if norm and (hp.get("policy_kwargs") or {}).get("features_extractor") == "error":
+        raise ValueError("normalize must be false with features_extractor 'error' (it reads raw features)")
     norm_kw = norm if isinstance(norm, dict) else {}
     if norm:
         norm_kw = {"norm_obs": True, "norm_reward": False, "gamma": hp.get("gamma", 0.99), **norm_kw}

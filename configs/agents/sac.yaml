@@ -1,5 +1,5 @@
 # SAC hyperparameters, RL-Zoo style: 'default' updated by the env id's entry. Keys handled by agents/train.py:
-# n_timesteps, policy, normalize (VecNormalize; bool or kwargs), her (HerReplayBuffer; bool or kwargs), n_envs,
+# n_timesteps, policy, normalize (VecNormalize; bool or kwargs; keep false with the error extractor), her (HerReplayBuffer; bool or kwargs), n_envs,
 # eval_freq, eval_episodes, checkpoint_freq, env_kwargs, reward_shaping (training-only reward, see ShapedReward).
 # Everything else goes to stable_baselines3.SAC(...).
 #

@@ -4,7 +4,8 @@
 default:
   policy: MultiInputPolicy
   n_timesteps: 200000
-  normalize: true
+  normalize: false   # ErrorFeatures reads raw features (see sac.yaml)
+  her: {n_sampled_goal: 4, goal_selection_strategy: future}
   gamma: 0.98
   learning_rate: 0.001
   buffer_size: 300000
@@ -15,8 +16,9 @@ default:
   gradient_steps: 1
   policy_delay: 2
   action_noise: 0.1
-  policy_kwargs: {net_arch: [128, 128]}
-  reward_shaping: {linear_weight: 0.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0, bonus: 10.0}
+  policy_kwargs: {net_arch: [128, 128], features_extractor: error}
+  reward_shaping: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0, bonus: 10.0,
+                   penalty: 100.0}
   eval_freq: 10000
   eval_episodes: 20
   checkpoint_freq: 20000
