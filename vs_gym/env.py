@@ -235,10 +235,11 @@ class VisualServoEnv(gym.Env):
             raise ValueError(f"unknown reset option(s) {sorted(extra)}; allowed: ['goal_pose', 'initial_pose']")
         if "goal_pose" in options:
             self.model = self._make_model(_as_pose(options["goal_pose"], "goal_pose"))
+            self._set_goal_cache()
         elif self._custom_goal:
             self.model = self._make_model(self.scenario.goal_pose)
+            self._set_goal_cache()
         self._custom_goal = "goal_pose" in options
-        self._set_goal_cache()
         sc = self.scenario
         if "initial_pose" in options:
             cTo = _as_pose(options["initial_pose"], "initial_pose")
@@ -327,6 +328,8 @@ class VisualServoEnv(gym.Env):
         # success is judged on the true features, the reward on the observed ones (the same without noise)
         err_true = self._error_to_goal_px(kp_true)
         err_obs = self._error_to_goal_px(self.features.keypoints(s_obs)) if altered else err_true
+        px_true = s_true * self._feat_scale + self._feat_offset
+        px_obs = s_obs * self._feat_scale + self._feat_offset if altered else px_true.copy()
         success = reason is None and err_true < sc.success_threshold_px
         if success:
             reason = "success"
@@ -334,8 +337,8 @@ class VisualServoEnv(gym.Env):
         info = {
             "is_success": bool(success),
             "termination_reason": reason if terminated else None,
-            "features_px": s_obs * self._feat_scale + self._feat_offset,
-            "features_px_true": s_true * self._feat_scale + self._feat_offset,
+            "features_px": px_obs,
+            "features_px_true": px_true,
             "feature_error_px": err_true,
             "target_pose_cam": cTo.copy(),
             "min_fov_margin_px": margin,

@@ -24,6 +24,7 @@ class SpheresFeature(FeatureSet):
         self._radii_list = self.radii.tolist()
         self._r2_list = self._r2.tolist()
         self._centers_list = self.centers.tolist()
+        self._last: tuple[bytes, list[list[float]]] | None = None
         self.names = tuple(f"{c}{i + 1}" for i in range(k) for c in ("xg", "yg", "a"))
         self.kinds = ("x", "y", "a") * k
 
@@ -63,7 +64,9 @@ class SpheresFeature(FeatureSet):
         return self._closed_form(self._centers_cam(cTo))
 
     def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
+        cTo = np.asarray(cTo, dtype=float)
         cc = self._centers_cam(cTo)
+        self._last = (cTo.tobytes(), cc)  # reused by mutual_occlusion at the same pose (compared by value)
         d = min(c[2] - r for c, r in zip(cc, self._radii_list))
         return (self._closed_form(cc) if d > near else None), d
 
@@ -107,17 +110,23 @@ class SpheresFeature(FeatureSet):
         return self.centers + self.radii[:, None] * d / np.linalg.norm(d, axis=1, keepdims=True)
 
     def mutual_occlusion(self, cTo: ArrayLike) -> bool:
-        cc = self._centers_cam(cTo)
-        dist, half = [], []
+        """Two image discs overlap iff the angle between the centres' rays is below the sum of the angular radii
+        ``h = asin(r / d)``: ``cos(angle) > cos(h_i + h_j) = sqrt(1 - s_i^2) sqrt(1 - s_j^2) - s_i s_j``, ``s = r/d``."""
+        cTo = np.asarray(cTo, dtype=float)
+        last = self._last
+        cc = last[1] if last is not None and last[0] == cTo.tobytes() else self._centers_cam(cTo)
+        dist, sn, cs = [], [], []
         for (x, y, z), r in zip(cc, self._radii_list):
             d = math.sqrt(x * x + y * y + z * z)
+            si = min(r / d, 1.0)
             dist.append(d)
-            half.append(math.asin(min(r / d, 1.0)))
-        # discs overlap iff the angle between centres is below the sum of angular radii
+            sn.append(si)
+            cs.append(math.sqrt(1.0 - si * si))
         for i, j in self._pairs:
             a, b = cc[i], cc[j]
             cos_ang = (a[0] * b[0] + a[1] * b[1] + a[2] * b[2]) / (dist[i] * dist[j])
-            if cos_ang > math.cos(min(half[i] + half[j], math.pi)):
+            # h_i + h_j >= pi (the camera inside a ball) also counts as overlap: cos(h_i + h_j) <= -1 then
+            if cs[i] * cs[j] - sn[i] * sn[j] < cos_ang or (cs[i] == 0.0 and cs[j] == 0.0):
                 return True
         return False
 
