@@ -111,7 +111,8 @@ class SpheresFeature(FeatureSet):
 
     def mutual_occlusion(self, cTo: ArrayLike) -> bool:
         """Two image discs overlap iff the angle between the centres' rays is below the sum of the angular radii
-        ``h = asin(r / d)``: ``cos(angle) > cos(h_i + h_j) = sqrt(1 - s_i^2) sqrt(1 - s_j^2) - s_i s_j``, ``s = r/d``."""
+        ``h = asin(r / d)``: ``cos(angle) > cos(h_i + h_j) = sqrt(1 - s_i^2) sqrt(1 - s_j^2) - s_i s_j``,
+        ``s = r / d``."""
         cTo = np.asarray(cTo, dtype=float)
         last = self._last
         cc = last[1] if last is not None and last[0] == cTo.tobytes() else self._centers_cam(cTo)
