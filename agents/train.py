@@ -160,8 +160,8 @@ class ShapedReward(gym.Wrapper):
     steep near the goal (2 px vs 10 px: 0.22 per step, against 0.08 for the linear term), which the strict 2 px
     success criterion needs.
 
-    The env's dense reward saturates at 100 px; most PointsFace starts are 80-260 px away, so the saturated
-    reward is flat there. Evaluation always uses the unwrapped env's own reward and success criterion.
+    The env's dense reward saturates at 200 px (100 px before); most PointsFace starts are 80-260 px away, so a
+    saturated reward is flat there. Evaluation always uses the unwrapped env's own reward and success criterion.
     """
 
     def __init__(self, env: gym.Env, scale_px: float = 100.0, cap: float = 3.0, bonus: float = 0.0,
