@@ -209,10 +209,11 @@ def test_free_camera_never_touches_pybullet() -> None:
 
 def test_pointsface_starts_lie_in_the_nf_domain() -> None:
     """The env's V' sampler (vs_gym.visibility) agrees with the NF's own chart domain (baselines.nf_math)."""
+    import baselines
     from baselines import nf_math as nm
 
     env = gym.make("vs_gym/PointsFace-v0", robot="free")
-    pol = __import__("baselines").make("nf", env)
+    pol = baselines.make("nf", env)
     for seed in range(100):
         _, info = env.reset(seed=seed)
         q = nm.chart_h_inv(info["target_pose_cam"], pol.d)

@@ -175,9 +175,7 @@ def test_sphere_closed_form_matches_conic_moments(cTo: np.ndarray) -> None:
     assume(f.min_depth(cTo) > 0.05)
     m = f.moments(cTo)
     ref = np.column_stack([m[:, 0], m[:, 1], 0.5 * (m[:, 2] + m[:, 4])]).reshape(-1)
-    cc = f.centers @ cTo[:3, :3].T + cTo[:3, 3]
     assert np.allclose(f.project(cTo), ref, rtol=1e-10, atol=1e-14)
-    assert np.allclose(f._closed_form_vectorised(cc), ref, rtol=1e-10, atol=1e-14)
 
 
 def test_sphere_keypoints_scalar_and_batch_paths_agree() -> None:

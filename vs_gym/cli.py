@@ -7,8 +7,6 @@ import sys
 import time
 from collections.abc import Sequence
 
-import numpy as np
-
 
 def _parse_kv(items: Sequence[str]) -> dict[str, object]:
     import yaml
@@ -109,5 +107,4 @@ def main(argv: Sequence[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    np.set_printoptions(precision=4, suppress=True)
     sys.exit(main())

@@ -119,7 +119,7 @@ class VisualServoEnv(gym.Env):
         sc = self.scenario
         self.features = make_feature_set(sc.target)
         self.camera = sc.camera
-        self.model = self._make_model(sc.goal_pose)
+        self._set_goal(sc.goal_pose)
 
         self.plant: Plant = self._make_plant()
         self._sensor = self._make_sensor()
@@ -147,10 +147,9 @@ class VisualServoEnv(gym.Env):
             0.0,
         )
         self._custom_goal = False
-        self._set_goal_cache()
         self._noisy = bool(self._noise_std.any())
         self._cTo: Array | None = None
-        self._s_obs: Array = self._goal_true.copy()
+        self._s_obs: Array = self._goal32.astype(np.float64)
         self._steps = 0
 
     # ------------------------------------------------------------------ construction helpers
@@ -160,7 +159,6 @@ class VisualServoEnv(gym.Env):
         if reason is not None:
             raise ValueError(f"goal_pose is not visible ({reason}, min margin {margin:.1f} px)")
         s_goal.setflags(write=False)
-        self._goal_features = s_goal
         gp = np.array(goal_pose, dtype=float)
         gp.setflags(write=False)
         return TaskModel(
@@ -170,11 +168,12 @@ class VisualServoEnv(gym.Env):
             fov_margin_px=sc.fov_margin_px, max_episode_steps=sc.max_episode_steps,
         )
 
-    def _set_goal_cache(self) -> None:
-        """The simulator's own copy of the goal (wrappers may replace ``model`` to mislead a controller)."""
-        self._goal32 = self._goal_features.astype(np.float32)
-        self._goal_true = self._goal32.astype(np.float64)  # float32-exact, like the observation
-        self._goal_kp = self.features.keypoints(self._goal_true)
+    def _set_goal(self, goal_pose: Array) -> None:
+        """Build ``model`` for ``goal_pose`` and keep the simulator's own copy of the goal (float32-exact, like the
+        observation): wrappers may replace ``model`` to mislead a controller, never what counts as success."""
+        self.model = self._make_model(goal_pose)
+        self._goal32 = self.model.desired_features.astype(np.float32)
+        self._goal_kp = self.features.keypoints(self._goal32.astype(np.float64))
 
     def _make_plant(self) -> Plant:
         if self.robot == "free":
@@ -234,11 +233,9 @@ class VisualServoEnv(gym.Env):
         if extra:
             raise ValueError(f"unknown reset option(s) {sorted(extra)}; allowed: ['goal_pose', 'initial_pose']")
         if "goal_pose" in options:
-            self.model = self._make_model(_as_pose(options["goal_pose"], "goal_pose"))
-            self._set_goal_cache()
+            self._set_goal(_as_pose(options["goal_pose"], "goal_pose"))
         elif self._custom_goal:
-            self.model = self._make_model(self.scenario.goal_pose)
-            self._set_goal_cache()
+            self._set_goal(self.scenario.goal_pose)
         self._custom_goal = "goal_pose" in options
         sc = self.scenario
         if "initial_pose" in options:

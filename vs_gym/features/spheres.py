@@ -19,10 +19,9 @@ class SpheresFeature(FeatureSet):
         self.centers = np.array(centers, dtype=float)
         self.radii = np.array(radii, dtype=float)
         k = self.centers.shape[0]
-        self._r2 = self.radii**2
         self._pairs = [(i, j) for i in range(k) for j in range(i + 1, k)]
         self._radii_list = self.radii.tolist()
-        self._r2_list = self._r2.tolist()
+        self._r2_list = (self.radii**2).tolist()
         self._centers_list = self.centers.tolist()
         self._last: tuple[bytes, list[list[float]]] | None = None
         self.names = tuple(f"{c}{i + 1}" for i in range(k) for c in ("xg", "yg", "a"))
@@ -49,16 +48,6 @@ class SpheresFeature(FeatureSet):
             a = r2 * (x0 * x0 + y0 * y0 + 2.0 * (z0 * z0 - r2)) / (8.0 * den * den)
             out_list += [x0 * z0 / den, y0 * z0 / den, a]
         return np.array(out_list)
-
-    def _closed_form_vectorised(self, cc: Array) -> Array:
-        """Array version of :meth:`_closed_form` (same formulas)."""
-        x0, y0, z0 = cc[:, 0], cc[:, 1], cc[:, 2]
-        den = z0 * z0 - self._r2
-        out = np.empty((cc.shape[0], 3))
-        out[:, 0] = x0 * z0 / den
-        out[:, 1] = y0 * z0 / den
-        out[:, 2] = self._r2 * (x0 * x0 + y0 * y0 + 2.0 * (z0 * z0 - self._r2)) / (8.0 * den * den)
-        return out.reshape(-1)
 
     def project(self, cTo: ArrayLike) -> Array:
         return self._closed_form(self._centers_cam(cTo))
