@@ -97,6 +97,42 @@ def bench_one(env_id: str, robot: str, size: tuple[int, int] | None, steps: int,
     return row
 
 
+def bench_arm_in_view(env_id: str, size: tuple[int, int] | None) -> dict[str, Any]:
+    """One frame with the Panda's links in view (a camera 0.6 m in front of the elbow, looking at it, and three
+    more viewpoints around the arm): the render scene with its low-poly stand-ins shown (full image, no window)
+    against the full simulation scene, at the same pose."""
+    from vs_gym.plants.panda import PandaPlant
+
+    env = gym.make(env_id, robot="panda", obs_mode="pixels", image_size=size)
+    env.reset(seed=0)
+    u = env.unwrapped
+    sensor, plant = u._sensor, u.plant
+    cam = sensor.camera
+    assert isinstance(plant, PandaPlant)
+    F = sensor.arm.kin.fk(plant.joint_positions())
+    rng = np.random.default_rng(0)
+    views = [render.look_at(F[4][:3, 3] + np.array([0.6, 0.0, 0.0]), F[4][:3, 3])]
+    for _ in range(3):
+        look = F[int(rng.integers(1, 8))][:3, 3]
+        d = rng.normal(size=3)
+        d[2] = abs(d[2])
+        views.append(render.look_at(look + 0.6 * d / np.linalg.norm(d), look))
+    rs_ms, full_ms, links = [], [], []
+    plant.sync_bodies()
+    for wTv in views:
+        def stand_ins(w: Any = wTv) -> None:
+            sensor.arm.update(w, cam, np.inf)
+            sensor.render_scene.render(cam, w, background=True, analytic_body=False)
+
+        rs_ms.append(_render_ms(stand_ins, 10))
+        links.append(sensor.arm.update(wTv, cam, np.inf))
+        full_ms.append(_render_ms(lambda w=wTv: render.render_client(plant.client, cam, w), 10))
+    env.close()
+    return {"env": env_id.split("/")[1], "size": f"{cam.width}x{cam.height}", "render_ms": float(np.median(rs_ms)),
+            "full_ms": float(np.median(full_ms)), "links": f"{min(links)}-{max(links)}",
+            "ratio": float(np.median(np.array(full_ms) / np.array(rs_ms)))}
+
+
 def main(argv: list[str] | None = None) -> str:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steps", type=int, default=200, help="env steps per configuration at 128x128")
@@ -133,6 +169,18 @@ def main(argv: list[str] | None = None) -> str:
             f"{r['full_ms']:.2f} | "
             f"{r['full_ms'] / r['rendered_ms']:.1f}x / {r['full_ms'] / r['pixels_ms']:.1f}x | {r['link_frames']} |"
         )
+    if "panda" in args.robots:
+        lines += [
+            "",
+            "Panda links in view (4 viewpoints around the arm; medians): render scene with stand-ins vs full scene",
+            "",
+            "| env | image | stand-ins shown | render ms | full scene ms | full / render |",
+            "|---|---|---:|---:|---:|---:|",
+        ]
+        for size in ((128, 128), None):
+            r = bench_arm_in_view(args.envs[0], size)
+            lines.append(f"| {r['env']} | {r['size']} | {r['links']} | {r['render_ms']:.2f} | {r['full_ms']:.2f} | "
+                         f"{r['ratio']:.1f}x |")
     table = "\n".join(lines)
     print(table)
     if args.out:

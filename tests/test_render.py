@@ -394,11 +394,13 @@ def test_vs_gym_registers_the_sensor_kwargs() -> None:
         env.close()
 
 
+@pytest.mark.parametrize("obs_mode", ["features", "features+pixels"])
 @pytest.mark.parametrize("robot", ["free", "panda"])
 @pytest.mark.parametrize("env_id", vs_gym.ENV_IDS)
-def test_windowed_render_equals_full_frame(env_id: str, robot: str) -> None:
-    """Rendering only the target's window (the default) gives the full-frame image and the same features."""
-    env = gym.make(env_id, robot=robot, obs_mode="features+pixels", feature_source="rendered")
+def test_windowed_render_equals_full_frame(env_id: str, robot: str, obs_mode: str) -> None:
+    """Rendering only the window of the rasterised meshes (the default; ray-cast balls and discs are drawn
+    everywhere) gives the full-frame image and the same features, with and without pixel observations."""
+    env = gym.make(env_id, robot=robot, obs_mode=obs_mode, feature_source="rendered")
     sensor = env.unwrapped._sensor
     windowed = 0
     for seed in range(6):

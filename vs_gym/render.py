@@ -8,15 +8,16 @@ the few stand-ins that are in view.
 
 Geometry is built so that the *image* agrees with the analytic camera model (:mod:`vs_gym.features`):
 
-* discs (point markers, the circle, the circle's marker) are regular polygons with the area of the disc
+* marker discs (points, the circle's marker) are regular polygons with the area of the disc
   (:func:`polygon_radius`), lying exactly in the target face ``z = 0`` of the target frame; the target body behind
   them is recessed by :data:`FACE_RECESS` and the circle's marker is lifted by :data:`MARKER_LIFT` (parallax below
   0.1 px). The simulation scene (:mod:`vs_gym.scene`) lifts its markers by about 1 mm to avoid z-fighting in the
   arm's scene; that would bias rendered centroids by up to ~1 px, so the render scene does not copy the lift.
-* balls (target spheres and spherical obstacles) are view-facing discs ("billboards"): a disc of the ball's radius,
-  perpendicular to the eye-centre line at distance ``sqrt(d^2 - r^2)`` from the eye, is a cross-section of the
-  ball's tangent cone, so its image *is* the ball's image (an exact ellipse, SPEC II.3 sphere conic), whatever the
-  direction. PyBullet's tessellated ``GEOM_SPHERE`` renders ~7 % too small in TinyRenderer.
+* balls (target spheres and spherical obstacles) and the circle disc are not rasterised: they are ray-cast exactly
+  at the pixel centres of their image boxes (:mod:`vs_gym.raycast`) and composited with TinyRenderer's depth
+  buffer, so meshes still hide them and are hidden by them. TinyRenderer spends ~0.2 us per covered pixel and these
+  primitives cover most of their targets' pixels (a tessellated ``GEOM_SPHERE`` also renders ~7 % too small).
+  Small markers and all meshes (target body, posts, obstacle boxes, arm stand-ins) are rasterised by TinyRenderer.
 * the table is not rasterised (a full-screen quad costs ~40 ms at 640x480 in TinyRenderer): its visible faces are
   filled into the background analytically (projected, clipped at the near plane) with the colours the renderer's
   lighting gives them; nothing in the scene is behind the table, so this is exact up to edge pixels. For pixel
@@ -38,7 +39,7 @@ import numpy as np
 import pybullet as p
 from numpy.typing import ArrayLike, NDArray
 
-from vs_gym import scene
+from vs_gym import raycast, scene
 from vs_gym.camera import Camera
 from vs_gym.geometry import inv_pose, make_pose
 from vs_gym.scenarios import Scenario
@@ -53,14 +54,13 @@ LIGHT_DIFFUSE = 0.4
 FACE_RECESS = 1e-4
 #: the circle's marker dot is this far (m) in front of the circle disc
 MARKER_LIFT = 1e-4
-#: polygon sides of small markers, of the circle and of ball billboards
+#: polygon sides of the (rasterised) marker discs and posts
 MARKER_SIDES = 24
-CIRCLE_SIDES = 96
-BALL_SIDES = 64
 POST_SIDES = 8
 #: colour of the arm's stand-ins
 ARM_RGBA = (0.93, 0.93, 0.93, 1.0)
 BACKGROUND_RGB = (255, 255, 255)
+_LIGHT_UNIT = np.asarray(LIGHT_DIRECTION, dtype=float) / np.linalg.norm(LIGHT_DIRECTION)
 
 
 # ---------------------------------------------------------------------------------------------- meshes (pure)
@@ -152,6 +152,16 @@ def hull_mesh(points: ArrayLike) -> tuple[Array, list[int], Array]:
         N += [nrm] * 3
         idx += [k, k + 1, k + 2]
     return np.array(V), idx, np.array(N)
+
+
+def filled_image(shape: tuple[int, int, int], rgb: ArrayLike) -> NDArray[np.uint8]:
+    """A uint8 image of ``shape`` filled with ``rgb`` (a memset when the channels are equal)."""
+    c = [int(v) for v in np.asarray(rgb).ravel()[:3]]
+    if c[0] == c[1] == c[2]:
+        return np.full(shape, c[0], dtype=np.uint8)
+    img = np.empty(shape, dtype=np.uint8)
+    img[:] = c
+    return img
 
 
 def shaded_rgb(rgb: ArrayLike, normal_w: ArrayLike) -> NDArray[np.uint8]:
@@ -270,11 +280,16 @@ def _box_body(client: int, wTb: ArrayLike, size: ArrayLike, rgba: Any) -> int:
     return p.createMultiBody(baseVisualShapeIndex=vis, basePosition=pos, baseOrientation=quat, physicsClientId=client)
 
 
-@dataclass
-class _Billboard:
-    body: int
+@dataclass(frozen=True)
+class Primitive:
+    """A ray-cast primitive of the render scene (world frame): a ball (``normal`` None) or a one-sided flat disc
+    (``normal`` towards its visible side)."""
+
+    name: str
     center_w: Array
     radius: float
+    rgba: tuple[float, ...]
+    normal_w: Array | None = None
 
 
 class RenderScene:
@@ -290,7 +305,7 @@ class RenderScene:
         self.client = scene.connect()
         self.wTo = np.asarray(scenario.world_target_pose, dtype=float)
         self.bodies: dict[str, int] = {}
-        self._billboards: list[_Billboard] = []
+        self.primitives: list[Primitive] = []
         self._body_faces: list | None = None
         self._body_rasterised = True
         self._build_target(draw_body)
@@ -326,9 +341,10 @@ class RenderScene:
         elif tgt.kind == "circle":
             n_out = -np.asarray(tgt.normal, dtype=float)
             circle_rgba = scene._rgba(colors.get("circle"), (1, 0, 0, 1))
-            self.bodies["circle"] = _mesh_body(
-                cl, disc_mesh(tgt.center, n_out, float(tgt.radius), CIRCLE_SIDES), circle_rgba, wTo
-            )
+            self.primitives.append(Primitive(
+                "circle", wTo[:3, :3] @ np.asarray(tgt.center, dtype=float) + wTo[:3, 3], float(tgt.radius),
+                tuple(circle_rgba), wTo[:3, :3] @ n_out,
+            ))
             r = float(sc.body.get("marker_radius", scene.CIRCLE_MARKER_RADIUS))
             marker_rgba = scene._rgba(colors.get("marker"), (0, 0, 1, 1))
             self.bodies["marker"] = _mesh_body(
@@ -353,24 +369,9 @@ class RenderScene:
                 self._add_ball(f"obstacle{i}", wTo[:3, :3] @ ob.position + wTo[:3, 3], float(ob.radius), ob.rgba)
 
     def _add_ball(self, name: str, center_w: Array, radius: float, rgba: Any) -> None:
-        body = _mesh_body(self.client, disc_mesh(np.zeros(3), [0.0, 0.0, 1.0], radius, BALL_SIDES), rgba)
-        self.bodies[name] = body
-        self._billboards.append(_Billboard(body, np.asarray(center_w, dtype=float), radius))
+        self.primitives.append(Primitive(name, np.asarray(center_w, dtype=float), radius, tuple(rgba)))
 
     # ------------------------------------------------------------------ per frame
-    def face_balls(self, eye_w: ArrayLike) -> None:
-        """Turn every ball's disc towards ``eye_w``, at the cross-section of its tangent cone of radius ``r``."""
-        eye = np.asarray(eye_w, dtype=float)
-        for bb in self._billboards:
-            d_vec = eye - bb.center_w
-            d = float(np.linalg.norm(d_vec))
-            if d <= bb.radius * 1.0001:  # eye inside the ball: nothing sensible to draw
-                continue
-            u = d_vec / d
-            pos = bb.center_w + (d - math.sqrt(d * d - bb.radius * bb.radius)) * u
-            e1, e2, n = _plane_basis(u)
-            scene.set_body_pose(self.client, bb.body, make_pose(np.column_stack([e1, e2, n]), pos))
-
     def _table_covers_image(self, camera: Camera, wTc: Array) -> bool:
         """True when the rays through the four image corners all meet the table top (then so do all rays)."""
         x0, x1, y0, y1 = camera.normalized_bounds
@@ -390,11 +391,9 @@ class RenderScene:
         shape = (int(camera.height), int(camera.width), 3)
         if self._table_covers_image(camera, wTc):
             if self._plain_table is None or self._plain_table.shape != shape:
-                self._plain_table = np.empty(shape, dtype=np.uint8)
-                self._plain_table[:] = self.table_rgb
+                self._plain_table = filled_image(shape, self.table_rgb)
             return self._plain_table
-        img = np.empty(shape, dtype=np.uint8)
-        img[:] = BACKGROUND_RGB
+        img = filled_image(shape, BACKGROUND_RGB)
         paint_faces(img, self._table_faces, camera, wTc)
         return img
 
@@ -410,41 +409,85 @@ class RenderScene:
         are drawn over it, so this holds unless the scene has obstacles or the caller shows other bodies (arm
         stand-ins) that could be behind it.
 
-        ``window = (u0, v0, w, h)``: the caller guarantees that every rasterised body outside it is invisible or
-        painted analytically; TinyRenderer then draws only that part of the image (its cost grows with pixels)."""
+        ``window = (u0, v0, w, h)``: the caller guarantees that every *rasterised* body outside it is invisible or
+        painted analytically; TinyRenderer then draws only that part of the image (its cost grows with pixels), or
+        nothing when ``w`` or ``h`` is 0. Ray-cast primitives are drawn wherever they are."""
         wTc = np.asarray(wTc, dtype=float)
-        self.face_balls(wTc[:3, 3])
         paint = background and analytic_body and self._body_faces is not None and not self.scenario.obstacles
         self._set_body_rasterised(not paint)
-        if window is not None:
-            return self._render_window(camera, wTc, background, paint, window)
-        rgb, depth = render_client(self.client, camera, wTc)
         if background:
-            bg = self.table_background(camera, wTc)
-            if paint:
-                if bg is self._plain_table:
-                    bg = bg.copy()
-                paint_faces(bg, self._body_faces, camera, wTc)
-            mask = (depth >= 1.0).view(np.uint8)
-            rgb = cv2.copyTo(bg, mask, rgb)
-        return rgb
-
-    def _render_window(
-        self, camera: Camera, wTc: Array, background: bool, paint: bool, window: tuple[int, int, int, int]
-    ) -> NDArray[np.uint8]:
-        """:meth:`render` drawing only ``window`` with TinyRenderer, the rest from the background."""
-        u0, v0, w, h = window
-        if background:
-            img = self.table_background(camera, wTc).copy()
+            img = self.table_background(camera, wTc)
+            if paint or img is self._plain_table or window is not None:
+                img = img.copy()
             if paint:
                 paint_faces(img, self._body_faces, camera, wTc)
         else:
-            img = np.empty((int(camera.height), int(camera.width), 3), dtype=np.uint8)
-            img[:] = BACKGROUND_RGB
-        rgb, depth = render_client(self.client, camera, wTc, window)
-        hit = depth < 1.0
-        img[v0:v0 + h, u0:u0 + w][hit] = rgb[hit]
+            img = filled_image((int(camera.height), int(camera.width), 3), BACKGROUND_RGB)
+        depth, origin = None, (0, 0)
+        if window is None:
+            rgb, depth = render_client(self.client, camera, wTc)
+            img = cv2.copyTo(img, (depth >= 1.0).view(np.uint8), rgb)
+        elif window[2] > 0 and window[3] > 0:
+            u0, v0, w, h = window
+            rgb, depth = render_client(self.client, camera, wTc, window)
+            np.copyto(img[v0:v0 + h, u0:u0 + w], rgb, where=(depth < 1.0)[..., None])
+            origin = (u0, v0)
+        self._paint_primitives(img, camera, wTc, depth, origin)
         return img
+
+    def _paint_primitives(
+        self, img: NDArray[np.uint8], camera: Camera, wTc: Array, depth: NDArray[np.float32] | None,
+        origin: tuple[int, int],
+    ) -> None:
+        """Ray-cast the balls and discs into ``img`` where they are nearer than the rasterised ``depth`` (the depth
+        buffer of the image part at ``origin``; None: nothing rasterised) and than each other (module docstring)."""
+        if not self.primitives:
+            return
+        cTw = inv_pose(wTc)
+        R, t = cTw[:3, :3], cTw[:3, 3]
+        items = []
+        for prim in self.primitives:
+            c = R @ prim.center_w + t
+            if prim.normal_w is None:
+                n, box = None, raycast.sphere_box(camera, c, prim.radius)
+            else:
+                n = R @ prim.normal_w
+                box = raycast.disc_box(camera, c, n, prim.radius)
+            if box is not None:
+                items.append((prim, c, n, box))
+        if not items:
+            return
+        U0 = min(it[3][0] for it in items), min(it[3][1] for it in items)
+        U1 = max(it[3][2] for it in items), max(it[3][3] for it in items)
+        zbuf = np.full((U1[1] - U0[1], U1[0] - U0[0]), np.inf)
+        if depth is not None:  # the rasterised depths inside the union of the primitives' boxes
+            du0, dv0 = origin
+            a0, b0 = max(U0[0], du0), max(U0[1], dv0)
+            a1, b1 = min(U1[0], du0 + depth.shape[1]), min(U1[1], dv0 + depth.shape[0])
+            if a1 > a0 and b1 > b0:
+                zbuf[b0 - U0[1]:b1 - U0[1], a0 - U0[0]:a1 - U0[0]] = raycast.eye_depth(
+                    depth[b0 - dv0:b1 - dv0, a0 - du0:a1 - du0], camera.near, camera.far)
+        light_c = R @ _LIGHT_UNIT
+        for prim, c, n, (u0, v0, u1, v1) in items:
+            x, y = raycast.pixel_rays(camera, (u0, v0, u1, v1))
+            zb = zbuf[v0 - U0[1]:v1 - U0[1], u0 - U0[0]:u1 - U0[0]]
+            if n is None:
+                z, side = raycast.sphere_hits(x, y, c, prim.radius, camera.near)
+            else:
+                z = raycast.disc_hits(x, y, c, n, prim.radius, camera.near)
+            m = z < zb
+            if not m.any():
+                continue
+            zb[m] = z[m]
+            out = img[v0:v1, u0:u1]
+            if n is None:
+                shape = z.shape
+                xm, ym, zm = np.broadcast_to(x, shape)[m], np.broadcast_to(y, shape)[m], z[m]
+                nx, ny, nz = raycast.sphere_normals(xm, ym, zm, c, prim.radius)
+                lit = np.broadcast_to(side, shape)[m] * (nx * light_c[0] + ny * light_c[1] + nz * light_c[2])
+                out[m] = raycast.shade(prim.rgba, LIGHT_AMBIENT + LIGHT_DIFFUSE * np.maximum(lit, 0.0))
+            else:
+                out[m] = shaded_rgb(prim.rgba, prim.normal_w)
 
     def _set_body_rasterised(self, on: bool) -> None:
         if "body" not in self.bodies or on == self._body_rasterised:

@@ -107,8 +107,9 @@ class CameraSensor:
         self.use_window = True  # render only the part of the image that holds the target (see window())
 
     def _outline_samples(self) -> Array:
-        """Target-frame points whose images bound every rasterised body of the render scene (markers, circle disc;
-        for pixel observations of balls, the posts), each a little outside its body; balls are added exactly."""
+        """Target-frame points whose images bound every rasterised body of the render scene (point markers, the
+        circle's marker; for balls, the ends of their posts), each a little outside its body. Balls and the circle
+        disc are ray-cast (:mod:`vs_gym.raycast`), not rasterised."""
         sc, tgt = self.scenario, self.scenario.target
         ang = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
         ring = np.column_stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)])
@@ -120,35 +121,37 @@ class CameraSensor:
             e2 = np.cross(tgt.normal, e1)
             basis = np.column_stack([e1, e2, tgt.normal])
             rm = 1.15 * float(sc.body.get("marker_radius", scene.CIRCLE_MARKER_RADIUS))
-            return np.vstack([tgt.center + 1.02 * tgt.radius * ring @ basis.T, tgt.marker + rm * ring @ basis.T])
-        if not self.wants_pixels:
-            return np.zeros((0, 3))
+            return tgt.marker + rm * ring @ basis.T
         oTw = inv_pose(self.wTo)
         ends = [q for seg in scene.post_segments(sc) for q in seg]
         return np.array([oTw[:3, :3] @ q + oTw[:3, 3] for q in ends]).reshape(-1, 3)
 
     def window(self, cTo: Array) -> tuple[int, int, int, int] | None:
-        """The part ``(u0, v0, w, h)`` of the image that holds every rasterised body, or None when the whole image
-        must be rendered (obstacles, arm links in view, a body at the camera plane, or a window over half the image)."""
+        """The part ``(u0, v0, w, h)`` of the image that holds every rasterised body that matters (``w = h = 0``:
+        none does), or None when the whole image must be rendered (obstacles, arm links in view, a body at the
+        camera plane, or a window over half the image). Without pixel observations, posts matter only where
+        they can hide a ball."""
         if self.scenario.obstacles or self.links_in_view:
             return None
         cam, cTo = self.camera, np.asarray(cTo, dtype=float)
         pc = self._outline @ cTo[:3, :3].T + cTo[:3, 3]
         if np.any(pc[:, 2] <= cam.near):
             return None
-        uv = cam.project(pc) if len(pc) else np.zeros((0, 2))
-        pad = 3.0 + (scene.POST_RADIUS * max(cam.fx, cam.fy) / float(pc[:, 2].min()) if len(pc) and
-                     self.scenario.target.kind == "spheres" else 0.0)
-        lo, hi = (uv.min(axis=0) - pad, uv.max(axis=0) + pad) if len(uv) else (np.full(2, np.inf), np.full(2, -np.inf))
-        if isinstance(self.features, SpheresFeature):
+        spheres = self.scenario.target.kind == "spheres"
+        uv = cam.project(pc)
+        pad = 3.0 + (scene.POST_RADIUS * max(cam.fx, cam.fy) / float(pc[:, 2].min()) if spheres else 0.0)
+        lo, hi = uv.min(axis=0) - pad, uv.max(axis=0) + pad
+        if spheres and not self.wants_pixels and isinstance(self.features, SpheresFeature):
             if self.features.min_depth(cTo) <= cam.near:
                 return None
             ext = ellipse_extremes(self.features.moments(cTo))  # exact image extremes of every ball
             box = cam.to_pixels(np.column_stack([ext[:, [0, 1]].ravel(), ext[:, [2, 3]].ravel()]))
-            lo, hi = np.minimum(lo, box.min(axis=0) - 3.0), np.maximum(hi, box.max(axis=0) + 3.0)
+            lo, hi = np.maximum(lo, box.min(axis=0) - 3.0), np.minimum(hi, box.max(axis=0) + 3.0)
         u0, v0 = max(0, int(np.floor(lo[0]))), max(0, int(np.floor(lo[1])))
         u1, v1 = min(cam.width, int(np.ceil(hi[0])) + 1), min(cam.height, int(np.ceil(hi[1])) + 1)
-        if u1 <= u0 or v1 <= v0 or (u1 - u0) * (v1 - v0) > 0.5 * cam.width * cam.height:
+        if u1 <= u0 or v1 <= v0:
+            return 0, 0, 0, 0
+        if (u1 - u0) * (v1 - v0) > 0.5 * cam.width * cam.height:
             return None
         return u0, v0, u1 - u0, v1 - v0
 
