@@ -85,23 +85,29 @@ def error_scale(env: gym.Env) -> list[float]:
 
 def _error_features_class() -> Any:
     import torch
-    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, NatureCNN
 
     class ErrorFeatures(BaseFeaturesExtractor):
         """Goal-error features computed inside the network (so HER relabelling stays consistent)::
 
-            [sign(e) log(1 + |e| / zoom_px), 3 s, 3 s*, extra observation],  e = (s - s*) * error_scale (px)
+            [sign(e) log(1 + |e| / zoom_px), 3 s, 3 s*, extra observation, CNN(pixels)],  e = (s - s*) * error_scale
 
-        The log zoom makes a 2 px error an O(1) input change; raw normalised features are ~0.01 per pixel.
+        (``e`` in px). The log zoom makes a 2 px error an O(1) input change; raw normalised features are ~0.01 per
+        pixel. With pixel observations (``obs_mode="pixels"`` / ``"features+pixels"``), SB3's NatureCNN on the image
+        (``cnn_dim`` outputs) is appended, so a goal-conditioned agent also sees the camera image.
         """
 
-        def __init__(self, observation_space: Any, scale: list[float], zoom_px: float = 2.0) -> None:
+        def __init__(
+            self, observation_space: Any, scale: list[float], zoom_px: float = 2.0, cnn_dim: int = 256
+        ) -> None:
             dim = observation_space["achieved_goal"].shape[0]
             has_obs = "observation" in observation_space.spaces
             self._extra = observation_space["observation"].shape[0] - dim if has_obs else 0
-            super().__init__(observation_space, features_dim=3 * dim + self._extra)
+            has_pixels = "pixels" in observation_space.spaces
+            super().__init__(observation_space, features_dim=3 * dim + self._extra + (cnn_dim if has_pixels else 0))
             self.register_buffer("scale", torch.as_tensor(scale, dtype=torch.float32))
             self.zoom_px = float(zoom_px)
+            self.cnn = NatureCNN(observation_space["pixels"], features_dim=cnn_dim) if has_pixels else None
 
         def forward(self, obs: dict[str, Any]) -> Any:
             s, g = obs["achieved_goal"], obs["desired_goal"]
@@ -109,6 +115,8 @@ def _error_features_class() -> Any:
             parts = [torch.sign(e) * torch.log1p(e.abs() / self.zoom_px), 3.0 * s, 3.0 * g]
             if self._extra:
                 parts.append(obs["observation"][:, -self._extra:])
+            if self.cnn is not None:
+                parts.append(self.cnn(obs["pixels"]))
             return torch.cat(parts, dim=1)
 
     ErrorFeatures.__module__ = __name__  # pickled by reference: agents.train.ErrorFeatures (module __getattr__)

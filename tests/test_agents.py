@@ -346,14 +346,22 @@ def test_shipped_suites_load():
 
 # ------------------------------------------------------------------------------------------------ pixels
 def test_pixel_observation_training(tmp_path):
-    pytest.importorskip("vs_gym.sensor")
+    """PPO trains on pixel observations with a CNN on the image (SB3's CombinedExtractor -> NatureCNN)."""
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.torch_layers import NatureCNN
+
     kw = {"obs_mode": "pixels", "image_size": [64, 48]}
-    try:
-        gym.make(ENV, **kw).reset(seed=0)
-    except Exception as e:  # the sensor exists but cannot render here
-        pytest.skip(f"pixel observations unavailable: {e}")
     cfg = tiny_config(tmp_path, "ppo", env_kwargs=kw, eval_freq=10_000)
     model = train("ppo", ENV, n_timesteps=64, config=cfg, out=tmp_path / "px", progress_bar=False)
+    extractor = PPO.load(model, device="cpu").policy.features_extractor
+    assert isinstance(extractor.extractors["pixels"], NatureCNN)
+    # the goal-error extractor of the shipped configs keeps its error features and adds the CNN on the image
+    cfg = tiny_config(tmp_path, "ppo", env_kwargs=kw, eval_freq=10_000, normalize=False,
+                      policy_kwargs={"net_arch": [16], "features_extractor": "error"})
+    model = train("ppo", ENV, n_timesteps=64, config=cfg, out=tmp_path / "px-error", progress_bar=False)
+    extractor = PPO.load(model, device="cpu").policy.features_extractor
+    assert type(extractor).__name__ == "ErrorFeatures" and isinstance(extractor.cnn, NatureCNN)
+    assert extractor.features_dim == 3 * 8 + 256
     suite = Suite(name="px", env_id=ENV, env_kwargs={"robot": "free", **kw}, seed=0, episodes=1, max_steps=10)
     res = evaluate_policy(suite, str(model))
     assert 1 <= res["episodes"][0]["steps"] <= 10
