@@ -326,6 +326,37 @@ def test_sensor_alone_sees_the_occluded_point_as_lost() -> None:
         sensor.close()
 
 
+@pytest.mark.parametrize("name", ["pointsface", "circlepoint"])
+def test_a_face_seen_nearly_edge_on_is_lost_as_self_occlusion(name: str) -> None:
+    """Turned until its normal is 89.8 deg from the line of sight (analytically still facing and in the image), the
+    face's markers cover no pixel centre: the rendered features are lost, and with nothing else in view the reason
+    is "self_occlusion", not "occlusion"."""
+    sc = load_scenario(name)
+    fs = make_feature_set(sc.target)
+    sensor = CameraSensor(sc, fs, None, obs_mode="features", feature_source="rendered")
+    try:
+        goal = sc.goal_pose
+        c = goal[:3, 3]  # the target's origin, on its face, and the face normal (target z), camera frame
+        n = goal[:3, :3] @ np.array([0.0, 0.0, 1.0])
+        axis = np.cross(c, [0.0, 1.0, 0.0])
+        axis /= np.linalg.norm(axis)
+        target_cos = math.cos(math.radians(89.8))
+        lo, hi = 0.0, math.pi / 2  # rotate the target about `axis` through its origin until n . c / |c| = cos
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            R = exp_se3(np.concatenate([np.zeros(3), mid * axis]))[:3, :3]
+            cos = abs(float((R @ n) @ c)) / float(np.linalg.norm(c))
+            lo, hi = (mid, hi) if cos > target_cos else (lo, mid)
+        R = exp_se3(np.concatenate([np.zeros(3), lo * axis]))[:3, :3]
+        cTo = make_pose(R @ goal[:3, :3], c + R @ (goal[:3, 3] - c))
+        assert fs.facing(cTo)
+        assert check_visibility(fs, cTo, sensor.camera, 0.0, sc.obstacles)[0] is None
+        s, _, reason = sensor.observe(cTo, fs.project(cTo), None)
+        assert s is None and reason == "self_occlusion"
+    finally:
+        sensor.close()
+
+
 # ---------------------------------------------------------------------------------------------- Panda
 def test_panda_rendered_features_and_link_stand_ins(pixel_convention_ok: None) -> None:
     pytest.importorskip("vs_gym.plants.panda")

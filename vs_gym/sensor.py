@@ -11,7 +11,8 @@
   render camera are converted back with its own (scaled) intrinsics (:mod:`vs_gym.vision`).
 * A feature block that is not detected or whose blob touches the image border is lost: ``s = None`` and the reason
   is ``"fov"`` for a cut blob (or when the analytic check already says ``"fov"``), else the analytic reason if there
-  is one, else ``"occlusion"``.
+  is one, else :meth:`CameraSensor.unexplained_loss_reason` (``"occlusion"`` when an obstacle or an arm link can
+  be in view; ``"self_occlusion"`` for a planar face seen nearly edge-on).
 
 ``image_transform`` (None or ``rgb -> rgb``) is applied to every rendered image before it is measured or returned;
 :class:`vs_gym.wrappers.ImageNoise` installs one, so that image noise also reaches rendered features.
@@ -182,8 +183,16 @@ class CameraSensor:
         if any(b is not None and b.on_border for b in blobs):
             return None, "fov"
         if any(b is None for b in blobs):
-            return None, analytic_reason or "occlusion"
+            return None, analytic_reason or self.unexplained_loss_reason()
         return assemble_features(self.scenario.target.kind, blobs, self.camera), None
+
+    def unexplained_loss_reason(self) -> str:
+        """Why a feature is lost when the analytic checks see nothing wrong: ``"occlusion"`` if something that is
+        not the target can be in view (obstacles, arm links), else, for a planar target, ``"self_occlusion"`` (its
+        face is seen so nearly edge-on that a marker covers no pixel centre), else ``"occlusion"``."""
+        if self.scenario.obstacles or self.links_in_view:
+            return "occlusion"
+        return "self_occlusion" if self.scenario.target.kind in ("points", "circle") else "occlusion"
 
     def observe(
         self, cTo: Array, s_true: Array | None = None, analytic_reason: str | None = None
