@@ -34,7 +34,7 @@ def add_subcommands(subparsers: Any) -> None:
                               description="Run a reference policy, a saved agent or zoo:ALGO on fixed starts.")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--env", help="env id (an ad-hoc suite with --episodes/--seed/--env-kwargs)")
-    g.add_argument("--suite", help="suite YAML (configs/suites/*.yaml)")
+    g.add_argument("--suite", help="suite YAML, or the name of a shipped one (configs/suites/: pointsface-free, ...)")
     p.add_argument("--policy", required=True, help="baseline NAME, PATH.zip or zoo:ALGO")
     p.add_argument("--episodes", type=int, default=20)
     p.add_argument("--seed", type=int, default=0)
@@ -45,7 +45,7 @@ def add_subcommands(subparsers: Any) -> None:
 
     p = subparsers.add_parser("compare", help="leaderboard of several policies on one suite",
                               description="Markdown table, JSON/CSV and plots for several policies on one suite.")
-    p.add_argument("--suite", required=True, help="suite YAML (configs/suites/*.yaml)")
+    p.add_argument("--suite", required=True, help="suite YAML, or the name of a shipped one (e.g. pointsface-free)")
     p.add_argument("--policies", required=True, help="comma-separated: nf,ibvs,zoo:sac,runs/x/model.zip")
     p.add_argument("--episode", type=int, default=0, help="episode drawn in the trajectory plots")
     p.add_argument("--out", default=None, help="output directory (default results/compare-<suite>/)")

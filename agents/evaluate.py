@@ -22,6 +22,8 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
+#: suite YAMLs shipped with the package (agents/suites links to configs/suites in a checkout)
+SUITE_DIR = Path(__file__).resolve().parent / "suites"
 OUTCOMES = ("success", "fov", "occlusion", "self_occlusion", "collision", "timeout")
 EPISODE_FIELDS = (
     "episode", "seed", "outcome", "termination_reason", "success", "steps", "initial_error_px", "final_error_px",
@@ -43,10 +45,14 @@ class Suite:
 
 
 def load_suite(path: str | Path) -> Suite:
-    """Read and validate a suite YAML (ValueError with the file name on any problem)."""
+    """Read and validate a suite YAML, or a shipped suite by name (:data:`SUITE_DIR`); ValueError with the file
+    name on any problem."""
     path = Path(path)
+    if not path.is_file() and path.suffix == "" and len(path.parts) == 1 and (SUITE_DIR / f"{path}.yaml").is_file():
+        path = SUITE_DIR / f"{path}.yaml"  # a shipped suite by name, e.g. "pointsface-free"
     if not path.is_file():
-        raise FileNotFoundError(f"suite file {path} does not exist")
+        shipped = sorted(q.stem for q in SUITE_DIR.glob("*.yaml"))
+        raise FileNotFoundError(f"suite file {path} does not exist (shipped suites: {shipped})")
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as e:

@@ -24,7 +24,8 @@ import yaml
 
 from agents import ALGOS
 
-CONFIG_DIR = Path(__file__).resolve().parent.parent / "configs" / "agents"
+#: hyperparameter YAMLs shipped with the package (agents/configs links to configs/agents in a checkout)
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 #: keys of a hyperparameter entry that this module handles (everything else goes to the algorithm's constructor)
 SPECIAL_KEYS = ("n_timesteps", "policy", "normalize", "her", "n_envs", "eval_freq", "eval_episodes",
                 "checkpoint_freq", "env_kwargs", "reward_shaping", "frame_stack")
