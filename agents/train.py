@@ -108,6 +108,9 @@ def _error_features_class() -> Any:
             super().__init__(observation_space, features_dim=3 * dim + self._extra + (cnn_dim if has_pixels else 0))
             self.register_buffer("scale", torch.as_tensor(scale, dtype=torch.float32))
             self.zoom_px = float(zoom_px)
+            if has_pixels and min(observation_space["pixels"].shape[-2:]) < 36:
+                raise ValueError(f"the CNN on 'pixels' needs images of at least 36x36 (NatureCNN), got shape "
+                                 f"{observation_space['pixels'].shape}: raise image_size")
             self.cnn = NatureCNN(observation_space["pixels"], features_dim=cnn_dim) if has_pixels else None
 
         def forward(self, obs: dict[str, Any]) -> Any:

@@ -362,6 +362,10 @@ def test_pixel_observation_training(tmp_path):
     extractor = PPO.load(model, device="cpu").policy.features_extractor
     assert type(extractor).__name__ == "ErrorFeatures" and isinstance(extractor.cnn, NatureCNN)
     assert extractor.features_dim == 3 * 8 + 256
+    small = tiny_config(tmp_path, "ppo", env_kwargs={"obs_mode": "pixels", "image_size": [32, 24]}, normalize=False,
+                        policy_kwargs={"net_arch": [16], "features_extractor": "error"})
+    with pytest.raises(ValueError, match="at least 36x36"):
+        train("ppo", ENV, n_timesteps=64, config=small, out=tmp_path / "px-small", progress_bar=False)
     suite = Suite(name="px", env_id=ENV, env_kwargs={"robot": "free", **kw}, seed=0, episodes=1, max_steps=10)
     res = evaluate_policy(suite, str(model))
     assert 1 <= res["episodes"][0]["steps"] <= 10

@@ -54,6 +54,7 @@ def test_step_before_reset() -> None:
         (dict(feature_noise_px=-1.0), "feature_noise_px"),
         (dict(feature_noise_px=float("nan")), "feature_noise_px"),
         (dict(image_size=(0, 10)), "image_size"),
+        (dict(image_size=(100_000, 100_000)), "100000"),
         (dict(render_mode="ansi"), "render_mode='ansi'"),
         (dict(speed=3), r"unknown keyword argument\(s\) \['speed'\]"),
         (dict(scenario="nowhere"), r"unknown scenario 'nowhere'.*pointsface"),

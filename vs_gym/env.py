@@ -30,6 +30,8 @@ CONTROLS = ("twist", "joints")
 REWARD_TYPES = ("dense", "sparse")
 OBS_MODES = ("features", "pixels", "features+pixels")
 FEATURE_SOURCES = ("analytic", "rendered")
+#: largest image side (px) accepted by ``image_size`` (a 4096x4096 RGB frame is 48 MiB)
+MAX_IMAGE_SIDE = 4096
 TERMINATION_REASONS = ("success", "fov", "self_occlusion", "occlusion", "collision")
 ENV_KWARGS = (
     "scenario", "robot", "control", "reward_type", "feature_noise_px", "obs_mode", "feature_source",
@@ -113,6 +115,8 @@ class VisualServoEnv(gym.Env):
             )
             if not ok:
                 raise ValueError(f"image_size={image_size!r} must be a pair of positive integers (width, height)")
+            if max(image_size) > MAX_IMAGE_SIDE:
+                raise ValueError(f"image_size={image_size!r}: each side must be at most {MAX_IMAGE_SIDE} pixels")
         self.image_size = None if image_size is None else (int(image_size[0]), int(image_size[1]))
 
         self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
