@@ -13,7 +13,9 @@ PyBullet (``getClosestPoints`` on the real collision hulls) is consulted only wh
 :data:`BROADPHASE_PAD` + :data:`COLLISION_MARGIN` of the table or the target, so ``in_collision`` is exactly
 PyBullet's answer; and the sphere test itself is skipped while the joint motion since its last look (bounded by
 ``sum_i |dq_i| rho_i``) cannot have used up the clearance it found. PyBullet's body state is synchronised lazily
-(:meth:`PandaPlant.sync_bodies`), e.g. for rendering. Not modelled: self-collision of the arm.
+(:meth:`PandaPlant.sync_bodies`), e.g. for rendering. Not modelled: self-collision of the arm
+(``benchmarks/panda_self_clearance.py``: no self-contact in 5457 steps of IBVS, PBVS and random actions on the three
+ids; closest approach 19 mm, between PyBullet links 4 and 6).
 
 Motion (``apply_twist``). The camera twist ``xi = (v, w)`` (camera frame) is mapped to joint velocities with the
 camera body Jacobian ``J_c = Ad(cTf) J_f`` (the flange body Jacobian moved to the camera by the adjoint) and
