@@ -344,6 +344,17 @@ def test_shipped_suites_load():
         assert s.env_id == env_id and s.env_kwargs.get("robot") == "free" and s.episodes >= 20
 
 
+@pytest.mark.parametrize("name", ["pointsface", "circlepoint", "threespheres"])
+def test_rendered_suites_start_where_the_analytic_suites_start(name):
+    """`<env>-free-rendered` differs from `<env>-free` only in feature_source: the same seeded starts."""
+    analytic, rendered = load_suite(f"{name}-free"), load_suite(f"{name}-free-rendered")
+    assert rendered.env_kwargs == {**analytic.env_kwargs, "feature_source": "rendered"}
+    assert (rendered.seed, rendered.episodes, rendered.env_id) == (analytic.seed, analytic.episodes, analytic.env_id)
+    a, r = suite_starts(analytic), suite_starts(rendered)
+    assert len(a) == len(r) == analytic.episodes
+    assert all(np.array_equal(x, y) for x, y in zip(a, r))
+
+
 # ------------------------------------------------------------------------------------------------ pixels
 def test_pixel_observation_training(tmp_path):
     """PPO trains on pixel observations with a CNN on the image (SB3's CombinedExtractor -> NatureCNN)."""
