@@ -21,7 +21,6 @@ from agents.evaluate import (  # noqa: E402
     camera_position,
     evaluate_policy,
     load_suite,
-    make_policy,
     make_suite_env,
     suite_starts,
 )
@@ -249,13 +248,7 @@ def test_camera_position_is_the_translation_of_the_inverse_pose():
 # ------------------------------------------------------------------------------------------------ compare
 def test_compare_writes_table_plots_and_table_equals_json(tmp_path, sac_run):
     suite = small_suite(3)
-    specs = ["ibvs", str(sac_run)]
-    for name in ("nf", "image-potential"):
-        try:
-            make_policy(name, make_suite_env(suite), ENV)
-            specs.append(name)
-        except Exception:  # a baseline being written by someone else: skip it
-            pass
+    specs = ["ibvs", str(sac_run), "nf", "image-potential"]
     paths = compare(suite, specs, tmp_path / "cmp", episode=1)
     for p in paths.values():
         assert p.is_file() and p.stat().st_size > 0

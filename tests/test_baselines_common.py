@@ -21,21 +21,14 @@ OWN = ("ibvs", "pbvs")
 KINDS = {eid: vs_gym.load_scenario(name).target.kind for eid, name in vs_gym.ENV_SCENARIOS.items()}
 
 
-def policy_class(name: str) -> type | None:
-    """The registered class, or None when its module does not import (only allowed for others' policies)."""
+def policy_class(name: str) -> type:
+    """The registered class (an import error fails the tests that need it)."""
     module, cls = baselines.POLICIES[name].split(":")
-    try:
-        return getattr(importlib.import_module(module), cls)
-    except Exception:  # noqa: BLE001 - a missing or broken module of another engineer
-        if name in OWN:
-            raise
-        return None
+    return getattr(importlib.import_module(module), cls)
 
 
 def supports(name: str, env_id: str) -> bool:
     cls = policy_class(name)
-    if cls is None:
-        return False
     kinds = getattr(cls, "supported_targets", None)
     if kinds is not None:
         return KINDS[env_id] in kinds
@@ -50,9 +43,7 @@ def _cases() -> list[Any]:
     out = []
     for name in baselines.POLICIES:
         for env_id in vs_gym.ENV_IDS:
-            if policy_class(name) is None:
-                out.append(pytest.param(name, env_id, marks=pytest.mark.skip(reason=f"{name!r} does not import")))
-            elif supports(name, env_id):
+            if supports(name, env_id):
                 out.append(pytest.param(name, env_id, id=f"{name}-{env_id.split('/')[1]}"))
     return out
 
@@ -131,8 +122,6 @@ def test_make_unknown_name_raises_and_names_the_known_policies():
 @pytest.mark.parametrize("name", list(baselines.POLICIES))
 def test_policy_declares_supported_targets(name):
     cls = policy_class(name)
-    if cls is None:
-        pytest.skip(f"{name!r} does not import")
     kinds = getattr(cls, "supported_targets", None)
     assert kinds is not None, f"{cls.__name__} should expose supported_targets = ('points', ...)"
     assert set(kinds) <= {"points", "circle", "spheres"} and len(kinds) > 0
@@ -187,19 +176,17 @@ def test_never_reads_info_without_oracle(name, env_id):
     ref = baselines.make(name, env)
     ref.reset()
     pol.reset()
-    spy = SpyInfo(info)
-    dict.__setitem__(spy, "target_pose_cam", np.eye(4))  # a wrong pose: reading it would change the action
     for _ in range(3):
+        spy = SpyInfo(info)
+        dict.__setitem__(spy, "target_pose_cam", np.eye(4))  # a wrong pose: reading it would change the action
         pol.observe_info(spy)
         a, _ = pol.predict(obs)
         a_ref, _ = ref.predict(obs)
         np.testing.assert_array_equal(a, a_ref)
+        assert spy.reads == [], f"{name} read info without oracle_pose: {spy.reads}"
         obs, _, term, trunc, info = env.step(a)
-        spy = SpyInfo(info)
-        dict.__setitem__(spy, "target_pose_cam", np.eye(4))
         if term or trunc:
             break
-    assert spy.reads == []
 
 
 @pytest.mark.parametrize("name,env_id", CASES)

@@ -203,9 +203,6 @@ def test_background_fill_matches_a_rasterised_table(far: bool) -> None:
 
 @pytest.mark.parametrize("robot", ["free", "panda"])
 def test_pixel_observations_are_deterministic_and_match_the_space(robot: str) -> None:
-    if robot == "panda":
-        pytest.importorskip("vs_gym.plants.panda")
-
     def run(seed: int) -> list[np.ndarray]:
         env = gym.make("vs_gym/PointsFace-v0", robot=robot, obs_mode="pixels", image_size=(64, 48))
         obs, _ = env.reset(seed=seed)
@@ -242,8 +239,6 @@ def test_pixel_env_passes_gymnasium_and_sb3_checkers() -> None:
 
 @pytest.mark.parametrize("robot", ["free", "panda"])
 def test_external_view(robot: str) -> None:
-    if robot == "panda":
-        pytest.importorskip("vs_gym.plants.panda")
     env = gym.make("vs_gym/ThreeSpheres-v0", robot=robot, render_mode="rgb_array")
     env.reset(seed=0)
     a = env.render()
@@ -359,7 +354,6 @@ def test_a_face_seen_nearly_edge_on_is_lost_as_self_occlusion(name: str) -> None
 
 # ---------------------------------------------------------------------------------------------- Panda
 def test_panda_rendered_features_and_link_stand_ins(pixel_convention_ok: None) -> None:
-    pytest.importorskip("vs_gym.plants.panda")
     env = gym.make("vs_gym/PointsFace-v0", robot="panda", feature_source="rendered", obs_mode="features+pixels")
     obs, info = env.reset(seed=5)
     for _ in range(5):
@@ -371,7 +365,6 @@ def test_panda_rendered_features_and_link_stand_ins(pixel_convention_ok: None) -
 
 
 def test_panda_link_stand_ins_are_shown_only_in_view() -> None:
-    pytest.importorskip("vs_gym.plants.panda")
     env = gym.make("vs_gym/PointsFace-v0", robot="panda", obs_mode="pixels")
     env.reset(seed=5)
     sensor = env.unwrapped._sensor

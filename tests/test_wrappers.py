@@ -57,7 +57,6 @@ def test_wrappers_are_deterministic_per_seed(name: str, env_id: str) -> None:
 
 @pytest.mark.parametrize("name", list(WRAPPERS))
 def test_wrappers_are_deterministic_on_the_panda(name: str) -> None:
-    pytest.importorskip("vs_gym.plants.panda")
     env = WRAPPERS[name](gym.make("vs_gym/ThreeSpheres-v0", robot="panda"))
     a, b = rollout(env, 7, 5), rollout(env, 7, 5)
     assert same(a[0], b[0]) and a[2] == b[2]
