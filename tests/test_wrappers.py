@@ -134,11 +134,18 @@ def test_renormalize_is_the_pixel_round_trip() -> None:
     cam = u.camera
     model_cam = perturbed_camera(cam, [0.04, -0.03, 0.02, -0.05])
     s = u.model.desired_features
-    s2 = renormalize(s, u.features.kinds, cam, model_cam)
-    px_true = s * u._feat_scale + u._feat_offset
-    sc2, off2 = u.features.pixel_affine(model_cam)
-    assert np.allclose(s2 * sc2 + off2, px_true, rtol=1e-12, atol=1e-9)
-    assert np.allclose(renormalize(s2, u.features.kinds, model_cam, cam), s)
+    s2 = renormalize(s, u.features, cam, model_cam)
+    # independent closed form (circle: xg, yg, n20, n11, n02, xm, ym): x' = (fx x + cx - cx') / fx', moments rescaled
+    t, m = cam, model_cam
+    kx, ky = t.fx / m.fx, t.fy / m.fy
+    ref = np.array([
+        (t.fx * s[0] + t.cx - m.cx) / m.fx, (t.fy * s[1] + t.cy - m.cy) / m.fy,
+        s[2] * kx**2, s[3] * kx * ky, s[4] * ky**2,
+        (t.fx * s[5] + t.cx - m.cx) / m.fx, (t.fy * s[6] + t.cy - m.cy) / m.fy,
+    ])
+    assert u.features.kinds == ("x", "y", "n20", "n11", "n02", "x", "y")
+    assert np.allclose(s2, ref, rtol=1e-12, atol=1e-12)
+    assert np.allclose(renormalize(s2, u.features, model_cam, cam), s)
 
 
 def test_calibration_error_perturbs_the_model_not_the_simulator() -> None:

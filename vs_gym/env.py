@@ -37,7 +37,8 @@ ENV_KWARGS = (
     "scenario", "robot", "control", "reward_type", "feature_noise_px", "obs_mode", "feature_source",
     "image_size", "render_mode",
 )
-_OBS_BOUND = 10.0
+#: bound of the feature boxes of the observation space (normalised units)
+OBS_BOUND = 10.0
 
 
 def _choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
@@ -130,7 +131,7 @@ class VisualServoEnv(gym.Env):
 
         dim = self.features.dim
         n_obs = dim + (self.plant.n_joints if self.control == "joints" else 0)
-        box = lambda n: spaces.Box(-_OBS_BOUND, _OBS_BOUND, shape=(n,), dtype=np.float32)  # noqa: E731
+        box = lambda n: spaces.Box(-OBS_BOUND, OBS_BOUND, shape=(n,), dtype=np.float32)  # noqa: E731
         obs_spaces: dict[str, spaces.Space] = {}
         if self.obs_mode != "pixels":
             obs_spaces["observation"] = box(n_obs)
@@ -145,11 +146,7 @@ class VisualServoEnv(gym.Env):
         self._limits = self.model.speed_limits
         self._px_scale = np.array([self.camera.fx, self.camera.fy])
         self._feat_scale, self._feat_offset = self.features.pixel_affine(self.camera)
-        self._noise_std = np.where(
-            np.isin(np.array(self.features.kinds), ["x", "y"]),
-            self.feature_noise_px / np.where(np.array(self.features.kinds) == "x", self.camera.fx, self.camera.fy),
-            0.0,
-        )
+        self._noise_std = self.features.pixel_noise_std(self.camera, self.feature_noise_px)
         self._custom_goal = False
         self._noisy = bool(self._noise_std.any())
         self._cTo: Array | None = None
@@ -352,8 +349,8 @@ class VisualServoEnv(gym.Env):
         """The observation Dict; ``clip`` keeps a terminal state's features inside the space (a visible target's
         features always are: they lie inside the image)."""
         s32 = s.astype(np.float32)
-        if clip and not float(np.abs(s32).max()) < _OBS_BOUND:
-            s32 = np.clip(np.nan_to_num(s32, nan=0.0), -_OBS_BOUND, _OBS_BOUND)
+        if clip and not float(np.abs(s32).max()) < OBS_BOUND:
+            s32 = np.clip(np.nan_to_num(s32, nan=0.0), -OBS_BOUND, OBS_BOUND)
         obs: dict[str, Any] = {}
         if self.obs_mode != "pixels":
             if self.control == "joints":

@@ -115,16 +115,15 @@ def fill_dent(mask: NDArray[np.uint8], other: NDArray[np.uint8]) -> NDArray[np.u
 
 def normalized_point(blob: Blob, camera: Camera) -> Array:
     """Normalised image coordinates of the blob's centroid."""
-    return np.array([(blob.u - camera.cx) / camera.fx, (blob.v - camera.cy) / camera.fy])
+    return camera.to_normalized((blob.u, blob.v))
 
 
 def normalized_moments(blob: Blob, camera: Camera) -> Array:
-    """``[xg, yg, n20, n11, n02]`` in normalised units (module docstring)."""
+    """``[xg, yg, n20, n11, n02]`` in normalised units (module docstring): the centroid through
+    :meth:`Camera.to_normalized`, the moments divided by ``fx^2``, ``fx fy``, ``fy^2``."""
     fx, fy = camera.fx, camera.fy
-    return np.array([
-        (blob.u - camera.cx) / fx, (blob.v - camera.cy) / fy, blob.n20 / (fx * fx), blob.n11 / (fx * fy),
-        blob.n02 / (fy * fy),
-    ])
+    return np.concatenate([normalized_point(blob, camera), [blob.n20 / (fx * fx), blob.n11 / (fx * fy),
+                                                            blob.n02 / (fy * fy)]])
 
 
 @dataclass(frozen=True)

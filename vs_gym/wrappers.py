@@ -22,7 +22,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vs_gym.camera import Camera
-from vs_gym.env import replace_model
+from vs_gym.env import OBS_BOUND, replace_model
+from vs_gym.features.base import FeatureSet
 
 Array = NDArray[np.float64]
 
@@ -76,7 +77,7 @@ class _SeededWrapper(gym.Wrapper):
 
     def _set_features(self, obs: dict, info: dict, s: Array) -> None:
         """Write the feature vector ``s`` into the observation (feature part) and ``info["features_px"]``."""
-        s32 = np.clip(s, -10.0, 10.0).astype(np.float32)
+        s32 = np.clip(s, -OBS_BOUND, OBS_BOUND).astype(np.float32)
         obs["achieved_goal"] = s32
         if "observation" in obs:
             ob = obs["observation"].copy()
@@ -97,10 +98,8 @@ class FeatureNoise(_SeededWrapper):
                              f"sigma_moment={sigma_moment}")
         self.sigma_px, self.sigma_moment = float(sigma_px), float(sigma_moment)
         u = self.unwrapped
-        kinds = np.array(u.features.kinds)
-        cam = u.camera
-        self._abs_std = np.where(kinds == "x", sigma_px / cam.fx, np.where(kinds == "y", sigma_px / cam.fy, 0.0))
-        self._rel_std = np.where(np.isin(kinds, ["x", "y"]), 0.0, sigma_moment)
+        self._abs_std = u.features.pixel_noise_std(u.camera, sigma_px)
+        self._rel_std = np.where(np.isin(np.array(u.features.kinds), ["x", "y"]), 0.0, sigma_moment)
 
     def observe(self, obs: dict, info: dict, reset: bool) -> tuple[dict, dict]:
         s = np.asarray(obs["achieved_goal"], dtype=float)
@@ -164,16 +163,17 @@ def perturbed_camera(camera: Camera, rel_error: Array) -> Camera:
                   camera.near, camera.far)
 
 
-def renormalize(s: Array, kinds: tuple[str, ...], true_cam: Camera, model_cam: Camera) -> Array:
-    """Features measured in pixels by ``true_cam`` and normalised with ``model_cam``'s intrinsics:
-    ``x' = (fx x + cx - cx') / fx'``, ``y'`` likewise, ``n20' = n20 fx^2 / fx'^2``, ``n11' = n11 fx fy / (fx' fy')``,
-    ``n02' = n02 fy^2 / fy'^2``, ``a' = a fx fy / (fx' fy')``."""
-    t, m = true_cam, model_cam
-    scale = {"x": t.fx / m.fx, "y": t.fy / m.fy, "n20": (t.fx / m.fx) ** 2, "n11": t.fx * t.fy / (m.fx * m.fy),
-             "n02": (t.fy / m.fy) ** 2, "a": t.fx * t.fy / (m.fx * m.fy)}
-    offset = {"x": (t.cx - m.cx) / m.fx, "y": (t.cy - m.cy) / m.fy}
-    a = np.array([scale[k] for k in kinds])
-    b = np.array([offset.get(k, 0.0) for k in kinds])
+def renormalize_affine(features: FeatureSet, true_cam: Camera, model_cam: Camera) -> tuple[Array, Array]:
+    """``(a, b)`` with ``s' = a s + b``: features in ``true_cam``'s pixels normalised with ``model_cam``'s intrinsics
+    (both through :meth:`~vs_gym.features.base.FeatureSet.pixel_affine`: ``s' = (S_t s + o_t - o_m) / S_m``)."""
+    st, ot = features.pixel_affine(true_cam)
+    sm, om = features.pixel_affine(model_cam)
+    return st / sm, (ot - om) / sm
+
+
+def renormalize(s: Array, features: FeatureSet, true_cam: Camera, model_cam: Camera) -> Array:
+    """Features measured in pixels by ``true_cam`` and normalised with ``model_cam``'s intrinsics."""
+    a, b = renormalize_affine(features, true_cam, model_cam)
     return np.asarray(s, dtype=float) * a + b
 
 
@@ -210,19 +210,19 @@ class CalibrationError(_SeededWrapper):
             self.errors = self.rng.uniform(-self.rel_error, self.rel_error, size=4)
         self.model_camera = perturbed_camera(u.camera, self.errors)
         u.model = replace_model(u.model, camera=self.model_camera)
+        self._affine = renormalize_affine(u.features, u.camera, self.model_camera)
 
     def observe(self, obs: dict, info: dict, reset: bool) -> tuple[dict, dict]:
         u = self.unwrapped
         if u.model.camera is not self.model_camera:  # the env rebuilt its model (e.g. a new goal_pose)
             u.model = replace_model(u.model, camera=self.model_camera)
-        kinds = u.features.kinds
-        s = renormalize(obs["achieved_goal"], kinds, u.camera, self.model_camera)
+        a, b = self._affine
         px = info.get("features_px")
-        self._set_features(obs, info, s)
+        self._set_features(obs, info, np.asarray(obs["achieved_goal"], dtype=float) * a + b)
         if px is not None:
             info["features_px"] = px
-        obs["desired_goal"] = np.clip(renormalize(obs["desired_goal"], kinds, u.camera, self.model_camera),
-                                      -10.0, 10.0).astype(np.float32)
+        g = np.asarray(obs["desired_goal"], dtype=float) * a + b
+        obs["desired_goal"] = np.clip(g, -OBS_BOUND, OBS_BOUND).astype(np.float32)
         return obs, info
 
 
@@ -287,4 +287,4 @@ class ImageNoise(_SeededWrapper):
 
 
 __all__ = ["FeatureNoise", "DetectionDropout", "CalibrationError", "ImageNoise", "feature_blocks", "renormalize",
-           "perturbed_camera"]
+           "renormalize_affine", "perturbed_camera"]

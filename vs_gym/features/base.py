@@ -74,6 +74,12 @@ class FeatureSet(ABC):
         offset = np.array([table[k][1] for k in self.kinds])
         return scale, offset
 
+    def pixel_noise_std(self, camera: Camera, sigma_px: float) -> Array:
+        """Per-component standard deviation of ``sigma_px`` pixels of noise on the image coordinates (``x``, ``y``;
+        0 on moments), in the units of ``s``."""
+        scale, _ = self.pixel_affine(camera)
+        return np.where(np.isin(np.array(self.kinds), ["x", "y"]), float(sigma_px) / scale, 0.0)
+
 
 def make_feature_set(target: TargetModel) -> FeatureSet:
     """The feature set that observes ``target``."""

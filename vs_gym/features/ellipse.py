@@ -87,10 +87,10 @@ def ellipse_keypoints(m: ArrayLike) -> Array:
     off[..., 1, 0] = 2.0 * n11 / s02  # y-extreme point - centroid
     off[..., 1, 1] = 2.0 * s02
     # rows: centroid, centroid +- x-offset, centroid +- y-offset
-    return m[..., None, 0:2] + _KP_SIGNS @ off
+    return m[..., None, 0:2] + KEYPOINT_SIGNS @ off
 
 
-_KP_SIGNS = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+KEYPOINT_SIGNS = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
 
 
 def ellipse_interaction(m: ArrayLike, plane: ArrayLike) -> Array:

@@ -8,7 +8,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from vs_gym.features.base import Array, FeatureSet
-from vs_gym.features.ellipse import conic_moments, ellipse_interaction, sphere_conic
+from vs_gym.features.ellipse import KEYPOINT_SIGNS, conic_moments, ellipse_interaction, sphere_conic
 from vs_gym.features.points import transform_points
 
 
@@ -84,7 +84,7 @@ class SpheresFeature(FeatureSet):
             return np.array(out_list).reshape(-1, 2)
         blk = s.reshape(*s.shape[:-1], -1, 3)
         h = 2.0 * np.sqrt(np.maximum(blk[..., 2:3], 0.0))  # image radius, as (..., k, 1)
-        out = blk[..., None, :2] + _KP_DIRECTIONS * h[..., None]
+        out = blk[..., None, :2] + KEYPOINT_SIGNS * h[..., None]
         return out.reshape(*s.shape[:-1], -1, 2)
 
     def min_depth(self, cTo: ArrayLike) -> float:
@@ -119,7 +119,3 @@ class SpheresFeature(FeatureSet):
             if cs[i] * cs[j] - sn[i] * sn[j] < cos_ang or (cs[i] == 0.0 and cs[j] == 0.0):
                 return True
         return False
-
-
-#: centre and the four axis-aligned extreme points of a disc of unit radius
-_KP_DIRECTIONS = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
