@@ -252,12 +252,7 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     succ = [e for e in episodes if e["success"]]
     return {
         "episodes": n,
-        "success_pct": pct("success"),
-        "fov_pct": pct("fov"),
-        "occlusion_pct": pct("occlusion"),
-        "self_occlusion_pct": pct("self_occlusion"),
-        "collision_pct": pct("collision"),
-        "timeout_pct": pct("timeout"),
+        **{f"{k}_pct": pct(k) for k in OUTCOMES},
         "median_steps_success": _median([e["steps"] for e in succ]),
         "median_final_error_px": _median([e["final_error_px"] for e in episodes]),
         "median_path_ratio_success": _median([e["path_ratio"] for e in succ]),

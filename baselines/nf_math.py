@@ -55,22 +55,6 @@ def wrap_angle(a: float) -> float:
     return (a + math.pi) % TWO_PI - math.pi
 
 
-# ====================================================================== elementary rotations
-def rot_x(a: float) -> Array:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-
-
-def rot_y(a: float) -> Array:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-
-
-def rot_z(a: float) -> Array:
-    c, s = math.cos(a), math.sin(a)
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-
-
 def r2_matrix(q2: float, q3: float) -> Array:
     """``R2 = Ry(q2) Rx(-q3)`` of the spherical-coordinate factor ``h2`` (SPEC I.5); ``R2 e3 = T2 / q1``."""
     c2, s2, c3, s3 = math.cos(q2), math.sin(q2), math.cos(q3), math.sin(q3)

@@ -251,12 +251,6 @@ def fov_bounds(camera: Camera, margin_px: float = 0.0) -> Array:
     return np.array([x_lo + mx, x_hi - mx, y_lo + my, y_hi - my])
 
 
-def paper_bounds(camera: Camera) -> Array:
-    """Seed 001 eq. (14): ``+-zeta_x / (2 f1) = +-u / f1`` and ``+-v / f2`` (principal point at the image centre)."""
-    xx, yy = camera.cx / camera.fx, camera.cy / camera.fy
-    return np.array([-xx, xx, -yy, yy])
-
-
 # ===================================================================== polynomials (eqs. 15-24)
 def rotation_polynomials(U: ArrayLike) -> tuple[Array, Array]:
     """Entries ``r_ij`` (17) as a ``(3, 3, 5)`` array and ``s = |q(w)|^2`` (FIX-001-1)."""

@@ -68,13 +68,3 @@ def pose_from_normalized_points(
     H[:3, :3] = R
     H[:3, 3] = t
     return H, err
-
-
-def pose_from_pixels(
-    uv: ArrayLike, points_o: ArrayLike, K: ArrayLike, refine: bool = False
-) -> tuple[Array | None, float]:
-    """Same as :func:`pose_from_normalized_points` for pixel points and the model camera matrix ``K``."""
-    K = np.asarray(K, dtype=float)
-    uv = np.asarray(uv, dtype=float).reshape(-1, 2)
-    y = np.column_stack([(uv[:, 0] - K[0, 2]) / K[0, 0], (uv[:, 1] - K[1, 2]) / K[1, 1]])
-    return pose_from_normalized_points(y, points_o, refine)

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 import baselines
 import vs_gym  # noqa: F401  (registers the ids)
 from baselines import nf_math as nm
-from baselines.pose import pose_from_normalized_points, pose_from_pixels
+from baselines.pose import pose_from_normalized_points
 from vs_gym.camera import Camera
 from vs_gym.geometry import rot_log
 
@@ -271,7 +271,7 @@ def test_pose_from_image_recovers_exact_poses(shrink: float) -> None:
         assert Hh is not None and err < 1e-6  # edge-on faces (shrink=1) are the least accurate
         assert np.abs(Hh[:3, 3] - H[:3, 3]).max() < 1e-6
         assert np.linalg.norm(rot_log(Hh[:3, :3].T @ H[:3, :3])) < 1e-6
-        Hp, _ = pose_from_pixels(CAM.to_pixels(y), POINTS, CAM.K, refine=True)
+        Hp, _ = pose_from_normalized_points(CAM.to_normalized(CAM.to_pixels(y)), POINTS, refine=True)
         assert Hp is not None and np.abs(Hp - H).max() < 1e-6
 
 

@@ -136,7 +136,7 @@ def test_eye_depth_reads_tinyrenderers_depth_buffer() -> None:
         rs.primitives.clear()
         for b in list(rs.bodies.values()):
             render.p.removeBody(b, physicsClientId=rs.client)
-        render._box_body(rs.client, np.eye(4), [2, 2, 0.001], (1, 0, 0, 1))
+        render.scene.create_box(rs.client, np.eye(4), [2, 2, 0.001], (1, 0, 0, 1), collision=False)
         for dist in (0.2, 0.7, 1.6):
             wTc = render.look_at([0.0, 0.0, dist + 0.0005], [0.0, 0.0, 0.0], up=(0.0, 1.0, 0.0))
             _, depth = render.render_client(rs.client, CAM, wTc)
@@ -175,7 +175,7 @@ def test_a_mesh_in_front_hides_a_ball_and_a_mesh_behind_is_hidden() -> None:
         mid = 0.5 * (eye + ball.center_w)
         x_w, z_w = wTc[:3, 0], wTc[:3, 2]
         plate = make_pose(wTc[:3, :3], mid - 0.25 * x_w)
-        body = render._box_body(rs.client, plate, [0.5, 0.5, 0.002], (0.5, 0.5, 0.5, 1))
+        body = render.scene.create_box(rs.client, plate, [0.5, 0.5, 0.002], (0.5, 0.5, 0.5, 1), False)
         img = rs.render(CAM, wTc, background=False)
         half = vision.colour_mask(vision.to_hsv(img), hue).astype(bool)
         u_plate = CAM.project((cTw @ np.append(mid, 1.0))[:3])[0]

@@ -192,7 +192,7 @@ def test_background_fill_matches_a_rasterised_table(far: bool) -> None:
         white = np.all(filled == 255, axis=2).mean()
         assert (0.05 < white < 0.95) if far else white == 0.0
         center, half = scene.table_top_box(sc)
-        render._box_body(rs.client, make_pose(np.eye(3), center), 2 * half, scene.TABLE_RGBA)
+        scene.create_box(rs.client, make_pose(np.eye(3), center), 2 * half, scene.TABLE_RGBA, collision=False)
         raster = rs.render(sc.camera, wTc, background=False)
         assert rs._body_rasterised
         close = np.all(np.abs(filled.astype(int) - raster.astype(int)) <= 2, axis=2)

@@ -98,6 +98,17 @@ def log_se3(T: ArrayLike) -> Array:
     return np.concatenate([v, w])
 
 
+def plane_basis(normal: ArrayLike) -> tuple[Array, Array, Array]:
+    """Right-handed orthonormal ``(e1, e2, n)`` with ``n`` the unit ``normal`` (``e1 = helper x n``, normalised,
+    with ``helper`` the x axis unless ``n`` is nearly along it, then the y axis; ``e2 = n x e1``)."""
+    n = np.asarray(normal, dtype=float)
+    n = n / np.linalg.norm(n)
+    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
+    e1 = np.cross(helper, n)
+    e1 /= np.linalg.norm(e1)
+    return e1, np.cross(n, e1), n
+
+
 def make_pose(R: ArrayLike, t: ArrayLike) -> Array:
     """4x4 pose from a rotation matrix and a translation."""
     T = np.eye(4)

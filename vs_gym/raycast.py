@@ -26,6 +26,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from vs_gym.camera import Camera
+from vs_gym.geometry import plane_basis
 
 Array = NDArray[np.float64]
 #: ``(u0, v0, u1, v1)``: the pixels ``u0 <= u < u1``, ``v0 <= v < v1``
@@ -72,11 +73,8 @@ def sphere_box(camera: Camera, c: ArrayLike, r: float) -> Box | None:
 def disc_box(camera: Camera, c: ArrayLike, n: ArrayLike, r: float, sides: int = 32) -> Box | None:
     """Pixel box of the image of the disc ``(c, n, r)`` (camera frame): the projected circumscribed ``sides``-gon
     (it contains the disc); the whole image when the disc reaches the plane ``z = near``; None when behind."""
-    c, n = np.asarray(c, dtype=float), np.asarray(n, dtype=float)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = np.cross(helper, n)
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(n, e1)
+    c = np.asarray(c, dtype=float)
+    e1, e2, _ = plane_basis(n)
     ang = 2.0 * math.pi * np.arange(sides) / sides
     R = r / math.cos(math.pi / sides)
     ring = c + R * (np.outer(np.cos(ang), e1) + np.outer(np.sin(ang), e2))

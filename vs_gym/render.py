@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from vs_gym import raycast, scene
 from vs_gym.camera import Camera
-from vs_gym.geometry import inv_pose, make_pose
+from vs_gym.geometry import inv_pose, make_pose, plane_basis
 from vs_gym.scenarios import Scenario
 
 Array = NDArray[np.float64]
@@ -70,22 +70,13 @@ def polygon_radius(radius: float, sides: int) -> float:
     return radius * math.sqrt(a / math.sin(a))
 
 
-def _plane_basis(normal: ArrayLike) -> tuple[Array, Array, Array]:
-    n = np.asarray(normal, dtype=float)
-    n = n / np.linalg.norm(n)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(n[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    e1 = np.cross(helper, n)
-    e1 /= np.linalg.norm(e1)
-    return e1, np.cross(n, e1), n
-
-
 def disc_mesh(center: ArrayLike, normal: ArrayLike, radius: float, sides: int) -> tuple[Array, list[int], Array]:
     """Regular polygon of the disc's area in the plane through ``center`` orthogonal to ``normal``; its front face
     (counter-clockwise seen from there) looks towards ``+normal``. Returns ``(vertices, indices, normals)``.
 
     Large polygons are cut into concentric bands of compact triangles (one ring per 24 sides): TinyRenderer tests
     every pixel of a triangle's bounding box, so a fan of thin wedges costs twice as much to fill."""
-    e1, e2, n = _plane_basis(normal)
+    e1, e2, n = plane_basis(normal)
     R = polygon_radius(radius, sides)
     c = np.asarray(center, dtype=float)
     levels = max(1, sides // 24)
@@ -117,7 +108,7 @@ def disc_mesh(center: ArrayLike, normal: ArrayLike, radius: float, sides: int) -
 def prism_mesh(bottom: ArrayLike, top: ArrayLike, radius: float, sides: int) -> tuple[Array, list[int], Array]:
     """Open prism (side faces only, outward) between two points, for posts."""
     b, t = np.asarray(bottom, dtype=float), np.asarray(top, dtype=float)
-    e1, e2, _ = _plane_basis(t - b)
+    e1, e2, _ = plane_basis(t - b)
     ang = 2.0 * math.pi * (np.arange(sides) + 0.5) / sides
     ring = radius * (np.outer(np.cos(ang), e1) + np.outer(np.sin(ang), e2))
     V, N, idx = [], [], []
@@ -273,13 +264,6 @@ def _mesh_body(client: int, mesh: tuple[Array, list[int], Array], rgba: Any, wTb
     return p.createMultiBody(baseVisualShapeIndex=vis, basePosition=pos, baseOrientation=quat, physicsClientId=client)
 
 
-def _box_body(client: int, wTb: ArrayLike, size: ArrayLike, rgba: Any) -> int:
-    half = (0.5 * np.asarray(size, dtype=float)).tolist()
-    vis = p.createVisualShape(p.GEOM_BOX, halfExtents=half, rgbaColor=list(rgba), physicsClientId=client)
-    pos, quat = scene.pose_to_pybullet(wTb)
-    return p.createMultiBody(baseVisualShapeIndex=vis, basePosition=pos, baseOrientation=quat, physicsClientId=client)
-
-
 @dataclass(frozen=True)
 class Primitive:
     """A ray-cast primitive of the render scene (world frame): a ball (``normal`` None) or a one-sided flat disc
@@ -323,37 +307,35 @@ class RenderScene:
     # ------------------------------------------------------------------ construction
     def _build_target(self, draw_body: bool) -> None:
         sc, cl, wTo = self.scenario, self.client, self.wTo
-        tgt, colors = sc.target, sc.colors
+        tgt, colors = sc.target, scene.feature_colors(sc)
         out_o = np.array([0.0, 0.0, -1.0])  # face normal pointing out of the body (target frame)
         if tgt.kind in ("points", "circle") and draw_body:
             size = scene.target_body_size(sc)
             depth = float(size[2]) - FACE_RECESS
             T = wTo @ make_pose(np.eye(3), [0.0, 0.0, FACE_RECESS + 0.5 * depth])
             rgba = scene._rgba(sc.body.get("rgba"), scene.BODY_RGBA)
-            self.bodies["body"] = _box_body(cl, T, [size[0], size[1], depth], rgba)
+            self.bodies["body"] = scene.create_box(cl, T, [size[0], size[1], depth], rgba, collision=False)
             self._body_rgba = rgba
             self._body_faces = _box_faces(np.zeros(3), [0.5 * size[0], 0.5 * size[1], 0.5 * depth], rgba, T)
         if tgt.kind == "points":
             r = float(sc.body.get("marker_radius", scene.POINT_MARKER_RADIUS))
-            cols = scene._color_list(colors, "points", len(tgt.points), (1.0, 0.0, 0.0, 1.0))
-            for i, (pt, c) in enumerate(zip(tgt.points, cols)):
-                self.bodies[f"point{i}"] = _mesh_body(cl, disc_mesh(pt, out_o, r, MARKER_SIDES), c, wTo)
+            for i, pt in enumerate(tgt.points):
+                mesh = disc_mesh(pt, out_o, r, MARKER_SIDES)
+                self.bodies[f"point{i}"] = _mesh_body(cl, mesh, colors[f"point{i}"], wTo)
         elif tgt.kind == "circle":
             n_out = -np.asarray(tgt.normal, dtype=float)
-            circle_rgba = scene._rgba(colors.get("circle"), (1, 0, 0, 1))
             self.primitives.append(Primitive(
                 "circle", wTo[:3, :3] @ np.asarray(tgt.center, dtype=float) + wTo[:3, 3], float(tgt.radius),
-                tuple(circle_rgba), wTo[:3, :3] @ n_out,
+                tuple(colors["circle"]), wTo[:3, :3] @ n_out,
             ))
             r = float(sc.body.get("marker_radius", scene.CIRCLE_MARKER_RADIUS))
-            marker_rgba = scene._rgba(colors.get("marker"), (0, 0, 1, 1))
             self.bodies["marker"] = _mesh_body(
-                cl, disc_mesh(np.asarray(tgt.marker) + MARKER_LIFT * n_out, n_out, r, MARKER_SIDES), marker_rgba, wTo
+                cl, disc_mesh(np.asarray(tgt.marker) + MARKER_LIFT * n_out, n_out, r, MARKER_SIDES), colors["marker"],
+                wTo,
             )
         elif tgt.kind == "spheres":
-            cols = scene._color_list(colors, "spheres", len(tgt.centers), (1.0, 0.0, 0.0, 1.0))
-            for i, (c, r, col) in enumerate(zip(tgt.centers, tgt.radii, cols)):
-                self._add_ball(f"sphere{i}", wTo[:3, :3] @ c + wTo[:3, 3], float(r), col)
+            for i, (c, r) in enumerate(zip(tgt.centers, tgt.radii)):
+                self._add_ball(f"sphere{i}", wTo[:3, :3] @ c + wTo[:3, 3], float(r), colors[f"sphere{i}"])
             for i, (top, bottom) in enumerate(scene.post_segments(sc)):
                 self.bodies[f"post{i}"] = _mesh_body(
                     cl, prism_mesh(bottom, top, scene.POST_RADIUS, POST_SIDES), scene.POST_RGBA
@@ -363,8 +345,8 @@ class RenderScene:
         wTo = self.wTo
         for i, ob in enumerate(self.scenario.obstacles):
             if ob.shape == "box":
-                self.bodies[f"obstacle{i}"] = _box_body(self.client, wTo @ make_pose(np.eye(3), ob.position), ob.size,
-                                                        ob.rgba)
+                self.bodies[f"obstacle{i}"] = scene.create_box(
+                    self.client, wTo @ make_pose(np.eye(3), ob.position), ob.size, ob.rgba, collision=False)
             else:
                 self._add_ball(f"obstacle{i}", wTo[:3, :3] @ ob.position + wTo[:3, 3], float(ob.radius), ob.rgba)
 
@@ -525,12 +507,7 @@ class ArmStandIns:
         hulls = panda._link_hull_vertices()
         self.links: list[tuple[int, Array, int, Array]] = []  # (fk frame index, frameTlink, body, hull vertices)
         for j, V in sorted(hulls.items()):
-            if j == -1:
-                fi, T = 0, np.eye(4)
-            elif j < panda.N_ARM_JOINTS:
-                fi, T = j + 1, np.eye(4)
-            else:
-                fi, T = panda.N_ARM_JOINTS, self.kin.link7_T[j]
+            fi, T = self.kin.link_frame(j)
             body = render_scene.add_mesh(hull_mesh(V), (*ARM_RGBA[:3], 0.0))
             Vh = V[ConvexHull(V).vertices]
             self.links.append((fi, T, body, Vh @ T[:3, :3].T + T[:3, 3]))

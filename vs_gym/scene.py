@@ -23,7 +23,7 @@ import pybullet as p
 import pybullet_data
 from numpy.typing import ArrayLike, NDArray
 
-from vs_gym.geometry import make_pose
+from vs_gym.geometry import make_pose, plane_basis
 from vs_gym.scenarios import Scenario
 
 Array = NDArray[np.float64]
@@ -136,6 +136,22 @@ def _color_list(colors: dict[str, Any], key: str, n: int, default: Sequence[floa
     return [_rgba(c[i % len(c)]) for i in range(n)]
 
 
+def feature_colors(scenario: Scenario) -> dict[str, list[float]]:
+    """RGBA of every feature-carrying part of the target, in feature order: ``point<i>`` (``colors.points``),
+    ``circle`` and ``marker`` (``colors.circle`` / ``colors.marker``), or ``sphere<i>`` (``colors.spheres``).
+    The one place that resolves colours and their defaults: the simulation scene, the render scene and the blob
+    detector all read it, so what is drawn is what is segmented."""
+    tgt, colors = scenario.target, scenario.colors
+    if tgt.kind == "points":
+        cols = _color_list(colors, "points", len(tgt.points), (1.0, 0.0, 0.0, 1.0))
+        return {f"point{i}": c for i, c in enumerate(cols)}
+    if tgt.kind == "circle":
+        return {"circle": _rgba(colors.get("circle"), (1, 0, 0, 1)),
+                "marker": _rgba(colors.get("marker"), (0, 0, 1, 1))}
+    cols = _color_list(colors, "spheres", len(tgt.centers), (1.0, 0.0, 0.0, 1.0))
+    return {f"sphere{i}": c for i, c in enumerate(cols)}
+
+
 # ---------------------------------------------------------------------------------------------- primitive bodies
 def create_box(
     client: int, wTb: ArrayLike, size: ArrayLike, rgba: Sequence[float], collision: bool = True
@@ -173,13 +189,7 @@ def create_cylinder(
 
 def _frame_with_z(wTo: Array, origin_o: ArrayLike, z_o: ArrayLike) -> Array:
     """World pose of a frame at ``origin_o`` (target frame) whose z axis is ``z_o`` (target frame)."""
-    z = np.asarray(z_o, dtype=float)
-    z = z / np.linalg.norm(z)
-    helper = np.array([1.0, 0.0, 0.0]) if abs(z[0]) < 0.9 else np.array([0.0, 1.0, 0.0])
-    x = np.cross(helper, z)
-    x /= np.linalg.norm(x)
-    R = np.column_stack([x, np.cross(z, x), z])
-    return wTo @ make_pose(R, origin_o)
+    return wTo @ make_pose(np.column_stack(plane_basis(z_o)), origin_o)
 
 
 # ---------------------------------------------------------------------------------------------- scene builders
@@ -227,7 +237,8 @@ def build_target_bodies(client: int, scenario: Scenario) -> dict[str, int]:
     * ``spheres``: balls ``"sphere<i>"`` (``colors.spheres``) on thin posts ``"post<i>"`` down to the table;
     * obstacles ``"obstacle<i>"`` (target frame). Markers have no collision shape; all other bodies do.
     """
-    tgt, wTo, colors = scenario.target, np.asarray(scenario.world_target_pose, dtype=float), scenario.colors
+    tgt, wTo = scenario.target, np.asarray(scenario.world_target_pose, dtype=float)
+    colors = feature_colors(scenario)
     bodies: dict[str, int] = {}
     body_rgba = _rgba(scenario.body.get("rgba"), BODY_RGBA)
     if tgt.kind in ("points", "circle"):
@@ -235,24 +246,24 @@ def build_target_bodies(client: int, scenario: Scenario) -> dict[str, int]:
         bodies["body"] = create_box(client, wTo @ make_pose(np.eye(3), [0.0, 0.0, 0.5 * size[2]]), size, body_rgba)
     if tgt.kind == "points":
         r = float(scenario.body.get("marker_radius", POINT_MARKER_RADIUS))
-        cols = _color_list(colors, "points", len(tgt.points), (1.0, 0.0, 0.0, 1.0))
-        for i, (pt, c) in enumerate(zip(tgt.points, cols)):
+        for i, pt in enumerate(tgt.points):
+            c = colors[f"point{i}"]
             T = _frame_with_z(wTo, pt + [0.0, 0.0, -MARKER_LIFT], [0.0, 0.0, 1.0])
             bodies[f"point{i}"] = create_cylinder(client, T, r, MARKER_THICKNESS, c, collision=False)
     elif tgt.kind == "circle":
         n = np.asarray(tgt.normal, dtype=float)
         T = _frame_with_z(wTo, tgt.center - MARKER_LIFT * n, n)
         bodies["circle"] = create_cylinder(
-            client, T, float(tgt.radius), MARKER_THICKNESS, _rgba(colors.get("circle"), (1, 0, 0, 1)), collision=False
+            client, T, float(tgt.radius), MARKER_THICKNESS, colors["circle"], collision=False
         )
         r = float(scenario.body.get("marker_radius", CIRCLE_MARKER_RADIUS))
         T = _frame_with_z(wTo, tgt.marker - 2.0 * MARKER_LIFT * n, n)
         bodies["marker"] = create_cylinder(
-            client, T, r, MARKER_THICKNESS, _rgba(colors.get("marker"), (0, 0, 1, 1)), collision=False
+            client, T, r, MARKER_THICKNESS, colors["marker"], collision=False
         )
     elif tgt.kind == "spheres":
-        cols = _color_list(colors, "spheres", len(tgt.centers), (1.0, 0.0, 0.0, 1.0))
-        for i, (c, r, col) in enumerate(zip(tgt.centers, tgt.radii, cols)):
+        for i, (c, r) in enumerate(zip(tgt.centers, tgt.radii)):
+            col = colors[f"sphere{i}"]
             bodies[f"sphere{i}"] = create_sphere(client, wTo[:3, :3] @ c + wTo[:3, 3], float(r), col)
         for i, (top, bottom) in enumerate(post_segments(scenario)):
             length = float(top[2] - bottom[2])
@@ -274,11 +285,6 @@ def collision_body_ids(bodies: dict[str, int]) -> list[int]:
     return [b for name, b in bodies.items() if not name.startswith(visual_only)]
 
 
-def build_scene(client: int, scenario: Scenario) -> dict[str, int]:
-    """Table and target bodies: ``{"table": id, **build_target_bodies(...)}``."""
-    return {"table": build_table(client, scenario), **build_target_bodies(client, scenario)}
-
-
 # ---------------------------------------------------------------------------------------------- queries
 def ray_test(client: int, starts: ArrayLike, ends: ArrayLike) -> list[tuple[int, float, Array]]:
     """First hit of each ray ``starts[i] -> ends[i]`` (world): ``(body id or -1, hit fraction, hit position)``."""
@@ -292,10 +298,3 @@ def ray_test(client: int, starts: ArrayLike, ends: ArrayLike) -> list[tuple[int,
         hits = p.rayTestBatch(starts[k:k + batch].tolist(), ends[k:k + batch].tolist(), physicsClientId=client)
         out.extend((int(h[0]), float(h[2]), np.array(h[3], dtype=float)) for h in hits)
     return out
-
-
-def closest_distance(client: int, body_a: int, body_b: int, max_distance: float, link_a: int | None = None) -> float:
-    """Smallest signed distance (m; negative = penetration) between two bodies, ``inf`` if beyond ``max_distance``."""
-    kw = {} if link_a is None else {"linkIndexA": link_a}
-    pts = p.getClosestPoints(body_a, body_b, max_distance, physicsClientId=client, **kw)
-    return min((pt[8] for pt in pts), default=float("inf"))

@@ -39,19 +39,12 @@ Array = NDArray[np.float64]
 
 
 def blob_specs(scenario: Scenario) -> tuple[vision.BlobSpec, ...]:
-    """The blobs that make up the target's feature vector, in feature order (colours from ``scenario.colors``)."""
-    tgt, colors = scenario.target, scenario.colors
-    if tgt.kind == "points":
-        cols = scene._color_list(colors, "points", len(tgt.points), (1.0, 0.0, 0.0, 1.0))
-        specs = [vision.BlobSpec(f"point{i}", vision.hue_of(c), "point") for i, c in enumerate(cols)]
-    elif tgt.kind == "circle":
-        specs = [
-            vision.BlobSpec("circle", vision.hue_of(scene._rgba(colors.get("circle"), (1, 0, 0, 1))), "ellipse", 1),
-            vision.BlobSpec("marker", vision.hue_of(scene._rgba(colors.get("marker"), (0, 0, 1, 1))), "point"),
-        ]
-    else:
-        cols = scene._color_list(colors, "spheres", len(tgt.centers), (1.0, 0.0, 0.0, 1.0))
-        specs = [vision.BlobSpec(f"sphere{i}", vision.hue_of(c), "ellipse") for i, c in enumerate(cols)]
+    """The blobs that make up the target's feature vector, in feature order (colours: :func:`scene.feature_colors`)."""
+    kind = {"point": "point", "circle": "ellipse", "marker": "point", "sphere": "ellipse"}
+    specs = [
+        vision.BlobSpec(name, vision.hue_of(rgba), kind[name.rstrip("0123456789")], 1 if name == "circle" else None)
+        for name, rgba in scene.feature_colors(scenario).items()
+    ]
     hues = [s.hue for s in specs]
     for i in range(len(hues)):
         for j in range(i + 1, len(hues)):
@@ -91,7 +84,6 @@ class CameraSensor:
     ) -> None:
         self.scenario, self.features, self.plant = scenario, features, plant
         self.obs_mode, self.feature_source = obs_mode, feature_source
-        self.native_camera = scenario.camera
         self.camera = scenario.camera if image_size is None else scenario.camera.scaled(*image_size)
         self.wants_pixels = obs_mode != "features"
         self.pixel_shape = (int(self.camera.height), int(self.camera.width), 3) if self.wants_pixels else None

@@ -127,6 +127,15 @@ class PandaKinematics:
             np.matmul(F[i], A[i], out=F[i + 1])
         return F
 
+    def link_frame(self, link: int) -> tuple[int, Array]:
+        """``(i, frameTlink)``: PyBullet link index ``link`` (-1 = link0) sits at ``fk(q)[i] @ frameTlink``;
+        links after joint 7 are rigidly attached to link 7."""
+        if link == -1:
+            return 0, np.eye(4)
+        if link < N_ARM_JOINTS:
+            return link + 1, np.eye(4)
+        return N_ARM_JOINTS, self.link7_T[link]
+
     def camera_pose(self, F: Array) -> Array:
         """``wTc`` from the link frames of :meth:`fk`."""
         return F[N_ARM_JOINTS] @ self.link7_T_camera
@@ -280,12 +289,7 @@ class SphereModel:
     def __init__(self, kin: PandaKinematics, scenario: Scenario, pad: float) -> None:
         frame_idx, centres, radii, base = [], [], [], []
         for j, C, r in _arm_spheres_local():
-            if j == -1:
-                fi, T = 0, np.eye(4)
-            elif j < N_ARM_JOINTS:
-                fi, T = j + 1, np.eye(4)
-            else:  # rigidly attached to link 7
-                fi, T = N_ARM_JOINTS, kin.link7_T[j]
+            fi, T = kin.link_frame(j)
             for c, rad in zip(C, r):
                 frame_idx.append(fi)
                 centres.append(T[:3, :3] @ c + T[:3, 3])
@@ -342,8 +346,6 @@ class SphereModel:
             self.bound_c, self.bound_r = np.zeros(3), -np.inf
         self._single_box = len(self.box_t) == 1 and not len(self.ball_c) and not len(self.seg_a)
         self._drop_static_spheres(kin)
-        #: indices of the spheres covering the camera housing (the last ones)
-        self.housing = np.arange(len(self.radii) - 3, len(self.radii))
         #: a joint step dq moves every sphere centre by at most dq @ rho (m)
         self.rho = kin.motion_bounds(self.frame_idx, self.centres_local)
 
@@ -506,7 +508,7 @@ class PandaPlant(Plant):
             self._budget -= float(np.abs(q - self._q) @ self.spheres.rho)
         self._q = q
         self._F = F = self.kin.fk(q) if F is None else F
-        self._wTc = wTc = F[N_ARM_JOINTS] @ self.kin.link7_T_camera
+        self._wTc = wTc = self.kin.camera_pose(F)
         T = self._t_buf.copy()
         T[:, 3] = wTc[:3, 3]
         D = self.wTo[:3] - T  # [R_o | t_o - t]
@@ -561,7 +563,7 @@ class PandaPlant(Plant):
         q = np.minimum(np.maximum(q, self.lower), self.upper)
         for _ in range(iters):
             F = kin.fk(q)
-            wTc = F[N_ARM_JOINTS] @ kin.link7_T_camera
+            wTc = kin.camera_pose(F)
             e = _pose_error_world(wTc, wTc_des)
             if float(np.maximum.reduce(np.abs(e))) < IK_NEWTON_TOL:
                 return q, F, wTc, True
