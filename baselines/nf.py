@@ -8,7 +8,7 @@ Design choices (documented, SPEC [MINE] where marked):
 
 * FOV cone: ``alpha``, ``beta`` from the model camera so that ``W_c`` (``|x| < tan a``, ``|y| < tan b / cos a``) lies
   inside the image shrunk by ``margin_px`` (default: the env's ``fov_margin_px`` + 0.5 px). Box bound ``gamma = beta``
-  (AMB-000-2). Apex offset ``d = d_safe = rho / min(sin a, sin b')`` with ``rho`` the radius of the feature disk
+  (AMB-000-2). Apex offset ``d = rho / min(sin a, sin b')`` with ``rho`` the radius of the feature disk
   (FIX-000-1).
 * Length unit of ``b1``: ``ell = q1*`` (the goal's distance from the apex; SPEC I.6 allows any ``ell > 0``), so the
   goal maps to ``a1* = 0`` and the radial coordinate is symmetric in ``log(q1 / q1*)``.
@@ -42,6 +42,7 @@ import numpy as np
 from baselines import nf_math as nm
 from baselines.base import Array, BasePolicy
 from baselines.pose import pose_from_normalized_points
+from vs_gym.visibility import admissible_cone
 
 
 class ChartGradientPolicy(BasePolicy):
@@ -107,10 +108,9 @@ class ChartGradientPolicy(BasePolicy):
             raise ValueError(f"policy {self.name!r} needs >= 4 coplanar points on z = 0, got {pts.tolist()}")
         cam = model.camera
         margin_px = float(getattr(model, "fov_margin_px", 0.0)) + 0.5 if self.margin_px is None else self.margin_px
-        self.alpha, self.beta = nm.fov_angles_from_bounds(cam.normalized_bounds, margin_px / max(cam.fx, cam.fy))
-        self.gamma = self.beta  # AMB-000-2
         self.rho = float(np.max(np.linalg.norm(pts, axis=1)))
-        self.d = nm.d_safe(self.rho, self.alpha, self.beta)
+        self.alpha, self.beta, self.d = admissible_cone(cam, self.rho, margin_px)  # the env's V' (same function)
+        self.gamma = self.beta  # AMB-000-2
         self.points = pts
         self.goal_pose = np.asarray(model.goal_pose, dtype=float)
         self.qstar = nm.chart_h_inv(self.goal_pose, self.d, self.chart)

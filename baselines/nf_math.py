@@ -2,7 +2,8 @@
 
 Everything here is a pure function of numbers; no environment is touched.
 
-* FOV cone ``W_c`` from ``(alpha, beta)`` (SPEC I.2, AMB-000-1) and the safe apex offset ``d_safe`` (FIX-000-1).
+* FOV cone ``W_c`` of ``(alpha, beta)`` (SPEC I.2, AMB-000-1; ``alpha, beta`` and the safe apex offset ``d``
+  (FIX-000-1) come from :func:`vs_gym.visibility.admissible_cone`, which the env's start sampler also uses).
 * The chart ``h(q) = h1 h2 h3`` (SPEC I.5, seed 000 Appendix B, eqs. (11)-(12)) and its closed-form inverse, for the
   paper's chart (``variant="paper"``) and for the exact "pinhole" variant of SPEC I.5 [MINE] whose box is exactly
   ``W' ∩ F`` (rotation frame built on the pinhole line of sight).
@@ -25,13 +26,13 @@ uses ``ell = q1*``, the goal's distance from the apex, so that the goal maps to 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from vs_gym.features.points import point_interaction, project_points
+from vs_gym.geometry import exp_se3
 
 Array = NDArray[np.float64]
 Variant = Literal["paper", "pinhole"]
@@ -74,23 +75,6 @@ def r3_matrix(q4: float, q5: float, q6: float) -> Array:
 
 
 # ====================================================================== FOV cone (SPEC I.2)
-def fov_angles_from_bounds(bounds: Sequence[float], margin: float = 0.0) -> tuple[float, float]:
-    """``(alpha, beta)`` whose cone ``W_c`` lies inside the image rectangle ``bounds = (xmin, xmax, ymin, ymax)``.
-
-    ``W_c`` is the normalised rectangle ``|x| < tan(alpha)``, ``|y| < tan(beta) / cos(alpha)`` (SPEC I.2, AMB-000-1),
-    so ``tan(alpha) = min(-xmin, xmax) - margin`` and ``tan(beta) = cos(alpha) (min(-ymin, ymax) - margin)``.
-    ``margin`` is a normalised safety band (e.g. ``margin_px / f``).
-    """
-    xmin, xmax, ymin, ymax = (float(b) for b in bounds)
-    tx = min(-xmin, xmax) - margin
-    ty = min(-ymin, ymax) - margin
-    if tx <= 0.0 or ty <= 0.0:
-        raise ValueError(f"the image bounds {tuple(bounds)} do not contain the optical axis with margin {margin}")
-    alpha = math.atan(tx)
-    beta = math.atan(ty * math.cos(alpha))
-    return alpha, beta
-
-
 def fov_vectors(alpha: float, beta: float) -> Array:
     """The four edge rays ``v_i = (±sin a cos b, ±sin b, cos a cos b)`` of ``W_c`` (SPEC I.2, AMB-000-1), in order."""
     sa, ca, sb, cb = math.sin(alpha), math.cos(alpha), math.sin(beta), math.cos(beta)
@@ -112,13 +96,6 @@ def in_fov_cone(p_cam: ArrayLike, alpha: float, beta: float, apex_z: float = 0.0
     """True where camera-frame points ``(..., 3)`` lie strictly inside ``W_c`` shifted to the apex ``apex_z e3``."""
     p = np.asarray(p_cam, dtype=float) - np.array([0.0, 0.0, apex_z])
     return np.all(p @ fov_normals(alpha, beta).T > 0.0, axis=-1)
-
-
-def d_safe(rho: float, alpha: float, beta: float) -> float:
-    """Smallest apex offset for which every rotation of a disk of radius ``rho`` centred in ``W_a`` stays inside
-    ``W_c``: ``rho / min(sin alpha, sin beta')`` with ``tan beta' = tan beta / cos alpha`` (SPEC FIX-000-1)."""
-    beta_p = math.atan(math.tan(beta) / math.cos(alpha))
-    return float(rho) / min(math.sin(alpha), math.sin(beta_p))
 
 
 def in_v_prime(cTo: ArrayLike, alpha: float, beta: float, d: float) -> bool:
@@ -514,19 +491,5 @@ def sample_v_prime(
 
 
 def apply_camera_twist(cTo: ArrayLike, xi: ArrayLike, dt: float) -> Array:
-    """Free-camera plant ``cTo <- exp(-xi^ dt) cTo`` (SPEC I.8 case 2; same update as ``vs_gym.plants.free``)."""
-    xi = np.asarray(xi, dtype=float) * dt
-    v, w = -xi[:3], -xi[3:]
-    th = math.sqrt(float(w @ w))
-    W = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-    W2 = W @ W
-    if th < 1e-8:
-        R = np.eye(3) + W + 0.5 * W2
-        V = np.eye(3) + 0.5 * W + W2 / 6.0
-    else:
-        R = np.eye(3) + (math.sin(th) / th) * W + ((1.0 - math.cos(th)) / th**2) * W2
-        V = np.eye(3) + ((1.0 - math.cos(th)) / th**2) * W + ((th - math.sin(th)) / th**3) * W2
-    E = np.eye(4)
-    E[:3, :3] = R
-    E[:3, 3] = V @ v
-    return E @ np.asarray(cTo, dtype=float)
+    """Free-camera plant ``cTo <- exp(-xi^ dt) cTo`` (SPEC I.8 case 2; the update of ``vs_gym.plants.free``)."""
+    return exp_se3(-np.asarray(xi, dtype=float) * dt) @ np.asarray(cTo, dtype=float)

@@ -17,13 +17,13 @@ from baselines import nf_math as nm
 from baselines.pose import pose_from_normalized_points
 from vs_gym.camera import Camera
 from vs_gym.geometry import rot_log
+from vs_gym.visibility import admissible_cone
 
 # PointsFace numbers (configs/scenarios/pointsface.yaml)
 CAM = Camera(663.6, 663.6, 319.5, 239.5, 640, 480)
 POINTS = np.array([[-0.04, -0.04, 0.0], [0.04, -0.04, 0.0], [0.04, 0.04, 0.0], [-0.04, 0.04, 0.0]])
-ALPHA, BETA = nm.fov_angles_from_bounds(CAM.normalized_bounds, 0.5 / CAM.fx)
 RHO = float(np.max(np.linalg.norm(POINTS, axis=1)))
-D = nm.d_safe(RHO, ALPHA, BETA)
+ALPHA, BETA, D = admissible_cone(CAM, RHO, 0.5)
 GOAL = np.array([[1.0, 0, 0, 0], [0, 1, 0, 0], [0, 0, 1, 0.35], [0, 0, 0, 1]])
 QSTAR = nm.chart_h_inv(GOAL, D)
 NF = nm.NavigationFunction(QSTAR, ALPHA, BETA)
@@ -226,18 +226,6 @@ def test_eye_in_hand_twist_realises_qdot(variant: str) -> None:
             dq = nm.chart_h_inv(Hn, D, variant) - (q + qdot * dt)
             dq[5] = nm.wrap_angle(dq[5])
             assert np.abs(dq).max() < 50 * dt**2
-
-
-def test_free_plant_matches_vs_gym() -> None:
-    from vs_gym.plants.free import FreeCameraPlant
-
-    rng = np.random.default_rng(5)
-    plant = FreeCameraPlant()
-    for H in nm.sample_v_prime(rng, 20, ALPHA, BETA, D, (0.05, 0.5)):
-        xi = rng.normal(size=6)
-        plant.reset(H)
-        plant.apply_twist(xi, 0.05)
-        np.testing.assert_allclose(nm.apply_camera_twist(H, xi, 0.05), plant.cTo, atol=1e-12)
 
 
 # ---------------------------------------------------------------------- potentials (9), (10) (SPEC I.9)

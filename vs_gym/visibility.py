@@ -127,6 +127,9 @@ def admissible_cone(camera: Camera, rho: float, margin_px: float = 0.5) -> tuple
     xmin, xmax, ymin, ymax = camera.normalized_bounds
     margin = margin_px / max(camera.fx, camera.fy)
     tx, ty = min(-xmin, xmax) - margin, min(-ymin, ymax) - margin
+    if tx <= 0.0 or ty <= 0.0:
+        raise ValueError(f"the image {camera.width}x{camera.height} with principal point ({camera.cx}, {camera.cy}) "
+                         f"does not contain the optical axis with a margin of {margin_px} px")
     alpha = float(np.arctan(tx))
     beta = float(np.arctan(ty * np.cos(alpha)))
     beta_p = float(np.arctan(np.tan(beta) / np.cos(alpha)))
