@@ -23,6 +23,7 @@ import numpy as np
 import yaml
 
 from agents import ALGOS
+from vs_gym.env import failure_mask
 
 #: hyperparameter YAMLs shipped with the package (agents/configs links to configs/agents in a checkout)
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
@@ -185,18 +186,10 @@ class ShapedReward(gym.Wrapper):
         self.log_weight, self.log_px, self.log_cap_px = float(log_weight), float(log_px), float(log_cap_px)
         self.linear_weight = float(linear_weight)
         self.penalty = float(u.scenario.failure_penalty if penalty is None else penalty)
-        self._px = np.array([u.camera.fx, u.camera.fy])
-
-    def error_px(self, achieved: Any, desired: Any) -> np.ndarray:
-        f = self.env.unwrapped.features
-        ka = f.keypoints(np.asarray(achieved, dtype=float))
-        kd = f.keypoints(np.asarray(desired, dtype=float))
-        return np.max(np.linalg.norm((ka - kd) * self._px, axis=-1), axis=-1)
 
     def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
-        err = self.error_px(achieved_goal, desired_goal)
-        reasons = _reasons(info, np.shape(err))
-        failed = np.array([r is not None and r != "success" for r in reasons.ravel()], dtype=float).reshape(err.shape)
+        err = self.env.unwrapped.error_px(achieved_goal, desired_goal)
+        failed = failure_mask(info, np.shape(err))
         thr = self.env.unwrapped.scenario.success_threshold_px
         r = -self.linear_weight * np.minimum(err / self.scale_px, self.cap) - self.penalty * failed
         if self.log_weight:
@@ -207,13 +200,6 @@ class ShapedReward(gym.Wrapper):
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict]:
         obs, _, term, trunc, info = self.env.step(action)
         return obs, float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)), term, trunc, info
-
-
-def _reasons(info: Any, shape: tuple[int, ...]) -> np.ndarray:
-    if isinstance(info, dict) or info is None:
-        return np.full(shape, (info or {}).get("termination_reason"), dtype=object)
-    return np.array([d.get("termination_reason") for d in np.asarray(info, dtype=object).ravel()],
-                    dtype=object).reshape(shape)
 
 
 def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, reward_shaping: dict[str, Any] | None = None,

@@ -153,7 +153,7 @@ def test_shaped_reward_is_vectorised_and_matches_env_error():
     batch = env.compute_reward(ach, des, np.array(infos))
     one = [env.compute_reward(a, d, i) for a, d, i in zip(ach, des, infos)]
     np.testing.assert_allclose(batch, one)
-    err = u._error_px(ach, des)
+    err = u.error_px(ach, des)
     pen = u.scenario.failure_penalty
     assert np.allclose(batch[0], -min(err[0] / 100, 3)) and np.allclose(batch[1], -min(err[1] / 100, 3) - pen)
     assert env.compute_reward(des[0], des[0], {"termination_reason": "success"}) == pytest.approx(10.0)

@@ -364,8 +364,9 @@ class VisualServoEnv(gym.Env):
         return obs
 
     # ------------------------------------------------------------------ reward (vectorised, HER-compatible)
-    def _error_px(self, achieved: Any, desired: Any) -> Array:
-        """Largest pixel distance between corresponding key points (conventions, 'Key points')."""
+    def error_px(self, achieved: Any, desired: Any) -> Array:
+        """Largest pixel distance between corresponding key points (conventions, 'Key points'); vectorised over
+        leading axes (the error :meth:`compute_reward` and reward wrappers use)."""
         ka = self.features.keypoints(np.asarray(achieved, dtype=float))
         kd = self.features.keypoints(np.asarray(desired, dtype=float))
         d = (ka - kd) * self._px_scale
@@ -389,13 +390,13 @@ class VisualServoEnv(gym.Env):
     def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
         """Dense: ``-min(err_px / reward_scale_px, 1)``; sparse: ``-1`` until success. Minus ``failure_penalty``
         on a failure termination (``info["termination_reason"]`` other than success). Vectorised over batches."""
-        err = self._error_px(achieved_goal, desired_goal)
+        err = self.error_px(achieved_goal, desired_goal)
         sc = self.scenario
         if self.reward_type == "dense":
             r = -np.minimum(err / sc.reward_scale_px, 1.0)
         else:
             r = -(err >= sc.success_threshold_px).astype(float)
-        return r - sc.failure_penalty * _failed(info, np.shape(err))
+        return r - sc.failure_penalty * failure_mask(info, np.shape(err))
 
     # ------------------------------------------------------------------ rendering, pickling, closing
     def render(self) -> NDArray[np.uint8] | None:
@@ -424,7 +425,7 @@ class VisualServoEnv(gym.Env):
         self._sensor = self._make_sensor()
 
 
-def _failed(info: Any, shape: tuple[int, ...]) -> Array:
+def failure_mask(info: Any, shape: tuple[int, ...]) -> Array:
     """1.0 where ``info`` reports a failure termination (dict, or a sequence/array of dicts)."""
     def one(d: Any) -> float:
         reason = d.get("termination_reason") if isinstance(d, dict) else None
