@@ -36,8 +36,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from baselines.base import Array, BasePolicy
+from baselines.pose import pose_from_normalized_points
+from baselines.vvs import circle_pose_candidates, circle_poses_from_image, virtual_visual_servoing
 from vs_gym.features import make_feature_set
-from vs_gym.features.base import FeatureSet
 from vs_gym.geometry import exp_se3, inv_pose, make_pose, pose_distance, rot_log
 
 # ---------------------------------------------------------------------------------------------- pure mathematics
@@ -81,56 +82,6 @@ def absolute_orientation(p_o: ArrayLike, p_c: ArrayLike) -> Array:
     return make_pose(R, mc - R @ mo)
 
 
-def vvs(
-    features: FeatureSet, s_meas: ArrayLike, cTo0: ArrayLike, max_iter: int = 60, tol: float = 1e-10
-) -> tuple[Array, bool, float]:
-    """Virtual visual servoing (SPEC II.6, seed 001 eq. (6)) as damped Gauss-Newton on ``|s(cTo) - s_meas|``.
-
-    The virtual camera moves with ``xi = -L^+ (s - s_meas)`` and ``cTo <- exp(-xi) cTo`` (conventions); a step that
-    does not lower the residual is retried with Levenberg-Marquardt damping. Returns ``(cTo, converged, residual)``
-    with the residual the RMS feature error (normalised units).
-    """
-    s_meas = np.asarray(s_meas, dtype=float)
-    T = np.asarray(cTo0, dtype=float).copy()
-    try:
-        e = features.project(T) - s_meas
-    except ValueError:
-        return T, False, np.inf
-    cost = float(e @ e)
-    mu = 0.0
-    for _ in range(max_iter):
-        if cost < tol * tol * len(e):
-            break
-        L = features.interaction(T)
-        JtJ, Jte = L.T @ L, L.T @ e
-        improved = False
-        for _ in range(8):
-            A = JtJ + mu * (np.diag(np.diag(JtJ)) + 1e-12 * np.eye(6))
-            try:
-                xi = -np.linalg.solve(A, Jte)
-            except np.linalg.LinAlgError:
-                mu = max(mu * 10.0, 1e-3)
-                continue
-            Tn = exp_se3(-xi) @ T
-            try:
-                if Tn[2, 3] <= 0.0:
-                    raise ValueError("target behind the virtual camera")
-                en = features.project(Tn) - s_meas
-            except ValueError:
-                mu = max(mu * 10.0, 1e-3)
-                continue
-            cn = float(en @ en)
-            if np.isfinite(cn) and cn < cost:
-                T, e, cost, improved = Tn, en, cn, True
-                mu = mu / 10.0 if mu > 1e-9 else 0.0
-                break
-            mu = max(mu * 10.0, 1e-3)
-        if not improved:
-            break
-    rms = float(np.sqrt(cost / len(e)))
-    return T, rms < max(tol, 1e-6), rms
-
-
 def pnp_points(points_o: ArrayLike, xy: ArrayLike, prior: ArrayLike | None = None) -> Array | None:
     """``cTo`` of a point target from normalised image points (PnP; IPPE for coplanar points)."""
     P = np.ascontiguousarray(np.asarray(points_o, dtype=np.float64))
@@ -165,18 +116,6 @@ def pnp_points(points_o: ArrayLike, xy: ArrayLike, prior: ArrayLike | None = Non
 
 
 # ---------------------------------------------------------------------------------------------- estimator
-# The shared estimators (baselines.pose: IPPE; baselines.vvs: VVS and both circle poses) are used when they import;
-# the private versions above are the fallback.
-try:
-    from baselines import pose as _pose
-except Exception:  # noqa: BLE001 - a missing or broken module of another engineer
-    _pose = None  # type: ignore[assignment]
-try:
-    from baselines import vvs as _vvs
-except Exception:  # noqa: BLE001
-    _vvs = None  # type: ignore[assignment]
-
-
 
 class PoseEstimator:
     """Tracks ``cTo`` from the feature vector alone (``model.target`` and ``model.goal_pose`` are the prior).
@@ -218,8 +157,8 @@ class PoseEstimator:
         prior = self.last if self.last is not None else self.goal
         if kind == "points":
             T = None
-            if _pose is not None and len(self.target.points) >= 4:
-                T = _pose.pose_from_normalized_points(s.reshape(-1, 2), self.target.points)[0]
+            if len(self.target.points) >= 4:
+                T = pose_from_normalized_points(s.reshape(-1, 2), self.target.points)[0]
             if T is None or not np.all(np.isfinite(T)):
                 T = pnp_points(self.target.points, s.reshape(-1, 2), prior)
             ok = T is not None
@@ -235,12 +174,10 @@ class PoseEstimator:
         return T
 
     def _refine(self, s: Array, init: Array, max_iter: int = 12) -> tuple[Array, bool]:
-        """VVS from ``init`` (the shared :func:`baselines.vvs.virtual_visual_servoing` when available)."""
-        if _vvs is not None:  # warm starts need a few Gauss-Newton steps; more only crawl on float32 data
-            res = _vvs.virtual_visual_servoing(_vvs.feature_set_of(self.model), s, init, max_iter=max_iter)
-            return np.asarray(res.cTo, dtype=float), bool(res.converged)
-        T, ok, _ = vvs(self.features, s, init, max_iter=max_iter)
-        return T, ok
+        """VVS (:func:`baselines.vvs.virtual_visual_servoing`) from ``init``: warm starts need a few Gauss-Newton
+        steps; more only crawl on float32 data."""
+        res = virtual_visual_servoing(self.features, s, init, max_iter=max_iter)
+        return np.asarray(res.cTo, dtype=float), bool(res.converged)
 
     # ------------------------------------------------------------------ circle: two hypotheses
     def _distinct(self, T: Array, poses: list[Array]) -> bool:
@@ -251,15 +188,14 @@ class PoseEstimator:
     def _branches(self, s: Array) -> list[Array]:
         """All poses that explain ``s``: the shared analytic pair, else VVS from the goal and tilted copies of it."""
         found: list[Array] = []
-        if _vvs is not None:
-            for T, ok in _vvs.circle_pose_candidates(s, self.model):
-                if ok and self._distinct(np.asarray(T, dtype=float), found):
-                    found.append(np.asarray(T, dtype=float))
-            if found:
-                return found
+        for T, ok in circle_pose_candidates(s, self.model):
+            if ok and self._distinct(np.asarray(T, dtype=float), found):
+                found.append(np.asarray(T, dtype=float))
+        if found:
+            return found
         inits = [self.goal] + [exp_se3(np.r_[0.0, 0.0, 0.0, w]) @ self.goal for w in _TILTS]
         for T0 in inits:
-            T, ok, _ = vvs(self.features, s, T0)
+            T, ok = self._refine(s, T0, max_iter=60)
             if ok and self._distinct(T, found):
                 found.append(T)
             if len(found) == 2:
@@ -293,8 +229,8 @@ class PoseEstimator:
         if not hyps:  # lost every branch: search again
             self._hyps = []
             return self._track_circle(s)
-        if len(hyps) < 2 and _vvs is not None:  # the twin branch came back (they merge near a frontal view)
-            for T in _vvs.circle_poses_from_image(s, self.target):
+        if len(hyps) < 2:  # the twin branch came back (they merge near a frontal view)
+            for T in circle_poses_from_image(s, self.target):
                 T = np.asarray(T, dtype=float)
                 if self.features.facing(T) and self._distinct(T, hyps):
                     Tn, ok = self._refine(s, T)

@@ -17,8 +17,8 @@ from baselines.pbvs import (
     pbvs_twist,
     pnp_points,
     sphere_centers_from_features,
-    vvs,
 )
+from baselines.vvs import virtual_visual_servoing
 from vs_gym.features import make_feature_set
 from vs_gym.geometry import exp_se3, inv_pose, make_pose, pose_distance, rot_exp, rpy_to_matrix
 from vs_gym.scenarios import load_scenario
@@ -163,8 +163,8 @@ def test_pose_from_image_reproduces_pose(env_id, off):
 @settings(max_examples=30, deadline=None)
 @given(off=offsets(lateral=0.08, depth=0.1, tilt=0.3, yaw=3.0))
 @example(off=(np.zeros(3), np.array([0.0, 0.060546875, 2.0])))  # cv2 IPPE returns NaN here (OpenCV 5.1)
-def test_private_pnp_and_vvs_fallbacks(off):
-    """The private fallbacks (cv2 PnP, damped Gauss-Newton VVS) and the estimator recover a point-target pose."""
+def test_pnp_fallback_estimator_and_vvs_recover_point_poses(off):
+    """The PnP fallback (cv2), the estimator and VVS recover a point-target pose."""
     sc = SCENARIOS["vs_gym/PointsFace-v0"]
     fs = make_feature_set(sc.target)
     cTo = start_pose(sc.goal_pose, *off)
@@ -173,8 +173,8 @@ def test_private_pnp_and_vvs_fallbacks(off):
     assert T is not None and pose_distance(T, cTo)[0] < 1e-8
     model = type("M", (), {"target": sc.target, "goal_pose": sc.goal_pose})()
     assert pose_distance(PoseEstimator(model).estimate(s), cTo)[0] < 1e-8
-    T2, ok, res = vvs(fs, s, exp_se3([0.01, -0.01, 0.02, 0.05, -0.05, 0.1]) @ cTo)
-    assert ok and res < 1e-9 and pose_distance(T2, cTo)[0] < 1e-7
+    res = virtual_visual_servoing(fs, s, exp_se3([0.01, -0.01, 0.02, 0.05, -0.05, 0.1]) @ cTo)
+    assert res.converged and res.residual < 1e-9 and pose_distance(res.cTo, cTo)[0] < 1e-7
 
 
 @settings(max_examples=20, deadline=None)
@@ -298,8 +298,8 @@ def test_pbvs_circle_resolves_the_pose_ambiguity():
     for _ in range(60):  # search a start with the ambiguity (about one in eight starts)
         t, rpy = rng.uniform(-0.05, 0.05, 3), rng.uniform([-0.25, -0.25, -0.8], [0.25, 0.25, 0.8])
         cTo = start_pose(model.goal_pose, t, rpy)
-        T, ok, _ = vvs(fs, fs.project(cTo), model.goal_pose)
-        if ok and pose_distance(T, cTo)[1] > 0.1:
+        res = virtual_visual_servoing(fs, fs.project(cTo), model.goal_pose)
+        if res.converged and pose_distance(res.cTo, cTo)[1] > 0.1:
             found = cTo
             break
     assert found is not None
