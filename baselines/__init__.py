@@ -23,12 +23,17 @@ POLICIES: dict[str, str] = {
 }
 
 
-def make(name: str, env: gym.Env, **kwargs: Any) -> BasePolicy:
-    """Build the reference policy ``name`` for ``env``."""
+def policy_class(name: str) -> type[BasePolicy]:
+    """The class registered as ``name`` (ValueError naming the known ones for an unknown name)."""
     if name not in POLICIES:
         raise ValueError(f"unknown policy {name!r}; known policies: {sorted(POLICIES)}")
     module, cls = POLICIES[name].split(":")
-    return getattr(importlib.import_module(module), cls)(env, **kwargs)
+    return getattr(importlib.import_module(module), cls)
 
 
-__all__ = ["BasePolicy", "POLICIES", "make"]
+def make(name: str, env: gym.Env, **kwargs: Any) -> BasePolicy:
+    """Build the reference policy ``name`` for ``env``."""
+    return policy_class(name)(env, **kwargs)
+
+
+__all__ = ["BasePolicy", "POLICIES", "make", "policy_class"]

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import gc
-import importlib
 import sys
 import time
 from dataclasses import dataclass, field
@@ -61,14 +60,6 @@ VARIANTS = [
 ]
 
 
-def policy_class(name: str) -> type | None:
-    module, cls = baselines.POLICIES[name].split(":")
-    try:
-        return getattr(importlib.import_module(module), cls)
-    except Exception:  # noqa: BLE001 - a policy still being written
-        return None
-
-
 def resolve(kwargs: dict[str, Any], env: gym.Env) -> dict[str, Any]:
     out = dict(kwargs)
     if out.get("depth") == "goal-z":
@@ -78,9 +69,7 @@ def resolve(kwargs: dict[str, Any], env: gym.Env) -> dict[str, Any]:
 
 def make_policy(v: Variant, env: gym.Env) -> Any | None:
     """The policy, or None when it does not support this env (ValueError at construction)."""
-    cls = policy_class(v.name)
-    if cls is None:
-        return None
+    cls = baselines.policy_class(v.name)
     kinds = getattr(cls, "supported_targets", None)
     if kinds is not None and env.unwrapped.model.target.kind not in kinds:
         return None
@@ -141,11 +130,7 @@ def main(argv: list[str] | None = None) -> int:
     variants += [Variant(n) for n in names if n not in {v.name for v in VARIANTS}]
 
     rows = []
-    missing = []
     for v in variants:
-        if policy_class(v.name) is None:
-            missing.append(v.name)
-            continue
         for env_id in vs_gym.ENV_IDS:
             env = gym.make(env_id, robot="free")
             pol = make_policy(v, env)
@@ -176,8 +161,6 @@ def main(argv: list[str] | None = None) -> int:
     print("|" + "|".join("---" for _ in head) + "|")
     for r in rows:
         print("| " + " | ".join(str(c) for c in r) + " |")
-    if missing:
-        print(f"\nNot importable (skipped): {', '.join(missing)}")
     return 0
 
 

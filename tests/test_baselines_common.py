@@ -7,7 +7,6 @@ construction (``ValueError`` = unsupported) and flagged by :func:`test_policy_de
 
 from __future__ import annotations
 
-import importlib
 from typing import Any
 
 import gymnasium as gym
@@ -21,14 +20,10 @@ OWN = ("ibvs", "pbvs")
 KINDS = {eid: vs_gym.load_scenario(name).target.kind for eid, name in vs_gym.ENV_SCENARIOS.items()}
 
 
-def policy_class(name: str) -> type:
-    """The registered class (an import error fails the tests that need it)."""
-    module, cls = baselines.POLICIES[name].split(":")
-    return getattr(importlib.import_module(module), cls)
 
 
 def supports(name: str, env_id: str) -> bool:
-    cls = policy_class(name)
+    cls = baselines.policy_class(name)
     kinds = getattr(cls, "supported_targets", None)
     if kinds is not None:
         return KINDS[env_id] in kinds
@@ -106,7 +101,7 @@ def check_action(env: gym.Env, a: Any, shape: tuple[int, ...] = (6,)) -> None:
 
 def test_own_policies_import_and_support_every_env():
     for name in OWN:
-        cls = policy_class(name)
+        cls = baselines.policy_class(name)
         assert cls is not None and set(cls.supported_targets) == {"points", "circle", "spheres"}
         assert all(supports(name, eid) for eid in vs_gym.ENV_IDS)
 
@@ -121,7 +116,7 @@ def test_make_unknown_name_raises_and_names_the_known_policies():
 
 @pytest.mark.parametrize("name", list(baselines.POLICIES))
 def test_policy_declares_supported_targets(name):
-    cls = policy_class(name)
+    cls = baselines.policy_class(name)
     kinds = getattr(cls, "supported_targets", None)
     assert kinds is not None, f"{cls.__name__} should expose supported_targets = ('points', ...)"
     assert set(kinds) <= {"points", "circle", "spheres"} and len(kinds) > 0
