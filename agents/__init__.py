@@ -5,6 +5,33 @@ Stable-Baselines3 and torch are imported lazily (inside functions), so ``import 
 
 from __future__ import annotations
 
+import re
+from pathlib import Path
+from typing import Any
+
 ALGOS = ("ppo", "sac", "td3")
 
-__all__ = ["ALGOS"]
+
+def algo_class(algo: str) -> Any:
+    """The Stable-Baselines3 class of ``algo`` (imports SB3)."""
+    import stable_baselines3 as sb3
+
+    if algo not in ALGOS:
+        raise ValueError(f"unknown algo {algo!r}; one of {list(ALGOS)}")
+    return {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+
+
+def checkpoint_steps(path: str | Path) -> int | None:
+    """``N`` of a checkpoint ``ckpt_<N>_steps.zip`` (SB3's CheckpointCallback names), else None."""
+    m = re.fullmatch(r"ckpt_(\d+)_steps\.zip", Path(path).name)
+    return int(m.group(1)) if m else None
+
+
+def checkpoint_sidecar(path: str | Path, kind: str) -> Path | None:
+    """The ``ckpt_<kind>_<N>_steps.pkl`` saved beside checkpoint ``path`` (``kind``: ``vecnormalize`` or
+    ``replay_buffer``), or None when ``path`` is not a checkpoint."""
+    n = checkpoint_steps(path)
+    return None if n is None else Path(path).with_name(f"ckpt_{kind}_{n}_steps.pkl")
+
+
+__all__ = ["ALGOS", "algo_class", "checkpoint_sidecar", "checkpoint_steps"]

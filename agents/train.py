@@ -12,7 +12,6 @@ import copy
 import functools
 import json
 import platform
-import re
 import shutil
 import time
 from pathlib import Path
@@ -22,7 +21,7 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
-from agents import ALGOS
+from agents import ALGOS, algo_class, checkpoint_sidecar, checkpoint_steps
 from vs_gym.env import failure_mask
 
 #: hyperparameter YAMLs shipped with the package (agents/configs links to configs/agents in a checkout)
@@ -229,12 +228,8 @@ def make_vec(env_id: str, env_kwargs: dict, n_envs: int, seed: int, reward_shapi
 # ---------------------------------------------------------------------------------------------- checkpoints
 def latest_checkpoint(out: Path) -> tuple[Path, int] | None:
     """The newest ``checkpoints/ckpt_<N>_steps.zip`` (largest N)."""
-    best = None
-    for p in (out / "checkpoints").glob("ckpt_*_steps.zip"):
-        m = re.fullmatch(r"ckpt_(\d+)_steps\.zip", p.name)
-        if m and (best is None or int(m.group(1)) > best[1]):
-            best = (p, int(m.group(1)))
-    return best
+    found = [(p, n) for p in (out / "checkpoints").glob("ckpt_*_steps.zip") if (n := checkpoint_steps(p)) is not None]
+    return max(found, key=lambda pn: pn[1]) if found else None
 
 
 def _prepare_out(out: Path, resume: bool, overwrite: bool) -> None:
@@ -300,7 +295,6 @@ def _versions() -> dict[str, str]:
 
 
 def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbose: int, n_threads: int) -> Path:
-    import stable_baselines3 as sb3
     import torch
     from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
     from stable_baselines3.common.vec_env import VecNormalize
@@ -326,7 +320,7 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         from stable_baselines3.common.vec_env import VecTransposeImage
 
         eval_env = VecTransposeImage(eval_env)
-    cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+    cls = algo_class(algo)
     kwargs = {k: v for k, v in hp.items() if k not in SPECIAL_KEYS}
     probe = make_env(env_id, run["env_kwargs"])
     kwargs["policy_kwargs"] = _policy_kwargs(kwargs.get("policy_kwargs"), probe)
@@ -350,11 +344,11 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         raise FileNotFoundError(f"--resume: no checkpoint in {out / 'checkpoints'}")
     if ckpt is not None:
         path, done_steps = ckpt
-        vn_path = path.with_name(f"ckpt_vecnormalize_{done_steps}_steps.pkl")
+        vn_path = checkpoint_sidecar(path, "vecnormalize")
         if norm and vn_path.is_file():
             venv = VecNormalize.load(str(vn_path), venv.venv)
         model = cls.load(str(path), env=venv, device="cpu", tensorboard_log=str(out / "tb"))
-        rb = path.with_name(f"ckpt_replay_buffer_{done_steps}_steps.pkl")
+        rb = checkpoint_sidecar(path, "replay_buffer")
         if hasattr(model, "load_replay_buffer") and rb.is_file():
             model.load_replay_buffer(str(rb))
     else:

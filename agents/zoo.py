@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from agents import ALGOS
+from agents import ALGOS, algo_class, checkpoint_sidecar, checkpoint_steps
 
 ZOO_DIR = Path(__file__).resolve().parent / "zoo"
 
@@ -100,28 +100,18 @@ def load_agent(spec: str, env_id: str, env: Any = None) -> AgentPolicy:
     algo = cfg.get("algo") or (spec[4:] if spec.startswith("zoo:") else _guess_algo(path))
     if algo not in ALGOS:
         raise ValueError(f"cannot tell the algorithm of {path} (config.yaml says {algo!r})")
-    import stable_baselines3 as sb3
-
-    cls = {"ppo": sb3.PPO, "sac": sb3.SAC, "td3": sb3.TD3}[algo]
+    cls = algo_class(algo)
     kw: dict[str, Any] = {"device": "cpu"}
     if algo in ("sac", "td3"):
         kw["custom_objects"] = {"replay_buffer_class": None, "replay_buffer_kwargs": {}}
     model = cls.load(str(path), **kw)
     obs_rms = None
-    norm = checkpoint_vecnormalize(path) or sidecar(path, "vecnormalize.pkl")
+    norm = checkpoint_sidecar(path, "vecnormalize") or sidecar(path, "vecnormalize.pkl")
     if norm.is_file():
         with open(norm, "rb") as f:
             vn = pickle.load(f)
         obs_rms = (vn.obs_rms, vn.clip_obs, vn.epsilon)
     return AgentPolicy(model, obs_rms, name=spec)
-
-
-def checkpoint_vecnormalize(path: Path) -> Path | None:
-    """``checkpoints/ckpt_<N>_steps.zip`` -> its ``ckpt_vecnormalize_<N>_steps.pkl`` (None for other files)."""
-    import re
-
-    m = re.fullmatch(r"ckpt_(\d+)_steps\.zip", Path(path).name)
-    return Path(path).with_name(f"ckpt_vecnormalize_{m.group(1)}_steps.pkl") if m else None
 
 
 def _guess_algo(path: Path) -> str:
@@ -144,7 +134,6 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
     """Copy a run's model (or one of its checkpoints, with its VecNormalize stats) into the zoo as
     ``<zoo>/<env-short>/<algo>.zip`` with ``<algo>.config.yaml``, ``<algo>.vecnormalize.pkl`` and
     ``<algo>.metadata.json`` beside it."""
-    import re
     import shutil
 
     run_dir = Path(run_dir)
@@ -157,9 +146,10 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
         src, norm = run_dir / "model.zip", run_dir / "vecnormalize.pkl"
     else:
         src = Path(checkpoint)
-        m = re.search(r"_(\d+)_steps", src.name)
-        steps = int(m.group(1)) if m else None
-        norm = src.with_name(f"ckpt_vecnormalize_{steps}_steps.pkl")
+        steps = checkpoint_steps(src)
+        if steps is None:
+            raise ValueError(f"{src} is not a checkpoint (expected checkpoints/ckpt_<N>_steps.zip)")
+        norm = checkpoint_sidecar(src, "vecnormalize")
         meta["timesteps_shipped"] = steps
         # wall clock from the run's start (config.yaml written) to this checkpoint
         meta["wall_clock_to_checkpoint_s"] = round(src.stat().st_mtime - (run_dir / "config.yaml").stat().st_mtime, 1)
