@@ -12,6 +12,9 @@ The interaction matrix is built from the feature *values* and a depth model, nev
   ``[L_xg; L_yg; (L_n20 + L_n02)/2]`` with the limb plane; the image gives only ``a``, so with a constant or goal
   depth ``n20 = n02 = a, n11 = 0`` (exact on the optical axis), with an estimated pose its moments.
 
+``rcond`` (default None: the plain pseudo-inverse): a relative singular-value cutoff, for interaction matrices that
+are nearly singular at the goal (CirclePoint's has rank 4 there).
+
 Gain: a constant ``gain`` or ``adaptive_gain=(l0, l_inf, slope0)``, ViSP's
 ``lambda(e) = (l0 - l_inf) exp(-slope0 |e|_inf / (l0 - l_inf)) + l_inf``.
 """
@@ -43,9 +46,12 @@ def adaptive_gain(err_norm: float, l0: float, linf: float, slope0: float) -> flo
     return d * np.exp(-slope0 * err_norm / d) + linf
 
 
-def pinv_solve(L: Array, e: Array) -> Array:
+def pinv_solve(L: Array, e: Array, rcond: float | None = None) -> Array:
     """``L^+ e``: normal equations through a Cholesky factor when ``L`` is well conditioned (the diagonal ratio
-    of the factor, about ``1/cond(L)``, above 1e-4: error ~ cond^2 eps < 1e-8), else minimum-norm least squares."""
+    of the factor, about ``1/cond(L)``, above 1e-4: error ~ cond^2 eps < 1e-8), else minimum-norm least squares.
+    ``rcond``: singular values below ``rcond * sigma_max`` are treated as zero (truncated pseudo-inverse)."""
+    if rcond is not None:
+        return np.linalg.lstsq(L, e, rcond=rcond)[0]
     G = L.T @ L
     try:
         c = np.diagonal(np.linalg.cholesky(G))
@@ -145,6 +151,7 @@ class IBVSPolicy(BasePolicy):
         depth: str | float = "desired",
         gain: float = 1.0,
         adaptive_gain: tuple[float, float, float] | None = None,
+        rcond: float | None = None,
         **kwargs: Any,
     ) -> None:
         super().__init__(env, oracle_pose=oracle_pose, **kwargs)
@@ -160,6 +167,10 @@ class IBVSPolicy(BasePolicy):
             raise ValueError(f"depth={depth!r} must be 'desired', 'estimated' or a positive number (metres)")
         if isinstance(gain, bool) or not isinstance(gain, (int, float)) or not (np.isfinite(gain) and gain > 0):
             raise ValueError(f"gain must be a positive number, got {gain!r}")
+        if rcond is not None and (isinstance(rcond, bool) or not isinstance(rcond, (int, float))
+                                  or not (np.isfinite(rcond) and 0.0 < rcond < 1.0)):
+            raise ValueError(f"rcond must be a number in (0, 1) or None, got {rcond!r}")
+        self.rcond = None if rcond is None else float(rcond)
         if adaptive_gain is not None:
             try:
                 l0, linf, slope = (float(v) for v in adaptive_gain)
@@ -196,7 +207,7 @@ class IBVSPolicy(BasePolicy):
             self._depth_c, self._moms_c = goal_depth, None  # current features with the goal depths
             d_star, m_star = goal_depth, goal_moms
         self._L_star = interaction_from(self.kind, s_star, d_star, m_star)
-        self._neg_pinv_star = -np.linalg.pinv(self._L_star)
+        self._neg_pinv_star = -np.linalg.pinv(self._L_star, **({} if self.rcond is None else {"rcond": self.rcond}))
         self._estimator = PoseEstimator(model) if self.depth == "estimated" else None
 
     def _current_L(self, s: Array) -> Array:
@@ -230,7 +241,7 @@ class IBVSPolicy(BasePolicy):
         lam = self.gain if self._adaptive is None else adaptive_gain(float(np.max(np.abs(e))), *self._adaptive)
         if self.interaction == "desired":
             return lam * (self._neg_pinv_star @ e)
-        xi = -lam * pinv_solve(self._L(s), e)
+        xi = -lam * pinv_solve(self._L(s), e, self.rcond)
         if self._estimator is not None and np.all(np.isfinite(xi)):
             self._estimator.note_motion(executed_twist(self.unwrapped, xi), self.model.dt)
         return xi

@@ -213,6 +213,22 @@ def test_pinv_solve_equals_pseudo_inverse(env_id, off, seed):
         assert np.linalg.norm(pinv_solve(L, e) - want) <= 1e-6 * np.linalg.norm(want) + 1e-10  # normwise
 
 
+def test_truncated_pseudo_inverse_option():
+    """``rcond`` cuts small singular values exactly as numpy's pinv does; bad values are refused by name."""
+    sc = SCENARIOS["vs_gym/CirclePoint-v0"]
+    L = make_feature_set(sc.target).interaction(sc.goal_pose)  # rank 4 at the goal
+    e = np.random.default_rng(1).normal(size=L.shape[0]) * 0.01
+    for rcond in (1e-3, 1e-2, 0.05):
+        np.testing.assert_allclose(pinv_solve(L, e, rcond), np.linalg.pinv(L, rcond=rcond) @ e, atol=1e-12)
+    sv = np.linalg.svd(L, compute_uv=False)
+    cut = sv[3] / sv[0] * 1.01  # drops the fourth direction too: the solution changes
+    assert np.linalg.norm(pinv_solve(L, e, cut) - pinv_solve(L, e)) > 1e-6
+    env = make_env("vs_gym/CirclePoint-v0")
+    for bad in (0.0, 1.5, float("nan"), True, "1e-3"):
+        with pytest.raises(ValueError, match="rcond"):
+            baselines.make("ibvs", env, rcond=bad)
+
+
 def test_adaptive_gain_profile():
     l0, linf, slope = 4.0, 0.5, 30.0
     assert adaptive_gain(0.0, l0, linf, slope) == pytest.approx(l0)
