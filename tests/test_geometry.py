@@ -84,6 +84,11 @@ def test_fov_margin() -> None:
     assert cam.in_image([[0.0, 0.0]]).all() and cam.in_image([[639.0, 479.0]]).all()
     assert not cam.in_image([[-0.6, 10.0]]).any() and not cam.in_image([[10.0, 479.6]]).any()
     assert cam.fov_margin_px([[10.0, 100.0]])[0] == pytest.approx(10.5)
+    # the per-step form on normalised points equals the per-point pixel margin, inside and outside the image
+    rng = np.random.default_rng(2)
+    for _ in range(200):
+        uv = rng.uniform([-50, -50], [700, 530], size=(rng.integers(1, 9), 2))
+        assert cam.min_margin_px(cam.to_normalized(uv)) == pytest.approx(cam.fov_margin_px(uv).min(), abs=1e-9)
 
 
 @pytest.mark.parametrize(

@@ -107,6 +107,14 @@ class Camera:
             np.minimum(u + 0.5, self.width - 0.5 - u), np.minimum(v + 0.5, self.height - 0.5 - v)
         )
 
+    def min_margin_px(self, xy: ArrayLike) -> float:
+        """``min(fov_margin_px(to_pixels(xy)))`` for normalised points ``(k, 2)``, from their bounding box in
+        normalised coordinates (no per-point conversion: this runs at every step)."""
+        xmin, xmax, ymin, ymax = self.normalized_bounds
+        xy = np.asarray(xy, dtype=float)
+        (x0, y0), (x1, y1) = xy.min(axis=0).tolist(), xy.max(axis=0).tolist()
+        return min(min(x0 - xmin, xmax - x1) * self.fx, min(y0 - ymin, ymax - y1) * self.fy)
+
     def in_image(self, uv: ArrayLike, margin_px: float = 0.0) -> Array:
         """True where a pixel point lies inside the image with at least ``margin_px`` to spare."""
         return self.fov_margin_px(uv) >= margin_px

@@ -59,13 +59,6 @@ def occluded_by_obstacles(cTo: Array, samples_o: Array, obstacles: tuple[Obstacl
     return False
 
 
-def image_margin_px(camera: Camera, keypoints: Array) -> float:
-    """Smallest signed distance (pixels) of normalised key points ``(k, 2)`` to the image border (> 0 inside)."""
-    xmin, xmax, ymin, ymax = camera.normalized_bounds
-    (x0, y0), (x1, y1) = keypoints.min(axis=0).tolist(), keypoints.max(axis=0).tolist()
-    return min(min(x0 - xmin, xmax - x1) * camera.fx, min(y0 - ymin, ymax - y1) * camera.fy)
-
-
 class View(NamedTuple):
     """What the camera sees at one pose: the first failed check, the FOV margin, features and their key points."""
 
@@ -92,7 +85,7 @@ def observe_view(
     if quantize:
         s = s.astype(np.float32).astype(np.float64)
     kp = features.keypoints(s)
-    margin = image_margin_px(camera, kp)
+    margin = camera.min_margin_px(kp)
     if margin < margin_px:
         return View("fov", margin, s, kp)
     if not features.facing(cTo):
