@@ -54,7 +54,8 @@ def add_subcommands(subparsers: Any) -> None:
 
 
 def _train(a: argparse.Namespace) -> int:
-    from agents.train import parse_env_kwargs, train
+    from agents.train import train
+    from vs_gym.cli import parse_env_kwargs
 
     path = train(a.algo, a.env, n_timesteps=a.n_timesteps, seed=a.seed, env_kwargs=parse_env_kwargs(a.env_kwargs),
                  config=a.config, out=a.out, n_envs=a.n_envs, resume=a.resume, overwrite=a.overwrite,
@@ -65,7 +66,7 @@ def _train(a: argparse.Namespace) -> int:
 
 def _evaluate(a: argparse.Namespace) -> int:
     from agents.evaluate import evaluate_policy, load_suite, make_suite, policy_label, prepare_out, write_result
-    from agents.train import parse_env_kwargs
+    from vs_gym.cli import parse_env_kwargs
 
     if a.suite:
         if a.env_kwargs:

@@ -33,17 +33,6 @@ ACTIVATIONS = {"relu": "ReLU", "tanh": "Tanh", "elu": "ELU", "leaky_relu": "Leak
 
 
 # ---------------------------------------------------------------------------------------------- configuration
-def parse_env_kwargs(items: list[str] | None) -> dict[str, Any]:
-    """``["robot=free", "feature_noise_px=0.5"]`` -> dict, values parsed as YAML scalars."""
-    out: dict[str, Any] = {}
-    for item in items or []:
-        if "=" not in item:
-            raise ValueError(f"--env-kwargs expects key=value, got {item!r}")
-        k, v = item.split("=", 1)
-        out[k.strip()] = yaml.safe_load(v)
-    return out
-
-
 def load_hyperparams(algo: str, env_id: str, config: str | Path | None = None) -> dict[str, Any]:
     """Hyperparameters for ``env_id``: the file's ``default`` entry updated by the ``env_id`` entry.
 

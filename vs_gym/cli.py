@@ -6,17 +6,20 @@ import argparse
 import sys
 import time
 from collections.abc import Sequence
+from typing import Any
 
 
-def _parse_kv(items: Sequence[str]) -> dict[str, object]:
+def parse_env_kwargs(items: Sequence[str] | None) -> dict[str, Any]:
+    """``["robot=free", "feature_noise_px=0.5"]`` -> dict, values parsed as YAML scalars (``--env-kwargs`` of every
+    ``vs-gym`` subcommand)."""
     import yaml
 
-    out: dict[str, object] = {}
-    for item in items:
+    out: dict[str, Any] = {}
+    for item in items or []:
         if "=" not in item:
-            raise SystemExit(f"vs-gym: --env-kwargs expects key=value, got {item!r}")
+            raise ValueError(f"--env-kwargs expects key=value, got {item!r}")
         k, v = item.split("=", 1)
-        out[k] = yaml.safe_load(v)
+        out[k.strip()] = yaml.safe_load(v)
     return out
 
 
@@ -101,7 +104,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.policy not in baselines.POLICIES:
             parser.error(f"unknown policy {args.policy!r}; known: {sorted(baselines.POLICIES)}")
         env_id = args.env or _default_env_for(args.policy)
-        return run_demo(env_id, args.policy, args.robot, args.seed, args.episodes, _parse_kv(args.env_kwargs))
+        try:
+            env_kwargs = parse_env_kwargs(args.env_kwargs)
+        except ValueError as e:
+            parser.error(str(e))
+        return run_demo(env_id, args.policy, args.robot, args.seed, args.episodes, env_kwargs)
     rc = args.func(args)
     return int(rc or 0)
 
