@@ -53,10 +53,11 @@ import gymnasium as gym
 import numpy as np
 
 from baselines.base import Array, BasePolicy
+from baselines.ibvs import depth_model
 from baselines.planning import Plan, camera_positions, fov_bounds, plan_path, planned_features
 from baselines.vvs import circle_pose_candidates, estimate_pose, feature_set_of, paper_weights
-from vs_gym.features.ellipse import conic_moments, ellipse_interaction, sphere_conic
-from vs_gym.features.points import point_interaction, transform_points
+from vs_gym.features.ellipse import ellipse_interaction
+from vs_gym.features.points import point_interaction
 from vs_gym.geometry import exp_se3, inv_pose, log_se3
 
 
@@ -194,15 +195,10 @@ class PlannedIBVSPolicy(BasePolicy):
             self._marker_z = (poses[:, :3, :3] @ tgt.marker + poses[:, :3, 3])[:, 2]
         else:
             planes, shapes = [], []
-            for T in poses:
-                pl, sh = [], []
-                for cc, r in zip(transform_points(T, tgt.centers), tgt.radii):
-                    K, abc = sphere_conic(cc, r)
-                    mo = conic_moments(K)
-                    pl.append(abc)
-                    sh.append([0.5 * (mo[2] - mo[4]), mo[3]])
+            for T in poses:  # limb planes and moments (n20, n11, n02) of every ball
+                pl, mo = depth_model(tgt, T)
                 planes.append(pl)
-                shapes.append(sh)
+                shapes.append(np.column_stack([0.5 * (mo[:, 0] - mo[:, 2]), mo[:, 1]]))
             self._plane, self._shape = np.array(planes), np.array(shapes)
 
     # ------------------------------------------------------------------ L-hat (SPEC II.5 last paragraph)

@@ -79,7 +79,7 @@ def feature_error_px(env: gym.Env, H: np.ndarray) -> float:
     m = env.unwrapped.model
     y, _ = nm.project(H, m.target.points)
     ys = m.desired_features.reshape(-1, 2)
-    return float(np.max(np.linalg.norm((y - ys) * [m.camera.fx, m.camera.fy], axis=1)))
+    return float(np.max(np.linalg.norm(m.camera.to_pixels(y) - m.camera.to_pixels(ys), axis=1)))
 
 
 def run_numpy(env: gym.Env, policy: baselines.BasePolicy, H0: np.ndarray, horizon_s: float) -> Run:
