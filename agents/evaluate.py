@@ -45,8 +45,8 @@ class Suite:
 
 
 def load_suite(path: str | Path) -> Suite:
-    """Read and validate a suite YAML, or a shipped suite by name (:data:`SUITE_DIR`); ValueError with the file
-    name on any problem."""
+    """Read and validate a suite YAML, or a shipped suite by name (:data:`SUITE_DIR`): FileNotFoundError (naming
+    the shipped suites) when there is no such file, ValueError with the file name on any other problem."""
     path = Path(path)
     if not path.is_file() and path.suffix == "" and len(path.parts) == 1 and (SUITE_DIR / f"{path}.yaml").is_file():
         path = SUITE_DIR / f"{path}.yaml"  # a shipped suite by name, e.g. "pointsface-free"
@@ -71,8 +71,9 @@ def load_suite(path: str | Path) -> Suite:
     kw = data.get("env_kwargs") or {}
     if not isinstance(kw, dict):
         raise ValueError(f"suite {path}: env_kwargs must be a mapping, got {kw!r}")
+    counts = {}
     for key in ("seed", "episodes"):
-        v = data.get(key, Suite.__dataclass_fields__[key].default)
+        v = counts[key] = data.get(key, Suite.__dataclass_fields__[key].default)
         if isinstance(v, bool) or not isinstance(v, int) or v < (1 if key == "episodes" else 0):
             raise ValueError(f"suite {path}: {key} must be a {'positive' if key == 'episodes' else 'non-negative'}"
                              f" integer, got {v!r}")
@@ -80,7 +81,7 @@ def load_suite(path: str | Path) -> Suite:
     if ms is not None and (isinstance(ms, bool) or not isinstance(ms, int) or ms < 1):
         raise ValueError(f"suite {path}: max_steps must be a positive integer, got {ms!r}")
     return Suite(name=str(data.get("name", path.stem)), env_id=env_id, env_kwargs=dict(kw),
-                 seed=int(data.get("seed", 0)), episodes=int(data.get("episodes", 50)), max_steps=ms,
+                 seed=counts["seed"], episodes=counts["episodes"], max_steps=ms,
                  description=str(data.get("description", "")))
 
 
