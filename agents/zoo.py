@@ -16,7 +16,7 @@ ZOO_DIR = Path(__file__).resolve().parent / "zoo"
 
 
 def env_short(env_id: str) -> str:
-    """Short name of an env id: ``vs_gym/PointsFace-v0`` -> ``pointsface``."""
+    """Short name of an env id: ``vs_gym/PointsFace-v1`` -> ``pointsface``."""
     import vs_gym
 
     if env_id in vs_gym.ENV_SCENARIOS:

@@ -26,7 +26,7 @@ from agents.evaluate import (  # noqa: E402
 )
 from agents.train import ShapedReward, latest_checkpoint, load_hyperparams, train  # noqa: E402
 
-ENV = "vs_gym/PointsFace-v0"
+ENV = "vs_gym/PointsFace-v1"
 TINY = {
     "ppo": {"n_steps": 64, "batch_size": 32, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
     "sac": {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000, "policy_kwargs": {"net_arch": [16]}},
@@ -331,8 +331,8 @@ def test_shipped_suites_load():
     from pathlib import Path
 
     root = Path(__file__).resolve().parent.parent / "configs" / "suites"
-    for name, env_id in [("pointsface-free", ENV), ("circlepoint-free", "vs_gym/CirclePoint-v0"),
-                         ("threespheres-free", "vs_gym/ThreeSpheres-v0")]:
+    for name, env_id in [("pointsface-free", ENV), ("circlepoint-free", "vs_gym/CirclePoint-v1"),
+                         ("threespheres-free", "vs_gym/ThreeSpheres-v1")]:
         s = load_suite(root / f"{name}.yaml")
         assert s.env_id == env_id and s.env_kwargs.get("robot") == "free" and s.episodes >= 20
 

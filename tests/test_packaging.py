@@ -49,11 +49,11 @@ def test_an_installed_wheel_finds_its_scenarios_configs_suites_and_agents(unpack
         assert vs_gym.__file__.startswith(SITE), vs_gym.__file__
         for env_id in vs_gym.ENV_IDS:
             gym.make(env_id, robot="free").reset(seed=0)
-        hp = load_hyperparams("sac", "vs_gym/PointsFace-v0")
+        hp = load_hyperparams("sac", "vs_gym/PointsFace-v1")
         assert hp["policy"] == "MultiInputPolicy", hp
         suite = load_suite("pointsface-free")
-        assert suite.env_id == "vs_gym/PointsFace-v0" and suite.episodes >= 20
-        assert zoo_path("vs_gym/PointsFace-v0", "sac").is_file()
+        assert suite.env_id == "vs_gym/PointsFace-v1" and suite.episodes >= 20
+        assert zoo_path("vs_gym/PointsFace-v1", "sac").is_file()
         print("ok")
         """
     ).replace("SITE", repr(str(unpacked_wheel)))

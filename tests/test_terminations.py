@@ -41,7 +41,7 @@ def _expected_step(cTo0: np.ndarray, xi: np.ndarray, dt: float, predicate, n: in
 
 
 def test_sideways_translation_gives_fov_at_first_step_outside() -> None:
-    env = gym.make("vs_gym/PointsFace-v0", robot="free")
+    env = gym.make("vs_gym/PointsFace-v1", robot="free")
     u = env.unwrapped
     goal = u.model.goal_pose
     env.reset(seed=0, options={"initial_pose": goal})
@@ -60,7 +60,7 @@ def test_sideways_translation_gives_fov_at_first_step_outside() -> None:
 
 
 def test_orbit_until_edge_on_gives_self_occlusion() -> None:
-    env = gym.make("vs_gym/PointsFace-v0", robot="free")
+    env = gym.make("vs_gym/PointsFace-v1", robot="free")
     u = env.unwrapped
     goal = exp_se3(np.array([0, 0, 0, 0, 0, 0.1])) @ u.model.goal_pose  # 7 px away from the goal image
     env.reset(seed=0, options={"initial_pose": goal})
@@ -81,7 +81,7 @@ def test_orbit_until_edge_on_gives_self_occlusion() -> None:
 
 
 def test_orbit_about_a_ball_until_another_hides_it_gives_occlusion() -> None:
-    env = gym.make("vs_gym/ThreeSpheres-v0", robot="free")
+    env = gym.make("vs_gym/ThreeSpheres-v1", robot="free")
     u = env.unwrapped
     start = exp_se3(np.array([0, 0, 0, 0, 0, 0.05])) @ u.model.goal_pose
     env.reset(seed=0, options={"initial_pose": start})
@@ -105,21 +105,3 @@ def test_orbit_about_a_ball_until_another_hides_it_gives_occlusion() -> None:
     k_expected = _expected_step(start, xi, u.model.dt, overlap, 200)
     k, reason, _ = _run(env, a, 200)
     assert reason == "occlusion" and k == k_expected
-
-
-def test_success_when_error_below_threshold() -> None:
-    env = gym.make("vs_gym/PointsFace-v0", robot="free")
-    u = env.unwrapped
-    start = u.model.goal_pose.copy()
-    start[:3, 3] += [0.0, 0.0, 0.02]  # 2 cm further away: about 8 px of error
-    env.reset(seed=0, options={"initial_pose": start})
-    a = u.twist_to_action(np.array([0.0, 0.0, 0.01 / u.model.dt / 2, 0.0, 0.0, 0.0])).astype(np.float32)
-    errors, reason = [], None
-    for _ in range(20):
-        _, r, term, _, info = env.step(a)
-        errors.append(info["feature_error_px"])
-        if term:
-            reason = info["termination_reason"]
-            break
-    assert reason == "success" and info["is_success"]
-    assert errors[-1] < u.model.success_threshold_px and all(e >= 2.0 for e in errors[:-1])

@@ -14,9 +14,9 @@ __version__ = "0.1.0"
 
 #: id -> default scenario (``configs/scenarios/<name>.yaml``)
 ENV_SCENARIOS = {
-    "vs_gym/PointsFace-v0": "pointsface",
-    "vs_gym/CirclePoint-v0": "circlepoint",
-    "vs_gym/ThreeSpheres-v0": "threespheres",
+    "vs_gym/PointsFace-v1": "pointsface",
+    "vs_gym/CirclePoint-v1": "circlepoint",
+    "vs_gym/ThreeSpheres-v1": "threespheres",
 }
 ENV_IDS = tuple(ENV_SCENARIOS)
 

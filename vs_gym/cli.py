@@ -59,7 +59,7 @@ def run_demo(env_id: str, policy: str, robot: str, seed: int, episodes: int, env
 
 
 def _default_env_for(policy: str) -> str:
-    """PointsFace-v0, or the first registered id whose target kind the policy supports."""
+    """PointsFace-v1, or the first registered id whose target kind the policy supports."""
     import importlib
 
     import baselines

@@ -36,5 +36,6 @@ Feature vectors
 Key points and pixel error
     Every feature block defines image *key points*: the points themselves; for an ellipse its centroid and the four
     points where it touches its axis-aligned bounding box. ``feature_error_px`` is the largest pixel distance
-    between corresponding current and goal key points; success is ``feature_error_px < success_threshold_px``.
+    between corresponding current and goal key points; success (v1) is ``feature_error_px < success_threshold_px``
+    for ``success_hold_steps`` consecutive steps.
 """

@@ -17,7 +17,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from vs_gym.features import make_feature_set
-from vs_gym.geometry import rpy_to_matrix
+from vs_gym.geometry import GoalPoseError, rpy_to_matrix
 from vs_gym.model import TaskModel
 from vs_gym.plants.base import Plant
 from vs_gym.scenarios import Scenario, load_scenario
@@ -152,6 +152,7 @@ class VisualServoEnv(gym.Env):
         self._cTo: Array | None = None
         self._s_obs: Array = self._goal32.astype(np.float64)
         self._steps = 0
+        self._hold = 0
 
     # ------------------------------------------------------------------ construction helpers
     def _make_model(self, goal_pose: Array) -> TaskModel:
@@ -166,7 +167,8 @@ class VisualServoEnv(gym.Env):
             camera=sc.camera, target=sc.target, goal_pose=gp, desired_features=s_goal,
             feature_names=self.features.names, dt=sc.dt, max_linear_speed=sc.max_linear_speed,
             max_angular_speed=sc.max_angular_speed, success_threshold_px=sc.success_threshold_px,
-            fov_margin_px=sc.fov_margin_px, max_episode_steps=sc.max_episode_steps,
+            success_hold_steps=sc.success_hold_steps, fov_margin_px=sc.fov_margin_px,
+            max_episode_steps=sc.max_episode_steps,
         )
 
     def _set_goal(self, goal_pose: Array) -> None:
@@ -175,6 +177,7 @@ class VisualServoEnv(gym.Env):
         self.model = self._make_model(goal_pose)
         self._goal32 = self.model.desired_features.astype(np.float32)
         self._goal_kp = self.features.keypoints(self._goal32.astype(np.float64))
+        self._pose_error = GoalPoseError(self.model.goal_pose)
 
     def _make_plant(self) -> Plant:
         if self.robot == "free":
@@ -248,6 +251,7 @@ class VisualServoEnv(gym.Env):
         else:
             self._sample_initial_pose()
         self._steps = 0
+        self._hold = 0
         self._cTo = self.plant.cTo
         obs, _, _, info = self._evaluate(initial=True)
         return obs, info
@@ -328,10 +332,14 @@ class VisualServoEnv(gym.Env):
         err_obs = self._error_to_goal_px(self.features.keypoints(s_obs)) if altered else err_true
         px_true = s_true * self._feat_scale + self._feat_offset
         px_obs = s_obs * self._feat_scale + self._feat_offset if altered else px_true.copy()
-        success = reason is None and err_true < sc.success_threshold_px
+        # success test v1: inside the threshold for success_hold_steps consecutive steps (docs/conventions.md)
+        inside = reason is None and err_true < sc.success_threshold_px
+        self._hold = self._hold + 1 if (inside and not initial) else 0
+        success = self._hold >= sc.success_hold_steps
         if success:
             reason = "success"
         terminated = reason is not None and not initial
+        pose_m, pose_rad = self._pose_error(cTo)
         info = {
             "is_success": bool(success),
             "termination_reason": reason if terminated else None,
@@ -340,6 +348,9 @@ class VisualServoEnv(gym.Env):
             "feature_error_px": err_true,
             "target_pose_cam": cTo.copy(),
             "min_fov_margin_px": margin,
+            "hold_steps": self._hold,
+            "pose_error_m": pose_m,
+            "pose_error_rad": pose_rad,
             "steps": self._steps,
         }
         reward = 0.0 if initial else self._reward(err_obs, info["termination_reason"])

@@ -157,3 +157,38 @@ def pose_distance(Ta: ArrayLike, Tb: ArrayLike) -> tuple[float, float]:
     dt = float(np.linalg.norm(Ta[:3, 3] - Tb[:3, 3]))
     dR = Ta[:3, :3].T @ Tb[:3, :3]
     return dt, float(np.linalg.norm(rot_log(dR)))
+
+
+def camera_pose_error(cTo: ArrayLike, goal_center_o: ArrayLike, goal_R: ArrayLike) -> tuple[Array, Array]:
+    """Distance (m) between the camera centres and angle (rad) of the relative rotation of the camera at ``cTo``
+    and at the goal, from the goal's camera centre ``goal_center_o = -R*^T t*`` (target frame) and rotation
+    ``goal_R = R*`` (docs/conventions.md, 'Pose error'). Vectorised over leading axes of ``cTo`` ``(..., 4, 4)``.
+
+    The angle is ``acos((tr(R R*^T) - 1) / 2)`` with ``tr(R R*^T) = sum(R * R*)``; its resolution is ~1e-8 rad."""
+    T = np.asarray(cTo, dtype=float)
+    R, t = T[..., :3, :3], T[..., :3, 3]
+    center = -np.einsum("...ji,...j->...i", R, t)
+    dist = np.sqrt(np.sum((center - goal_center_o) ** 2, axis=-1))
+    cos = 0.5 * (np.sum(R * goal_R, axis=(-2, -1)) - 1.0)
+    return dist, np.arccos(np.clip(cos, -1.0, 1.0))
+
+
+class GoalPoseError:
+    """:func:`camera_pose_error` for one pose at a time against a fixed goal ``cTo*``, in plain floats (~3 us: it
+    runs every step)."""
+
+    def __init__(self, goal_cTo: ArrayLike) -> None:
+        G = np.asarray(goal_cTo, dtype=float)
+        self.center = -(G[:3, :3].T @ G[:3, 3])
+        self._c = self.center.tolist()
+        self._R = G[:3, :3].ravel().tolist()
+
+    def __call__(self, cTo: Array) -> tuple[float, float]:
+        r00, r01, r02, tx, r10, r11, r12, ty, r20, r21, r22, tz = cTo.ravel().tolist()[:12]
+        c, g = self._c, self._R
+        dx = -(r00 * tx + r10 * ty + r20 * tz) - c[0]
+        dy = -(r01 * tx + r11 * ty + r21 * tz) - c[1]
+        dz = -(r02 * tx + r12 * ty + r22 * tz) - c[2]
+        tr = (r00 * g[0] + r01 * g[1] + r02 * g[2] + r10 * g[3] + r11 * g[4] + r12 * g[5]
+              + r20 * g[6] + r21 * g[7] + r22 * g[8])
+        return math.sqrt(dx * dx + dy * dy + dz * dz), math.acos(max(-1.0, min(1.0, 0.5 * (tr - 1.0))))

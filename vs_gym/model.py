@@ -26,6 +26,7 @@ class TaskModel:
     max_linear_speed: float
     max_angular_speed: float
     success_threshold_px: float
+    success_hold_steps: int
     fov_margin_px: float
     max_episode_steps: int
 

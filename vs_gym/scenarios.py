@@ -16,6 +16,9 @@ from vs_gym.targets import TargetModel
 
 # ``vs_gym/scenarios`` links to ``configs/scenarios`` in a checkout and holds a copy in an installed wheel.
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
+#: consecutive steps inside ``success_threshold_px`` that count as success (success test v1): a camera crossing the
+#: goal at half the speed limit along one axis stays inside 2 px for at most 3 steps (``tests/test_success.py``)
+DEFAULT_SUCCESS_HOLD_STEPS = 10
 
 
 class ScenarioError(ValueError):
@@ -50,6 +53,7 @@ class Scenario:
     max_linear_speed: float
     max_angular_speed: float
     success_threshold_px: float
+    success_hold_steps: int  # consecutive steps inside the threshold that count as success
     fov_margin_px: float
     max_episode_steps: int
     reward_scale_px: float
@@ -64,6 +68,7 @@ class Scenario:
 _TOP_KEYS = {
     "name": True, "description": False, "target": True, "camera": True, "goal_pose": True, "initial": True,
     "dt": True, "max_linear_speed": True, "max_angular_speed": True, "success_threshold_px": True,
+    "success_hold_steps": False,
     "fov_margin_px": False, "max_episode_steps": True, "reward_scale_px": False, "failure_penalty": False,
     "body": False, "world": False, "obstacles": False, "colors": False,
 }
@@ -219,6 +224,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         else:
             obstacles.append(Obstacle("sphere", pos, radius=r.num(ob, "radius", f"{key}.", positive=True), rgba=rgba))
 
+    hold = data.get("success_hold_steps", DEFAULT_SUCCESS_HOLD_STEPS)
+    if isinstance(hold, bool) or not isinstance(hold, int) or hold < 1:
+        raise r.err("success_hold_steps", f"must be a positive integer, got {hold!r}")
     max_steps = r.get(data, "max_episode_steps", "")
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
         raise r.err("max_episode_steps", f"must be a positive integer, got {max_steps!r}")
@@ -244,6 +252,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         max_angular_speed=r.num(data, "max_angular_speed", positive=True),
         success_threshold_px=r.num(data, "success_threshold_px", positive=True),
         fov_margin_px=r.num(data, "fov_margin_px", default=0.0),
+        success_hold_steps=hold,
         max_episode_steps=max_steps,
         reward_scale_px=r.num(data, "reward_scale_px", default=200.0, positive=True),
         failure_penalty=r.num(data, "failure_penalty", default=100.0),

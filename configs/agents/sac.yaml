@@ -25,6 +25,6 @@ default:
   eval_freq: 10000
   eval_episodes: 20
   checkpoint_freq: 10000
-vs_gym/PointsFace-v0: {}
-vs_gym/CirclePoint-v0: {}
-vs_gym/ThreeSpheres-v0: {}
+vs_gym/PointsFace-v1: {}
+vs_gym/CirclePoint-v1: {}
+vs_gym/ThreeSpheres-v1: {}

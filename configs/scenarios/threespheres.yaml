@@ -19,6 +19,7 @@ dt: 0.05
 max_linear_speed: 0.2
 max_angular_speed: 1.0
 success_threshold_px: 2.0
+success_hold_steps: 10        # success = inside the threshold for 10 consecutive steps (0.5 s): crossing the goal never counts
 fov_margin_px: 0.0
 max_episode_steps: 200
 reward_scale_px: 200.0     # dense reward -min(err_px / 200, 1): typical starts are 100-250 px away
