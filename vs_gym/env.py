@@ -17,7 +17,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from vs_gym.features import make_feature_set
-from vs_gym.geometry import GoalPoseError, rpy_to_matrix
+from vs_gym.geometry import GoalPoseError
 from vs_gym.model import TaskModel
 from vs_gym.plants.base import Plant
 from vs_gym.scenarios import Scenario, load_scenario
@@ -183,7 +183,7 @@ class VisualServoEnv(gym.Env):
         if self.robot == "free":
             from vs_gym.plants.free import FreeCameraPlant
 
-            return FreeCameraPlant()
+            return FreeCameraPlant(self.scenario.obstacles, self.scenario.camera_radius)
         from vs_gym.plants.panda import PandaPlant
 
         return PandaPlant(self.scenario)
@@ -257,24 +257,17 @@ class VisualServoEnv(gym.Env):
         return obs, info
 
     def _sample_initial_pose(self, max_tries: int = 5000) -> None:
-        """Rejection-sample a start: camera offset ``(t, rpy)`` from the goal camera, uniform in the scenario's
-        ranges, until every feature is inside the image with ``init_min_margin_px`` (and, if asked, inside V')."""
-        sc, rng = self.scenario, self.np_random
+        """Rejection-sample a start from the scenario's sampler (:mod:`vs_gym.samplers`) until every feature is
+        inside the image with its ``min_margin_px`` (and, if asked, inside V'), and the plant reaches it without
+        collision."""
+        sc, rng, sampler = self.scenario, self.np_random, self.scenario.sampler
         last_err = "no candidate was visible"
-        cone = admissible_cone(sc.camera, sc.target.extent) if sc.init_admissible else None
-        lo = np.concatenate([sc.init_translation[:, 0], sc.init_rpy[:, 0]])
-        span = np.concatenate([sc.init_translation[:, 1], sc.init_rpy[:, 1]]) - lo
-        gR, gt = self.model.goal_pose[:3, :3], self.model.goal_pose[:3, 3]
+        cone = admissible_cone(sc.camera, sc.target.extent) if sampler.admissible else None
         tries = 0
         while tries < max_tries:
-            for p in lo + rng.random((8, 6)) * span:  # candidates in small batches: fewer RNG calls
+            for cTo in sampler.candidates(rng, self.model.goal_pose, sc.camera):
                 tries += 1
-                Rt = rpy_to_matrix(p[3:]).T
-                cTo = np.empty((4, 4))
-                cTo[:3, :3] = Rt @ gR  # inv([R, t]) @ goal
-                cTo[:3, 3] = Rt @ (gt - p[:3])
-                cTo[3] = (0.0, 0.0, 0.0, 1.0)
-                reason, _, _ = check_visibility(self.features, cTo, sc.camera, sc.init_min_margin_px, sc.obstacles)
+                reason, _, _ = check_visibility(self.features, cTo, sc.camera, sampler.min_margin_px, sc.obstacles)
                 if reason is not None or (cone is not None and not in_admissible_set(cTo, *cone)):
                     continue
                 try:
@@ -283,7 +276,7 @@ class VisualServoEnv(gym.Env):
                     last_err = str(e)
                     continue
                 if self.plant.in_collision():
-                    last_err = "the arm collides at the sampled start"
+                    last_err = "the camera or the arm collides at the sampled start"
                     continue
                 return
         raise RuntimeError(f"could not sample a valid initial pose in {max_tries} tries ({last_err})")

@@ -12,6 +12,7 @@ import yaml
 
 from vs_gym.camera import Camera
 from vs_gym.geometry import make_pose, rpy_to_matrix
+from vs_gym.samplers import StartSampler, make_sampler
 from vs_gym.targets import TargetModel
 
 # ``vs_gym/scenarios`` links to ``configs/scenarios`` in a checkout and holds a copy in an installed wheel.
@@ -19,6 +20,8 @@ SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 #: consecutive steps inside ``success_threshold_px`` that count as success (success test v1): a camera crossing the
 #: goal at half the speed limit along one axis stays inside 2 px for at most 3 steps (``tests/test_success.py``)
 DEFAULT_SUCCESS_HOLD_STEPS = 10
+#: radius (m) of the free camera's collision ball
+DEFAULT_CAMERA_RADIUS = 0.02
 
 
 class ScenarioError(ValueError):
@@ -35,6 +38,13 @@ class Obstacle:
     radius: float | None = None
     rgba: tuple[float, float, float, float] = (0.5, 0.5, 0.5, 1.0)
 
+    def distance(self, p_o: np.ndarray) -> float:
+        """Distance (m) from the target-frame point ``p_o`` to the body (0 inside)."""
+        if self.shape == "box":
+            q = np.maximum(np.abs(np.asarray(p_o) - self.position) - 0.5 * self.size, 0.0)
+            return float(np.sqrt(q @ q))
+        return max(0.0, float(np.linalg.norm(np.asarray(p_o) - self.position)) - float(self.radius))
+
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
@@ -45,10 +55,7 @@ class Scenario:
     target: TargetModel
     camera: Camera
     goal_pose: np.ndarray
-    init_translation: np.ndarray  # (3, 2) ranges of the camera offset from the goal, goal camera frame
-    init_rpy: np.ndarray  # (3, 2) ranges of the camera rotation offset (roll, pitch, yaw)
-    init_min_margin_px: float
-    init_admissible: bool  # starts restricted to seed 000's V' (points targets only)
+    sampler: StartSampler  # the start distribution (``initial``; :mod:`vs_gym.samplers`)
     dt: float
     max_linear_speed: float
     max_angular_speed: float
@@ -63,6 +70,25 @@ class Scenario:
     table_height: float
     obstacles: tuple[Obstacle, ...] = field(default=())
     colors: dict[str, Any] = field(default_factory=dict)
+    camera_radius: float = DEFAULT_CAMERA_RADIUS  # the free camera's body: a ball that collides with obstacles
+    base: str | None = None  # the scenario this one inherits from (``base:``)
+
+    @property
+    def init_min_margin_px(self) -> float:
+        return self.sampler.min_margin_px
+
+    @property
+    def init_admissible(self) -> bool:
+        return self.sampler.admissible
+
+    @property
+    def init_translation(self) -> np.ndarray | None:
+        """(3, 2) ranges of the camera offset from the goal (``goal_offset`` sampler), else None."""
+        return getattr(self.sampler, "translation", None)
+
+    @property
+    def init_rpy(self) -> np.ndarray | None:
+        return getattr(self.sampler, "rpy", None)
 
 
 _TOP_KEYS = {
@@ -70,7 +96,7 @@ _TOP_KEYS = {
     "dt": True, "max_linear_speed": True, "max_angular_speed": True, "success_threshold_px": True,
     "success_hold_steps": False,
     "fov_margin_px": False, "max_episode_steps": True, "reward_scale_px": False, "failure_penalty": False,
-    "body": False, "world": False, "obstacles": False, "colors": False,
+    "body": False, "world": False, "obstacles": False, "colors": False, "camera_radius": False, "base": False,
 }
 
 
@@ -138,15 +164,44 @@ class _Reader:
         return make_pose(rpy_to_matrix(rpy), t)
 
 
-def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Load and validate a scenario; every error names the file and the key."""
-    path = resolve_scenario_path(name_or_path)
+def _read_yaml(path: Path) -> dict[str, Any]:
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as e:
         raise ScenarioError(f"scenario {str(path)!r} is not valid YAML: {e}") from e
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"scenario {str(path)!r} is not a text file ({e.reason})") from e
     if not isinstance(data, dict):
         raise ScenarioError(f"scenario {str(path)!r} must be a YAML mapping, got {type(data).__name__}")
+    return data
+
+
+def load_scenario_data(path: Path, _chain: tuple[Path, ...] = ()) -> dict[str, Any]:
+    """The scenario mapping of ``path`` with its ``base:`` chain resolved: the base scenario (a shipped name, or a
+    path relative to this file) is loaded first and every top-level key of this file replaces the base's whole
+    (``initial``, ``obstacles``, ... are not merged key by key), so tiers share everything they do not restate."""
+    path = Path(path).resolve()
+    if path in _chain:
+        raise ScenarioError(f"scenario {str(path)!r}: key 'base': inheritance cycle {[str(p) for p in _chain]}")
+    data = _read_yaml(path)
+    base = data.get("base")
+    if base is None:
+        return data
+    if not isinstance(base, str):
+        raise ScenarioError(f"scenario {str(path)!r}: key 'base': must be a scenario name or path, got {base!r}")
+    rel = path.parent / base
+    base_path = resolve_scenario_path(rel if rel.suffix in (".yaml", ".yml") and rel.is_file() else base)
+    merged = dict(load_scenario_data(base_path, _chain + (path,)))
+    merged.pop("description", None)
+    merged.update(data)
+    merged["base"] = base
+    return merged
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load and validate a scenario; every error names the file and the key."""
+    path = resolve_scenario_path(name_or_path)
+    data = load_scenario_data(path)
     r = _Reader(path, data)
     for key in data:
         if key not in _TOP_KEYS:
@@ -182,18 +237,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     init = data["initial"]
     if not isinstance(init, dict):
         raise r.err("initial", "must be a mapping")
-    for k in init:
-        if k not in ("translation", "rpy", "min_margin_px", "admissible"):
-            raise r.err(f"initial.{k}", "unknown key (allowed: admissible, min_margin_px, rpy, translation)")
-    admissible = init.get("admissible", False)
-    if not isinstance(admissible, bool):
-        raise r.err("initial.admissible", f"must be true or false, got {admissible!r}")
-    if admissible and target.kind != "points":
+    sampler = make_sampler(init, r.err, r.arr, r.num)
+    if sampler.admissible and target.kind != "points":
         raise r.err("initial.admissible", "is only defined for planar point targets (seed 000's V')")
-    init_t = r.arr(r.get(init, "translation", "initial."), "initial.translation", (3, 2))
-    init_rpy = r.arr(r.get(init, "rpy", "initial."), "initial.rpy", (3, 2))
-    if np.any(init_t[:, 0] > init_t[:, 1]) or np.any(init_rpy[:, 0] > init_rpy[:, 1]):
-        raise r.err("initial", "each range must be [low, high] with low <= high")
 
     world = data.get("world", {}) or {}
     if not isinstance(world, dict):
@@ -227,6 +273,9 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     hold = data.get("success_hold_steps", DEFAULT_SUCCESS_HOLD_STEPS)
     if isinstance(hold, bool) or not isinstance(hold, int) or hold < 1:
         raise r.err("success_hold_steps", f"must be a positive integer, got {hold!r}")
+    penalty = r.num(data, "failure_penalty", default=100.0)
+    if penalty < 0:
+        raise r.err("failure_penalty", f"must be >= 0 (it is subtracted from the reward), got {penalty!r}")
     max_steps = r.get(data, "max_episode_steps", "")
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
         raise r.err("max_episode_steps", f"must be a positive integer, got {max_steps!r}")
@@ -243,10 +292,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         target=target,
         camera=camera,
         goal_pose=r.pose(data["goal_pose"], "goal_pose"),
-        init_translation=init_t,
-        init_rpy=init_rpy,
-        init_min_margin_px=r.num(init, "min_margin_px", "initial.", default=10.0),
-        init_admissible=admissible,
+        sampler=sampler,
         dt=r.num(data, "dt", positive=True),
         max_linear_speed=r.num(data, "max_linear_speed", positive=True),
         max_angular_speed=r.num(data, "max_angular_speed", positive=True),
@@ -255,10 +301,12 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         success_hold_steps=hold,
         max_episode_steps=max_steps,
         reward_scale_px=r.num(data, "reward_scale_px", default=200.0, positive=True),
-        failure_penalty=r.num(data, "failure_penalty", default=100.0),
+        failure_penalty=penalty,
         body=body,
         world_target_pose=wTo,
         table_height=table_height,
         obstacles=tuple(obstacles),
         colors=data.get("colors", {}) or {},
+        camera_radius=r.num(data, "camera_radius", default=DEFAULT_CAMERA_RADIUS, positive=True),
+        base=data.get("base"),
     )

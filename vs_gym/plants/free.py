@@ -8,13 +8,18 @@ import numpy as np
 
 from vs_gym.geometry import exp_se3
 from vs_gym.plants.base import Array, Plant
+from vs_gym.scenarios import Obstacle
 
 
 class FreeCameraPlant(Plant):
-    """``cTo <- exp(-xi^ dt) @ cTo``: the exact pose update for a constant camera twist over ``dt`` (SPEC I.8)."""
+    """``cTo <- exp(-xi^ dt) @ cTo``: the exact pose update for a constant camera twist over ``dt`` (SPEC I.8).
 
-    def __init__(self) -> None:
+    The camera body is a ball of ``radius`` (m) at the camera centre; it collides with the scenario's obstacles
+    (boxes and balls, target frame), so nothing flies through a post."""
+
+    def __init__(self, obstacles: tuple[Obstacle, ...] = (), radius: float = 0.02) -> None:
         self._cTo = np.eye(4)
+        self.obstacles, self.radius = tuple(obstacles), float(radius)
 
     @property
     def cTo(self) -> Array:
@@ -25,6 +30,13 @@ class FreeCameraPlant(Plant):
 
     def apply_twist(self, xi: Array, dt: float) -> None:
         self._cTo = exp_se3(-np.asarray(xi, dtype=float) * dt) @ self._cTo
+
+    def in_collision(self) -> bool:
+        """The camera ball touches an obstacle (exact distances to boxes and balls)."""
+        if not self.obstacles:
+            return False
+        R, t = self._cTo[:3, :3], self._cTo[:3, 3]
+        return any(ob.distance(-(R.T @ t)) < self.radius for ob in self.obstacles)
 
     def get_state(self) -> dict[str, Any]:
         return {"cTo": self._cTo.copy()}

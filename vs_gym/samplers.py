@@ -1,0 +1,150 @@
+"""Start distributions: where an episode's camera starts (``initial:`` in a scenario YAML).
+
+A sampler proposes candidate relative poses ``cTo`` in small batches from ``env.np_random``; the env keeps the
+first candidate that is visible with ``min_margin_px``, inside seed 000's ``V'`` when ``admissible`` is set, and
+reachable without collision by the plant (docs/benchmark.md, 'Start distributions'). One class per kind of
+distribution; :func:`make_sampler` is the one factory (``initial.sampler``).
+
+* ``goal_offset`` (:class:`GoalOffsetSampler`, the default): the camera offset ``(t, rpy)`` from the goal camera,
+  uniform in per-axis ranges (the easy tiers).
+* ``visible_set`` (:class:`VisibleSetSampler`): the target origin anywhere in the image at a depth in ``depth``
+  and any relative rotation up to ``max_rotation`` (uniform on SO(3), rejected above the bound), so that starts
+  reach close range, the image border and rotations beyond 90 degrees (the hard PointsFace tier).
+"""
+
+from __future__ import annotations
+
+import math
+from abc import ABC, abstractmethod
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vs_gym.camera import Camera
+from vs_gym.geometry import rpy_to_matrix
+
+Array = NDArray[np.float64]
+
+
+class StartSampler(ABC):
+    """Proposes candidate starts ``cTo`` for a goal ``cTo*``; the env filters them (module docstring)."""
+
+    #: the shared acceptance keys of every sampler
+    min_margin_px: float
+    admissible: bool
+
+    @abstractmethod
+    def candidates(self, rng: np.random.Generator, goal_pose: Array, camera: Camera) -> Array:
+        """A small batch ``(n, 4, 4)`` of candidate relative poses ``cTo``."""
+
+
+@dataclass(frozen=True, eq=False)
+class GoalOffsetSampler(StartSampler):
+    """Camera offset ``(t, rpy)`` from the goal camera (goal camera frame), uniform in ``translation`` (3 x 2) and
+    ``rpy`` (3 x 2): ``cTo = inv([R(rpy), t]) cTo*``."""
+
+    translation: Array
+    rpy: Array
+    min_margin_px: float = 10.0
+    admissible: bool = False
+    batch: int = 8
+
+    def candidates(self, rng: np.random.Generator, goal_pose: Array, camera: Camera) -> Array:
+        lo = np.concatenate([self.translation[:, 0], self.rpy[:, 0]])
+        span = np.concatenate([self.translation[:, 1], self.rpy[:, 1]]) - lo
+        gR, gt = goal_pose[:3, :3], goal_pose[:3, 3]
+        out = np.empty((self.batch, 4, 4))
+        for k, p in enumerate(lo + rng.random((self.batch, 6)) * span):  # fewer RNG calls in small batches
+            Rt = rpy_to_matrix(p[3:]).T
+            out[k, :3, :3] = Rt @ gR  # inv([R, t]) @ goal
+            out[k, :3, 3] = Rt @ (gt - p[:3])
+            out[k, 3] = (0.0, 0.0, 0.0, 1.0)
+        return out
+
+
+def random_rotations(rng: np.random.Generator, n: int) -> Array:
+    """``n`` rotations uniform on SO(3) (Shoemake's unit quaternions), ``(n, 3, 3)``."""
+    u1, u2, u3 = rng.random((3, n))
+    a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
+    w, x, y, z = a * np.sin(2 * np.pi * u2), a * np.cos(2 * np.pi * u2), b * np.sin(2 * np.pi * u3), b * np.cos(
+        2 * np.pi * u3)
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
+    ], -2)
+
+
+@dataclass(frozen=True, eq=False)
+class VisibleSetSampler(StartSampler):
+    """The target origin at a pixel uniform in the image (``border_px`` inside it) and a depth uniform in
+    ``depth``; the camera rotation relative to the goal camera uniform on SO(3) with angle at most
+    ``max_rotation`` (rad)."""
+
+    depth: tuple[float, float]
+    max_rotation: float = math.pi
+    border_px: float = 0.0
+    min_margin_px: float = 10.0
+    admissible: bool = False
+    batch: int = 32
+
+    def candidates(self, rng: np.random.Generator, goal_pose: Array, camera: Camera) -> Array:
+        n = self.batch
+        uv = rng.random((n, 2))
+        u = self.border_px + uv[:, 0] * (camera.width - 2 * self.border_px) - 0.5
+        v = self.border_px + uv[:, 1] * (camera.height - 2 * self.border_px) - 0.5
+        z = self.depth[0] + rng.random(n) * (self.depth[1] - self.depth[0])
+        t = np.column_stack([(u - camera.cx) / camera.fx * z, (v - camera.cy) / camera.fy * z, z])
+        Q = random_rotations(rng, n)  # camera rotation c*Rc, goal camera to start camera
+        out = np.zeros((n, 4, 4))
+        out[:, :3, :3] = np.swapaxes(Q, 1, 2) @ goal_pose[:3, :3]  # cRo = (c*Rc)^T c*Ro
+        out[:, :3, 3] = t
+        out[:, 3, 3] = 1.0
+        if self.max_rotation < math.pi:
+            angle = np.arccos(np.clip(0.5 * (np.trace(Q, axis1=1, axis2=2) - 1.0), -1.0, 1.0))
+            out = out[angle <= self.max_rotation]
+        return out
+
+
+SAMPLERS = {"goal_offset": GoalOffsetSampler, "visible_set": VisibleSetSampler}
+
+
+def make_sampler(init: dict[str, Any], err: Any, arr: Any, num: Any) -> StartSampler:
+    """The sampler of a scenario's ``initial`` mapping (``sampler`` key, default ``goal_offset``). ``err(key, msg)``,
+    ``arr(value, key, shape)`` and ``num(mapping, key, where, default)`` are the loader's validators, so every error
+    names the file and the key."""
+    kind = init.get("sampler", "goal_offset")
+    if kind not in SAMPLERS:
+        raise err("initial.sampler", f"must be one of {sorted(SAMPLERS)}, got {kind!r}")
+    allowed = {"sampler", "min_margin_px", "admissible"} | (
+        {"translation", "rpy"} if kind == "goal_offset" else {"depth", "max_rotation_deg", "border_px"})
+    for k in init:
+        if k not in allowed:
+            raise err(f"initial.{k}", f"unknown key for sampler {kind!r} (allowed: {sorted(allowed)})")
+    admissible = init.get("admissible", False)
+    if not isinstance(admissible, bool):
+        raise err("initial.admissible", f"must be true or false, got {admissible!r}")
+    common = {"min_margin_px": num(init, "min_margin_px", "initial.", 10.0), "admissible": admissible}
+    if kind == "goal_offset":
+        for k in ("translation", "rpy"):
+            if k not in init:
+                raise err(f"initial.{k}", "is missing")
+        t = arr(init["translation"], "initial.translation", (3, 2))
+        rpy = arr(init["rpy"], "initial.rpy", (3, 2))
+        if np.any(t[:, 0] > t[:, 1]) or np.any(rpy[:, 0] > rpy[:, 1]):
+            raise err("initial", "each range must be [low, high] with low <= high")
+        return GoalOffsetSampler(t, rpy, **common)
+    if "depth" not in init:
+        raise err("initial.depth", "is missing")
+    depth = arr(init["depth"], "initial.depth", (2,))
+    if not 0.0 < depth[0] <= depth[1]:
+        raise err("initial.depth", f"must be [near, far] with 0 < near <= far, got {depth.tolist()}")
+    max_rot = num(init, "max_rotation_deg", "initial.", 180.0)
+    if not 0.0 < max_rot <= 180.0:
+        raise err("initial.max_rotation_deg", f"must be in (0, 180], got {max_rot}")
+    border = num(init, "border_px", "initial.", 0.0)
+    if border < 0.0:
+        raise err("initial.border_px", f"must be >= 0, got {border}")
+    return VisibleSetSampler((float(depth[0]), float(depth[1])), math.radians(max_rot), border, **common)
