@@ -8,7 +8,7 @@ Everything runs through the environment with the free camera (``robot="free"``),
   plain IBVS leaves the straight line; the straight plan with ``b = 0`` (reading II, AMB-001-7) leaves the image;
   the optimised plan keeps the ellipse inside with ``g* > 0``, and tracking it stays on the segment and converges.
   Reading I with ``b = 0`` (already inside the image, SPEC II.11) is shown for completeness.
-* Fig. 5, ``vs_gym/ThreeSpheres-v0``: the experiment's pose ``p° = R p* + t`` (SPEC II.14, AMB-013), in metres.
+* Fig. 5, ``vs_gym/ThreeSpheres-v0``: the experiment's pose ``p° = R p* + t`` (SPEC II.14, AMB-001-13), in metres.
 * Random starts of both envs (``--episodes`` seeds): success rate and the largest deviation from the segment.
 
 Writes to ``--out`` (default ``benchmarks/figures/``): ``fig001_circle_paths.png`` (3D camera paths in ``F*``),

@@ -1,6 +1,6 @@
 """``VisualServoEnv``: the constrained visual-servoing task, composed from camera, features, plant and checks.
 
-One step, in one direction (``shared/design/ARCHITECTURE.md``): action -> twist -> plant -> ``cTo`` -> features ->
+One step, in one direction (``docs/architecture.md``): action -> twist -> plant -> ``cTo`` -> features ->
 visibility -> reward / termination -> observation. Conventions: :mod:`vs_gym.conventions`.
 """
 
