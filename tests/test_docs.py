@@ -41,8 +41,13 @@ SEED_TAIL_RE = re.compile(
 )
 #: an equation number without the paper: ``eq. (9)``, ``eqs. (4)-(6)``
 BARE_EQ_RE = re.compile(rf"(?<![\w.])eqs?\.\s*\((\d+)\)(?:{_DASH}\((\d+)\))?", re.IGNORECASE)
-#: a section sign without the paper: ``§3.2``
+#: a section sign, figure or table without the paper: ``§3.2``, ``Fig. 3(d)``, ``Figs. 4/5``, ``Table 1``
 BARE_SEC_RE = re.compile(r"(?<!\w)§\s*(\d+(?:\.\d+)*)")
+BARE_FIG_RE = re.compile(r"(?<![\w.])Fig(?:ure|s?\.)\s*(\d+)")
+BARE_TABLE_RE = re.compile(r"(?<![\w.])Table\s+(\d+)\b")
+BARE_APPENDIX_RE = re.compile(r"(?<![\w.])Appendix\s+([A-Z])\b")
+#: the bare forms, which resolve through either seed paper
+BARE_PREFIXES = ("eq. ", "§", "Fig. ", "Table ", "Appendix ")
 
 LINK_RE = re.compile(r"(?<!!)\[(?:[^\]\[]|\[[^\]]*\])*\]\(([^)\s]+)(?:\s+\"[^\"]*\")?\)")
 IMAGE_RE = re.compile(r"!\[[^\]]*\]\(([^)\s]+)\)")
@@ -82,6 +87,12 @@ def tags_in_text(text: str) -> set[str]:
         tags.update(f"eq. ({k})" for k in _range(*m.groups()))
     for m in BARE_SEC_RE.finditer(text):
         tags.add(f"§{m.group(1)}")
+    for m in BARE_FIG_RE.finditer(text):
+        tags.add(f"Fig. {m.group(1)}")
+    for m in BARE_TABLE_RE.finditer(text):
+        tags.add(f"Table {m.group(1)}")
+    for m in BARE_APPENDIX_RE.finditer(text):
+        tags.add(f"Appendix {m.group(1)}")
     return tags
 
 
@@ -200,7 +211,7 @@ def resolves(tag: str) -> bool:
     links = citation_key().get(tag)
     if links:
         return all(link_problem(DOCS / "README.md", t) is None for t in links)
-    if tag.startswith(("eq. ", "§")):  # a bare number resolves through either seed paper
+    if tag.startswith(BARE_PREFIXES):  # a bare number resolves through either seed paper
         return any(resolves(f"seed {n} {tag}") for n in ("000", "001"))
     return False
 
@@ -219,6 +230,7 @@ def test_tag_patterns() -> None:
         "SPEC I.4", "SPEC I.8", "SPEC I", "SPEC II.14", "seed 001 eq. (2)", "seed 001 eq. (3)", "seed 001 eq. (4)",
         "AMB-001-13", "FIX-000-1", "AMB-013", "FIX-000-2", "seed 000", "seed 000 §2.1", "seed 000 Appendix B",
         "eq. (2)", "eq. (3)", "eq. (4)", "eq. (11)", "eq. (12)", "seed 001 §4.1", "§4.1", "seed 001 Fig. 3",
+        "Fig. 3", "Appendix B",
     }
     assert slugify("SPEC I.4: model-space NF, eqs. (2)-(3)") == "spec-i4-model-space-nf-eqs-2-3"
     assert slugify("AMB-001-13: meaning of the experiment's R, t") == "amb-001-13-meaning-of-the-experiments-r-t"
