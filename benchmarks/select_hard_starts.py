@@ -1,0 +1,113 @@
+"""Select the starts of the planner-selected hard tiers (CirclePoint, ThreeSpheres; seed 001's claim).
+
+Candidates are the env's own starts of the wide scenario ``<env>-hard`` (``reset(seed=s)``, seeds from the suite
+range, in order). For each, seed 001's straight-line plan is made from the **true** start pose
+(:func:`baselines.planning.plan_path`, reading II, the FOV bounds planned IBVS uses): ``g*(b = 0)`` says whether the
+straight path with ``b = 0`` keeps every ellipse in the image, ``certified`` whether the optimised ``b`` does
+(``g* > 0``). The suite takes the paper's set-up first (Fig. 3 for CirclePoint, Fig. 5 for ThreeSpheres), then
+candidates in seed order, ``--b0-fails`` of them whose ``b = 0`` path leaves the image and the rest whose does not,
+all certified and, for balls, with no ball hiding another along the planned path (seed 001's certificate covers
+the image border only; starts where balls hide one another belong to the occluded tier). The selection lives
+here, not in the env's reset (``vs_gym`` never imports ``baselines``).
+
+Writes ``configs/suites/starts/<env>-free-hard.json`` (poses and each start's plan figures) and prints the counts.
+
+Usage: ``python3 benchmarks/select_hard_starts.py [--episodes 50] [--b0-fails 30] [--env circlepoint|threespheres]``
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+import gymnasium as gym  # noqa: E402
+
+import vs_gym  # noqa: E402, F401  (registers the ids)
+from baselines.planning import fov_bounds, plan_path  # noqa: E402
+from benchmarks.reproduce_001 import BALLS_POSE, T0_CIRCLE  # noqa: E402
+from vs_gym.geometry import inv_pose  # noqa: E402
+
+ENVS = {"circlepoint": "vs_gym/CirclePoint-v1", "threespheres": "vs_gym/ThreeSpheres-v1"}
+FIRST_SEED = 1000  # the suite seed range (agents/seeds.py)
+PLAN_MARGIN_PX = 3.0  # planned IBVS's default plan_margin_px
+
+
+def paper_start(env_short: str, goal: np.ndarray) -> np.ndarray:
+    """The paper's initial pose ``cTo`` (Fig. 3: ``F°`` given in ``F*``; Fig. 5: ``F*`` given in ``F°``)."""
+    if env_short == "circlepoint":
+        return inv_pose(T0_CIRCLE) @ goal
+    return BALLS_POSE @ goal
+
+
+def plan_figures(env: gym.Env, cTo: np.ndarray) -> dict[str, float | bool]:
+    m = env.unwrapped.model
+    bounds = fov_bounds(m.camera, m.fov_margin_px + PLAN_MARGIN_PX)
+    plan = plan_path(cTo, m.goal_pose, m.target, bounds, "II", "auto")
+    b0_leaves = not (plan.g_star_b0 > 0 and plan.margin_b0 > 0)
+    feats = env.unwrapped.features
+    hidden = any(feats.mutual_occlusion(P) for P in plan.path.cTo_sigma(np.linspace(0.0, 1.0, 201)))
+    return {"g_star_b0": float(plan.g_star_b0), "g_star": float(plan.g_star), "certified": bool(plan.certified),
+            "b0_leaves_image": bool(b0_leaves), "b_norm": float(np.linalg.norm(plan.b)),
+            "mutual_occlusion_on_path": bool(hidden)}
+
+
+def select(env_short: str, episodes: int, b0_fails: int, max_candidates: int = 3000) -> dict:
+    env = gym.make(ENVS[env_short], robot="free", scenario=f"{env_short}-hard")
+    goal = env.unwrapped.model.goal_pose
+    starts = []
+    T = paper_start(env_short, goal)
+    env.reset(seed=FIRST_SEED, options={"initial_pose": T})  # raises if the paper's start is not visible
+    starts.append({"initial_pose": T.tolist(), "seed": FIRST_SEED, "source": "paper", **plan_figures(env, T)})
+    want = {True: b0_fails, False: episodes - 1 - b0_fails}
+    t0 = time.perf_counter()
+    tried = 0
+    for seed in range(FIRST_SEED + 1, FIRST_SEED + 1 + max_candidates):
+        if not any(want.values()):
+            break
+        _, info = env.reset(seed=seed)
+        tried += 1
+        T = info["target_pose_cam"]
+        fig = plan_figures(env, T)
+        if fig["certified"] and not fig["mutual_occlusion_on_path"] and want[fig["b0_leaves_image"]] > 0:
+            want[fig["b0_leaves_image"]] -= 1
+            starts.append({"initial_pose": T.tolist(), "seed": seed, "source": "candidate", **fig})
+    if any(want.values()):
+        raise RuntimeError(f"{env_short}: {tried} candidates gave too few starts (still wanted {want})")
+    n = len(starts)
+    summary = {"b0_leaves_image": sum(s["b0_leaves_image"] for s in starts) / n,
+               "certified": sum(s["certified"] for s in starts) / n, "candidates_tried": tried,
+               "seconds": round(time.perf_counter() - t0, 1)}
+    print(f"{env_short}: {n} starts from {tried} candidates; b=0 leaves the image in {summary['b0_leaves_image']:.0%}, "
+          f"certified {summary['certified']:.0%} ({summary['seconds']} s)")
+    return {"env_id": ENVS[env_short], "scenario": f"{env_short}-hard", "robot": "free",
+            "selected_by": f"python3 benchmarks/select_hard_starts.py --env {env_short} --episodes {episodes} "
+                           f"--b0-fails {b0_fails}", "summary": summary, "starts": starts}
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--env", choices=sorted(ENVS), action="append")
+    ap.add_argument("--episodes", type=int, default=50)
+    ap.add_argument("--b0-fails", type=int, default=30)
+    ap.add_argument("--out", type=Path, default=ROOT / "configs" / "suites" / "starts")
+    args = ap.parse_args(argv)
+    for e in args.env or sorted(ENVS):
+        data = select(e, args.episodes, args.b0_fails)
+        args.out.mkdir(parents=True, exist_ok=True)
+        dest = args.out / f"{e}-free-hard.json"
+        tmp = dest.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(data, indent=1))
+        tmp.replace(dest)
+        print(f"wrote {dest}")
+
+
+if __name__ == "__main__":
+    main()
