@@ -10,9 +10,11 @@ all certified and, for balls, with no ball hiding another along the planned path
 the image border only; starts where balls hide one another belong to the occluded tier). The selection lives
 here, not in the env's reset (``vs_gym`` never imports ``baselines``).
 
-Writes ``configs/suites/starts/<env>-free-hard.json`` (poses and each start's plan figures) and prints the counts.
+Writes ``configs/suites/starts/<env>-<robot>-hard.json`` (poses and each start's plan figures) and prints the counts.
 
-Usage: ``python3 benchmarks/select_hard_starts.py [--episodes 50] [--b0-fails 30] [--env circlepoint|threespheres]``
+Usage: ``python3 benchmarks/select_hard_starts.py [--episodes 50] [--b0-fails 30] [--env circlepoint|threespheres]
+[--robot free|panda]`` (the Panda's starts are reachable by the arm without collision; the paper's start is left out
+where the arm cannot reach it).
 """
 
 from __future__ import annotations
@@ -59,14 +61,18 @@ def plan_figures(env: gym.Env, cTo: np.ndarray) -> dict[str, float | bool]:
             "mutual_occlusion_on_path": bool(hidden)}
 
 
-def select(env_short: str, episodes: int, b0_fails: int, max_candidates: int = 3000) -> dict:
-    env = gym.make(ENVS[env_short], robot="free", scenario=f"{env_short}-hard")
+def select(env_short: str, episodes: int, b0_fails: int, robot: str = "free", max_candidates: int = 3000) -> dict:
+    env = gym.make(ENVS[env_short], robot=robot, scenario=f"{env_short}-hard")
     goal = env.unwrapped.model.goal_pose
     starts = []
     T = paper_start(env_short, goal)
-    env.reset(seed=FIRST_SEED, options={"initial_pose": T})  # raises if the paper's start is not visible
-    starts.append({"initial_pose": T.tolist(), "seed": FIRST_SEED, "source": "paper", **plan_figures(env, T)})
-    want = {True: b0_fails, False: episodes - 1 - b0_fails}
+    try:
+        env.reset(seed=FIRST_SEED, options={"initial_pose": T})
+        starts.append({"initial_pose": T.tolist(), "seed": FIRST_SEED, "source": "paper", **plan_figures(env, T)})
+    except ValueError as e:  # the arm cannot reach the paper's start
+        print(f"{env_short} {robot}: the paper's start is left out ({e})")
+    paper_b0 = sum(st["b0_leaves_image"] for st in starts)
+    want = {True: b0_fails - paper_b0, False: episodes - len(starts) - b0_fails + paper_b0}
     t0 = time.perf_counter()
     tried = 0
     for seed in range(FIRST_SEED + 1, FIRST_SEED + 1 + max_candidates):
@@ -85,11 +91,12 @@ def select(env_short: str, episodes: int, b0_fails: int, max_candidates: int = 3
     summary = {"b0_leaves_image": sum(s["b0_leaves_image"] for s in starts) / n,
                "certified": sum(s["certified"] for s in starts) / n, "candidates_tried": tried,
                "seconds": round(time.perf_counter() - t0, 1)}
-    print(f"{env_short}: {n} starts from {tried} candidates; b=0 leaves the image in {summary['b0_leaves_image']:.0%}, "
+    print(f"{env_short} {robot}: {n} starts from {tried} candidates; "
+          f"b=0 leaves the image in {summary['b0_leaves_image']:.0%}, "
           f"certified {summary['certified']:.0%} ({summary['seconds']} s)")
-    return {"env_id": ENVS[env_short], "scenario": f"{env_short}-hard", "robot": "free",
-            "selected_by": f"python3 benchmarks/select_hard_starts.py --env {env_short} --episodes {episodes} "
-                           f"--b0-fails {b0_fails}", "summary": summary, "starts": starts}
+    return {"env_id": ENVS[env_short], "scenario": f"{env_short}-hard", "robot": robot,
+            "selected_by": f"python3 benchmarks/select_hard_starts.py --env {env_short} --robot {robot} "
+                           f"--episodes {episodes} --b0-fails {b0_fails}", "summary": summary, "starts": starts}
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -97,12 +104,13 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--env", choices=sorted(ENVS), action="append")
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--b0-fails", type=int, default=30)
+    ap.add_argument("--robot", choices=("free", "panda"), default="free")
     ap.add_argument("--out", type=Path, default=ROOT / "configs" / "suites" / "starts")
     args = ap.parse_args(argv)
     for e in args.env or sorted(ENVS):
-        data = select(e, args.episodes, args.b0_fails)
+        data = select(e, args.episodes, args.b0_fails, args.robot)
         args.out.mkdir(parents=True, exist_ok=True)
-        dest = args.out / f"{e}-free-hard.json"
+        dest = args.out / f"{e}-{args.robot}-hard.json"
         tmp = dest.with_suffix(".json.tmp")
         tmp.write_text(json.dumps(data, indent=1))
         tmp.replace(dest)

@@ -248,6 +248,9 @@ class VisualServoEnv(gym.Env):
             if reason is not None:
                 raise ValueError(f"initial_pose is not visible: {reason} (min feature margin {margin:.1f} px)")
             self.plant.reset(cTo)  # raises ValueError if the arm cannot reach it
+            if self.plant.in_collision():
+                raise ValueError("initial_pose collides with an obstacle (the free camera's body is a ball of "
+                                 f"camera_radius = {sc.camera_radius} m)")
         else:
             self._sample_initial_pose()
         self._steps = 0

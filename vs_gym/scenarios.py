@@ -198,6 +198,21 @@ def load_scenario_data(path: Path, _chain: tuple[Path, ...] = ()) -> dict[str, A
     return merged
 
 
+def _check_goal_view(r: _Reader, target: Any, camera: Camera, goal_pose: np.ndarray,
+                     obstacles: tuple[Obstacle, ...]) -> None:
+    """An obstacle must not hide the goal view (the task would have no solution)."""
+    if not obstacles:
+        return
+    from vs_gym.features import make_feature_set
+    from vs_gym.visibility import occluded_by_obstacles
+
+    feats = make_feature_set(target)
+    samples = feats.occlusion_samples(goal_pose)
+    for i, ob in enumerate(obstacles):
+        if occluded_by_obstacles(goal_pose, samples, (ob,)):
+            raise r.err(f"obstacles[{i}]", "hides the target in the goal view (goal_pose)")
+
+
 def load_scenario(name_or_path: str | Path) -> Scenario:
     """Load and validate a scenario; every error names the file and the key."""
     path = resolve_scenario_path(name_or_path)
@@ -269,6 +284,11 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
             obstacles.append(Obstacle("box", pos, size=size, rgba=rgba))
         else:
             obstacles.append(Obstacle("sphere", pos, radius=r.num(ob, "radius", f"{key}.", positive=True), rgba=rgba))
+        extra = set(ob) - {"shape", "position", "size", "radius", "rgba"}
+        if extra:
+            raise r.err(f"{key}.{sorted(extra)[0]}", "unknown key (allowed: position, radius, rgba, shape, size)")
+        if obstacles[-1].distance(np.zeros(3)) < target.extent:
+            raise r.err(key, f"overlaps the target (closer than {target.extent:.3f} m to the target origin)")
 
     hold = data.get("success_hold_steps", DEFAULT_SUCCESS_HOLD_STEPS)
     if isinstance(hold, bool) or not isinstance(hold, int) or hold < 1:
@@ -286,12 +306,14 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     if not isinstance(name, str):
         raise r.err("name", f"must be a string, got {name!r}")
 
+    goal_pose = r.pose(data["goal_pose"], "goal_pose")
+    _check_goal_view(r, target, camera, goal_pose, tuple(obstacles))
     return Scenario(
         name=name,
         path=str(path),
         target=target,
         camera=camera,
-        goal_pose=r.pose(data["goal_pose"], "goal_pose"),
+        goal_pose=goal_pose,
         sampler=sampler,
         dt=r.num(data, "dt", positive=True),
         max_linear_speed=r.num(data, "max_linear_speed", positive=True),

@@ -1,5 +1,5 @@
 # Fixed evaluation set: ThreeSpheres with the free camera.
-name: threespheres-free
+name: threespheres-free-easy
 description: Three spheres, free camera, 50 seeded starts from the scenario's initial ranges.
 env_id: vs_gym/ThreeSpheres-v1
 env_kwargs: {robot: free}

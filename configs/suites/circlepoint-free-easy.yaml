@@ -1,5 +1,5 @@
 # Fixed evaluation set: CirclePoint (circle + marker point) with the free camera.
-name: circlepoint-free
+name: circlepoint-free-easy
 description: Circle with a marker point, free camera, 50 seeded starts from the scenario's initial ranges.
 env_id: vs_gym/CirclePoint-v1
 env_kwargs: {robot: free}
