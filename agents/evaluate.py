@@ -49,7 +49,7 @@ def load_suite(path: str | Path) -> Suite:
     the shipped suites) when there is no such file, ValueError with the file name on any other problem."""
     path = Path(path)
     if not path.is_file() and path.suffix == "" and len(path.parts) == 1 and (SUITE_DIR / f"{path}.yaml").is_file():
-        path = SUITE_DIR / f"{path}.yaml"  # a shipped suite by name, e.g. "pointsface-free"
+        path = SUITE_DIR / f"{path}.yaml"  # a shipped suite by name, e.g. "pointsface-free-easy"
     if not path.is_file():
         shipped = sorted(q.stem for q in SUITE_DIR.glob("*.yaml"))
         raise FileNotFoundError(f"suite file {path} does not exist (shipped suites: {shipped})")

@@ -331,16 +331,16 @@ def test_shipped_suites_load():
     from pathlib import Path
 
     root = Path(__file__).resolve().parent.parent / "configs" / "suites"
-    for name, env_id in [("pointsface-free", ENV), ("circlepoint-free", "vs_gym/CirclePoint-v1"),
-                         ("threespheres-free", "vs_gym/ThreeSpheres-v1")]:
+    for name, env_id in [("pointsface-free-easy", ENV), ("circlepoint-free-easy", "vs_gym/CirclePoint-v1"),
+                         ("threespheres-free-easy", "vs_gym/ThreeSpheres-v1")]:
         s = load_suite(root / f"{name}.yaml")
         assert s.env_id == env_id and s.env_kwargs.get("robot") == "free" and s.episodes >= 20
 
 
 @pytest.mark.parametrize("name", ["pointsface", "circlepoint", "threespheres"])
 def test_rendered_suites_start_where_the_analytic_suites_start(name):
-    """`<env>-free-rendered` differs from `<env>-free` only in feature_source: the same seeded starts."""
-    analytic, rendered = load_suite(f"{name}-free"), load_suite(f"{name}-free-rendered")
+    """`<env>-free-easy-rendered` differs from `<env>-free-easy` only in feature_source: the same seeded starts."""
+    analytic, rendered = load_suite(f"{name}-free-easy"), load_suite(f"{name}-free-easy-rendered")
     assert rendered.env_kwargs == {**analytic.env_kwargs, "feature_source": "rendered"}
     assert (rendered.seed, rendered.episodes, rendered.env_id) == (analytic.seed, analytic.episodes, analytic.env_id)
     a, r = suite_starts(analytic), suite_starts(rendered)

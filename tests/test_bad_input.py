@@ -144,3 +144,76 @@ def test_custom_scenario_path_is_used(tmp_path: Path) -> None:
     d["goal_pose"]["translation"] = [0.0, 0.0, 0.5]
     env = gym.make("vs_gym/PointsFace-v1", robot="free", scenario=str(_write(tmp_path, d)))
     assert env.unwrapped.model.goal_pose[2, 3] == pytest.approx(0.5)
+
+
+# ---------------------------------------------------------------------------------------------- atomic reset
+def test_a_failed_reset_leaves_the_env_needing_a_reset() -> None:
+    env = gym.make("vs_gym/PointsFace-v1", robot="free")
+    obs, _ = env.reset(seed=0)
+    env.step(np.zeros(6, dtype=np.float32))
+    behind = np.eye(4)
+    behind[2, 3] = -0.3  # target behind the camera
+    for bad in ({"initial_pose": behind}, {"goal_pose": behind}, {"initial_pose": np.eye(3)}):
+        with pytest.raises(ValueError):
+            env.reset(seed=1, options=bad)
+        with pytest.raises(RuntimeError, match="last reset"):
+            env.step(np.zeros(6, dtype=np.float32))
+    obs2, info = env.reset(seed=0)  # a good reset recovers, with the scenario's own goal
+    assert np.array_equal(obs2["desired_goal"], obs["desired_goal"]) and info["steps"] == 0
+    env.step(np.zeros(6, dtype=np.float32))
+
+
+def test_an_unreachable_panda_goal_is_a_quick_value_error() -> None:
+    import time
+
+    env = gym.make("vs_gym/PointsFace-v1", robot="panda")
+    far = np.eye(4)
+    far[:3, 3] = [0.0, 0.0, 1.6]  # 1.6 m above the target: out of the arm's reach, but a visible view
+    t0 = time.perf_counter()
+    with pytest.raises(ValueError, match="goal_pose is not reachable"):
+        env.reset(seed=0, options={"goal_pose": far})
+    assert time.perf_counter() - t0 < 5.0  # was 39 s of start sampling, then a RuntimeError
+    env.reset(seed=0)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"image_size": (1, 1)}, "image_size"),
+    ({"image_size": (15, 200)}, "image_size"),
+    ({"scenario": 123}, "scenario=123"),
+])
+def test_more_bad_kwargs_name_the_key(kwargs: dict, match: str) -> None:
+    with pytest.raises(ValueError, match=match):
+        gym.make("vs_gym/PointsFace-v1", robot="free", **kwargs)
+
+
+def test_huge_feature_noise_keeps_observations_in_the_space() -> None:
+    env = gym.make("vs_gym/PointsFace-v1", robot="free", feature_noise_px=1e6)
+    obs, _ = env.reset(seed=0)
+    assert env.observation_space.contains(obs)
+    obs, *_ = env.step(np.zeros(6, dtype=np.float32))
+    assert env.observation_space.contains(obs)
+
+
+@pytest.mark.parametrize("edit, key", [
+    (("width: 640, height: 480", "width: 6000, height: 6000"), "camera"),
+    (("failure_penalty: 100.0", "failure_penalty: -1000"), "failure_penalty"),
+])
+def test_more_bad_scenario_values_name_the_key(tmp_path, edit: tuple[str, str], key: str) -> None:
+    from vs_gym.scenarios import ScenarioError, load_scenario
+
+    text = open(load_scenario("pointsface").path).read()
+    assert edit[0] in text
+    p = tmp_path / "bad.yaml"
+    p.write_text(text.replace(*edit))
+    with pytest.raises(ScenarioError) as e:
+        load_scenario(p)
+    assert repr(key) in str(e.value)
+
+
+def test_a_binary_scenario_file_is_a_clear_error(tmp_path) -> None:
+    from vs_gym.scenarios import ScenarioError, load_scenario
+
+    p = tmp_path / "bin.yaml"
+    p.write_bytes(bytes(range(256)) * 4)
+    with pytest.raises(ScenarioError, match="bin.yaml"):
+        load_scenario(p)

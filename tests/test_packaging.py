@@ -32,7 +32,7 @@ def unpacked_wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
         names = set(z.namelist())
         z.extractall(site)
     for required in ("vs_gym/scenarios/pointsface.yaml", "agents/configs/sac.yaml",
-                     "agents/suites/pointsface-free.yaml", "agents/zoo/pointsface/sac.zip"):
+                     "agents/suites/pointsface-free-easy.yaml", "agents/zoo/pointsface/sac.zip"):
         assert required in names, f"{required} missing from the wheel"
     return site
 
@@ -51,7 +51,7 @@ def test_an_installed_wheel_finds_its_scenarios_configs_suites_and_agents(unpack
             gym.make(env_id, robot="free").reset(seed=0)
         hp = load_hyperparams("sac", "vs_gym/PointsFace-v1")
         assert hp["policy"] == "MultiInputPolicy", hp
-        suite = load_suite("pointsface-free")
+        suite = load_suite("pointsface-free-easy")
         assert suite.env_id == "vs_gym/PointsFace-v1" and suite.episodes >= 20
         assert zoo_path("vs_gym/PointsFace-v1", "sac").is_file()
         print("ok")

@@ -15,6 +15,10 @@ Array = NDArray[np.float64]
 
 # OpenCV camera (x right, y down, z forward) -> OpenGL camera (x right, y up, z backward).
 _CV_TO_GL = np.diag([1.0, -1.0, -1.0, 1.0])
+#: largest image side (px) of any camera (a 4096x4096 RGB frame is 48 MiB)
+MAX_IMAGE_SIDE = 4096
+#: smallest image side (px): below it no feature can be measured (OpenCV's blob moments need a few pixels)
+MIN_IMAGE_SIDE = 16
 
 
 @dataclass(frozen=True)
@@ -39,6 +43,9 @@ class Camera:
             raise ValueError(f"camera focal lengths must be > 0, got fx={self.fx}, fy={self.fy}")
         if int(self.width) != self.width or int(self.height) != self.height or self.width < 1 or self.height < 1:
             raise ValueError(f"camera image size must be positive integers, got {self.width}x{self.height}")
+        if not MIN_IMAGE_SIDE <= min(self.width, self.height) <= max(self.width, self.height) <= MAX_IMAGE_SIDE:
+            raise ValueError(f"camera image size {self.width}x{self.height}: each side must be between "
+                             f"{MIN_IMAGE_SIDE} and {MAX_IMAGE_SIDE} pixels")
         if not (0.0 <= self.cx <= self.width and 0.0 <= self.cy <= self.height):
             raise ValueError(
                 f"principal point (cx, cy)=({self.cx}, {self.cy}) must lie inside the "

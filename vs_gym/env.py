@@ -16,6 +16,7 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
+from vs_gym.camera import MAX_IMAGE_SIDE, MIN_IMAGE_SIDE
 from vs_gym.features import make_feature_set
 from vs_gym.geometry import GoalPoseError
 from vs_gym.model import TaskModel
@@ -30,8 +31,6 @@ CONTROLS = ("twist", "joints")
 REWARD_TYPES = ("dense", "sparse")
 OBS_MODES = ("features", "pixels", "features+pixels")
 FEATURE_SOURCES = ("analytic", "rendered")
-#: largest image side (px) accepted by ``image_size`` (a 4096x4096 RGB frame is 48 MiB)
-MAX_IMAGE_SIDE = 4096
 TERMINATION_REASONS = ("success", "fov", "self_occlusion", "occlusion", "collision")
 ENV_KWARGS = (
     "scenario", "robot", "control", "reward_type", "feature_noise_px", "obs_mode", "feature_source",
@@ -112,14 +111,17 @@ class VisualServoEnv(gym.Env):
                 isinstance(image_size, (tuple, list))
                 and len(image_size) == 2
                 and all(isinstance(v, (int, np.integer)) and not isinstance(v, bool) for v in image_size)
-                and min(image_size) >= 1
+                and min(image_size) >= MIN_IMAGE_SIDE
             )
             if not ok:
-                raise ValueError(f"image_size={image_size!r} must be a pair of positive integers (width, height)")
+                raise ValueError(f"image_size={image_size!r} must be a pair of integers (width, height), each at least "
+                                 f"{MIN_IMAGE_SIDE} pixels")
             if max(image_size) > MAX_IMAGE_SIDE:
                 raise ValueError(f"image_size={image_size!r}: each side must be at most {MAX_IMAGE_SIDE} pixels")
         self.image_size = None if image_size is None else (int(image_size[0]), int(image_size[1]))
 
+        if not isinstance(scenario, (str, Path, Scenario)):
+            raise ValueError(f"scenario={scenario!r} must be a scenario name, a .yaml path or a Scenario")
         self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
         sc = self.scenario
         self.features = make_feature_set(sc.target)
@@ -171,10 +173,10 @@ class VisualServoEnv(gym.Env):
             max_episode_steps=sc.max_episode_steps,
         )
 
-    def _set_goal(self, goal_pose: Array) -> None:
+    def _set_goal(self, goal_pose: Array, model: TaskModel | None = None) -> None:
         """Build ``model`` for ``goal_pose`` and keep the simulator's own copy of the goal (float32-exact, like the
         observation): wrappers may replace ``model`` to mislead a controller, never what counts as success."""
-        self.model = self._make_model(goal_pose)
+        self.model = self._make_model(goal_pose) if model is None else model
         self._goal32 = self.model.desired_features.astype(np.float32)
         self._goal_kp = self.features.keypoints(self._goal32.astype(np.float64))
         self._pose_error = GoalPoseError(self.model.goal_pose)
@@ -231,13 +233,34 @@ class VisualServoEnv(gym.Env):
 
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
+        """Start an episode. Atomic: a reset that raises (bad option, unreachable pose) leaves the env needing a
+        reset, and :meth:`step` refuses to go on with the old episode until one succeeds."""
         super().reset(seed=seed)
+        self._cTo = None
+        try:
+            obs, info = self._reset(options)
+        except Exception as e:
+            self._failed_reset = f"{type(e).__name__}: {e}"
+            raise
+        self._failed_reset = None
+        return obs, info
+
+    def _reset(self, options: dict[str, Any] | None) -> tuple[dict, dict]:
+        if options is not None and not isinstance(options, dict):
+            raise ValueError(f"reset options must be a dict, got {type(options).__name__}")
         options = dict(options or {})
         extra = set(options) - {"initial_pose", "goal_pose"}
         if extra:
             raise ValueError(f"unknown reset option(s) {sorted(extra)}; allowed: ['goal_pose', 'initial_pose']")
         if "goal_pose" in options:
-            self._set_goal(_as_pose(options["goal_pose"], "goal_pose"))
+            goal = _as_pose(options["goal_pose"], "goal_pose")
+            model = self._make_model(goal)  # raises if the goal view is not visible
+            if self.robot == "panda":
+                try:
+                    self.plant.reset(goal)  # one IK solve: an unreachable goal fails here, not in 5000 samples
+                except ValueError as e:
+                    raise ValueError(f"goal_pose is not reachable by the arm: {e}") from e
+            self._set_goal(goal, model)
         elif self._custom_goal:
             self._set_goal(self.scenario.goal_pose)
         self._custom_goal = "goal_pose" in options
@@ -286,6 +309,8 @@ class VisualServoEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[dict, float, bool, bool, dict]:
         if self._cTo is None:
+            if getattr(self, "_failed_reset", None):
+                raise RuntimeError(f"the last reset() failed ({self._failed_reset}); call reset() again before step()")
             raise RuntimeError("call reset() before step()")
         a = self._validate_action(action)
         if self.control == "twist":
@@ -356,7 +381,7 @@ class VisualServoEnv(gym.Env):
         """The observation Dict; ``clip`` keeps a terminal state's features inside the space (a visible target's
         features always are: they lie inside the image)."""
         s32 = s.astype(np.float32)
-        if clip and not float(np.abs(s32).max()) < OBS_BOUND:
+        if (clip or self._noisy) and not float(np.abs(s32).max()) < OBS_BOUND:
             s32 = np.clip(np.nan_to_num(s32, nan=0.0), -OBS_BOUND, OBS_BOUND)
         obs: dict[str, Any] = {}
         if self.obs_mode != "pixels":
