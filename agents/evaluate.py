@@ -1,20 +1,26 @@
-"""``vs-gym evaluate``: run one policy on a fixed, seeded suite of initial conditions.
+"""``vs-gym evaluate``: run one policy on a fixed suite of initial conditions.
 
-A suite (``configs/suites/*.yaml``) names ``env_id``, ``env_kwargs``, ``seed`` and ``episodes``. The initial poses
-``cTo`` are generated once from the seed (:func:`suite_starts`) and handed to every policy through
-``reset(options={"initial_pose": cTo})``, so every policy sees the same starts. :func:`evaluate_policy` is a pure
-function of (suite, policy): same inputs, same outputs (up to the measured compute time).
+A suite (``configs/suites/*.yaml``) names ``env_id``, ``env_kwargs`` (which may name a ``scenario``) and either a
+seed range (``seed``, ``episodes``: the starts are the env's own samples after ``reset(seed=seed+i)``) or an explicit
+list of starts (``starts: file.json|file.npz``, relative to the suite file: 4x4 ``initial_pose`` matrices ``cTo``,
+optionally with ``goal_pose``). Either way episode ``i`` resets with ``seed + i`` and
+``options={"initial_pose": cTo}`` (plus ``goal_pose``), so every policy sees the same starts, and every episode
+record carries its ``initial_pose``: it can be replayed alone. :func:`evaluate_policy` is a pure function of
+(suite, policy): same inputs, same outputs (up to the measured compute time).
 """
 
 from __future__ import annotations
 
 import csv
 import functools
+import io
 import json
 import math
+import os
 import re
+import tempfile
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -26,14 +32,19 @@ import yaml
 SUITE_DIR = Path(__file__).resolve().parent / "suites"
 OUTCOMES = ("success", "fov", "occlusion", "self_occlusion", "collision", "timeout")
 EPISODE_FIELDS = (
-    "episode", "seed", "outcome", "termination_reason", "success", "steps", "initial_error_px", "final_error_px",
-    "path_length_m", "straight_line_m", "path_ratio", "min_fov_margin_px", "step_time_ms",
+    "episode", "seed", "outcome", "termination_reason", "success", "steps", "time_to_success_s", "initial_error_px",
+    "final_error_px", "final_pose_error_m", "final_pose_error_rad", "path_length_m", "straight_line_m", "path_ratio",
+    "min_fov_margin_px", "step_time_ms", "initial_pose", "goal_pose", "policy_info",
 )
+#: difficulty tiers, in leaderboard order; a suite's tier is its ``tier`` key, else the last ``-`` part of its name
+#: when that is a tier (``pointsface-free-hard``), else ``easy``
+TIERS = ("easy", "hard", "occluded", "rendered")
+_SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
 
 
 @dataclass(frozen=True)
 class Suite:
-    """A fixed evaluation set: env id and kwargs, base seed, episode count."""
+    """A fixed evaluation set: env id and kwargs, base seed, episode count, optionally an explicit starts file."""
 
     name: str
     env_id: str
@@ -42,27 +53,55 @@ class Suite:
     episodes: int = 50
     max_steps: int | None = None
     description: str = ""
+    starts: str | None = None  # resolved path of the starts file (.json/.npz); None: seeded env samples
+    tier: str = ""
+
+    @property
+    def robot(self) -> str:
+        return str(self.env_kwargs.get("robot", "panda"))
+
+    @property
+    def tier_name(self) -> str:
+        if self.tier:
+            return self.tier
+        last = self.name.rsplit("-", 1)[-1]
+        return last if last in TIERS else "easy"
+
+
+SUITE_KEYS = ("name", "description", "env_id", "env_kwargs", "seed", "episodes", "max_steps", "starts", "tier")
+
+
+def available_suites() -> list[str]:
+    """Names of the shipped suites (:data:`SUITE_DIR`)."""
+    return sorted(q.stem for q in SUITE_DIR.glob("*.yaml"))
+
+
+def check_name(name: str, what: str = "suite name") -> str:
+    """``name`` if it is a plain file name (letters, digits, ``_ . + -``; no path components), else ValueError: a
+    name becomes a file or folder name under an output directory and must not escape it."""
+    if not isinstance(name, str) or not _SAFE_NAME.fullmatch(name) or ".." in name:
+        raise ValueError(f"{what} {name!r} must be a plain file name (letters, digits, _ . + -; no '/' or '..')")
+    return name
 
 
 def load_suite(path: str | Path) -> Suite:
     """Read and validate a suite YAML, or a shipped suite by name (:data:`SUITE_DIR`): FileNotFoundError (naming
-    the shipped suites) when there is no such file, ValueError with the file name on any other problem."""
+    the shipped suites) when there is no such file or its starts file is missing, ValueError (ScenarioError for a
+    bad scenario) with the file name and the key on any other problem."""
     path = Path(path)
     if not path.is_file() and path.suffix == "" and len(path.parts) == 1 and (SUITE_DIR / f"{path}.yaml").is_file():
         path = SUITE_DIR / f"{path}.yaml"  # a shipped suite by name, e.g. "pointsface-free"
     if not path.is_file():
-        shipped = sorted(q.stem for q in SUITE_DIR.glob("*.yaml"))
-        raise FileNotFoundError(f"suite file {path} does not exist (shipped suites: {shipped})")
+        raise FileNotFoundError(f"suite file {path} does not exist (shipped suites: {available_suites()})")
     try:
         data = yaml.safe_load(path.read_text())
     except yaml.YAMLError as e:
         raise ValueError(f"suite {path}: not valid YAML ({e})") from e
     if not isinstance(data, dict):
         raise ValueError(f"suite {path}: expected a mapping with env_id, env_kwargs, seed, episodes")
-    allowed = {f for f in Suite.__dataclass_fields__}
-    extra = set(data) - allowed
+    extra = set(data) - set(SUITE_KEYS)
     if extra:
-        raise ValueError(f"suite {path}: unknown key(s) {sorted(extra)}; allowed: {sorted(allowed)}")
+        raise ValueError(f"suite {path}: unknown key(s) {sorted(extra)}; allowed: {sorted(SUITE_KEYS)}")
     import vs_gym  # noqa: F401  (registers the ids)
 
     env_id = data.get("env_id")
@@ -71,23 +110,131 @@ def load_suite(path: str | Path) -> Suite:
     kw = data.get("env_kwargs") or {}
     if not isinstance(kw, dict):
         raise ValueError(f"suite {path}: env_kwargs must be a mapping, got {kw!r}")
+    if "scenario" in kw:
+        from vs_gym.scenarios import ScenarioError, load_scenario
+
+        try:
+            load_scenario(kw["scenario"])
+        except ScenarioError as e:
+            raise ScenarioError(f"suite {path}: env_kwargs.scenario: {e}") from e
+    name = data.get("name", path.stem)
+    try:
+        check_name(name)
+    except ValueError as e:
+        raise ValueError(f"suite {path}: name: {e}") from e
+    tier = data.get("tier", "")
+    if tier and tier not in TIERS:
+        raise ValueError(f"suite {path}: tier {tier!r} is not one of {list(TIERS)}")
+    starts = None
+    n_starts = None
+    if data.get("starts") is not None:
+        if not isinstance(data["starts"], str):
+            raise ValueError(f"suite {path}: starts must be a file name (.json or .npz), got {data['starts']!r}")
+        sp = (path.parent / data["starts"]).resolve()
+        if not sp.is_file():
+            raise FileNotFoundError(f"suite {path}: starts file {sp} does not exist")
+        starts = str(sp)
+        n_starts = len(_load_starts(starts, sp.stat().st_mtime_ns)[0])
     counts = {}
     for key in ("seed", "episodes"):
-        v = counts[key] = data.get(key, Suite.__dataclass_fields__[key].default)
+        default = n_starts if (key == "episodes" and n_starts is not None) else Suite.__dataclass_fields__[key].default
+        v = counts[key] = data.get(key, default)
         if isinstance(v, bool) or not isinstance(v, int) or v < (1 if key == "episodes" else 0):
             raise ValueError(f"suite {path}: {key} must be a {'positive' if key == 'episodes' else 'non-negative'}"
                              f" integer, got {v!r}")
+    if n_starts is not None and counts["episodes"] > n_starts:
+        raise ValueError(f"suite {path}: episodes {counts['episodes']} exceeds the {n_starts} starts in {starts}")
     ms = data.get("max_steps")
     if ms is not None and (isinstance(ms, bool) or not isinstance(ms, int) or ms < 1):
         raise ValueError(f"suite {path}: max_steps must be a positive integer, got {ms!r}")
-    return Suite(name=str(data.get("name", path.stem)), env_id=env_id, env_kwargs=dict(kw),
-                 seed=counts["seed"], episodes=counts["episodes"], max_steps=ms,
-                 description=str(data.get("description", "")))
+    return Suite(name=name, env_id=env_id, env_kwargs=dict(kw), seed=counts["seed"], episodes=counts["episodes"],
+                 max_steps=ms, description=str(data.get("description", "")), starts=starts, tier=str(tier))
+
+
+def _check_pose(p: Any, where: str) -> np.ndarray:
+    try:
+        a = np.array(p, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{where}: not a 4x4 numeric matrix ({e})") from e
+    if a.shape != (4, 4) or not np.all(np.isfinite(a)):
+        raise ValueError(f"{where}: expected a finite 4x4 matrix, got shape {a.shape}")
+    R = a[:3, :3]
+    if not np.allclose(a[3], [0, 0, 0, 1], atol=1e-9) or not np.allclose(R.T @ R, np.eye(3), atol=1e-6) \
+            or np.linalg.det(R) < 0:
+        raise ValueError(f"{where}: not a rigid transform (rotation block must be orthonormal, det +1; "
+                         "last row 0 0 0 1)")
+    a.setflags(write=False)
+    return a
+
+
+@functools.lru_cache(maxsize=32)
+def _load_starts(path: str, mtime_ns: int) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray | None, ...]]:
+    """(initial poses, goal poses or None) of a starts file; ValueError naming the file and entry."""
+    p = Path(path)
+    inits: list[Any]
+    goals: list[Any]
+    if p.suffix == ".npz":
+        try:
+            with np.load(p, allow_pickle=False) as z:
+                arrs = {k: z[k] for k in z.files}
+        except (OSError, ValueError) as e:
+            raise ValueError(f"starts file {p}: cannot read ({e})") from e
+        unknown = set(arrs) - {"initial_pose", "goal_pose"}
+        if "initial_pose" not in arrs or unknown:
+            raise ValueError(f"starts file {p}: expected arrays initial_pose (N,4,4) [and goal_pose (N,4,4)], "
+                             f"got {sorted(arrs)}")
+        inits = list(arrs["initial_pose"]) if arrs["initial_pose"].ndim == 3 else [arrs["initial_pose"]]
+        g = arrs.get("goal_pose")
+        goals = [None] * len(inits) if g is None else (list(g) if g.ndim == 3 else [g] * len(inits))
+        if len(goals) != len(inits):
+            raise ValueError(f"starts file {p}: {len(goals)} goal_pose for {len(inits)} initial_pose")
+    elif p.suffix == ".json":
+        try:
+            data = json.loads(p.read_text())
+        except json.JSONDecodeError as e:
+            raise ValueError(f"starts file {p}: not valid JSON ({e})") from e
+        if isinstance(data, dict):
+            data = data.get("starts")
+        if not isinstance(data, list):
+            raise ValueError(f"starts file {p}: expected a list of starts (or {{\"starts\": [...]}})")
+        inits, goals = [], []
+        for i, e in enumerate(data):
+            if isinstance(e, dict):
+                if "initial_pose" not in e:
+                    raise ValueError(f"starts file {p}: start {i} has no initial_pose")
+                inits.append(e["initial_pose"])
+                goals.append(e.get("goal_pose"))
+            else:
+                inits.append(e)
+                goals.append(None)
+    else:
+        raise ValueError(f"starts file {p}: must be .json or .npz")
+    if not inits:
+        raise ValueError(f"starts file {p}: holds no starts")
+    ini = tuple(_check_pose(x, f"starts file {p}: start {i} initial_pose") for i, x in enumerate(inits))
+    gl = tuple(None if x is None else _check_pose(x, f"starts file {p}: start {i} goal_pose")
+               for i, x in enumerate(goals))
+    return ini, gl
+
+
+def with_episodes(suite: Suite, episodes: int | None) -> Suite:
+    """The suite's first ``episodes`` starts (``--episodes N``); the whole suite when None."""
+    if episodes is None:
+        return suite
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or not 1 <= episodes <= suite.episodes:
+        raise ValueError(f"--episodes must be an integer in 1..{suite.episodes} (the suite {suite.name!r} has "
+                         f"{suite.episodes} starts), got {episodes!r}")
+    return replace(suite, episodes=episodes)
 
 
 def make_suite(env_id: str, episodes: int = 50, seed: int = 0, env_kwargs: dict[str, Any] | None = None) -> Suite:
-    """An ad-hoc suite (``vs-gym evaluate --env ID``)."""
+    """An ad-hoc suite (``vs-gym evaluate --env ID``); ValueError for a non-positive count or a negative seed."""
     from agents.zoo import env_short
+
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"--episodes must be a positive integer, got {episodes!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"--seed must be a non-negative integer, got {seed!r}")
 
     kw = {"robot": "free", **(env_kwargs or {})}
     return Suite(name=f"{env_short(env_id)}-{kw['robot']}-s{seed}", env_id=env_id, env_kwargs=kw, seed=seed,
@@ -102,8 +249,19 @@ def make_suite_env(suite: Suite) -> gym.Env:
 
 
 def suite_starts(suite: Suite) -> list[np.ndarray]:
-    """Initial poses ``cTo`` of the suite: ``info['target_pose_cam']`` after ``reset(seed=seed+i)`` of a fresh env."""
+    """Initial poses ``cTo`` of the suite: the starts file's first ``episodes``, or ``info['target_pose_cam']``
+    after ``reset(seed=seed+i)`` of a fresh env."""
+    if suite.starts is not None:
+        return [p.copy() for p in _load_starts(suite.starts, Path(suite.starts).stat().st_mtime_ns)[0][:suite.episodes]]
     return [p.copy() for p in _starts(suite.env_id, _freeze(suite.env_kwargs), suite.seed, suite.episodes)]
+
+
+def suite_goals(suite: Suite) -> list[np.ndarray | None]:
+    """Goal poses of the suite's episodes (None: the scenario's goal)."""
+    if suite.starts is None:
+        return [None] * suite.episodes
+    goals = _load_starts(suite.starts, Path(suite.starts).stat().st_mtime_ns)[1][:suite.episodes]
+    return [None if g is None else g.copy() for g in goals]
 
 
 def _freeze(d: dict[str, Any]) -> tuple:
@@ -153,26 +311,35 @@ def policy_label(spec: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", s).strip("_") or "policy"
 
 
-def make_policy(spec: str, env: gym.Env, env_id: str) -> Any:
-    """``NAME`` (``baselines.make``), ``PATH.zip`` or ``zoo:ALGO`` -> an object with ``reset`` and ``predict``."""
+def make_policy(spec: str, env: gym.Env, env_id: str, policy_kwargs: dict[str, Any] | None = None) -> Any:
+    """``NAME`` (``baselines.make``, with ``policy_kwargs``), ``PATH.zip`` or ``zoo:ALGO`` -> an object with
+    ``reset`` and ``predict``."""
     if spec.startswith("zoo:") or spec.endswith(".zip"):
         from agents.zoo import load_agent
 
+        if policy_kwargs:
+            raise ValueError(f"policy options {sorted(policy_kwargs)} apply to analytic policies, not {spec!r}")
         return load_agent(spec, env_id, env)
     import baselines
 
     if spec not in baselines.POLICIES:
         raise ValueError(f"unknown policy {spec!r}; use one of {sorted(baselines.POLICIES)}, zoo:ALGO or PATH.zip")
     try:
-        return baselines.make(spec, env)
+        return baselines.make(spec, env, **(policy_kwargs or {}))
     except ImportError as e:
         raise ValueError(f"policy {spec!r} is not available: {e}") from e
 
 
 # ---------------------------------------------------------------------------------------------- evaluation
-def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int) -> tuple[dict[str, Any], dict[str, Any]]:
-    """One episode from ``cTo0``: (metrics, trajectory with ``keypoints_px`` (T+1,k,2) and ``camera`` (T+1,3))."""
-    obs, info = env.reset(seed=seed, options={"initial_pose": np.array(cTo0)})
+def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int, goal_pose: np.ndarray | None = None
+                ) -> tuple[dict[str, Any], dict[str, Any]]:
+    """One episode from ``cTo0`` (and ``goal_pose``, default the scenario's): (metrics, trajectory with
+    ``keypoints_px`` (T+1,k,2) and ``camera`` (T+1,3)). ``metrics["initial_pose"]`` (and ``goal_pose``) with
+    ``seed`` replay the episode: ``run_episode(env, policy, metrics["initial_pose"], metrics["seed"])``."""
+    options: dict[str, Any] = {"initial_pose": np.array(cTo0, dtype=float)}
+    if goal_pose is not None:
+        options["goal_pose"] = np.array(goal_pose, dtype=float)
+    obs, info = env.reset(seed=seed, options=options)
     if hasattr(policy, "reset"):
         policy.reset()
     if hasattr(policy, "observe_info"):
@@ -201,41 +368,54 @@ def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int) -> tuple
     goal_cam = camera_position(u.model.goal_pose)
     path = float(np.sum(np.linalg.norm(np.diff(cams_a, axis=0), axis=1)))
     straight = float(np.linalg.norm(goal_cam - cams_a[0]))
+    success = bool(info.get("is_success", False))
+    pinfo = policy.policy_info() if hasattr(policy, "policy_info") else {}
     metrics = {
         "seed": int(seed),
         "outcome": reason if reason is not None else "timeout",
         "termination_reason": reason,
-        "success": bool(info.get("is_success", False)),
+        "success": success,
         "steps": steps,
+        "time_to_success_s": steps * float(u.model.dt) if success else None,  # the hold steps included
         "initial_error_px": err0,
         "final_error_px": float(info["feature_error_px"]),
+        "final_pose_error_m": float(info["pose_error_m"]),
+        "final_pose_error_rad": float(info["pose_error_rad"]),
         "path_length_m": path,
         "straight_line_m": straight,
         "path_ratio": path / straight if straight > 1e-9 else float("nan"),
         "min_fov_margin_px": margin,
         "step_time_ms": 1e3 * compute / max(steps, 1),
+        "initial_pose": np.array(cTo0, dtype=float).tolist(),
     }
+    if goal_pose is not None:
+        metrics["goal_pose"] = np.array(goal_pose, dtype=float).tolist()
+    if pinfo:
+        metrics["policy_info"] = _jsonable(pinfo)
     goal_kp = keypoints_px(u, u.model.goal_pose)
     traj = {"keypoints_px": np.array(feats), "camera": cams_a, "goal_camera": goal_cam, "goal_keypoints_px": goal_kp}
     return metrics, traj
 
 
-def evaluate_policy(suite: Suite, spec: str, record: bool = False) -> dict[str, Any]:
+def evaluate_policy(suite: Suite, spec: str, record: bool = False, policy_kwargs: dict[str, Any] | None = None
+                    ) -> dict[str, Any]:
     """Run the policy ``spec`` on every start of ``suite``; ``{"suite", "policy", "summary", "episodes"}``
     (plus ``"trajectories"`` when ``record``)."""
-    starts = suite_starts(suite)
+    starts, goals = suite_starts(suite), suite_goals(suite)
     env = make_suite_env(suite)
     try:
-        policy = make_policy(spec, env, suite.env_id)
+        policy = make_policy(spec, env, suite.env_id, policy_kwargs)
         episodes, trajs = [], []
-        for i, cTo0 in enumerate(starts):
-            m, tr = run_episode(env, policy, cTo0, suite.seed + i)
+        for i, (cTo0, goal) in enumerate(zip(starts, goals)):
+            m, tr = run_episode(env, policy, cTo0, suite.seed + i, goal)
             episodes.append({"episode": i, **m})
             if record:
                 trajs.append(tr)
     finally:
         env.close()
     result = {"suite": asdict(suite), "policy": spec, "summary": summarize(episodes), "episodes": episodes}
+    if policy_kwargs:
+        result["policy_kwargs"] = dict(policy_kwargs)
     if record:
         result["trajectories"] = trajs
     return result
@@ -255,7 +435,10 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
         "episodes": n,
         **{f"{k}_pct": pct(k) for k in OUTCOMES},
         "median_steps_success": _median([e["steps"] for e in succ]),
+        "median_time_to_success_s": _median([e["time_to_success_s"] for e in succ]),
         "median_final_error_px": _median([e["final_error_px"] for e in episodes]),
+        "median_final_pose_error_mm": _median([1e3 * e["final_pose_error_m"] for e in episodes]),
+        "median_final_pose_error_deg": _median([math.degrees(e["final_pose_error_rad"]) for e in episodes]),
         "median_path_ratio_success": _median([e["path_ratio"] for e in succ]),
         "mean_step_time_ms": float(np.mean([e["step_time_ms"] for e in episodes])) if n else None,
         "min_fov_margin_px": float(min(e["min_fov_margin_px"] for e in episodes)) if n else None,
@@ -270,29 +453,70 @@ def _jsonable(x: Any) -> Any:
         return {k: _jsonable(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
         return [_jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return _jsonable(x.tolist())
     if isinstance(x, np.generic):
         return _jsonable(x.item())
     return x
 
 
-def write_result(result: dict[str, Any], out: Path, label: str) -> tuple[Path, Path]:
-    """``out/<label>.json`` (suite, policy, summary, episodes) and ``out/<label>.csv`` (one row per episode)."""
-    out.mkdir(parents=True, exist_ok=True)
-    jpath, cpath = out / f"{label}.json", out / f"{label}.csv"
+def atomic_write(path: Path, data: str | bytes) -> None:
+    """Write ``path`` through a temporary file in the same folder and a rename: readers never see a partial file,
+    and a failure leaves no file behind. Creates the parent folder."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data.encode() if isinstance(data, str) else data)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def result_paths(out: Path, label: str) -> tuple[Path, Path]:
+    """``out/<label>.json`` and ``out/<label>.csv``."""
+    check_name(label, "result label")
+    return Path(out) / f"{label}.json", Path(out) / f"{label}.csv"
+
+
+def check_no_results(paths: list[Path], overwrite: bool) -> None:
+    """FileExistsError naming the first existing file unless ``overwrite``."""
+    if overwrite:
+        return
+    for p in paths:
+        if Path(p).exists():
+            raise FileExistsError(f"{p} exists; use --overwrite to replace it (or --out elsewhere)")
+
+
+def _csv_cell(v: Any) -> Any:
+    return json.dumps(_jsonable(v)) if isinstance(v, (list, dict)) else v
+
+
+def write_result(result: dict[str, Any], out: Path, label: str, overwrite: bool = True) -> tuple[Path, Path]:
+    """``out/<label>.json`` (suite, policy, summary, episodes) and ``out/<label>.csv`` (one row per episode; pose
+    matrices and ``policy_info`` as JSON), each written atomically."""
+    jpath, cpath = result_paths(out, label)
+    check_no_results([jpath, cpath], overwrite)
     body = {k: v for k, v in result.items() if k != "trajectories"}
-    jpath.write_text(json.dumps(_jsonable(body), indent=2))
-    with open(cpath, "w", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=EPISODE_FIELDS)
-        w.writeheader()
-        for e in result["episodes"]:
-            w.writerow({k: e.get(k) for k in EPISODE_FIELDS})
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=EPISODE_FIELDS, lineterminator="\n")
+    w.writeheader()
+    for e in result["episodes"]:
+        w.writerow({k: _csv_cell(e.get(k)) for k in EPISODE_FIELDS})
+    json_text = json.dumps(_jsonable(body), indent=2)
+    atomic_write(jpath, json_text)
+    atomic_write(cpath, buf.getvalue())
     return jpath, cpath
 
 
 def prepare_out(out: Path, overwrite: bool) -> Path:
-    """Create ``out``; an existing non-empty directory is an error unless ``overwrite``."""
+    """Check that ``out`` may be written: an existing non-empty directory (or a file) is an error unless
+    ``overwrite``. Creates nothing: writers create the folder when they have something to write."""
     out = Path(out)
-    if out.exists() and (not out.is_dir() or any(out.iterdir())) and not overwrite:
+    if out.exists() and not out.is_dir():
+        raise FileExistsError(f"output path {out} exists and is not a directory")
+    if out.exists() and any(out.iterdir()) and not overwrite:
         raise FileExistsError(f"output directory {out} exists and is not empty; use --overwrite")
-    out.mkdir(parents=True, exist_ok=True)
     return out

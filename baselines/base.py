@@ -43,6 +43,10 @@ class BasePolicy(ABC):
         """Hand the latest ``info`` to the policy; used only by ``oracle_pose`` ablations."""
         self._info = info
 
+    def policy_info(self) -> dict[str, Any]:
+        """Diagnostics of the current (or just finished) episode for the evaluation records; {} by default."""
+        return {}
+
     def true_pose(self) -> Array:
         """The true ``cTo`` from ``info`` (only with ``oracle_pose=True``)."""
         if not self.oracle_pose:

@@ -124,6 +124,13 @@ class PlannedIBVSPolicy(BasePolicy):
     def b(self) -> Array:
         return np.full(4, np.nan) if self.plan is None else self.plan.b
 
+    def policy_info(self) -> dict[str, Any]:
+        """The episode's plan: FOV certificates ``g*`` at ``b = 0`` and of the chosen ``b``, ``certified``, ``b``."""
+        if self.plan is None:
+            return {"g_star_b0": None, "g_star": None, "certified": False, "b": None}
+        return {"g_star_b0": float(self.plan.g_star_b0), "g_star": float(self.plan.g_star),
+                "certified": bool(self.plan.certified), "b": [float(v) for v in self.plan.b]}
+
     @property
     def planned_camera_path(self) -> Array:
         """Planned camera positions ``(101, 3)`` in the goal-camera frame ``F*``, from the start to the goal."""
