@@ -8,7 +8,16 @@ from typing import Any
 
 import numpy as np
 
-from agents.evaluate import Suite, evaluate_policy, policy_label, prepare_out, write_result
+from agents.evaluate import (
+    Suite,
+    atomic_write,
+    check_no_results,
+    evaluate_policy,
+    policy_label,
+    prepare_out,
+    result_paths,
+    write_result,
+)
 
 #: (column header, summary key, decimals)
 COLUMNS = (
@@ -16,15 +25,37 @@ COLUMNS = (
     ("FOV-loss %", "fov_pct", 1),
     ("occlusion %", "occlusion_pct", 1),
     ("self-occlusion %", "self_occlusion_pct", 1),
-    ("median steps to success", "median_steps_success", 1),
+    ("collision %", "collision_pct", 1),
+    ("median time to success s", "median_time_to_success_s", 2),
+    ("median final pose error mm", "median_final_pose_error_mm", 2),
+    ("median final pose error deg", "median_final_pose_error_deg", 3),
     ("final error px", "median_final_error_px", 2),
     ("path ratio", "median_path_ratio_success", 3),
     ("step time ms", "mean_step_time_ms", 3),
 )
+#: the summary keys whose values depend on the machine (measured compute time), not on the suite and policy
+TIMING_KEYS = ("mean_step_time_ms",)
+#: a colour no policy line takes (the policies cycle through matplotlib's tab10)
+TARGET_COLOR = "black"
 
 
 def _fmt(v: Any, d: int) -> str:
     return "-" if v is None else f"{float(v):.{d}f}"
+
+
+COLUMN_NOTE = ("Rates over all episodes; time to success (steps x dt, the success hold included) and path ratio "
+               "(camera path / straight line) are medians over successes; final errors (pose: camera-centre "
+               "distance and rotation angle to the goal pose; features: px) are medians over all episodes; step time "
+               "is the mean policy compute time.")
+
+
+def table_rows(results: list[dict[str, Any]], first: str = "policy") -> list[str]:
+    """Header, separator and one row per result of the :data:`COLUMNS` table."""
+    lines = [f"| {first} | " + " | ".join(c[0] for c in COLUMNS) + " |", "|---|" + "---:|" * len(COLUMNS)]
+    for r in results:
+        s = r["summary"]
+        lines.append(f"| {r['policy']} | " + " | ".join(_fmt(s.get(k), d) for _, k, d in COLUMNS) + " |")
+    return lines
 
 
 def leaderboard_markdown(suite: Suite, results: list[dict[str, Any]]) -> str:
@@ -32,16 +63,11 @@ def leaderboard_markdown(suite: Suite, results: list[dict[str, Any]]) -> str:
     lines = [
         f"# Leaderboard: {suite.name}",
         "",
-        f"{suite.env_id} {suite.env_kwargs}, {suite.episodes} episodes, seed {suite.seed}. "
-        "Rates over all episodes; steps and path ratio (camera path / straight line) are medians over successes; "
-        "final error is the median over all episodes; step time is the mean policy compute time.",
+        f"{suite.env_id} {suite.env_kwargs}, {suite.episodes} episodes, seed {suite.seed}"
+        + (f", starts {Path(suite.starts).name}" if suite.starts else "") + ". " + COLUMN_NOTE,
         "",
-        "| policy | " + " | ".join(c[0] for c in COLUMNS) + " |",
-        "|---|" + "---:|" * len(COLUMNS),
+        *table_rows(results),
     ]
-    for r in results:
-        s = r["summary"]
-        lines.append(f"| {r['policy']} | " + " | ".join(_fmt(s[k], d) for _, k, d in COLUMNS) + " |")
     return "\n".join(lines) + "\n"
 
 
@@ -56,7 +82,7 @@ def parse_markdown_table(text: str) -> dict[str, dict[str, float | None]]:
 
 
 # ---------------------------------------------------------------------------------------------- plots
-def plot_success(results: list[dict[str, Any]], path: Path) -> None:
+def plot_success(results: list[dict[str, Any]], path: Path, title: str = "") -> None:
     """Stacked outcome bars (success, FOV loss, occlusion, self-occlusion, collision, timeout) per policy."""
     import matplotlib.pyplot as plt
 
@@ -74,7 +100,7 @@ def plot_success(results: list[dict[str, Any]], path: Path) -> None:
         ax.text(i, r["summary"]["success_pct"] / 2, f"{r['summary']['success_pct']:.0f}%", ha="center", color="white")
     ax.set_ylabel("episodes (%)")
     ax.set_ylim(0, 100)
-    ax.set_title("Outcomes")
+    ax.set_title(f"{title}: outcomes" if title else "Outcomes")
     ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -82,9 +108,10 @@ def plot_success(results: list[dict[str, Any]], path: Path) -> None:
 
 
 def plot_image_trajectories(results: list[dict[str, Any]], episode: int, width: int, height: int,
-                            path: Path) -> None:
+                            path: Path, title: str = "") -> None:
     """Image-plane key-point trajectories of one episode, one panel per policy (o start, x end, * goal)."""
     import matplotlib.pyplot as plt
+    from matplotlib.lines import Line2D
 
     n = len(results)
     fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.2), squeeze=False)
@@ -101,15 +128,36 @@ def plot_image_trajectories(results: list[dict[str, Any]], episode: int, width: 
         ax.set_xlim(-0.1 * width, 1.1 * width)
         ax.set_ylim(1.1 * height, -0.1 * height)  # image y points down
         ax.set_aspect("equal")
+        ax.set_xlabel("u (px)")
+        ax.set_ylabel("v (px)")
         e = r["episodes"][episode]
         ax.set_title(f"{r['policy']}: {e['outcome']} ({e['steps']} steps)", fontsize=9)
-    fig.suptitle(f"image-plane trajectories, episode {episode}")
-    fig.tight_layout()
+    handles = [Line2D([], [], color="gray", marker="o", ls="", label="start"),
+               Line2D([], [], color="gray", marker="x", ls="", label="end"),
+               Line2D([], [], color="k", marker="*", ls="", label="goal"),
+               Line2D([], [], color="k", lw=0.8, label="image border")]
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.suptitle(f"{title + ': ' if title else ''}image-plane trajectories, episode {episode}")
+    fig.tight_layout(rect=(0, 0.07, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def plot_camera_paths(results: list[dict[str, Any]], episode: int, path: Path) -> None:
+def set_equal_3d(ax: Any, points: np.ndarray) -> None:
+    """Equal scales on the three axes of a 3D plot (a cube around ``points``), so straight paths look straight."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    if len(pts) == 0:
+        return
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    centre, half = (lo + hi) / 2, max(float(np.max(hi - lo)) / 2, 1e-3) * 1.05
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
+    ax.set_zlim(centre[2] - half, centre[2] + half)
+    ax.set_box_aspect((1, 1, 1))
+
+
+def plot_camera_paths(results: list[dict[str, Any]], episode: int, path: Path, title: str = "") -> None:
     """3D camera paths (target frame) of one episode for every policy; the target is at the origin."""
     import matplotlib.pyplot as plt
 
@@ -123,11 +171,13 @@ def plot_camera_paths(results: list[dict[str, Any]], episode: int, path: Path) -
     ax.scatter(*tr["camera"][0], color="k", marker="o", label="start")
     ax.scatter(*tr["goal_camera"], color="k", marker="*", s=60, label="goal")
     ax.plot(*np.stack([tr["camera"][0], tr["goal_camera"]]).T, "k:", lw=0.8)
-    ax.scatter(0, 0, 0, color="tab:orange", marker="s", label="target")
+    ax.scatter(0, 0, 0, color=TARGET_COLOR, marker="s", label="target")
+    allpts = [r["trajectories"][episode]["camera"] for r in results] + [tr["goal_camera"][None], np.zeros((1, 3))]
+    set_equal_3d(ax, np.concatenate(allpts))
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
-    ax.set_title(f"camera paths (target frame), episode {episode}")
+    ax.set_title(f"{title + ': ' if title else ''}camera paths (target frame), episode {episode}", fontsize=9)
     ax.legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -136,15 +186,17 @@ def plot_camera_paths(results: list[dict[str, Any]], episode: int, path: Path) -
 
 # ---------------------------------------------------------------------------------------------- driver
 def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwrite: bool = False) -> dict[str, Path]:
-    """Evaluate every policy on ``suite``; write per-policy JSON/CSV, leaderboard.{md,json} and plots."""
+    """Evaluate every policy on ``suite``; write per-policy JSON/CSV, leaderboard.{md,json} and plots (``episode``
+    is the one drawn in the trajectory plots). Nothing is written, and no folder created, when a check fails."""
     if not specs:
         raise ValueError("--policies is empty")
     if len(set(specs)) != len(specs):
         raise ValueError(f"--policies lists a policy twice: {specs}")
-    if not 0 <= episode < suite.episodes:
-        raise ValueError(f"--episode {episode} is outside the suite's {suite.episodes} episodes")
+    if isinstance(episode, bool) or not isinstance(episode, int) or not 0 <= episode < suite.episodes:
+        raise ValueError(f"--plot-episode {episode} is outside the suite's {suite.episodes} episodes")
     from agents.evaluate import make_policy, make_suite_env
 
+    out = prepare_out(out, overwrite)
     env = make_suite_env(suite)  # fail early on a bad name or a missing model, before any long run
     try:
         for spec in specs:
@@ -152,24 +204,23 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
         cam = env.unwrapped.camera
     finally:
         env.close()
-    out = prepare_out(out, overwrite)
-    results = [evaluate_policy(suite, spec, record=True) for spec in specs]
-    for r in results:
-        write_result(r, out, policy_label(r["policy"]))
-    md = leaderboard_markdown(suite, results)
     paths = {"markdown": out / "leaderboard.md", "json": out / "leaderboard.json",
              "success_plot": out / "success.png", "image_plot": out / f"image_trajectories_ep{episode}.png",
              "camera_plot": out / f"camera_paths_ep{episode}.png"}
-    paths["markdown"].write_text(md)
+    check_no_results([*paths.values(), *(p for s in specs for p in result_paths(out, policy_label(s)))], overwrite)
+    results = [evaluate_policy(suite, spec, record=True) for spec in specs]
+    for r in results:
+        write_result(r, out, policy_label(r["policy"]))
     from agents.evaluate import _jsonable
 
     board = {"suite": results[0]["suite"], "episode_plotted": episode,
              "policies": {r["policy"]: r["summary"] for r in results}}
-    paths["json"].write_text(json.dumps(_jsonable(board), indent=2))
+    atomic_write(paths["json"], json.dumps(_jsonable(board), indent=2))
     import matplotlib
 
     matplotlib.use("Agg")
-    plot_success(results, paths["success_plot"])
-    plot_image_trajectories(results, episode, cam.width, cam.height, paths["image_plot"])
-    plot_camera_paths(results, episode, paths["camera_plot"])
+    plot_success(results, paths["success_plot"], suite.name)
+    plot_image_trajectories(results, episode, cam.width, cam.height, paths["image_plot"], suite.name)
+    plot_camera_paths(results, episode, paths["camera_plot"], suite.name)
+    atomic_write(paths["markdown"], leaderboard_markdown(suite, results))
     return paths

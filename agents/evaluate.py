@@ -308,7 +308,8 @@ def keypoints_px(env: Any, cTo: np.ndarray) -> np.ndarray:
 def policy_label(spec: str) -> str:
     """A file-name-safe label of a policy spec (``runs/x/model.zip`` -> ``runs_x_model``)."""
     s = spec[:-4] if spec.endswith(".zip") else spec
-    return re.sub(r"[^A-Za-z0-9_.-]+", "_", s).strip("_") or "policy"
+    s = re.sub(r"[^A-Za-z0-9_.-]+", "_", s)
+    return re.sub(r"\.{2,}", "_", s).strip("._") or "policy"
 
 
 def make_policy(spec: str, env: gym.Env, env_id: str, policy_kwargs: dict[str, Any] | None = None) -> Any:

@@ -1,11 +1,16 @@
 """Reference policies: classical IBVS/PBVS and the controllers of the two seed papers.
 
 ``policy = baselines.make(name, env, **kwargs)``; ``action, state = policy.predict(obs)``.
+
+Default gains: ``configs/baselines/<name>.yaml`` (written by ``vs-gym tune``; shipped as ``baselines/configs``)
+maps env id -> robot -> ``{kwargs: {...}, tuned: {...}}``; :func:`make` passes that ``kwargs`` for the env's id and
+robot, under any explicit keyword arguments.
 """
 
 from __future__ import annotations
 
 import importlib
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
@@ -31,9 +36,40 @@ def policy_class(name: str) -> type[BasePolicy]:
     return getattr(importlib.import_module(module), cls)
 
 
+#: tuned gains, ``<name>.yaml`` (a link to configs/baselines in a checkout)
+CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+
+
+def gains_path(name: str) -> Path:
+    """The gains file of policy ``name`` (it may not exist)."""
+    policy_class(name)
+    return CONFIG_DIR / f"{name}.yaml"
+
+
+def tuned_gains(name: str, env_id: str | None, robot: str | None) -> dict[str, Any]:
+    """The tuned keyword arguments of ``name`` for ``env_id`` and ``robot`` ({} when none are recorded)."""
+    import yaml
+
+    path = gains_path(name)
+    if env_id is None or robot is None or not path.is_file():
+        return {}
+    data = yaml.safe_load(path.read_text()) or {}
+    entry = (data.get(env_id) or {}).get(robot) if isinstance(data, dict) else None
+    if entry is None:
+        return {}
+    kw = entry.get("kwargs") if isinstance(entry, dict) else None
+    if not isinstance(kw, dict):
+        raise ValueError(f"gains file {path}: {env_id} / {robot} needs a mapping 'kwargs'")
+    return dict(kw)
+
+
 def make(name: str, env: gym.Env, **kwargs: Any) -> BasePolicy:
-    """Build the reference policy ``name`` for ``env``."""
-    return policy_class(name)(env, **kwargs)
+    """Build the reference policy ``name`` for ``env``, with the tuned gains of the env's id and robot
+    (:func:`tuned_gains`) under the explicit ``kwargs``."""
+    cls = policy_class(name)
+    spec = getattr(env, "spec", None)
+    defaults = tuned_gains(name, getattr(spec, "id", None), getattr(env.unwrapped, "robot", None))
+    return cls(env, **{**defaults, **kwargs})
 
 
-__all__ = ["BasePolicy", "POLICIES", "make", "policy_class"]
+__all__ = ["BasePolicy", "CONFIG_DIR", "POLICIES", "gains_path", "make", "policy_class", "tuned_gains"]

@@ -1,0 +1,341 @@
+"""``vs-gym leaderboard``: rerun the shipped suites with every applicable policy and write ``docs/leaderboard.md``.
+
+This module is the one writer of that page and of ``docs/figures/leaderboard/``. The page is a list of *sections*
+(:data:`SECTIONS`), each a function of the run (:class:`Board`) that returns Markdown; later material (learning
+curves, per-tier plots, ...) is added by registering a section, never by a second script::
+
+    from agents.leaderboard import register_section
+
+    @register_section("learning-curves", order=200)
+    def learning_curves(board):
+        ...  # write figures under board.figures_dir, return Markdown linking board.figure_link(name)
+
+Policies: every analytic policy (``baselines.POLICIES``) whose ``supported_targets`` holds the suite's target kind,
+plus every shipped ``zoo:<algo>`` agent trained for the suite's env and robot; what does not apply is listed under
+the suite with the reason. Every number except the timing columns (step time, wall clock) is a pure function of
+(suite, policy, ``--episodes``): rerunning gives the same page up to those.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import json
+import os
+import platform
+import shlex
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from agents.compare import COLUMN_NOTE, plot_success, table_rows
+from agents.evaluate import (
+    SUITE_DIR,
+    TIERS,
+    Suite,
+    _jsonable,
+    atomic_write,
+    available_suites,
+    evaluate_policy,
+    load_suite,
+    make_policy,
+    make_suite_env,
+    policy_label,
+    with_episodes,
+)
+
+PAGE = "leaderboard.md"
+FIGURES = Path("figures") / "leaderboard"
+
+
+# ---------------------------------------------------------------------------------------------- the run
+@dataclass
+class SuiteRun:
+    """One suite's results: per policy ``evaluate_policy`` results, the skipped policies with reasons, wall clock."""
+
+    suite: Suite
+    results: list[dict[str, Any]] = field(default_factory=list)
+    skipped: dict[str, str] = field(default_factory=dict)
+    wall_s: float = 0.0
+
+
+@dataclass
+class Board:
+    """Everything a section may read: the runs in page order, output folders, the command, date and machine."""
+
+    runs: list[SuiteRun]
+    out: Path
+    command: str
+    date: str
+    machine: str
+    episodes: int | None = None
+
+    @property
+    def figures_dir(self) -> Path:
+        return self.out / FIGURES
+
+    def figure_link(self, name: str) -> str:
+        """The page-relative link of a figure written to ``figures_dir / name``."""
+        return (FIGURES / name).as_posix()
+
+    def by_tier(self) -> list[tuple[str, list[SuiteRun]]]:
+        return [(t, [r for r in self.runs if r.suite.tier_name == t]) for t in TIERS
+                if any(r.suite.tier_name == t for r in self.runs)]
+
+
+@dataclass(frozen=True)
+class Section:
+    name: str
+    order: int
+    render: Callable[[Board], str | None]
+
+
+#: name -> section; the page is the sections in ``order``
+SECTIONS: dict[str, Section] = {}
+
+
+def register_section(name: str, order: int = 100) -> Callable[[Callable[[Board], str | None]], Callable]:
+    """Decorator: add (or replace) the page section ``name``; ``render(board)`` returns Markdown or None (omit)."""
+    def deco(fn: Callable[[Board], str | None]) -> Callable[[Board], str | None]:
+        SECTIONS[name] = Section(name, order, fn)
+        return fn
+    return deco
+
+
+# ---------------------------------------------------------------------------------------------- policies
+def default_policies() -> list[str]:
+    import baselines
+    from agents import ALGOS
+
+    return [*baselines.POLICIES, *(f"zoo:{a}" for a in ALGOS)]
+
+
+def applicability(spec: str, suite: Suite, target_kind: str, obs_mode: str) -> str | None:
+    """None if ``spec`` applies to ``suite``, else the reason it does not."""
+    if spec.startswith("zoo:"):
+        from agents.zoo import read_run_config, zoo_path
+
+        try:
+            path = zoo_path(suite.env_id, spec[4:])
+        except ValueError as e:
+            return str(e)
+        if not path.is_file():
+            return f"no shipped agent for {suite.env_id}"
+        kw = read_run_config(path).get("env_kwargs") or {}
+        robot = str(kw.get("robot", "panda"))
+        if robot != suite.robot:
+            return f"trained for robot={robot}, the suite uses robot={suite.robot}"
+        if str(kw.get("obs_mode", "features")) != obs_mode:
+            return f"trained with obs_mode={kw.get('obs_mode', 'features')}, the suite uses {obs_mode}"
+        return None
+    if spec.endswith(".zip"):
+        return None
+    import baselines
+
+    supported = getattr(baselines.policy_class(spec), "supported_targets", None)
+    if supported is not None and target_kind not in supported:
+        return f"supports {'/'.join(supported)} targets, not {target_kind}"
+    return None
+
+
+# ---------------------------------------------------------------------------------------------- running
+def resolve_suites(names: list[str] | None) -> list[Suite]:
+    """Shipped suites (all by default) or the given names/paths, in page order (tier, then name)."""
+    names = names or available_suites()
+    if not names:
+        raise FileNotFoundError(f"no suites in {SUITE_DIR}")
+    suites = [load_suite(n) for n in names]
+    seen: set[str] = set()
+    for s in suites:
+        if s.name in seen:
+            raise ValueError(f"--suites names the suite {s.name!r} twice")
+        seen.add(s.name)
+    return sorted(suites, key=lambda s: (TIERS.index(s.tier_name), s.name))
+
+
+def run_suite(suite: Suite, specs: list[str], log: Callable[[str], None] = print) -> SuiteRun:
+    run = SuiteRun(suite)
+    t0 = time.perf_counter()
+    env = make_suite_env(suite)
+    try:
+        u = env.unwrapped
+        kind, obs_mode = u.model.target.kind, str(getattr(u, "obs_mode", "features"))
+        todo = []
+        for spec in specs:
+            why = applicability(spec, suite, kind, obs_mode)
+            if why is None:
+                try:
+                    make_policy(spec, env, suite.env_id)
+                except (ValueError, FileNotFoundError) as e:
+                    why = str(e)
+            if why is None:
+                todo.append(spec)
+            else:
+                run.skipped[spec] = why
+    finally:
+        env.close()
+    for spec in todo:
+        log(f"leaderboard: {suite.name}: {spec} ...")
+        run.results.append(evaluate_policy(suite, spec))
+    run.wall_s = time.perf_counter() - t0
+    return run
+
+
+def machine_info() -> str:
+    import numpy as np
+
+    try:
+        from importlib.metadata import version
+
+        pb = version("pybullet")
+    except Exception:  # noqa: BLE001
+        pb = "?"
+    cpu = platform.processor() or platform.machine()
+    return (f"{platform.system()} {platform.release()} {platform.machine()}, {cpu}, {os.cpu_count()} CPUs; "
+            f"Python {platform.python_version()}, numpy {np.__version__}, pybullet {pb}")
+
+
+def canonical_command(suites: list[str] | None, policies: list[str] | None, episodes: int | None,
+                      out: Path, json_path: Path | None) -> str:
+    parts = ["vs-gym", "leaderboard"]
+    if suites:
+        parts += ["--suites", *suites]
+    if policies:
+        parts += ["--policies", *policies]
+    if episodes is not None:
+        parts += ["--episodes", str(episodes)]
+    parts += ["--out", str(out)]
+    if json_path is not None:
+        parts += ["--json", str(json_path)]
+    return shlex.join(parts)
+
+
+def leaderboard(suites: list[str] | None = None, policies: list[str] | None = None, episodes: int | None = None,
+                out: str | Path = "docs", json_path: str | Path | None = None,
+                log: Callable[[str], None] = print) -> tuple[str, dict[str, Path]]:
+    """Run and write the page (``out/leaderboard.md``, figures under ``out/figures/leaderboard/``, optionally the
+    JSON of all results); returns (Markdown, written paths). Checks every input before the first episode."""
+    import baselines
+
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise FileExistsError(f"--out {out} exists and is not a directory")
+    specs = list(policies) if policies else default_policies()
+    for spec in specs:
+        if not (spec.startswith("zoo:") or spec.endswith(".zip") or spec in baselines.POLICIES):
+            raise ValueError(f"unknown policy {spec!r}; use one of {sorted(baselines.POLICIES)}, zoo:ALGO or PATH.zip")
+    if len(set(specs)) != len(specs):
+        raise ValueError(f"--policies lists a policy twice: {specs}")
+    if episodes is not None and (isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1):
+        raise ValueError(f"--episodes must be a positive integer, got {episodes!r}")
+    chosen = resolve_suites(suites)
+    chosen = [with_episodes(s, min(episodes, s.episodes)) if episodes is not None else s for s in chosen]
+    command = canonical_command(suites, policies, episodes, out, None if json_path is None else Path(json_path))
+    runs = [run_suite(s, specs, log) for s in chosen]
+    board = Board(runs=runs, out=out, command=command, date=_dt.datetime.now(_dt.timezone.utc).strftime(
+        "%Y-%m-%d %H:%M UTC"), machine=machine_info(), episodes=episodes)
+    md = render(board)
+    paths = {"markdown": out / PAGE}
+    atomic_write(paths["markdown"], md)
+    if json_path is not None:
+        paths["json"] = Path(json_path)
+        body = {"command": command, "date": board.date, "machine": board.machine,
+                "suites": [{"suite": r.results[0]["suite"] if r.results else {"name": r.suite.name},
+                            "wall_clock_s": r.wall_s, "skipped": r.skipped,
+                            "results": r.results} for r in runs]}
+        atomic_write(paths["json"], json.dumps(_jsonable(body), indent=2))
+    return md, paths
+
+
+def render(board: Board) -> str:
+    """The page: every registered section in order."""
+    parts = []
+    for sec in sorted(SECTIONS.values(), key=lambda s: (s.order, s.name)):
+        text = sec.render(board)
+        if text:
+            parts.append(text.rstrip("\n"))
+    return "\n\n".join(parts) + "\n"
+
+
+# ---------------------------------------------------------------------------------------------- sections
+@register_section("header", order=0)
+def _header(board: Board) -> str:
+    return "\n".join([
+        "# vs-gym leaderboard",
+        "",
+        "<!-- generated by `vs-gym leaderboard` (agents/leaderboard.py); do not edit by hand -->",
+        "",
+        f"Produced by `{board.command}` on {board.date}.",
+        "",
+        f"Machine: {board.machine}.",
+    ])
+
+
+def _suite_line(s: Suite) -> str:
+    src = f"starts `{Path(s.starts).name}`" if s.starts else f"seeds {s.seed}..{s.seed + s.episodes - 1}"
+    return f"`{s.env_id}` `{s.env_kwargs}`, {s.episodes} episodes ({src})"
+
+
+@register_section("headline", order=10)
+def _headline(board: Board) -> str:
+    lines = ["## Results by tier", "", COLUMN_NOTE]
+    import matplotlib
+
+    matplotlib.use("Agg")
+    for tier, runs in board.by_tier():
+        lines += ["", f"### {tier}"]
+        for r in runs:
+            lines += ["", f"#### {r.suite.name}", "", f"{_suite_line(r.suite)}; wall clock {r.wall_s:.1f} s.", ""]
+            if r.results:
+                lines += table_rows(r.results)
+                name = f"{policy_label(r.suite.name)}-success.png"
+                board.figures_dir.mkdir(parents=True, exist_ok=True)
+                plot_success(r.results, board.figures_dir / name, r.suite.name)
+                lines += ["", f"![{r.suite.name} outcomes]({board.figure_link(name)})"]
+            else:
+                lines.append("No applicable policy.")
+            if r.skipped:
+                lines += ["", "Not run: " + "; ".join(f"`{k}` ({v})" for k, v in r.skipped.items()) + "."]
+    return "\n".join(lines)
+
+
+@register_section("wall-clock", order=90)
+def _wall_clock(board: Board) -> str:
+    lines = ["## Wall clock", "", "| suite | policies | episodes | wall clock s |", "|---|---:|---:|---:|"]
+    for r in board.runs:
+        lines.append(f"| {r.suite.name} | {len(r.results)} | {r.suite.episodes} | {r.wall_s:.1f} |")
+    return "\n".join(lines)
+
+
+# ---------------------------------------------------------------------------------------------- CLI
+def _split(items: list[str] | None) -> list[str] | None:
+    if not items:
+        return None
+    return [x.strip() for it in items for x in it.split(",") if x.strip()]
+
+
+def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
+    p = subparsers.add_parser(
+        "leaderboard", help="rerun the suites with every applicable policy; write docs/leaderboard.md",
+        description="Rerun the shipped suites (or --suites) with every applicable policy (or --policies) and write "
+                    "<out>/leaderboard.md and <out>/figures/leaderboard/; prints the page.")
+    p.add_argument("--suites", nargs="+", default=None, metavar="SUITE",
+                   help="suite names or YAML paths (space or comma separated; default: every shipped suite)")
+    p.add_argument("--policies", nargs="+", default=None, metavar="POLICY",
+                   help="baseline names, zoo:ALGO or PATH.zip (default: every baseline and shipped zoo agent)")
+    p.add_argument("--episodes", type=int, default=None, help="run each suite's first N starts (default: all)")
+    p.add_argument("--out", default="docs", help="folder of leaderboard.md and figures/leaderboard/ (default docs)")
+    p.add_argument("--json", default=None, metavar="PATH", help="also write every result (episodes included)")
+    p.set_defaults(func=lambda a: guard(_main, a))
+
+
+def _main(a: argparse.Namespace) -> int:
+    import sys
+
+    md, paths = leaderboard(_split(a.suites), _split(a.policies), a.episodes, Path(a.out),
+                            None if a.json is None else Path(a.json), log=lambda m: print(m, file=sys.stderr))
+    print(md)
+    print("wrote " + ", ".join(str(p) for p in paths.values()), file=sys.stderr)
+    return 0

@@ -1,0 +1,158 @@
+"""``vs-gym tune``: grid search of an analytic policy's gains on the tuning seeds; the winner becomes its default.
+
+``vs-gym tune --policy ibvs --env vs_gym/PointsFace-v1 --robot free --grid lambda=0.5,1,2,4,8 --episodes 20``
+evaluates every grid point on the same ``episodes`` starts drawn from the tuning seed range (:data:`agents.seeds.
+TUNING`, disjoint from every suite and from training-time validation), ranks them by success rate first, then by
+median time to success (shorter is better; ties keep the grid's order), and writes the winner to
+``configs/baselines/<policy>.yaml`` (:func:`baselines.gains_path`), creating or updating only the entry of that env
+id and robot::
+
+    vs_gym/PointsFace-v1:
+      free:
+        kwargs: {gain: 2.0}
+        tuned: {grid: {gain: [0.5, 1, 2, 4, 8]}, episodes: 20, seeds: [100000, 100019], success_pct: ...,
+                median_time_to_success_s: ..., date: ...}
+
+``baselines.make(name, env)`` then uses ``kwargs`` for that env id and robot; explicit keyword arguments override.
+``lambda`` is the policy's main gain under its own name (:data:`GAIN_ALIASES`); other grid keys are keyword
+arguments of the policy as they are.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as _dt
+import itertools
+import math
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from agents.evaluate import Suite, atomic_write, evaluate_policy
+from agents.seeds import TUNING, check_seed_range
+
+#: ``lambda`` in a grid -> the policy's keyword argument
+GAIN_ALIASES: dict[str, str] = {
+    "ibvs": "gain", "pbvs": "gain", "nf": "gain", "image-potential": "gain", "barrier-potential": "gain",
+    "planned-ibvs": "lambda1",
+}
+
+
+def parse_grid(items: list[str], policy: str) -> dict[str, list[Any]]:
+    """``["lambda=0.5,1,2"]`` -> ``{"gain": [0.5, 1, 2]}`` (values parsed as YAML scalars)."""
+    grid: dict[str, list[Any]] = {}
+    for item in items:
+        if "=" not in item:
+            raise ValueError(f"--grid expects KEY=V1,V2,..., got {item!r}")
+        k, v = item.split("=", 1)
+        k = k.strip()
+        key = GAIN_ALIASES.get(policy, k) if k == "lambda" else k
+        if not key or key in grid:
+            raise ValueError(f"--grid names {k!r} twice or not at all")
+        vals = [yaml.safe_load(x) for x in v.split(",") if x.strip()]
+        if not vals:
+            raise ValueError(f"--grid {k}: no values")
+        grid[key] = vals
+    if not grid:
+        raise ValueError("--grid is empty")
+    return grid
+
+
+def grid_points(grid: dict[str, list[Any]]) -> list[dict[str, Any]]:
+    keys = list(grid)
+    return [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
+
+
+def objective(summary: dict[str, Any]) -> tuple[float, float]:
+    """Sort key, smaller is better: (-success %, median time to success; none -> inf)."""
+    t = summary.get("median_time_to_success_s")
+    return (-float(summary["success_pct"]), math.inf if t is None else float(t))
+
+
+def tune(policy: str, env_id: str, robot: str, grid: dict[str, list[Any]], episodes: int = 20,
+         seed: int = TUNING.start, env_kwargs: dict[str, Any] | None = None,
+         log: Callable[[str], None] = print) -> dict[str, Any]:
+    """Evaluate every grid point on the tuning starts; ``{"best": kwargs, "best_summary", "points": [...]}``."""
+    import baselines
+    import vs_gym
+
+    if policy not in baselines.POLICIES:
+        raise ValueError(f"unknown policy {policy!r}; tune handles the analytic ones: {sorted(baselines.POLICIES)}")
+    if env_id not in vs_gym.ENV_IDS:
+        raise ValueError(f"unknown env id {env_id!r}; one of {list(vs_gym.ENV_IDS)}")
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"--episodes must be a positive integer, got {episodes!r}")
+    check_seed_range(seed, episodes, "tuning")
+    suite = Suite(name=f"tune-{policy}", env_id=env_id, env_kwargs={"robot": robot, **(env_kwargs or {})},
+                  seed=seed, episodes=episodes)
+    points = []
+    for kw in grid_points(grid):
+        r = evaluate_policy(suite, policy, policy_kwargs=kw)
+        s = r["summary"]
+        log(f"tune {policy} {kw}: success {s['success_pct']:.1f}%, median time to success "
+            f"{'-' if s['median_time_to_success_s'] is None else format(s['median_time_to_success_s'], '.2f')} s")
+        points.append({"kwargs": kw, "summary": s})
+    best = min(points, key=lambda p: objective(p["summary"]))  # min is stable: ties keep the grid's order
+    return {"policy": policy, "env_id": env_id, "robot": robot, "grid": grid, "episodes": episodes,
+            "seeds": [seed, seed + episodes - 1], "best": best["kwargs"], "best_summary": best["summary"],
+            "points": points}
+
+
+def write_gains(result: dict[str, Any], path: Path) -> Path:
+    """Create or update only the ``env_id`` / ``robot`` entry of the gains file ``path`` (atomic)."""
+    path = Path(path)
+    data: dict[str, Any] = {}
+    if path.is_file():
+        data = yaml.safe_load(path.read_text()) or {}
+        if not isinstance(data, dict):
+            raise ValueError(f"gains file {path} is not a mapping env_id -> robot -> entry")
+    s = result["best_summary"]
+    entry = {
+        "kwargs": dict(result["best"]),
+        "tuned": {"grid": result["grid"], "episodes": result["episodes"], "seeds": result["seeds"],
+                  "success_pct": float(s["success_pct"]),
+                  "median_time_to_success_s": s["median_time_to_success_s"],
+                  "date": _dt.date.today().isoformat()},
+    }
+    per_env = data.get(result["env_id"]) or {}
+    per_env[result["robot"]] = entry
+    data[result["env_id"]] = per_env
+    header = ("# Tuned default gains of the analytic policy, per env id and robot: written by `vs-gym tune`\n"
+              "# (agents/tune.py); baselines.make uses `kwargs` by default (explicit kwargs override).\n")
+    atomic_write(path, header + yaml.safe_dump(data, sort_keys=True))
+    return path
+
+
+def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
+    p = subparsers.add_parser(
+        "tune", help="grid-search an analytic policy's gains on the tuning seeds",
+        description="Evaluate each grid point on tuning seeds disjoint from every suite (success rate first, then "
+                    "median time to success) and write the winner to configs/baselines/<policy>.yaml.")
+    p.add_argument("--policy", required=True, help="an analytic policy (baselines.POLICIES)")
+    p.add_argument("--env", required=True, help="env id, e.g. vs_gym/PointsFace-v1")
+    p.add_argument("--robot", default="free", choices=("free", "panda"))
+    p.add_argument("--grid", nargs="+", required=True, metavar="KEY=V1,V2",
+                   help="lambda=0.5,1,2 (lambda: the policy's gain) or any policy keyword; several keys: product")
+    p.add_argument("--episodes", type=int, default=20, help="tuning starts per grid point (default 20)")
+    p.add_argument("--seed", type=int, default=TUNING.start,
+                   help=f"first tuning seed (default {TUNING.start}; must stay in [{TUNING.start}, {TUNING.stop}))")
+    p.add_argument("--config-out", default=None, metavar="PATH",
+                   help="gains file to update (default configs/baselines/<policy>.yaml of the package)")
+    p.add_argument("--dry-run", action="store_true", help="print the winner, write nothing")
+    p.set_defaults(func=lambda a: guard(_main, a))
+
+
+def _main(a: argparse.Namespace) -> int:
+    import baselines
+
+    grid = parse_grid(a.grid, a.policy)
+    res = tune(a.policy, a.env, a.robot, grid, a.episodes, a.seed)
+    s = res["best_summary"]
+    print(f"best {a.policy} on {a.env} robot={a.robot}: {res['best']} (success {s['success_pct']:.1f}%, median time "
+          f"to success {s['median_time_to_success_s']} s over tuning seeds {res['seeds'][0]}..{res['seeds'][1]})")
+    if not a.dry_run:
+        path = write_gains(res, Path(a.config_out) if a.config_out else baselines.gains_path(a.policy))
+        print(f"wrote {path}")
+    return 0
