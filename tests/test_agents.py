@@ -320,9 +320,11 @@ def test_existing_out_dir_is_never_overwritten_silently(tmp_path, capsys):
     assert (out / "keep.txt").is_file()
     with pytest.raises(FileExistsError):
         compare(small_suite(1), ["ibvs"], out)
+    (out / "ibvs.json").write_text("{}")  # evaluate refuses to replace a result file, not other files
     args = ["evaluate", "--env", ENV, "--policy", "ibvs", "--episodes", "1", "--out", str(out)]
     assert cli.main(args) == 2 and "exists" in capsys.readouterr().err
-    assert cli.main([*args, "--overwrite"]) == 0 and (out / "ibvs.json").is_file()
+    assert (out / "ibvs.json").read_text() == "{}"
+    assert cli.main([*args, "--overwrite"]) == 0 and json.loads((out / "ibvs.json").read_text())["episodes"]
     with pytest.raises(FileNotFoundError, match="no config.yaml"):
         train("sac", ENV, out=tmp_path / "fresh", resume=True)
 

@@ -1,0 +1,240 @@
+"""Evaluation suites with explicit starts, replayable episode records, and the evaluate/compare CLI's errors."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import yaml
+
+import vs_gym
+from agents import cli
+from agents.evaluate import (
+    EPISODE_FIELDS,
+    SUITE_DIR,
+    Suite,
+    available_suites,
+    evaluate_policy,
+    load_suite,
+    make_policy,
+    make_suite_env,
+    policy_label,
+    run_episode,
+    suite_starts,
+    with_episodes,
+)
+from agents.seeds import RANGES, SUITE, TUNING, VALIDATION, check_seed_range
+from vs_gym.scenarios import ScenarioError
+
+ENV = "vs_gym/PointsFace-v1"
+
+
+def seeded(episodes=3, seed=1000, env_id=ENV):
+    return Suite(name="tiny", env_id=env_id, env_kwargs={"robot": "free"}, seed=seed, episodes=episodes)
+
+
+def no_time(eps):
+    return [{k: v for k, v in e.items() if k != "step_time_ms"} for e in eps]
+
+
+def write_suite(tmp_path, **body):
+    p = tmp_path / "s.yaml"
+    p.write_text(yaml.safe_dump({"env_id": ENV, "env_kwargs": {"robot": "free"}, "seed": 1000, **body}))
+    return p
+
+
+# ------------------------------------------------------------------------------------------------ explicit starts
+@pytest.mark.parametrize("fmt", ["json", "json-dicts", "npz"])
+def test_explicit_start_suite_equals_the_seeded_suite_it_was_made_from(tmp_path, fmt):
+    base = seeded(3)
+    poses = suite_starts(base)
+    if fmt == "json":
+        (tmp_path / "starts.json").write_text(json.dumps([p.tolist() for p in poses]))
+    elif fmt == "json-dicts":
+        (tmp_path / "starts.json").write_text(json.dumps({"starts": [{"initial_pose": p.tolist()} for p in poses]}))
+    else:
+        np.savez(tmp_path / "starts.npz", initial_pose=np.stack(poses))
+    name = "starts.npz" if fmt == "npz" else "starts.json"
+    suite = load_suite(write_suite(tmp_path, name="explicit", starts=name))
+    assert suite.episodes == 3 and suite.starts.endswith(name)
+    assert all(np.array_equal(a, b) for a, b in zip(suite_starts(suite), poses))
+    a, b = evaluate_policy(suite, "ibvs")["episodes"], evaluate_policy(base, "ibvs")["episodes"]
+    assert no_time(a) == no_time(b)
+    assert with_episodes(suite, 2).episodes == 2 and len(suite_starts(with_episodes(suite, 2))) == 2
+
+
+def test_explicit_goal_poses_reach_the_env(tmp_path):
+    env = gym.make(ENV, robot="free")
+    goal = env.unwrapped.model.goal_pose.copy()
+    env.close()
+    goal[2, 3] += 0.02  # 2 cm further from the target than the scenario's goal
+    poses = suite_starts(seeded(2))
+    np.savez(tmp_path / "g.npz", initial_pose=np.stack(poses), goal_pose=goal)
+    suite = load_suite(write_suite(tmp_path, starts="g.npz", episodes=2))
+    res = evaluate_policy(suite, "ibvs")
+    for e in res["episodes"]:
+        assert np.allclose(e["goal_pose"], goal)
+        if e["success"]:
+            assert e["final_pose_error_m"] < 0.01
+
+
+@pytest.mark.parametrize("body, exc, match", [
+    ({"starts": "missing.json"}, FileNotFoundError, "missing.json"),
+    ({"starts": "bad.json"}, ValueError, r"bad.json: start 1 initial_pose: expected a finite 4x4"),
+    ({"starts": "skew.json"}, ValueError, r"skew.json: start 0 initial_pose: not a rigid transform"),
+    ({"starts": "bad.json", "episodes": 5}, ValueError, "start 1"),
+    ({"starts": "ok.json", "episodes": 5}, ValueError, "exceeds the 1 starts"),
+    ({"start": "ok.json"}, ValueError, r"unknown key\(s\) \['start'\]"),
+    ({"name": "../../escape"}, ValueError, "plain file name"),
+    ({"tier": "impossible"}, ValueError, "tier"),
+    ({"env_kwargs": {"robot": "free", "scenario": "nope"}}, ScenarioError, "env_kwargs.scenario"),
+])
+def test_malformed_explicit_suites_name_the_key_or_file(tmp_path, body, exc, match):
+    eye = np.eye(4)
+    eye[2, 3] = 0.3
+    (tmp_path / "ok.json").write_text(json.dumps([eye.tolist()]))
+    (tmp_path / "bad.json").write_text(json.dumps([eye.tolist(), [[1, 2], [3, 4]]]))
+    skew = eye.copy()
+    skew[0, 1] = 0.5
+    (tmp_path / "skew.json").write_text(json.dumps([skew.tolist()]))
+    with pytest.raises(exc, match=match):
+        load_suite(write_suite(tmp_path, **body))
+
+
+def test_scenario_kwarg_and_tier_names():
+    s = Suite(name="pointsface-free-hard", env_id=ENV)
+    assert s.tier_name == "hard" and Suite(name="pointsface-free", env_id=ENV).tier_name == "easy"
+    assert load_suite("pointsface-free-rendered").tier_name == "rendered"
+
+
+def test_unknown_suite_lists_the_shipped_ones():
+    with pytest.raises(FileNotFoundError, match="pointsface-free"):
+        load_suite("no-such-suite")
+    assert "pointsface-free" in available_suites()
+
+
+def test_policy_labels_never_leave_the_output_folder():
+    for spec in ("../../x.zip", "runs/../../model.zip", "..", "/abs/p.zip"):
+        lab = policy_label(spec)
+        assert "/" not in lab and ".." not in lab and not lab.startswith(".")
+
+
+# ------------------------------------------------------------------------------------------------ records
+def test_records_carry_pose_errors_time_to_success_and_replay(tmp_path):
+    suite = seeded(3)
+    res = evaluate_policy(suite, "ibvs")
+    env = make_suite_env(suite)
+    dt = env.unwrapped.model.dt
+    try:
+        for e in res["episodes"]:
+            assert set(EPISODE_FIELDS) - {"goal_pose", "policy_info"} <= set(e)
+            assert np.array(e["initial_pose"]).shape == (4, 4)
+            if e["success"]:
+                assert e["time_to_success_s"] == pytest.approx(e["steps"] * dt)
+                assert e["final_pose_error_m"] < 0.01 and e["final_pose_error_rad"] < 0.05
+            else:
+                assert e["time_to_success_s"] is None
+        # replay every episode from its record (through JSON, as a user would)
+        recs = json.loads(json.dumps(res["episodes"]))
+        policy = make_policy("ibvs", env, ENV)
+        for rec in recs:
+            m, _ = run_episode(env, policy, np.array(rec["initial_pose"]), rec["seed"])
+            assert (m["outcome"], m["steps"], m["final_error_px"]) == (rec["outcome"], rec["steps"],
+                                                                       rec["final_error_px"])
+    finally:
+        env.close()
+    s = res["summary"]
+    assert {"median_time_to_success_s", "median_final_pose_error_mm", "median_final_pose_error_deg"} <= set(s)
+
+
+def test_planned_ibvs_records_its_plan():
+    res = evaluate_policy(seeded(1, seed=2000, env_id="vs_gym/CirclePoint-v1"), "planned-ibvs")
+    info = res["episodes"][0]["policy_info"]
+    assert set(info) == {"g_star_b0", "g_star", "certified", "b"} and len(info["b"]) == 4
+    assert isinstance(info["certified"], bool)
+    assert "policy_info" not in evaluate_policy(seeded(1), "ibvs")["episodes"][0]
+
+
+# ------------------------------------------------------------------------------------------------ CLI
+@pytest.mark.parametrize("extra, match", [
+    (["--episodes", "0"], "--episodes must be a positive integer"),
+    (["--episodes", "-1"], "--episodes must be a positive integer"),
+    (["--seed", "-1"], "--seed must be a non-negative integer"),
+    (["--policy", "nope"], "unknown policy 'nope'"),
+])
+def test_bad_evaluate_arguments_are_clean_errors_that_write_nothing(tmp_path, capsys, extra, match):
+    out = tmp_path / "out"
+    args = ["evaluate", "--env", ENV, "--policy", "ibvs", "--episodes", "1", "--out", str(out), *extra]
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err
+    assert match in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_evaluate_default_output_and_no_silent_overwrite(tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    args = ["evaluate", "--suite", "pointsface-free", "--policy", "ibvs", "--episodes", "2"]
+    assert cli.main(args) == 0
+    jpath = tmp_path / "results" / "pointsface-free" / "ibvs.json"
+    body = json.loads(jpath.read_text())
+    assert len(body["episodes"]) == 2 and body["suite"]["episodes"] == 2
+    assert sorted(p.name for p in jpath.parent.iterdir()) == ["ibvs.csv", "ibvs.json"]  # no temp files left
+    before = jpath.read_text()
+    assert cli.main([*args[:-1], "1"]) == 2 and "--overwrite" in capsys.readouterr().err
+    assert jpath.read_text() == before
+    assert cli.main([*args[:-1], "1", "--overwrite"]) == 0
+    assert len(json.loads(jpath.read_text())["episodes"]) == 1
+    # a second policy beside the first is not a conflict
+    assert cli.main(["evaluate", "--suite", "pointsface-free", "--policy", "pbvs", "--episodes", "1"]) == 0
+    assert cli.main(["evaluate", "--suite", "pointsface-free", "--policy", "ibvs", "--episodes", "51"]) == 2
+    assert "1..50" in capsys.readouterr().err
+
+
+def test_compare_runs_the_first_episodes_and_plots_the_chosen_one(tmp_path, capsys):
+    out = tmp_path / "cmp"
+    bad = ["compare", "--suite", "pointsface-free", "--policies", "ibvs,pbvs", "--episodes", "2", "--out", str(out)]
+    assert cli.main([*bad, "--plot-episode", "2"]) == 2 and "--plot-episode" in capsys.readouterr().err
+    assert not out.exists()
+    assert cli.main([*bad, "--plot-episode", "1"]) == 0
+    assert (out / "image_trajectories_ep1.png").is_file() and (out / "camera_paths_ep1.png").is_file()
+    assert len(json.loads((out / "ibvs.json").read_text())["episodes"]) == 2
+    assert "collision %" in (out / "leaderboard.md").read_text()
+
+
+def test_camera_path_axes_have_equal_scales():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from agents.compare import set_equal_3d
+
+    fig = plt.figure()
+    ax = fig.add_subplot(projection="3d")
+    set_equal_3d(ax, np.array([[0, 0, 0], [0.1, 0.01, 0.5]]))
+    spans = [np.diff(lim)[0] for lim in (ax.get_xlim(), ax.get_ylim(), ax.get_zlim())]
+    plt.close(fig)
+    assert spans == pytest.approx([spans[0]] * 3)
+
+
+# ------------------------------------------------------------------------------------------------ seeds
+def test_seed_ranges_are_disjoint_and_every_shipped_suite_uses_suite_seeds():
+    rs = sorted(RANGES.values(), key=lambda r: r.start)
+    assert all(a.stop <= b.start for a, b in zip(rs, rs[1:]))
+    names = sorted(p.stem for p in SUITE_DIR.glob("*.yaml"))
+    assert names
+    for name in names:
+        s = load_suite(name)
+        check_seed_range(s.seed, s.episodes, "suite")
+        assert s.seed in SUITE and not TUNING.overlaps(s.seed, s.episodes)
+        assert not VALIDATION.overlaps(s.seed, s.episodes)
+    with pytest.raises(ValueError, match="leave the tuning range"):
+        check_seed_range(TUNING.start - 5, 10, "tuning")
+    with pytest.raises(ValueError, match="leave the suite range"):
+        check_seed_range(0, 10, "suite")
+
+
+def test_vs_gym_ids_are_the_v1_ids():
+    assert ENV in vs_gym.ENV_IDS
