@@ -1,0 +1,107 @@
+"""``vs-gym leaderboard``: one command writes the page, its figures and the JSON; reruns give the same numbers."""
+
+from __future__ import annotations
+
+import json
+import re
+
+import pytest
+
+from agents import cli, leaderboard
+from agents.compare import COLUMNS, TIMING_KEYS
+from agents.leaderboard import SECTIONS, Board, register_section
+
+SUITES = ["pointsface-free", "circlepoint-free"]
+TIMING_COLS = [i for i, (_, k, _) in enumerate(COLUMNS) if k in TIMING_KEYS]
+
+
+def tables(md: str) -> list[list[str]]:
+    """Table rows without the timing cells; wall-clock rows dropped."""
+    rows = []
+    for ln in md.splitlines():
+        if ln.startswith("| ") and not ln.startswith("| policy") and not ln.startswith("| suite"):
+            cells = [c.strip() for c in ln.strip().strip("|").split("|")]
+            if len(cells) == len(COLUMNS) + 1:
+                rows.append([c for i, c in enumerate(cells[1:]) if i not in TIMING_COLS] + [cells[0]])
+    return rows
+
+
+def no_timing(body):
+    for s in body["suites"]:
+        s.pop("wall_clock_s")
+        for r in s["results"]:
+            r["summary"].pop("mean_step_time_ms")
+            for e in r["episodes"]:
+                e.pop("step_time_ms")
+    return {k: v for k, v in body.items() if k not in ("date", "machine")}
+
+
+@pytest.fixture(scope="module")
+def board_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("lb")
+    args = ["leaderboard", "--suites", *SUITES, "--policies", "ibvs,planned-ibvs", "zoo:td3", "--episodes", "3",
+            "--out", str(tmp / "docs"), "--json", str(tmp / "all.json")]
+    return tmp, args
+
+
+def test_leaderboard_writes_page_figures_json_and_prints_the_page(board_run, capsys):
+    tmp, args = board_run
+    assert cli.main(args) == 0
+    out = capsys.readouterr().out
+    page = (tmp / "docs" / "leaderboard.md").read_text()
+    assert out.strip() == page.strip()
+    assert "`vs-gym leaderboard --suites pointsface-free circlepoint-free --policies ibvs planned-ibvs zoo:td3 " \
+           "--episodes 3" in page
+    assert re.search(r"on \d{4}-\d\d-\d\d \d\d:\d\d UTC", page) and "Machine: " in page
+    assert "### easy" in page and "#### pointsface-free" in page and "#### circlepoint-free" in page
+    assert "wall clock" in page
+    for title, _, _ in COLUMNS:
+        assert title in page
+    # planned IBVS handles circles, not points; no shipped td3 agent: both listed as not run
+    assert re.search(r"Not run: .*`planned-ibvs` \(supports circle/spheres targets, not points\)", page)
+    assert "`zoo:td3` (no shipped agent" in page
+    rows = tables(page)
+    assert [r[-1] for r in rows] == ["ibvs", "planned-ibvs", "ibvs"]  # circlepoint first (sorted), then pointsface
+    for s in SUITES:
+        fig = tmp / "docs" / "figures" / "leaderboard" / f"{s}-success.png"
+        assert fig.is_file() and f"figures/leaderboard/{s}-success.png" in page
+    body = json.loads((tmp / "all.json").read_text())
+    assert [s["suite"]["name"] for s in body["suites"]] == ["circlepoint-free", "pointsface-free"]
+    assert all(len(r["episodes"]) == 3 for s in body["suites"] for r in s["results"])
+    # the page's numbers are the JSON's
+    cp = body["suites"][0]["results"][0]["summary"]
+    assert rows[0][0] == f"{cp['success_pct']:.1f}"
+
+
+def test_rerun_gives_the_same_numbers(board_run, capsys):
+    tmp, args = board_run
+    first_page = (tmp / "docs" / "leaderboard.md").read_text()
+    first = json.loads((tmp / "all.json").read_text())
+    assert cli.main(args) == 0
+    capsys.readouterr()
+    assert tables((tmp / "docs" / "leaderboard.md").read_text()) == tables(first_page)
+    assert no_timing(json.loads((tmp / "all.json").read_text())) == no_timing(first)
+
+
+def test_sections_are_added_through_the_registry(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(leaderboard, "SECTIONS", dict(SECTIONS))
+
+    @register_section("learning-curves", order=50)
+    def curves(board: Board) -> str:
+        return f"## Learning curves\n\n{len(board.runs)} suites; figures in {board.figure_link('curves.png')}"
+
+    md, paths = leaderboard.leaderboard(["pointsface-free"], ["ibvs"], 1, tmp_path / "d", log=lambda m: None)
+    assert "## Learning curves\n\n1 suites; figures in figures/leaderboard/curves.png" in md
+    assert md.index("## Results by tier") < md.index("## Learning curves") < md.index("## Wall clock")
+    assert (tmp_path / "d" / "leaderboard.md").read_text() == md
+
+
+@pytest.mark.parametrize("args, match", [
+    (["--policies", "nope"], "unknown policy 'nope'"),
+    (["--suites", "no-such"], "shipped suites"),
+    (["--episodes", "0"], "--episodes must be a positive integer"),
+])
+def test_bad_leaderboard_arguments_write_nothing(tmp_path, capsys, args, match):
+    out = tmp_path / "d"
+    assert cli.main(["leaderboard", "--out", str(out), *args]) == 2
+    assert match in capsys.readouterr().err and not out.exists()

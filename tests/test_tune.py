@@ -1,0 +1,89 @@
+"""``vs-gym tune``: gain search on the tuning seeds, the gains file, and ``baselines.make``'s tuned defaults."""
+
+from __future__ import annotations
+
+import gymnasium as gym
+import pytest
+import yaml
+
+import baselines
+import vs_gym  # noqa: F401
+from agents import cli
+from agents.seeds import TUNING
+from agents.tune import objective, parse_grid
+
+ENV = "vs_gym/PointsFace-v1"
+
+
+def test_parse_grid_maps_lambda_to_each_policys_gain():
+    assert parse_grid(["lambda=0.5,1,2"], "ibvs") == {"gain": [0.5, 1, 2]}
+    assert parse_grid(["lambda=0.1,0.3"], "planned-ibvs") == {"lambda1": [0.1, 0.3]}
+    assert parse_grid(["lambda=1", "damping=5,6"], "nf") == {"gain": [1], "damping": [5, 6]}
+    for bad in (["lambda"], ["lambda="], []):
+        with pytest.raises(ValueError):
+            parse_grid(bad, "ibvs")
+
+
+def test_objective_is_success_first_then_time():
+    a = {"success_pct": 100.0, "median_time_to_success_s": 5.0}
+    b = {"success_pct": 90.0, "median_time_to_success_s": 1.0}
+    c = {"success_pct": 100.0, "median_time_to_success_s": 3.0}
+    d = {"success_pct": 100.0, "median_time_to_success_s": None}
+    assert sorted([a, b, c, d], key=objective) == [c, a, d, b]
+
+
+def test_tune_writes_only_its_entry_and_make_uses_it(tmp_path, monkeypatch, capsys):
+    cfg = tmp_path / "ibvs.yaml"
+    cfg.write_text(yaml.safe_dump({"vs_gym/CirclePoint-v1": {"free": {"kwargs": {"gain": 3.0}}},
+                                   ENV: {"panda": {"kwargs": {"gain": 0.7}}}}))
+    args = ["tune", "--policy", "ibvs", "--env", ENV, "--robot", "free", "--grid", "lambda=0.05,2",
+            "--episodes", "3", "--config-out", str(cfg)]
+    assert cli.main(args) == 0
+    out = capsys.readouterr().out
+    assert "best ibvs" in out and f"{TUNING.start}..{TUNING.start + 2}" in out
+    data = yaml.safe_load(cfg.read_text())
+    assert data["vs_gym/CirclePoint-v1"] == {"free": {"kwargs": {"gain": 3.0}}}  # untouched
+    assert data[ENV]["panda"] == {"kwargs": {"gain": 0.7}}
+    entry = data[ENV]["free"]
+    assert entry["kwargs"] == {"gain": 2}  # 0.05/s cannot converge within the episode: 2 wins on success
+    assert entry["tuned"]["seeds"] == [TUNING.start, TUNING.start + 2] and entry["tuned"]["episodes"] == 3
+    assert not [p for p in tmp_path.iterdir() if p.name != "ibvs.yaml"]  # no temp files left
+
+    monkeypatch.setattr(baselines, "CONFIG_DIR", tmp_path)
+    env = gym.make(ENV, robot="free")
+    try:
+        assert baselines.make("ibvs", env).gain == 2.0
+        assert baselines.make("ibvs", env, gain=0.3).gain == 0.3  # explicit kwargs override
+        assert baselines.make("pbvs", env).gain == 1.0  # no pbvs.yaml: the class default
+    finally:
+        env.close()
+    env = gym.make("vs_gym/CirclePoint-v1", robot="free")
+    try:
+        assert baselines.make("ibvs", env).gain == 3.0
+    finally:
+        env.close()
+
+
+@pytest.mark.parametrize("extra, match", [
+    (["--seed", "1000"], "leave the tuning range"),
+    (["--episodes", "0"], "--episodes must be a positive integer"),
+    (["--grid", "nope=1"], "unknown option"),
+])
+def test_bad_tune_arguments_write_nothing(tmp_path, capsys, extra, match):
+    cfg = tmp_path / "g.yaml"
+    args = ["tune", "--policy", "ibvs", "--env", ENV, "--grid", "lambda=1", "--episodes", "1",
+            "--config-out", str(cfg), *extra]
+    assert cli.main(args) == 2
+    assert match in capsys.readouterr().err and not cfg.exists()
+
+
+def test_shipped_gain_files_are_well_formed():
+    for name in baselines.POLICIES:
+        path = baselines.gains_path(name)
+        if not path.is_file():
+            continue
+        data = yaml.safe_load(path.read_text())
+        for env_id, per_robot in data.items():
+            assert env_id in vs_gym.ENV_IDS
+            for robot, entry in per_robot.items():
+                assert robot in ("free", "panda") and isinstance(entry["kwargs"], dict)
