@@ -168,7 +168,7 @@ def run_suite(suite: Suite, specs: list[str], log: Callable[[str], None] = print
             if why is None:
                 try:
                     make_policy(spec, env, suite.env_id)
-                except (ValueError, FileNotFoundError) as e:
+                except (ValueError, FileNotFoundError, ImportError) as e:
                     why = str(e)
             if why is None:
                 todo.append(spec)
@@ -236,6 +236,9 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
     runs = [run_suite(s, specs, log) for s in chosen]
     board = Board(runs=runs, out=out, command=command, date=_dt.datetime.now(_dt.timezone.utc).strftime(
         "%Y-%m-%d %H:%M UTC"), machine=machine_info(), episodes=episodes)
+    if board.figures_dir.is_dir():  # this command owns the folder: no figure of an earlier run stays behind
+        for stale in board.figures_dir.glob("*.png"):
+            stale.unlink()
     md = render(board)
     paths = {"markdown": out / PAGE}
     atomic_write(paths["markdown"], md)
