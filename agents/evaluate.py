@@ -113,6 +113,11 @@ def load_suite(path: str | Path) -> Suite:
     if "scenario" in kw:
         from vs_gym.scenarios import ScenarioError, load_scenario
 
+        sc = kw["scenario"]
+        if isinstance(sc, str) and Path(sc).suffix in (".yaml", ".yml") and not Path(sc).is_absolute() \
+                and (path.parent / sc).is_file():
+            kw = {**kw, "scenario": str((path.parent / sc).resolve())}  # a scenario file beside the suite
+
         try:
             load_scenario(kw["scenario"])
         except ScenarioError as e:

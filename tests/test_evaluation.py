@@ -238,3 +238,13 @@ def test_seed_ranges_are_disjoint_and_every_shipped_suite_uses_suite_seeds():
 
 def test_vs_gym_ids_are_the_v1_ids():
     assert ENV in vs_gym.ENV_IDS
+
+
+@pytest.mark.parametrize("scenario", ["pointsface", "pf.yaml"])
+def test_suite_scenario_by_name_or_file_beside_the_suite(tmp_path, scenario):
+    from vs_gym.scenarios import resolve_scenario_path
+
+    (tmp_path / "pf.yaml").write_text(resolve_scenario_path("pointsface").read_text())
+    suite = load_suite(write_suite(tmp_path, episodes=1, env_kwargs={"robot": "free", "scenario": scenario}))
+    a = evaluate_policy(suite, "ibvs")["episodes"]
+    assert no_time(a) == no_time(evaluate_policy(seeded(1), "ibvs")["episodes"])
