@@ -26,7 +26,7 @@ import platform
 import shlex
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -245,7 +245,7 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
     if json_path is not None:
         paths["json"] = Path(json_path)
         body = {"command": command, "date": board.date, "machine": board.machine,
-                "suites": [{"suite": r.results[0]["suite"] if r.results else {"name": r.suite.name},
+                "suites": [{"suite": asdict(r.suite),
                             "wall_clock_s": r.wall_s, "skipped": r.skipped,
                             "results": r.results} for r in runs]}
         atomic_write(paths["json"], json.dumps(_jsonable(body), indent=2))
