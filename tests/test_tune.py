@@ -87,3 +87,15 @@ def test_shipped_gain_files_are_well_formed():
             assert env_id in vs_gym.ENV_IDS
             for robot, entry in per_robot.items():
                 assert robot in ("free", "panda") and isinstance(entry["kwargs"], dict)
+
+
+def test_gain_files_ship_like_every_config():
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    link = root / "baselines" / "configs"
+    assert link.is_symlink() and link.resolve() == (root / "configs" / "baselines").resolve()
+    assert baselines.CONFIG_DIR.resolve() == link.resolve()
+    text = (root / "pyproject.toml").read_text()
+    assert 'baselines = ["configs/*.yaml"]' in text
+    assert '"suites/*.json", "suites/*.npz"' in text  # explicit-start files of the suites
