@@ -114,7 +114,7 @@ def plot_image_trajectories(results: list[dict[str, Any]], episode: int, width: 
     from matplotlib.lines import Line2D
 
     n = len(results)
-    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.2), squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.6), squeeze=False)
     for ax, r in zip(axes[0], results):
         tr = r["trajectories"][episode]
         kp = tr["keypoints_px"]
@@ -136,9 +136,9 @@ def plot_image_trajectories(results: list[dict[str, Any]], episode: int, width: 
                Line2D([], [], color="gray", marker="x", ls="", label="end"),
                Line2D([], [], color="k", marker="*", ls="", label="goal"),
                Line2D([], [], color="k", lw=0.8, label="image border")]
-    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.0))
     fig.suptitle(f"{title + ': ' if title else ''}image-plane trajectories, episode {episode}")
-    fig.tight_layout(rect=(0, 0.07, 1, 1))
+    fig.tight_layout(rect=(0, 0.08, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -174,6 +174,7 @@ def plot_camera_paths(results: list[dict[str, Any]], episode: int, path: Path, t
     ax.scatter(0, 0, 0, color=TARGET_COLOR, marker="s", label="target")
     allpts = [r["trajectories"][episode]["camera"] for r in results] + [tr["goal_camera"][None], np.zeros((1, 3))]
     set_equal_3d(ax, np.concatenate(allpts))
+    ax.tick_params(labelsize=7)
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
