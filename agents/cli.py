@@ -35,7 +35,7 @@ def add_subcommands(subparsers: Any) -> None:
                               description="Run a reference policy, a saved agent or zoo:ALGO on fixed starts.")
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--env", help="env id (an ad-hoc suite with --episodes/--seed/--env-kwargs)")
-    g.add_argument("--suite", help="suite YAML, or the name of a shipped one (configs/suites/: pointsface-free, ...)")
+    g.add_argument("--suite", help="suite YAML, or the name of a shipped one (configs/suites/: pointsface-free-easy, ...)")
     p.add_argument("--policy", required=True, help="baseline NAME, PATH.zip or zoo:ALGO")
     p.add_argument("--episodes", type=int, default=None,
                    help="with --suite: run its first N starts (default: all); with --env: N seeded starts (default 20)")
@@ -47,7 +47,7 @@ def add_subcommands(subparsers: Any) -> None:
 
     p = subparsers.add_parser("compare", help="leaderboard of several policies on one suite",
                               description="Markdown table, JSON/CSV and plots for several policies on one suite.")
-    p.add_argument("--suite", required=True, help="suite YAML, or the name of a shipped one (e.g. pointsface-free)")
+    p.add_argument("--suite", required=True, help="suite YAML, or the name of a shipped one (e.g. pointsface-free-easy)")
     p.add_argument("--policies", required=True, help="comma-separated: nf,ibvs,zoo:sac,runs/x/model.zip")
     p.add_argument("--episodes", type=int, default=None, help="run the suite's first N starts (default: all)")
     p.add_argument("--plot-episode", type=int, default=0, help="episode drawn in the trajectory plots (default 0)")

@@ -105,14 +105,14 @@ def test_malformed_explicit_suites_name_the_key_or_file(tmp_path, body, exc, mat
 
 def test_scenario_kwarg_and_tier_names():
     s = Suite(name="pointsface-free-hard", env_id=ENV)
-    assert s.tier_name == "hard" and Suite(name="pointsface-free", env_id=ENV).tier_name == "easy"
-    assert load_suite("pointsface-free-rendered").tier_name == "rendered"
+    assert s.tier_name == "hard" and Suite(name="pointsface-free-easy", env_id=ENV).tier_name == "easy"
+    assert load_suite("pointsface-free-easy-rendered").tier_name == "rendered"
 
 
 def test_unknown_suite_lists_the_shipped_ones():
-    with pytest.raises(FileNotFoundError, match="pointsface-free"):
+    with pytest.raises(FileNotFoundError, match="pointsface-free-easy"):
         load_suite("no-such-suite")
-    assert "pointsface-free" in available_suites()
+    assert "pointsface-free-easy" in available_suites()
 
 
 def test_policy_labels_never_leave_the_output_folder():
@@ -175,9 +175,9 @@ def test_bad_evaluate_arguments_are_clean_errors_that_write_nothing(tmp_path, ca
 
 def test_evaluate_default_output_and_no_silent_overwrite(tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
-    args = ["evaluate", "--suite", "pointsface-free", "--policy", "ibvs", "--episodes", "2"]
+    args = ["evaluate", "--suite", "pointsface-free-easy", "--policy", "ibvs", "--episodes", "2"]
     assert cli.main(args) == 0
-    jpath = tmp_path / "results" / "pointsface-free" / "ibvs.json"
+    jpath = tmp_path / "results" / "pointsface-free-easy" / "ibvs.json"
     body = json.loads(jpath.read_text())
     assert len(body["episodes"]) == 2 and body["suite"]["episodes"] == 2
     assert sorted(p.name for p in jpath.parent.iterdir()) == ["ibvs.csv", "ibvs.json"]  # no temp files left
@@ -187,14 +187,14 @@ def test_evaluate_default_output_and_no_silent_overwrite(tmp_path, capsys, monke
     assert cli.main([*args[:-1], "1", "--overwrite"]) == 0
     assert len(json.loads(jpath.read_text())["episodes"]) == 1
     # a second policy beside the first is not a conflict
-    assert cli.main(["evaluate", "--suite", "pointsface-free", "--policy", "pbvs", "--episodes", "1"]) == 0
-    assert cli.main(["evaluate", "--suite", "pointsface-free", "--policy", "ibvs", "--episodes", "51"]) == 2
+    assert cli.main(["evaluate", "--suite", "pointsface-free-easy", "--policy", "pbvs", "--episodes", "1"]) == 0
+    assert cli.main(["evaluate", "--suite", "pointsface-free-easy", "--policy", "ibvs", "--episodes", "51"]) == 2
     assert "1..50" in capsys.readouterr().err
 
 
 def test_compare_runs_the_first_episodes_and_plots_the_chosen_one(tmp_path, capsys):
     out = tmp_path / "cmp"
-    bad = ["compare", "--suite", "pointsface-free", "--policies", "ibvs,pbvs", "--episodes", "2", "--out", str(out)]
+    bad = ["compare", "--suite", "pointsface-free-easy", "--policies", "ibvs,pbvs", "--episodes", "2", "--out", str(out)]
     assert cli.main([*bad, "--plot-episode", "2"]) == 2 and "--plot-episode" in capsys.readouterr().err
     assert not out.exists()
     assert cli.main([*bad, "--plot-episode", "1"]) == 0

@@ -11,7 +11,7 @@ from agents import cli, leaderboard
 from agents.compare import COLUMNS, TIMING_KEYS
 from agents.leaderboard import SECTIONS, Board, register_section
 
-SUITES = ["pointsface-free", "circlepoint-free"]
+SUITES = ["pointsface-free-easy", "circlepoint-free-easy"]
 TIMING_COLS = [i for i, (_, k, _) in enumerate(COLUMNS) if k in TIMING_KEYS]
 
 
@@ -50,10 +50,10 @@ def test_leaderboard_writes_page_figures_json_and_prints_the_page(board_run, cap
     out = capsys.readouterr().out
     page = (tmp / "docs" / "leaderboard.md").read_text()
     assert out.strip() == page.strip()
-    assert "`vs-gym leaderboard --suites pointsface-free circlepoint-free --policies ibvs planned-ibvs zoo:td3 " \
+    assert "`vs-gym leaderboard --suites pointsface-free-easy circlepoint-free-easy --policies ibvs planned-ibvs zoo:td3 " \
            "--episodes 3" in page
     assert re.search(r"on \d{4}-\d\d-\d\d \d\d:\d\d UTC", page) and "Machine: " in page
-    assert "### easy" in page and "#### pointsface-free" in page and "#### circlepoint-free" in page
+    assert "### easy" in page and "#### pointsface-free-easy" in page and "#### circlepoint-free-easy" in page
     assert "wall clock" in page
     for title, _, _ in COLUMNS:
         assert title in page
@@ -66,7 +66,7 @@ def test_leaderboard_writes_page_figures_json_and_prints_the_page(board_run, cap
         fig = tmp / "docs" / "figures" / "leaderboard" / f"{s}-success.png"
         assert fig.is_file() and f"figures/leaderboard/{s}-success.png" in page
     body = json.loads((tmp / "all.json").read_text())
-    assert [s["suite"]["name"] for s in body["suites"]] == ["circlepoint-free", "pointsface-free"]
+    assert [s["suite"]["name"] for s in body["suites"]] == ["circlepoint-free-easy", "pointsface-free-easy"]
     assert all(len(r["episodes"]) == 3 for s in body["suites"] for r in s["results"])
     # the page's numbers are the JSON's
     cp = body["suites"][0]["results"][0]["summary"]
@@ -90,7 +90,7 @@ def test_sections_are_added_through_the_registry(tmp_path, monkeypatch, capsys):
     def curves(board: Board) -> str:
         return f"## Learning curves\n\n{len(board.runs)} suites; figures in {board.figure_link('curves.png')}"
 
-    md, paths = leaderboard.leaderboard(["pointsface-free"], ["ibvs"], 1, tmp_path / "d", log=lambda m: None)
+    md, paths = leaderboard.leaderboard(["pointsface-free-easy"], ["ibvs"], 1, tmp_path / "d", log=lambda m: None)
     assert "## Learning curves\n\n1 suites; figures in figures/leaderboard/curves.png" in md
     assert md.index("## Results by tier") < md.index("## Learning curves") < md.index("## Wall clock")
     assert (tmp_path / "d" / "leaderboard.md").read_text() == md
