@@ -9,6 +9,8 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from vs_gym.targets import Target
+
 Array = NDArray[np.float64]
 
 
@@ -20,6 +22,13 @@ class BasePolicy(ABC):
     """
 
     name: str = "base"
+    #: the :class:`vs_gym.targets.Target` classes the policy handles (an ``isinstance`` test, :meth:`supports`)
+    supported_targets: tuple[type, ...] = (Target,)
+
+    @classmethod
+    def supports(cls, target: Any) -> bool:
+        """Whether the policy handles ``target`` (an instance of one of :attr:`supported_targets`)."""
+        return isinstance(target, cls.supported_targets)
 
     def __init__(self, env: gym.Env, oracle_pose: bool = False, **kwargs: Any) -> None:
         if kwargs:

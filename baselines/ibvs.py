@@ -29,8 +29,8 @@ from numpy.typing import ArrayLike
 
 from baselines.base import Array, BasePolicy
 from baselines.pbvs import PoseEstimator, executed_twist
-from vs_gym.features.ellipse import circle_conic, conic_moments, ellipse_interaction, sphere_conic
-from vs_gym.features.points import point_interaction, transform_points
+from vs_gym.features.points import point_interaction
+from vs_gym.targets import Target
 
 INTERACTIONS = ("current", "desired", "mean")
 DEPTHS = ("desired", "estimated")
@@ -67,65 +67,22 @@ def points_L(s: ArrayLike, Z: ArrayLike) -> Array:
     return point_interaction(np.asarray(s, dtype=float).reshape(-1, 2), Z)
 
 
-def circle_L(s: ArrayLike, plane: ArrayLike) -> Array:
-    """``(7, 6)`` interaction of ``[xg, yg, n20, n11, n02, xm, ym]`` for the circle plane ``1/Z = Ax + By + C``."""
-    s = np.asarray(s, dtype=float)
-    A, B, C = plane
-    inv_zm = A * s[5] + B * s[6] + C
-    Lp = point_interaction(s[None, 5:7], 1.0 / inv_zm)
-    return np.vstack([ellipse_interaction(s[:5], plane), Lp])
+def depth_model(target: Target, cTo: ArrayLike) -> tuple[Array, Array | None]:
+    """Depth information at the pose ``cTo`` (:meth:`vs_gym.targets.Target.depth_model`): per-point depths, the
+    circle plane, or the spheres' limb planes ``(k, 3)`` with their moments ``(k, 3)`` (the second item, else
+    ``None``)."""
+    return target.depth_model(cTo)
 
 
-def spheres_L(s: ArrayLike, planes: ArrayLike, moments: ArrayLike | None = None) -> Array:
-    """``(3k, 6)`` interaction of ``[xg, yg, a]*k`` for limb planes ``(k, 3)`` (SPEC II.5, sphere rows).
-
-    ``moments`` ``(k, 3)`` are ``(n20, n11, n02)`` per sphere; without them ``n20 = n02 = a, n11 = 0``.
-    """
-    blk = np.asarray(s, dtype=float).reshape(-1, 3)
-    planes = np.broadcast_to(np.asarray(planes, dtype=float), (blk.shape[0], 3))
-    rows = []
-    for i, (xg, yg, a) in enumerate(blk):
-        n = (a, 0.0, a) if moments is None else moments[i]
-        L = ellipse_interaction((xg, yg, n[0], n[1], n[2]), planes[i])
-        rows += [L[0], L[1], 0.5 * (L[2] + L[4])]
-    return np.array(rows)
-
-
-def depth_model(target: Any, cTo: ArrayLike) -> tuple[Array, Array | None]:
-    """Depth information at the pose ``cTo``: per-point depths, the circle plane, or the spheres' limb planes
-    ``(k, 3)`` with their moments ``(k, 3)`` (the second item, else ``None``)."""
-    cTo = np.asarray(cTo, dtype=float)
-    R, t = cTo[:3, :3], cTo[:3, 3]
-    if target.kind == "points":
-        return transform_points(cTo, target.points)[:, 2], None
-    if target.kind == "circle":
-        return circle_conic(R @ target.center + t, R @ target.normal, target.radius)[1], None
-    planes, moms = [], []
-    for c, r in zip(transform_points(cTo, target.centers), target.radii):
-        K, plane = sphere_conic(c, r)
-        m = conic_moments(K)
-        planes.append(plane)
-        moms.append(m[2:5])
-    return np.array(planes), np.array(moms)
-
-
-def constant_depth_model(target: Any, depth: float) -> tuple[Array, Array | None]:
+def constant_depth_model(target: Target, depth: float) -> tuple[Array, Array | None]:
     """Depth information for one constant depth: ``Z = d`` for points, the fronto-parallel plane ``(0, 0, 1/d)``."""
-    if target.kind == "points":
-        return np.full(len(target.points), float(depth)), None
-    plane = np.array([0.0, 0.0, 1.0 / float(depth)])
-    if target.kind == "circle":
-        return plane, None
-    return np.tile(plane, (len(target.radii), 1)), None
+    return target.constant_depth_model(depth)
 
 
-def interaction_from(kind: str, s: ArrayLike, depth: Array, moments: Array | None = None) -> Array:
-    """Interaction matrix of the feature values ``s`` with the depth information of :func:`depth_model`."""
-    if kind == "points":
-        return points_L(s, depth)
-    if kind == "circle":
-        return circle_L(s, depth)
-    return spheres_L(s, depth, moments)
+def interaction_from(target: Target, s: ArrayLike, depth: Array, moments: Array | None = None) -> Array:
+    """Interaction matrix of the feature values ``s`` with the depth information of :func:`depth_model`
+    (:meth:`vs_gym.targets.Target.interaction_from`)."""
+    return target.interaction_from(s, depth, moments)
 
 
 # ---------------------------------------------------------------------------------------------- policy
@@ -141,7 +98,7 @@ class IBVSPolicy(BasePolicy):
     """
 
     name = "ibvs"
-    supported_targets = ("points", "circle", "spheres")
+    supported_targets: tuple[type, ...] = (Target,)  # any target: it owns L(s, Z)
 
     def __init__(
         self,
@@ -155,9 +112,9 @@ class IBVSPolicy(BasePolicy):
         **kwargs: Any,
     ) -> None:
         super().__init__(env, oracle_pose=oracle_pose, **kwargs)
-        kind = self.model.target.kind
-        if kind not in self.supported_targets:
-            raise ValueError(f"policy {self.name!r} does not support target kind {kind!r}")
+        target = self.model.target
+        if not self.supports(target):
+            raise ValueError(f"policy {self.name!r} does not support target kind {target.kind!r}")
         if interaction not in INTERACTIONS:
             raise ValueError(f"interaction={interaction!r}; choose one of {list(INTERACTIONS)}")
         if isinstance(depth, str):
@@ -181,7 +138,6 @@ class IBVSPolicy(BasePolicy):
             self._adaptive: tuple[float, float, float] | None = (l0, linf, slope)
         else:
             self._adaptive = None
-        self.kind = kind
         self.interaction = interaction
         self.depth = depth if isinstance(depth, str) else float(depth)
         self.gain = float(gain)
@@ -206,7 +162,7 @@ class IBVSPolicy(BasePolicy):
         else:
             self._depth_c, self._moms_c = goal_depth, None  # current features with the goal depths
             d_star, m_star = goal_depth, goal_moms
-        self._L_star = interaction_from(self.kind, s_star, d_star, m_star)
+        self._L_star = interaction_from(self.model.target, s_star, d_star, m_star)
         self._neg_pinv_star = -np.linalg.pinv(self._L_star, **({} if self.rcond is None else {"rcond": self.rcond}))
         self._estimator = PoseEstimator(model) if self.depth == "estimated" else None
 
@@ -214,8 +170,8 @@ class IBVSPolicy(BasePolicy):
         if self.depth == "estimated":
             cTo = self.true_pose() if self.oracle_pose else self._estimator.estimate(s)
             d, m = depth_model(self.model.target, cTo)
-            return interaction_from(self.kind, s, d, m)
-        return interaction_from(self.kind, s, self._depth_c, self._moms_c)
+            return interaction_from(self.model.target, s, d, m)
+        return interaction_from(self.model.target, s, self._depth_c, self._moms_c)
 
     def _ensure_goal(self, s_star: Array) -> None:
         key = self._cache_key

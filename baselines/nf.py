@@ -42,6 +42,7 @@ import numpy as np
 from baselines import nf_math as nm
 from baselines.base import Array, BasePolicy
 from baselines.pose import pose_from_normalized_points
+from vs_gym.targets import PointsTarget
 from vs_gym.visibility import admissible_cone
 
 
@@ -52,7 +53,7 @@ class ChartGradientPolicy(BasePolicy):
     """
 
     name = "chart-gradient"
-    supported_targets = ("points",)
+    supported_targets: tuple[type, ...] = (PointsTarget,)  # the chart needs planar points
     #: default gains per order: order 1 -> rate (1/s); order 2 -> (stiffness 1/s^2, damping 1/s)
     DEFAULT_GAIN = {1: 6.0, 2: 36.0}
     DEFAULT_DAMPING = 12.0
@@ -101,8 +102,9 @@ class ChartGradientPolicy(BasePolicy):
     # ------------------------------------------------------------------ constants, once per model
     def _setup(self, model: Any) -> None:
         target = model.target
-        if getattr(target, "kind", None) != "points":
-            raise ValueError(f"policy {self.name!r} needs a planar point target (PointsFace), got {target.kind!r}")
+        if not self.supports(target):
+            raise ValueError(f"policy {self.name!r} needs a planar point target (PointsFace), "
+                             f"got {getattr(target, 'kind', target)!r}")
         pts = np.asarray(target.points, dtype=float)
         if pts.shape[0] < 4 or not np.allclose(pts[:, 2], 0.0):
             raise ValueError(f"policy {self.name!r} needs >= 4 coplanar points on z = 0, got {pts.tolist()}")

@@ -38,8 +38,8 @@ from numpy.typing import ArrayLike
 from baselines.base import Array, BasePolicy
 from baselines.pose import pose_from_normalized_points
 from baselines.vvs import circle_pose_candidates, circle_poses_from_image, virtual_visual_servoing
-from vs_gym.features import make_feature_set
 from vs_gym.geometry import exp_se3, inv_pose, make_pose, pose_distance, rot_log
+from vs_gym.targets import CircleTarget, PointsTarget, SpheresTarget
 
 # ---------------------------------------------------------------------------------------------- pure mathematics
 
@@ -132,7 +132,7 @@ class PoseEstimator:
     def __init__(self, model: Any) -> None:
         self.model = model
         self.target = model.target
-        self.features = make_feature_set(model.target)
+        self.features = model.target.features
         self.goal = np.asarray(model.goal_pose, dtype=float)
         self.last: Array | None = None
         self.last_converged = True
@@ -145,7 +145,7 @@ class PoseEstimator:
 
     def note_motion(self, twist: ArrayLike, dt: float) -> None:
         """The camera is about to move with ``twist`` for ``dt``: predict the hypotheses with it at the next call."""
-        if self.target.kind != "circle":  # only the circle's branches are told apart by the motion
+        if not isinstance(self.target, CircleTarget):  # only the circle's branches are told apart by the motion
             return
         M = exp_se3(-np.asarray(twist, dtype=float) * dt)
         self._motion = M if self._motion is None else M @ self._motion
@@ -153,9 +153,8 @@ class PoseEstimator:
     def estimate(self, s: ArrayLike) -> Array:
         """Pose estimate for the feature vector ``s`` (normalised); warm-started from the previous call."""
         s = np.asarray(s, dtype=float)
-        kind = self.target.kind
         prior = self.last if self.last is not None else self.goal
-        if kind == "points":
+        if isinstance(self.target, PointsTarget):
             T = None
             if len(self.target.points) >= 4:
                 T = pose_from_normalized_points(s.reshape(-1, 2), self.target.points)[0]
@@ -164,7 +163,7 @@ class PoseEstimator:
             ok = T is not None
             if not ok:
                 T, ok = self._refine(s, prior, max_iter=100)
-        elif kind == "spheres":
+        elif isinstance(self.target, SpheresTarget):
             T0 = absolute_orientation(self.target.centers, sphere_centers_from_features(s, self.target.radii))
             T, ok = self._refine(s, T0)
         else:
@@ -260,13 +259,13 @@ class PBVSPolicy(BasePolicy):
     """
 
     name = "pbvs"
-    supported_targets = ("points", "circle", "spheres")
+    supported_targets: tuple[type, ...] = (PointsTarget, CircleTarget, SpheresTarget)  # PoseEstimator's branches
 
     def __init__(self, env: gym.Env, oracle_pose: bool = False, gain: float = 1.0, **kwargs: Any) -> None:
         super().__init__(env, oracle_pose=oracle_pose, **kwargs)
         if isinstance(gain, bool) or not isinstance(gain, (int, float)) or not (np.isfinite(gain) and gain > 0):
             raise ValueError(f"gain must be a positive number, got {gain!r}")
-        if self.model.target.kind not in self.supported_targets:
+        if not self.supports(self.model.target):
             raise ValueError(f"policy {self.name!r} does not support target kind {self.model.target.kind!r}")
         self.gain = float(gain)
         self._estimator = PoseEstimator(self.model)

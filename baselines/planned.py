@@ -59,13 +59,14 @@ from baselines.vvs import circle_pose_candidates, estimate_pose, feature_set_of,
 from vs_gym.features.ellipse import ellipse_interaction
 from vs_gym.features.points import point_interaction
 from vs_gym.geometry import exp_se3, inv_pose, log_se3
+from vs_gym.targets import CircleTarget, SpheresTarget
 
 
 class PlannedIBVSPolicy(BasePolicy):
     """Seed 001's planned IBVS: VVS pose estimate, straight-line plan with FOV certificate, tracking (26)-(27)."""
 
     name = "planned-ibvs"
-    supported_targets = ("circle", "spheres")
+    supported_targets: tuple[type, ...] = (CircleTarget, SpheresTarget)  # needs ellipse features
 
     def __init__(
         self,
@@ -85,7 +86,7 @@ class PlannedIBVSPolicy(BasePolicy):
         **kwargs: Any,
     ) -> None:
         super().__init__(env, oracle_pose=oracle_pose, **kwargs)
-        if self.model.target.kind not in self.supported_targets:
+        if not self.supports(self.model.target):
             raise ValueError(f"planned-ibvs handles circle and spheres targets, not {self.model.target.kind!r}")
         self.lambda1, self.lambda3 = float(lambda1), float(lambda3)
         self.lambda2_option = lambda2
@@ -142,7 +143,7 @@ class PlannedIBVSPolicy(BasePolicy):
         if self.oracle_pose:
             self.vvs_converged = True
             return [self.true_pose()]
-        if self.model.target.kind == "circle":
+        if isinstance(self.model.target, CircleTarget):
             cands = circle_pose_candidates(s, self.model)
             self.vvs_converged = bool(cands) and cands[0][1]
             return [T for T, ok in cands if ok] or [cands[0][0]]
@@ -188,7 +189,7 @@ class PlannedIBVSPolicy(BasePolicy):
         self._xi_p /= m.dt
         self._sp = np.array([self.features.project(T) for T in poses])
         tgt = m.target
-        if tgt.kind == "circle":
+        if isinstance(tgt, CircleTarget):
             c = poses[:, :3, :3] @ tgt.center + poses[:, :3, 3]
             nn = poses[:, :3, :3] @ tgt.normal
             self._plane = nn / np.sum(nn * c, axis=1)[:, None]
@@ -203,7 +204,7 @@ class PlannedIBVSPolicy(BasePolicy):
 
     # ------------------------------------------------------------------ L-hat (SPEC II.5 last paragraph)
     def _interaction(self, s: Array, k: int) -> Array:
-        if self.model.target.kind == "circle":
+        if isinstance(self.model.target, CircleTarget):
             Le = ellipse_interaction(s[:5], self._plane[k])
             Lp = point_interaction(s[5:7][None], self._marker_z[k:k + 1])
             return np.vstack([Le, Lp])

@@ -37,7 +37,7 @@ from scipy.optimize import minimize
 
 from vs_gym.camera import Camera
 from vs_gym.geometry import inv_pose
-from vs_gym.targets import TargetModel
+from vs_gym.targets import CircleTarget, SpheresTarget, Target
 
 Array = NDArray[np.float64]
 
@@ -233,13 +233,13 @@ class Body:
         return self.normal is not None
 
 
-def bodies_in_reference(target: TargetModel, ref_T_o: ArrayLike) -> list[Body]:
+def bodies_in_reference(target: Target, ref_T_o: ArrayLike) -> list[Body]:
     """The target's circle or spheres expressed in the reference frame (``ref_T_o`` = target pose there)."""
     T = np.asarray(ref_T_o, dtype=float)
     R, t = T[:3, :3], T[:3, 3]
-    if target.kind == "circle":
+    if isinstance(target, CircleTarget):
         return [Body(R @ target.center + t, float(target.radius), R @ target.normal)]
-    if target.kind == "spheres":
+    if isinstance(target, SpheresTarget):
         return [Body(R @ c + t, float(r)) for c, r in zip(target.centers, target.radii)]
     raise ValueError(f"straight-line planning handles circle and spheres targets, not {target.kind!r}")
 
@@ -469,7 +469,7 @@ def optimise_b(path: StraightLinePath, bodies: list[Body], bounds: ArrayLike, n_
 def plan_path(
     cTo_start: ArrayLike,
     cTo_goal: ArrayLike,
-    target: TargetModel,
+    target: Target,
     bounds: ArrayLike,
     reading: str = "II",
     optimise: bool | str = "auto",

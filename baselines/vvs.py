@@ -30,9 +30,9 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vs_gym.features import FeatureSet, make_feature_set
+from vs_gym.features import FeatureSet
 from vs_gym.geometry import exp_se3, log_se3
-from vs_gym.targets import TargetModel
+from vs_gym.targets import CircleTarget, Target
 
 Array = NDArray[np.float64]
 
@@ -57,19 +57,12 @@ class VVSResult:
     trajectory: list[Array] = field(default_factory=list)
 
 
-_FEATURE_CACHE: dict[int, tuple[TargetModel, FeatureSet]] = {}
-
-
 def feature_set_of(model: Any) -> FeatureSet:
-    """The feature set of ``model`` (a task model with ``.target``, a :class:`TargetModel` or a feature set)."""
+    """The feature set of ``model`` (a task model with ``.target``, a :class:`Target` or a feature set)."""
     if isinstance(model, FeatureSet):
         return model
-    target = model if isinstance(model, TargetModel) else model.target
-    hit = _FEATURE_CACHE.get(id(target))
-    if hit is None or hit[0] is not target:
-        hit = (target, make_feature_set(target))
-        _FEATURE_CACHE[id(target)] = hit
-    return hit[1]
+    target = model if isinstance(model, Target) else model.target
+    return target.features
 
 
 def _valid(features: FeatureSet, cTo: Array, min_depth: float) -> bool:
@@ -157,7 +150,7 @@ def _cone_matrix(m: Array) -> Array:
     return Q
 
 
-def circle_poses_from_image(s: ArrayLike, target: TargetModel) -> list[Array]:
+def circle_poses_from_image(s: ArrayLike, target: CircleTarget) -> list[Array]:
     """Both poses ``cTo`` of a circle + marker target that produce the features ``s`` [STD: circular sections].
 
     The image ellipse defines a cone ``p^T Q p = 0``; with eigenvalues ``l1 >= l2 > 0 > l3`` (eigenvectors
@@ -216,7 +209,7 @@ def circle_pose_candidates(features: ArrayLike, model: Any, init: ArrayLike | No
     analytic solution of :func:`circle_poses_from_image`, refined by VVS, when it differs from the first.
     """
     fs = feature_set_of(model)
-    target = model if isinstance(model, TargetModel) else model.target
+    target = model if isinstance(model, Target) else model.target
     T0, ok0 = estimate_pose(features, model, init)
     out = [(T0, ok0)]
     for T in circle_poses_from_image(features, target):
@@ -236,7 +229,7 @@ def estimate_pose(features: ArrayLike, model: Any, init: ArrayLike | None = None
     """Pose ``cTo`` (4x4) whose exact features match the measured ``features``, and a convergence flag.
 
     ``model`` is ``env.unwrapped.model`` (or anything with ``.target`` and ``.goal_pose``, or a
-    :class:`~vs_gym.targets.TargetModel` with ``init`` given). ``init`` defaults to ``model.goal_pose``
+    :class:`~vs_gym.targets.Target` with ``init`` given). ``init`` defaults to ``model.goal_pose``
     (seed 001: the virtual camera starts at the desired frame ``F*``). Works for every target kind.
     """
     fs = feature_set_of(model)

@@ -71,7 +71,7 @@ def make_policy(v: Variant, env: gym.Env) -> Any | None:
     """The policy, or None when it does not support this env (ValueError at construction)."""
     cls = baselines.policy_class(v.name)
     kinds = getattr(cls, "supported_targets", None)
-    if kinds is not None and env.unwrapped.model.target.kind not in kinds:
+    if kinds is not None and not isinstance(env.unwrapped.model.target, kinds):
         return None
     try:
         return baselines.make(v.name, env, **resolve(v.kwargs, env))

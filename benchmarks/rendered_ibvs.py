@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None) -> str:
         lines.append(_row(cp, "free", "rendered", f", rcond={rcond:g}", s))
     env = make_suite_env(make_suite(cp, 1, seed))
     m = env.unwrapped.model
-    L = interaction_from(m.target.kind, m.desired_features, *depth_model(m.target, m.goal_pose))
+    L = interaction_from(m.target, m.desired_features, *depth_model(m.target, m.goal_pose))
     sv = np.linalg.svd(L, compute_uv=False)
     env.close()
     lines += ["", f"CirclePoint goal interaction matrix L(s*, Z*): singular values {np.array2string(sv, precision=3)}"]

@@ -1,8 +1,9 @@
 """The policy contract, driven by the registry: every name in ``baselines.POLICIES`` x every env id it supports.
 
 A policy whose module does not import yet (another engineer's work in progress) is skipped; ``ibvs`` and ``pbvs``
-never are. Support is the class attribute ``supported_targets`` (target kinds); a class without it is probed by
-construction (``ValueError`` = unsupported) and flagged by :func:`test_policy_declares_supported_targets`.
+never are. Support is the class attribute ``supported_targets`` (Target classes, an isinstance test); a class
+without it is probed by construction (``ValueError`` = unsupported) and flagged by
+:func:`test_policy_declares_supported_targets`.
 """
 
 from __future__ import annotations
@@ -15,9 +16,10 @@ import pytest
 
 import baselines
 import vs_gym
+from vs_gym.targets import Target
 
 OWN = ("ibvs", "pbvs")
-KINDS = {eid: vs_gym.load_scenario(name).target.kind for eid, name in vs_gym.ENV_SCENARIOS.items()}
+TARGETS = {eid: vs_gym.load_scenario(name).target for eid, name in vs_gym.ENV_SCENARIOS.items()}
 
 
 
@@ -26,7 +28,7 @@ def supports(name: str, env_id: str) -> bool:
     cls = baselines.policy_class(name)
     kinds = getattr(cls, "supported_targets", None)
     if kinds is not None:
-        return KINDS[env_id] in kinds
+        return isinstance(TARGETS[env_id], kinds)
     try:
         cls(gym.make(env_id, robot="free"))
     except ValueError:
@@ -102,7 +104,7 @@ def check_action(env: gym.Env, a: Any, shape: tuple[int, ...] = (6,)) -> None:
 def test_own_policies_import_and_support_every_env():
     for name in OWN:
         cls = baselines.policy_class(name)
-        assert cls is not None and set(cls.supported_targets) == {"points", "circle", "spheres"}
+        assert cls is not None and all(cls.supports(t) for t in TARGETS.values())
         assert all(supports(name, eid) for eid in vs_gym.ENV_IDS)
 
 
@@ -118,10 +120,10 @@ def test_make_unknown_name_raises_and_names_the_known_policies():
 def test_policy_declares_supported_targets(name):
     cls = baselines.policy_class(name)
     kinds = getattr(cls, "supported_targets", None)
-    assert kinds is not None, f"{cls.__name__} should expose supported_targets = ('points', ...)"
-    assert set(kinds) <= {"points", "circle", "spheres"} and len(kinds) > 0
+    assert kinds is not None, f"{cls.__name__} should expose supported_targets = (PointsTarget, ...)"
+    assert len(kinds) > 0 and all(isinstance(k, type) and issubclass(k, Target) for k in kinds)
     for env_id in vs_gym.ENV_IDS:  # an unsupported target is refused at construction
-        if KINDS[env_id] not in kinds:
+        if not isinstance(TARGETS[env_id], kinds):
             with pytest.raises(ValueError):
                 cls(gym.make(env_id, robot="free"))
 

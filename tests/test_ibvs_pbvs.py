@@ -84,7 +84,7 @@ def test_interaction_from_values_and_pose_depths_equals_true_matrix(env_id, off)
     cTo = start_pose(sc.goal_pose, *off)
     s = fs.project(cTo)
     d, m = depth_model(sc.target, cTo)
-    np.testing.assert_allclose(interaction_from(sc.target.kind, s, d, m), fs.interaction(cTo), atol=1e-10, rtol=1e-9)
+    np.testing.assert_allclose(interaction_from(sc.target, s, d, m), fs.interaction(cTo), atol=1e-10, rtol=1e-9)
 
 
 @settings(max_examples=30, deadline=None)
@@ -103,13 +103,13 @@ def test_constant_depth_sphere_model_is_exact_on_axis_and_points_depth_constant(
     cTo = make_pose(np.eye(3), [0.0, 0.0, z])
     s = sf.project(cTo)
     d, _ = depth_model(sf_target(r), cTo)
-    np.testing.assert_allclose(interaction_from("spheres", s, d, None), sf.interaction(cTo), atol=1e-9)
+    np.testing.assert_allclose(interaction_from(sf_target(r), s, d, None), sf.interaction(cTo), atol=1e-9)
 
 
 def sf_target(r: float):
-    from vs_gym.targets import TargetModel
+    from vs_gym.targets import SpheresTarget
 
-    return TargetModel(kind="spheres", centers=[[0.0, 0.0, 0.0]], radii=[r])
+    return SpheresTarget(centers=[[0.0, 0.0, 0.0]], radii=[r])
 
 
 @settings(max_examples=50, deadline=None)

@@ -502,7 +502,7 @@ def test_scene_builders_place_the_target_at_wTo(env_id):
             for c, r in zip(tgt.centers, tgt.radii):  # the point of each ball nearest to the goal camera
                 cw = wTo[:3, :3] @ c + wTo[:3, 3]
                 pts_w.append(cw + r * (eye - cw) / np.linalg.norm(eye - cw))
-        collidable = set(scene.collision_body_ids(bodies))
+        collidable = set(scene.collision_body_ids(bodies, tgt))
         for pw in pts_w:  # rays from the goal camera stop at the modelled surface (markers are visual only)
             end = eye + 1.5 * (np.asarray(pw) - eye)
             body, frac, pos = scene.ray_test(client, [eye], [end])[0]

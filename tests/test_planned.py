@@ -18,12 +18,12 @@ from baselines.vvs import circle_pose_candidates, circle_poses_from_image, estim
 from vs_gym.features import make_feature_set
 from vs_gym.features.ellipse import circle_conic
 from vs_gym.geometry import inv_pose, make_pose, pose_distance, rot_exp, rpy_to_matrix
-from vs_gym.targets import TargetModel
+from vs_gym.targets import CircleTarget, SpheresTarget, Target
 
 # ----------------------------------------------------------------------------- SPEC II.14 numbers
 RHO = np.array([np.pi / 12, np.pi / 4, -np.pi / 6])
 T0_MM = make_pose(rot_exp(RHO), [-35.0, 10.0, 10.0])  # F° in F* (Section-2 convention, AMB-001-11)
-CIRCLE_MM = TargetModel(kind="circle", center=[0, 0, 0], normal=[0, 0, 1], radius=5.0, marker=[0, -5.0, 0])
+CIRCLE_MM = CircleTarget(center=[0, 0, 0], normal=[0, 0, 1], radius=5.0, marker=[0, -5.0, 0])
 GOAL_MM = make_pose(np.eye(3), [0, 0, 20.0])  # target frame at the circle centre, F* 20 mm above
 START_MM = inv_pose(T0_MM) @ GOAL_MM
 XI = (403 / 456, 301 / 448)
@@ -48,7 +48,7 @@ def _random_circle_path(seed: int) -> tuple[P.StraightLinePath, list[P.Body]]:
     goal = make_pose(rot_exp(rng.normal(scale=0.2, size=3)), [*rng.normal(scale=0.03, size=2), 0.25])
     start = make_pose(rot_exp(rng.normal(scale=0.4, size=3)), rng.normal(scale=0.06, size=3)) @ goal
     reading = "I" if seed % 2 else "II"
-    tgt = TargetModel(kind="circle", center=[0, 0, 0], normal=[0, 0, 1], radius=0.05, marker=[0.05, 0, 0])
+    tgt = CircleTarget(center=[0, 0, 0], normal=[0, 0, 1], radius=0.05, marker=[0.05, 0, 0])
     path = P.make_path(start, goal, reading, rng.normal(scale=0.1, size=4))
     return path, P.bodies_in_reference(tgt, path.ref_T_o)
 
@@ -185,7 +185,7 @@ def test_circle_scenario_certificate_reproduces_spec_numbers() -> None:
     assert P.min_margin(p1, b1, PAPER_BOUNDS, wc) == pytest.approx(0.1684, abs=1e-3)
 
 
-def _contour_margin(plan: P.Plan, target: TargetModel, bounds: np.ndarray, n_w: int = 201) -> float:
+def _contour_margin(plan: P.Plan, target: Target, bounds: np.ndarray, n_w: int = 201) -> float:
     """Independent FOV check: 360 sampled circle points at n_w path points, signed distance to the borders."""
     body = plan.bodies[0]
     th = np.linspace(0, 2 * np.pi, 360, endpoint=False)
@@ -218,7 +218,7 @@ def test_certificate_is_scale_free() -> None:
     """The env's scenario is the paper's scaled to metres: same margins, same signs of g*."""
     S = np.diag([0.01, 0.01, 0.01, 1.0])
     start, goal = S @ START_MM @ np.linalg.inv(S), S @ GOAL_MM @ np.linalg.inv(S)
-    tgt = TargetModel(kind="circle", center=[0, 0, 0], normal=[0, 0, 1], radius=0.05, marker=[0, -0.05, 0])
+    tgt = CircleTarget(center=[0, 0, 0], normal=[0, 0, 1], radius=0.05, marker=[0, -0.05, 0])
     for b in (np.zeros(4), np.array([0.074, 0.390, -0.267, -0.255])):
         pm, pM = P.make_path(START_MM, GOAL_MM, "II", b), P.make_path(start, goal, "II", b)
         bm, bM = P.bodies_in_reference(CIRCLE_MM, pm.ref_T_o), P.bodies_in_reference(tgt, pM.ref_T_o)
@@ -232,7 +232,7 @@ def test_certificate_is_scale_free() -> None:
 # ----------------------------------------------------------------------------- three balls (SPEC II.14, II.10 [MINE])
 @pytest.mark.parametrize("reading", P.READINGS)
 def test_three_balls_certificate(reading: str) -> None:
-    tgt = TargetModel(kind="spheres", centers=BALLS_MM, radii=[20.0] * 3)
+    tgt = SpheresTarget(centers=BALLS_MM, radii=[20.0] * 3)
     bounds = np.array([-U_EXP / F_EXP, U_EXP / F_EXP, -V_EXP / F_EXP, V_EXP / F_EXP])
     path = P.make_path(make_pose(R_EXP, T_EXP_MM), np.eye(4), reading)
     bodies = P.bodies_in_reference(tgt, path.ref_T_o)
@@ -265,7 +265,7 @@ def test_vvs_recovers_the_paper_pose_fast() -> None:
 def test_circle_pose_candidates_contain_the_true_pose(seed: int) -> None:
     """Both analytic solutions reproduce the features; one of them is the true pose (SPEC II.6 caveat)."""
     rng = np.random.default_rng(seed)
-    env_tgt = TargetModel(kind="circle", center=[0, 0, 0], normal=[0, 0, 1], radius=0.05, marker=[0, -0.05, 0])
+    env_tgt = CircleTarget(center=[0, 0, 0], normal=[0, 0, 1], radius=0.05, marker=[0, -0.05, 0])
     fs = make_feature_set(env_tgt)
     goal = make_pose(np.eye(3), [0, 0, 0.2])
     T = inv_pose(make_pose(rot_exp(rng.uniform(-0.5, 0.5, 3)), rng.uniform(-0.06, 0.06, 3))) @ goal

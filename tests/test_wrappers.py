@@ -88,7 +88,7 @@ def test_zero_noise_is_the_identity() -> None:
 def test_feature_blocks_cover_every_component_once() -> None:
     for env_id in vs_gym.ENV_IDS:
         u = gym.make(env_id, robot="free").unwrapped
-        idx = np.concatenate(feature_blocks(u.features.kinds, u.model.target.kind))
+        idx = np.concatenate(feature_blocks(u.model.target))
         assert np.array_equal(np.sort(idx), np.arange(u.features.dim))
 
 

@@ -68,7 +68,7 @@ def _default_env_for(policy: str) -> str:
     module, cls = baselines.POLICIES[policy].split(":")
     supported = getattr(getattr(importlib.import_module(module), cls), "supported_targets", None)
     for env_id in vs_gym.ENV_IDS:
-        if supported is None or vs_gym.load_scenario(vs_gym.ENV_SCENARIOS[env_id]).target.kind in supported:
+        if supported is None or isinstance(vs_gym.load_scenario(vs_gym.ENV_SCENARIOS[env_id]).target, supported):
             return env_id
     raise SystemExit(f"vs-gym: policy {policy!r} supports none of {vs_gym.ENV_IDS}")
 

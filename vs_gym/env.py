@@ -16,7 +16,6 @@ import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from vs_gym.features import make_feature_set
 from vs_gym.geometry import rpy_to_matrix
 from vs_gym.model import TaskModel
 from vs_gym.plants.base import Plant
@@ -122,7 +121,7 @@ class VisualServoEnv(gym.Env):
 
         self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
         sc = self.scenario
-        self.features = make_feature_set(sc.target)
+        self.features = sc.target.make_features()
         self.camera = sc.camera
         self._set_goal(sc.goal_pose)
 

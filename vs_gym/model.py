@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vs_gym.camera import Camera
-from vs_gym.targets import TargetModel
+from vs_gym.targets import Target
 
 
 @dataclass(frozen=True, eq=False)
@@ -18,7 +18,7 @@ class TaskModel:
     """
 
     camera: Camera
-    target: TargetModel
+    target: Target
     goal_pose: np.ndarray
     desired_features: np.ndarray
     feature_names: tuple[str, ...]

@@ -43,6 +43,7 @@ from vs_gym import raycast, scene
 from vs_gym.camera import Camera
 from vs_gym.geometry import inv_pose, make_pose, plane_basis
 from vs_gym.scenarios import Scenario
+from vs_gym.targets import Ball, Disc, FaceBody
 
 Array = NDArray[np.float64]
 
@@ -306,40 +307,37 @@ class RenderScene:
 
     # ------------------------------------------------------------------ construction
     def _build_target(self, draw_body: bool) -> None:
+        """The target's parts (:meth:`vs_gym.targets.Target.parts`): the face body (recessed, visual only), discs
+        as meshes (or ray-cast primitives), balls ray-cast, posts as prisms."""
         sc, cl, wTo = self.scenario, self.client, self.wTo
-        tgt, colors = sc.target, scene.feature_colors(sc)
-        out_o = np.array([0.0, 0.0, -1.0])  # face normal pointing out of the body (target frame)
-        if tgt.kind in ("points", "circle") and draw_body:
-            size = scene.target_body_size(sc)
-            depth = float(size[2]) - FACE_RECESS
-            T = wTo @ make_pose(np.eye(3), [0.0, 0.0, FACE_RECESS + 0.5 * depth])
-            rgba = scene._rgba(sc.body.get("rgba"), scene.BODY_RGBA)
-            self.bodies["body"] = scene.create_box(cl, T, [size[0], size[1], depth], rgba, collision=False)
-            self._body_rgba = rgba
-            self._body_faces = _box_faces(np.zeros(3), [0.5 * size[0], 0.5 * size[1], 0.5 * depth], rgba, T)
-        if tgt.kind == "points":
-            r = float(sc.body.get("marker_radius", scene.POINT_MARKER_RADIUS))
-            for i, pt in enumerate(tgt.points):
-                mesh = disc_mesh(pt, out_o, r, MARKER_SIDES)
-                self.bodies[f"point{i}"] = _mesh_body(cl, mesh, colors[f"point{i}"], wTo)
-        elif tgt.kind == "circle":
-            n_out = -np.asarray(tgt.normal, dtype=float)
-            self.primitives.append(Primitive(
-                "circle", wTo[:3, :3] @ np.asarray(tgt.center, dtype=float) + wTo[:3, 3], float(tgt.radius),
-                tuple(colors["circle"]), wTo[:3, :3] @ n_out,
-            ))
-            r = float(sc.body.get("marker_radius", scene.CIRCLE_MARKER_RADIUS))
-            self.bodies["marker"] = _mesh_body(
-                cl, disc_mesh(np.asarray(tgt.marker) + MARKER_LIFT * n_out, n_out, r, MARKER_SIDES), colors["marker"],
-                wTo,
+        for part in sc.target.parts(sc.colors):
+            if isinstance(part, FaceBody):
+                if not draw_body:
+                    continue
+                size = part.size
+                depth = float(size[2]) - FACE_RECESS
+                T = wTo @ make_pose(np.eye(3), [0.0, 0.0, FACE_RECESS + 0.5 * depth])
+                rgba = list(part.rgba)
+                self.bodies[part.name] = scene.create_box(cl, T, [size[0], size[1], depth], rgba, collision=False)
+                self._body_rgba = rgba
+                self._body_faces = _box_faces(np.zeros(3), [0.5 * size[0], 0.5 * size[1], 0.5 * depth], rgba, T)
+            elif isinstance(part, Disc):
+                n_out = np.asarray(part.normal_out, dtype=float)
+                center = part.center if part.layer == 0 else part.center + (part.layer * MARKER_LIFT) * n_out
+                if part.raycast:
+                    self.primitives.append(Primitive(
+                        part.name, wTo[:3, :3] @ np.asarray(center, dtype=float) + wTo[:3, 3], float(part.radius),
+                        tuple(part.rgba), wTo[:3, :3] @ n_out,
+                    ))
+                else:
+                    mesh = disc_mesh(center, n_out, float(part.radius), MARKER_SIDES)
+                    self.bodies[part.name] = _mesh_body(cl, mesh, list(part.rgba), wTo)
+            elif isinstance(part, Ball):
+                self._add_ball(part.name, wTo[:3, :3] @ part.center + wTo[:3, 3], float(part.radius), list(part.rgba))
+        for i, (top, bottom) in enumerate(scene.post_segments(sc)):
+            self.bodies[f"post{i}"] = _mesh_body(
+                cl, prism_mesh(bottom, top, scene.POST_RADIUS, POST_SIDES), scene.POST_RGBA
             )
-        elif tgt.kind == "spheres":
-            for i, (c, r) in enumerate(zip(tgt.centers, tgt.radii)):
-                self._add_ball(f"sphere{i}", wTo[:3, :3] @ c + wTo[:3, 3], float(r), colors[f"sphere{i}"])
-            for i, (top, bottom) in enumerate(scene.post_segments(sc)):
-                self.bodies[f"post{i}"] = _mesh_body(
-                    cl, prism_mesh(bottom, top, scene.POST_RADIUS, POST_SIDES), scene.POST_RGBA
-                )
 
     def _build_obstacles(self) -> None:
         wTo = self.wTo

@@ -12,7 +12,7 @@ import yaml
 
 from vs_gym.camera import Camera
 from vs_gym.geometry import make_pose, rpy_to_matrix
-from vs_gym.targets import TargetModel
+from vs_gym.targets import CircleTarget, PointsTarget, SpheresTarget, Target
 
 # ``vs_gym/scenarios`` links to ``configs/scenarios`` in a checkout and holds a copy in an installed wheel.
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
@@ -20,6 +20,34 @@ SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 
 class ScenarioError(ValueError):
     """A scenario file is missing or malformed; the message names the file and the key."""
+
+
+#: ``target.kind`` of a scenario YAML -> its :class:`~vs_gym.targets.Target` class: the one place that dispatches
+#: on the kind (add one with :func:`register_target_kind`)
+TARGET_KINDS: dict[str, type[Target]] = {"points": PointsTarget, "circle": CircleTarget, "spheres": SpheresTarget}
+
+
+def register_target_kind(name: str, cls: type[Target]) -> None:
+    """Make ``target.kind: <name>`` in a scenario YAML build ``cls`` (a subclass of :class:`~vs_gym.targets.Target`;
+    its ``from_spec(fields, body)`` gets the other keys of ``target:`` and the scenario's ``body:`` mapping)."""
+    if not isinstance(name, str) or not name:
+        raise ValueError(f"a target kind name must be a non-empty string, got {name!r}")
+    if not (isinstance(cls, type) and issubclass(cls, Target)):
+        raise TypeError(f"target kind {name!r}: {cls!r} is not a subclass of vs_gym.targets.Target")
+    if getattr(cls, "kind", "") != name:
+        cls.kind = name
+    TARGET_KINDS[name] = cls
+
+
+def make_target(spec: dict[str, Any], body: dict[str, Any] | None = None) -> Target:
+    """The target of a ``target:`` mapping (``kind`` plus the class's fields); ``ValueError`` for an unknown kind
+    or a bad field, ``TypeError`` for an unknown field."""
+    spec = dict(spec)
+    kind = spec.pop("kind", None)
+    cls = TARGET_KINDS.get(kind) if isinstance(kind, str) else None
+    if cls is None:
+        raise ValueError(f"target kind must be one of {tuple(TARGET_KINDS)}, got {kind!r}")
+    return cls.from_spec(spec, body)
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,7 +67,7 @@ class Scenario:
 
     name: str
     path: str
-    target: TargetModel
+    target: Target
     camera: Camera
     goal_pose: np.ndarray
     init_translation: np.ndarray  # (3, 2) ranges of the camera offset from the goal, goal camera frame
@@ -153,8 +181,11 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     tgt = data["target"]
     if not isinstance(tgt, dict):
         raise r.err("target", "must be a mapping")
+    body = data.get("body", {}) or {}
+    if not isinstance(body, dict):
+        raise r.err("body", "must be a mapping")
     try:
-        target = TargetModel(**{k: v for k, v in tgt.items()})
+        target = make_target(tgt, body)
     except TypeError as e:
         raise r.err("target", f"unknown field: {e}") from e
     except ValueError as e:
@@ -183,7 +214,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     admissible = init.get("admissible", False)
     if not isinstance(admissible, bool):
         raise r.err("initial.admissible", f"must be true or false, got {admissible!r}")
-    if admissible and target.kind != "points":
+    if admissible and not isinstance(target, PointsTarget):
         raise r.err("initial.admissible", "is only defined for planar point targets (seed 000's V')")
     init_t = r.arr(r.get(init, "translation", "initial."), "initial.translation", (3, 2))
     init_rpy = r.arr(r.get(init, "rpy", "initial."), "initial.rpy", (3, 2))
@@ -222,9 +253,6 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     max_steps = r.get(data, "max_episode_steps", "")
     if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
         raise r.err("max_episode_steps", f"must be a positive integer, got {max_steps!r}")
-    body = data.get("body", {}) or {}
-    if not isinstance(body, dict):
-        raise r.err("body", "must be a mapping")
     name = data["name"]
     if not isinstance(name, str):
         raise r.err("name", f"must be a string, got {name!r}")

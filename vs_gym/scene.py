@@ -25,6 +25,18 @@ from numpy.typing import ArrayLike, NDArray
 
 from vs_gym.geometry import make_pose, plane_basis
 from vs_gym.scenarios import Scenario
+from vs_gym.targets import Ball, Disc, FaceBody, Target
+from vs_gym.targets.base import (  # noqa: F401  (re-exported: the drawing constants live with the targets)
+    BODY_RGBA,
+    CIRCLE_MARKER_RADIUS,
+    DEFAULT_BOX_SIZE,
+    DEFAULT_PLATE_SIZE,
+    MARKER_LIFT,
+    MARKER_THICKNESS,
+    POINT_MARKER_RADIUS,
+    POST_RADIUS,
+    rgba,
+)
 
 Array = NDArray[np.float64]
 
@@ -32,16 +44,7 @@ Array = NDArray[np.float64]
 TABLE_SIZE = (1.6, 1.2, 0.05)
 TABLE_CENTER_XY = (0.35, 0.0)
 TABLE_RGBA = (0.82, 0.71, 0.55, 1.0)
-BODY_RGBA = (0.92, 0.92, 0.92, 1.0)
 POST_RGBA = (0.35, 0.35, 0.35, 1.0)
-#: markers are drawn this far (m) in front of the face (towards -z of the target frame) to avoid z-fighting
-MARKER_LIFT = 0.0006
-MARKER_THICKNESS = 0.0008
-POINT_MARKER_RADIUS = 0.008
-CIRCLE_MARKER_RADIUS = 0.004
-POST_RADIUS = 0.004
-DEFAULT_PLATE_SIZE = (0.16, 0.16, 0.01)
-DEFAULT_BOX_SIZE = (0.12, 0.12, 0.06)
 
 
 # ---------------------------------------------------------------------------------------------- client lifecycle
@@ -115,41 +118,13 @@ def set_body_pose(client: int, body: int, wTb: ArrayLike) -> None:
 
 
 def _rgba(color: Any, default: Sequence[float] = (1.0, 0.0, 0.0, 1.0)) -> list[float]:
-    """An RGB or RGBA colour (components in [0, 1]) as RGBA."""
-    if color is None:
-        return list(default)
-    c = [float(v) for v in color]
-    if len(c) == 3:
-        c.append(1.0)
-    if len(c) != 4:
-        raise ValueError(f"a colour must have 3 or 4 components, got {color!r}")
-    return c
-
-
-def _color_list(colors: dict[str, Any], key: str, n: int, default: Sequence[float]) -> list[list[float]]:
-    """``n`` RGBA colours from ``scenario.colors[key]`` (one colour, or a list of colours, cycled)."""
-    c = colors.get(key)
-    if c is None:
-        return [list(default)] * n
-    if len(c) in (3, 4) and all(isinstance(v, (int, float)) for v in c):
-        return [_rgba(c)] * n
-    return [_rgba(c[i % len(c)]) for i in range(n)]
+    """An RGBA list from 3 or 4 numbers in [0, 1] (alpha defaults to 1)."""
+    return rgba(color, default)
 
 
 def feature_colors(scenario: Scenario) -> dict[str, list[float]]:
-    """RGBA of every feature-carrying part of the target, in feature order: ``point<i>`` (``colors.points``),
-    ``circle`` and ``marker`` (``colors.circle`` / ``colors.marker``), or ``sphere<i>`` (``colors.spheres``).
-    The one place that resolves colours and their defaults: the simulation scene, the render scene and the blob
-    detector all read it, so what is drawn is what is segmented."""
-    tgt, colors = scenario.target, scenario.colors
-    if tgt.kind == "points":
-        cols = _color_list(colors, "points", len(tgt.points), (1.0, 0.0, 0.0, 1.0))
-        return {f"point{i}": c for i, c in enumerate(cols)}
-    if tgt.kind == "circle":
-        return {"circle": _rgba(colors.get("circle"), (1, 0, 0, 1)),
-                "marker": _rgba(colors.get("marker"), (0, 0, 1, 1))}
-    cols = _color_list(colors, "spheres", len(tgt.centers), (1.0, 0.0, 0.0, 1.0))
-    return {f"sphere{i}": c for i, c in enumerate(cols)}
+    """RGBA of every feature-carrying part of the target, in feature order (:meth:`Target.feature_colors`)."""
+    return scenario.target.feature_colors(scenario.colors)
 
 
 # ---------------------------------------------------------------------------------------------- primitive bodies
@@ -206,83 +181,60 @@ def build_table(client: int, scenario: Scenario) -> int:
     return create_box(client, make_pose(np.eye(3), center), 2.0 * half, TABLE_RGBA)
 
 
-def target_body_size(scenario: Scenario) -> Array:
-    """Full extents of the target's box/plate (target frame, extending along +z from the face at z = 0)."""
-    default = DEFAULT_PLATE_SIZE if scenario.target.kind == "circle" else DEFAULT_BOX_SIZE
-    return np.asarray(scenario.body.get("size", default), dtype=float)
+def target_body_size(scenario: Scenario) -> Array | None:
+    """Full extents of the target's box/plate (target frame, extending along +z from the face at z = 0); None if
+    the target has none."""
+    fb = scenario.target.face_body()
+    return None if fb is None else np.asarray(fb.size, dtype=float)
 
 
 def post_segments(scenario: Scenario) -> list[tuple[Array, Array]]:
-    """World end points ``(top, bottom)`` of the vertical posts that hold the balls of a ``spheres`` target."""
-    tgt, wTo = scenario.target, scenario.world_target_pose
-    out = []
-    if tgt.kind != "spheres":
-        return out
-    for c, r in zip(tgt.centers, tgt.radii):
-        cw = wTo[:3, :3] @ c + wTo[:3, 3]
-        top = cw - np.array([0.0, 0.0, 0.5 * r])  # inside the ball, so ball and post overlap
-        bottom = np.array([cw[0], cw[1], scenario.table_height])
-        if top[2] > bottom[2]:
-            out.append((top, bottom))
-    return out
+    """World end points ``(top, bottom)`` of the posts that hold parts of the target (the balls) above the table."""
+    return scenario.target.post_segments(scenario.world_target_pose, scenario.table_height)
 
 
 def build_target_bodies(client: int, scenario: Scenario) -> dict[str, int]:
     """Bodies of the target and the obstacles, placed at ``scenario.world_target_pose``; returns ``name -> body id``.
 
-    * ``points``: ``"body"`` (a box of ``body.size`` behind the face ``z = 0``) and visual-only discs ``"point<i>"``
-      (colours ``colors.points``, radius ``body.marker_radius``) on the face;
-    * ``circle``: ``"body"`` (a plate of ``body.size``), a visual-only disc ``"circle"`` of the circle's radius
-      (``colors.circle``) and the marker dot ``"marker"`` (``colors.marker``);
-    * ``spheres``: balls ``"sphere<i>"`` (``colors.spheres``) on thin posts ``"post<i>"`` down to the table;
-    * obstacles ``"obstacle<i>"`` (target frame). Markers have no collision shape; all other bodies do.
+    The target's parts (:meth:`vs_gym.targets.Target.parts`): its face body ``"body"`` (a box behind the face
+    ``z = 0``), visual-only discs (``"point<i>"``, ``"circle"``, ``"marker"``: the colours of
+    :meth:`~vs_gym.targets.Target.feature_colors`), balls ``"sphere<i>"`` on thin posts ``"post<i>"`` down to the
+    table; then obstacles ``"obstacle<i>"`` (target frame). Discs have no collision shape; all other bodies do.
     """
     tgt, wTo = scenario.target, np.asarray(scenario.world_target_pose, dtype=float)
-    colors = feature_colors(scenario)
     bodies: dict[str, int] = {}
-    body_rgba = _rgba(scenario.body.get("rgba"), BODY_RGBA)
-    if tgt.kind in ("points", "circle"):
-        size = target_body_size(scenario)
-        bodies["body"] = create_box(client, wTo @ make_pose(np.eye(3), [0.0, 0.0, 0.5 * size[2]]), size, body_rgba)
-    if tgt.kind == "points":
-        r = float(scenario.body.get("marker_radius", POINT_MARKER_RADIUS))
-        for i, pt in enumerate(tgt.points):
-            c = colors[f"point{i}"]
-            T = _frame_with_z(wTo, pt + [0.0, 0.0, -MARKER_LIFT], [0.0, 0.0, 1.0])
-            bodies[f"point{i}"] = create_cylinder(client, T, r, MARKER_THICKNESS, c, collision=False)
-    elif tgt.kind == "circle":
-        n = np.asarray(tgt.normal, dtype=float)
-        T = _frame_with_z(wTo, tgt.center - MARKER_LIFT * n, n)
-        bodies["circle"] = create_cylinder(
-            client, T, float(tgt.radius), MARKER_THICKNESS, colors["circle"], collision=False
-        )
-        r = float(scenario.body.get("marker_radius", CIRCLE_MARKER_RADIUS))
-        T = _frame_with_z(wTo, tgt.marker - 2.0 * MARKER_LIFT * n, n)
-        bodies["marker"] = create_cylinder(
-            client, T, r, MARKER_THICKNESS, colors["marker"], collision=False
-        )
-    elif tgt.kind == "spheres":
-        for i, (c, r) in enumerate(zip(tgt.centers, tgt.radii)):
-            col = colors[f"sphere{i}"]
-            bodies[f"sphere{i}"] = create_sphere(client, wTo[:3, :3] @ c + wTo[:3, 3], float(r), col)
-        for i, (top, bottom) in enumerate(post_segments(scenario)):
-            length = float(top[2] - bottom[2])
-            T = make_pose(np.eye(3), 0.5 * (top + bottom))
-            bodies[f"post{i}"] = create_cylinder(client, T, POST_RADIUS, length, POST_RGBA)
+    for part in tgt.parts(scenario.colors):
+        if isinstance(part, FaceBody):
+            size = np.asarray(part.size, dtype=float)
+            bodies[part.name] = create_box(client, wTo @ make_pose(np.eye(3), [0.0, 0.0, 0.5 * size[2]]), size,
+                                           list(part.rgba))
+        elif isinstance(part, Disc):
+            z_in = -np.asarray(part.normal_out, dtype=float) + 0.0
+            T = _frame_with_z(wTo, part.center + ((part.layer + 1) * MARKER_LIFT) * part.normal_out, z_in)
+            bodies[part.name] = create_cylinder(client, T, part.radius, MARKER_THICKNESS, list(part.rgba),
+                                                collision=False)
+        elif isinstance(part, Ball):
+            bodies[part.name] = create_sphere(client, wTo[:3, :3] @ part.center + wTo[:3, 3], float(part.radius),
+                                              list(part.rgba))
+    for i, (top, bottom) in enumerate(post_segments(scenario)):
+        length = float(top[2] - bottom[2])
+        T = make_pose(np.eye(3), 0.5 * (top + bottom))
+        bodies[f"post{i}"] = create_cylinder(client, T, POST_RADIUS, length, POST_RGBA)
     for i, ob in enumerate(scenario.obstacles):
-        rgba = list(ob.rgba)
+        rgba_ = list(ob.rgba)
         if ob.shape == "box":
-            bodies[f"obstacle{i}"] = create_box(client, wTo @ make_pose(np.eye(3), ob.position), ob.size, rgba)
+            bodies[f"obstacle{i}"] = create_box(client, wTo @ make_pose(np.eye(3), ob.position), ob.size, rgba_)
         else:
             center = wTo[:3, :3] @ ob.position + wTo[:3, 3]
-            bodies[f"obstacle{i}"] = create_sphere(client, center, float(ob.radius), rgba)
+            bodies[f"obstacle{i}"] = create_sphere(client, center, float(ob.radius), rgba_)
     return bodies
 
 
-def collision_body_ids(bodies: dict[str, int]) -> list[int]:
-    """The ids of the bodies returned by :func:`build_target_bodies` that have a collision shape."""
-    visual_only = ("point", "circle", "marker")
-    return [b for name, b in bodies.items() if not name.startswith(visual_only)]
+def collision_body_ids(bodies: dict[str, int], target: Target) -> list[int]:
+    """The ids of the bodies returned by :func:`build_target_bodies` that have a collision shape (all but the
+    target's discs)."""
+    visual_only = {q.name for q in target.parts({}) if isinstance(q, Disc)}
+    return [b for name, b in bodies.items() if name not in visual_only]
 
 
 # ---------------------------------------------------------------------------------------------- queries

@@ -27,7 +27,6 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vs_gym import scene, vision
-from vs_gym.camera import Camera
 from vs_gym.features.base import FeatureSet
 from vs_gym.features.ellipse import ellipse_extremes
 from vs_gym.features.spheres import SpheresFeature
@@ -39,35 +38,8 @@ Array = NDArray[np.float64]
 
 
 def blob_specs(scenario: Scenario) -> tuple[vision.BlobSpec, ...]:
-    """The blobs that make up the target's feature vector, in feature order (colours: :func:`scene.feature_colors`)."""
-    kind = {"point": "point", "circle": "ellipse", "marker": "point", "sphere": "ellipse"}
-    specs = [
-        vision.BlobSpec(name, vision.hue_of(rgba), kind[name.rstrip("0123456789")], 1 if name == "circle" else None)
-        for name, rgba in scene.feature_colors(scenario).items()
-    ]
-    hues = [s.hue for s in specs]
-    for i in range(len(hues)):
-        for j in range(i + 1, len(hues)):
-            d = abs(hues[i] - hues[j])
-            if min(d, 180 - d) <= 2 * vision.HUE_TOL:
-                raise ValueError(
-                    f"scenario {scenario.name!r}: colours of {specs[i].name} and {specs[j].name} are too close in hue "
-                    f"to tell apart (need > {2 * vision.HUE_TOL} OpenCV hue units)"
-                )
-    return tuple(specs)
-
-
-def assemble_features(kind: str, blobs: list[vision.Blob], camera: Camera) -> Array:
-    """Feature vector (conventions, 'Feature vectors') from the measured blobs of :func:`blob_specs`."""
-    if kind == "points":
-        return np.concatenate([vision.normalized_point(b, camera) for b in blobs])
-    if kind == "circle":
-        return np.concatenate([vision.normalized_moments(blobs[0], camera), vision.normalized_point(blobs[1], camera)])
-    out = []
-    for b in blobs:
-        m = vision.normalized_moments(b, camera)
-        out += [m[0], m[1], 0.5 * (m[2] + m[4])]
-    return np.array(out)
+    """The blobs that make up the target's feature vector, in feature order (:meth:`Target.blob_specs`)."""
+    return scenario.target.blob_specs(scenario.colors, scenario.name)
 
 
 class CameraSensor:
@@ -97,27 +69,14 @@ class CameraSensor:
         self.links_in_view = 0
         self._far = self._target_far_distance()
         self._outline = self._outline_samples()
+        self._posts = scene.post_segments(scenario)
         self.use_window = True  # render only the part of the image that holds the target (see window())
 
     def _outline_samples(self) -> Array:
-        """Target-frame points whose images bound every rasterised body of the render scene (point markers, the
-        circle's marker; for balls, the ends of their posts), each a little outside its body. Balls and the circle
-        disc are ray-cast (:mod:`vs_gym.raycast`), not rasterised."""
-        sc, tgt = self.scenario, self.scenario.target
-        ang = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
-        ring = np.column_stack([np.cos(ang), np.sin(ang), np.zeros_like(ang)])
-        if tgt.kind == "points":
-            r = 1.15 * float(sc.body.get("marker_radius", scene.POINT_MARKER_RADIUS))
-            return (tgt.points[:, None, :] + r * ring[None]).reshape(-1, 3)
-        if tgt.kind == "circle":
-            e1 = (tgt.marker - tgt.center) / tgt.radius
-            e2 = np.cross(tgt.normal, e1)
-            basis = np.column_stack([e1, e2, tgt.normal])
-            rm = 1.15 * float(sc.body.get("marker_radius", scene.CIRCLE_MARKER_RADIUS))
-            return tgt.marker + rm * ring @ basis.T
-        oTw = inv_pose(self.wTo)
-        ends = [q for seg in scene.post_segments(sc) for q in seg]
-        return np.array([oTw[:3, :3] @ q + oTw[:3, 3] for q in ends]).reshape(-1, 3)
+        """Target-frame points whose images bound every rasterised body of the render scene
+        (:meth:`vs_gym.targets.Target.outline_samples`); ray-cast bodies are not rasterised."""
+        sc = self.scenario
+        return np.asarray(sc.target.outline_samples(sc.world_target_pose, sc.table_height), dtype=float)
 
     def window(self, cTo: Array) -> tuple[int, int, int, int] | None:
         """The part ``(u0, v0, w, h)`` of the image that holds every rasterised body that matters (``w = h = 0``:
@@ -127,14 +86,16 @@ class CameraSensor:
         if self.scenario.obstacles or self.links_in_view:
             return None
         cam, cTo = self.camera, np.asarray(cTo, dtype=float)
+        if len(self._outline) == 0:
+            return None
         pc = self._outline @ cTo[:3, :3].T + cTo[:3, 3]
         if np.any(pc[:, 2] <= cam.near):
             return None
-        spheres = self.scenario.target.kind == "spheres"
+        spheres = bool(self._posts)
         uv = cam.project(pc)
         pad = 3.0 + (scene.POST_RADIUS * max(cam.fx, cam.fy) / float(pc[:, 2].min()) if spheres else 0.0)
         lo, hi = uv.min(axis=0) - pad, uv.max(axis=0) + pad
-        if spheres and not self.wants_pixels and isinstance(self.features, SpheresFeature):
+        if isinstance(self.features, SpheresFeature) and not self.wants_pixels:
             if self.features.min_depth(cTo) <= cam.near:
                 return None
             ext = ellipse_extremes(self.features.moments(cTo))  # exact image extremes of every ball
@@ -176,7 +137,7 @@ class CameraSensor:
             return None, "fov"
         if any(b is None for b in blobs):
             return None, analytic_reason or self.unexplained_loss_reason()
-        return assemble_features(self.scenario.target.kind, blobs, self.camera), None
+        return self.scenario.target.assemble(blobs, self.camera), None
 
     def unexplained_loss_reason(self) -> str:
         """Why a feature is lost when the analytic checks see nothing wrong: ``"occlusion"`` if something that is
@@ -184,7 +145,7 @@ class CameraSensor:
         face is seen so nearly edge-on that a marker covers no pixel centre), else ``"occlusion"``."""
         if self.scenario.obstacles or self.links_in_view:
             return "occlusion"
-        return "self_occlusion" if self.scenario.target.kind in ("points", "circle") else "occlusion"
+        return "self_occlusion" if self.scenario.target.planar_face else "occlusion"
 
     def observe(
         self, cTo: Array, s_true: Array | None = None, analytic_reason: str | None = None

@@ -24,19 +24,16 @@ from numpy.typing import NDArray
 from vs_gym.camera import Camera
 from vs_gym.env import OBS_BOUND, replace_model
 from vs_gym.features.base import FeatureSet
+from vs_gym.targets import Target
 
 Array = NDArray[np.float64]
 
 
-def feature_blocks(kinds: tuple[str, ...], target_kind: str) -> list[NDArray[np.int64]]:
-    """Index arrays of the feature blocks that are detected together: each point ``(x, y)``; the circle's ellipse
-    ``(xg, yg, n20, n11, n02)`` and its marker ``(xm, ym)``; each sphere ``(xg, yg, a)``."""
-    n = len(kinds)
-    if target_kind == "points":
-        return [np.arange(i, i + 2) for i in range(0, n, 2)]
-    if target_kind == "circle":
-        return [np.arange(0, 5), np.arange(5, 7)]
-    return [np.arange(i, i + 3) for i in range(0, n, 3)]
+def feature_blocks(target: Target) -> list[NDArray[np.int64]]:
+    """Index arrays of the feature blocks that are detected together (:meth:`Target.feature_blocks`): e.g. each
+    point ``(x, y)``; the circle's ellipse ``(xg, yg, n20, n11, n02)`` and its marker ``(xm, ym)``; each sphere
+    ``(xg, yg, a)``."""
+    return target.feature_blocks()
 
 
 class _SeededWrapper(gym.Wrapper):
@@ -126,7 +123,7 @@ class DetectionDropout(_SeededWrapper):
             raise ValueError(f"mode={mode!r} is not allowed; choose one of {list(self.MODES)}")
         self.p, self.mode = float(p), mode
         u = self.unwrapped
-        self.blocks = feature_blocks(u.features.kinds, u.model.target.kind)
+        self.blocks = feature_blocks(u.model.target)
         self._last: Array | None = None
 
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:

@@ -3,12 +3,12 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from vs_gym.camera import Camera
-from vs_gym.targets import TargetModel
 
 Array = NDArray[np.float64]
 
@@ -27,36 +27,42 @@ class FeatureSet(ABC):
 
     @abstractmethod
     def project(self, cTo: ArrayLike) -> Array:
-        """Exact feature vector ``s`` (normalised coordinates) at the relative pose ``cTo``."""
+        """Exact feature vector ``s`` (normalised coordinates) at the relative pose ``cTo``: ``(..., dim)`` for
+        poses ``(..., 4, 4)``."""
 
     @abstractmethod
     def interaction(self, cTo: ArrayLike) -> Array:
-        """Interaction matrix ``L`` (dim x 6) at the pose ``cTo``, with the true depths / plane."""
+        """Interaction matrix ``L`` (dim x 6) at the pose ``cTo``, with the true depths / plane: ``(..., dim, 6)``
+        for poses ``(..., 4, 4)``."""
 
     @abstractmethod
     def keypoints(self, s: ArrayLike) -> Array:
         """Image key points ``(..., k, 2)`` (normalised) of feature vectors ``(..., dim)``."""
 
     @abstractmethod
-    def min_depth(self, cTo: ArrayLike) -> float:
-        """Smallest depth (m) of any part of the target that is imaged."""
+    def min_depth(self, cTo: ArrayLike) -> float | Array:
+        """Smallest depth (m) of any part of the target that is imaged (``(...)`` for poses ``(..., 4, 4)``)."""
 
     def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
         """``(s, min_depth)``; ``s`` is None when part of the target is closer than ``near`` (or behind)."""
         d = self.min_depth(cTo)
         return (self.project(cTo) if d > near else None), d
 
-    def facing(self, cTo: ArrayLike) -> bool:
-        """False when the target's face is turned away from the camera (self-occlusion); True if not planar."""
-        return True
+    def facing(self, cTo: ArrayLike) -> bool | NDArray[np.bool_]:
+        """False when the target's face is turned away from the camera (self-occlusion); True if not planar.
+        Poses ``(..., 4, 4)`` give ``(...)`` booleans."""
+        cTo = np.asarray(cTo)
+        return np.ones(cTo.shape[:-2], dtype=bool) if cTo.ndim > 2 else True
 
     @abstractmethod
     def occlusion_samples(self, cTo: ArrayLike) -> Array:
         """Target-frame points ``(k, 3)`` whose line of sight must be free (ray tests against obstacles)."""
 
-    def mutual_occlusion(self, cTo: ArrayLike) -> bool:
-        """True when one part of the target hides another in the image (e.g. sphere behind sphere)."""
-        return False
+    def mutual_occlusion(self, cTo: ArrayLike) -> bool | NDArray[np.bool_]:
+        """True when one part of the target hides another in the image (e.g. sphere behind sphere); poses
+        ``(..., 4, 4)`` give ``(...)`` booleans."""
+        cTo = np.asarray(cTo)
+        return np.zeros(cTo.shape[:-2], dtype=bool) if cTo.ndim > 2 else False
 
     # --------------------------------------------------------------- pixel units
     def pixel_affine(self, camera: Camera) -> tuple[Array, Array]:
@@ -81,14 +87,6 @@ class FeatureSet(ABC):
         return np.where(np.isin(np.array(self.kinds), ["x", "y"]), float(sigma_px) / scale, 0.0)
 
 
-def make_feature_set(target: TargetModel) -> FeatureSet:
-    """The feature set that observes ``target``."""
-    from vs_gym.features.circle import CircleFeature
-    from vs_gym.features.pointset import PointsFeature
-    from vs_gym.features.spheres import SpheresFeature
-
-    if target.kind == "points":
-        return PointsFeature(target.points)
-    if target.kind == "circle":
-        return CircleFeature(target.center, target.normal, target.radius, target.marker)
-    return SpheresFeature(target.centers, target.radii)
+def make_feature_set(target: Any) -> FeatureSet:
+    """The feature set that observes ``target`` (a :class:`vs_gym.targets.Target`): ``target.features``."""
+    return target.features

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
+from vs_gym.features import batch
 from vs_gym.features.base import Array, FeatureSet
 from vs_gym.features.ellipse import circle_conic, conic_moments, ellipse_interaction, ellipse_keypoints
 from vs_gym.features.points import point_interaction
@@ -31,7 +32,18 @@ class CircleFeature(FeatureSet):
         R, t = cTo[:3, :3], cTo[:3, 3]
         return R @ self.center + t, R @ self.normal, R @ self.marker + t
 
+    def _camera_frame_b(self, cTo: Array) -> tuple[Array, Array, Array]:
+        """Batched :meth:`_camera_frame`: ``(..., 3)`` each."""
+        c = batch.transform(cTo, self.center[None])[..., 0, :]
+        m = batch.transform(cTo, self.marker[None])[..., 0, :]
+        return c, batch.rotate(cTo, self.normal), m
+
     def project(self, cTo: ArrayLike) -> Array:
+        cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            c, n, m = self._camera_frame_b(cTo)
+            mom = batch.conic_moments(batch.circle_conic(c, n, self.radius)[0])
+            return np.concatenate([mom, m[..., :2] / m[..., 2:3]], axis=-1)
         c, n, m = self._camera_frame(cTo)
         return _circle_features(c, n, self.radius, m)
 
@@ -41,6 +53,13 @@ class CircleFeature(FeatureSet):
         return (_circle_features(c, n, self.radius, m) if d > near else None), d
 
     def interaction(self, cTo: ArrayLike) -> Array:
+        cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            c, n, m = self._camera_frame_b(cTo)
+            K, plane = batch.circle_conic(c, n, self.radius)
+            Le = batch.ellipse_interaction(batch.conic_moments(K), plane)
+            Lp = batch.point_interaction((m[..., :2] / m[..., 2:3])[..., None, :], m[..., 2:3])
+            return np.concatenate([Le, Lp], axis=-2)
         c, n, m = self._camera_frame(cTo)
         K, plane = circle_conic(c, n, self.radius)
         Le = ellipse_interaction(conic_moments(K), plane)
@@ -54,7 +73,11 @@ class CircleFeature(FeatureSet):
         out[..., 5, :] = s[..., 5:7]
         return out
 
-    def min_depth(self, cTo: ArrayLike) -> float:
+    def min_depth(self, cTo: ArrayLike) -> float | Array:
+        cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            c, n, _ = self._camera_frame_b(cTo)
+            return c[..., 2] - self.radius * np.sqrt(np.maximum(0.0, 1.0 - n[..., 2] * n[..., 2]))
         c, n, _ = self._camera_frame(cTo)
         return float(c[2] - self.radius * np.sqrt(max(0.0, 1.0 - n[2] * n[2])))
 
@@ -62,7 +85,12 @@ class CircleFeature(FeatureSet):
         """The marker and eight contour points (the marker is the first contour point)."""
         return self._samples
 
-    def facing(self, cTo: ArrayLike) -> bool:
+    def facing(self, cTo: ArrayLike) -> bool | NDArray[np.bool_]:
+        """The circle's face is seen from its front: ``c . n > 0`` (camera frame); batched over ``cTo``."""
+        cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            c, n, _ = self._camera_frame_b(cTo)
+            return np.einsum("...i,...i->...", c, n) > 0.0
         c, n, _ = self._camera_frame(cTo)
         return bool(c @ n > 0.0)
 

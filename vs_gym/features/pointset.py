@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
+from vs_gym.features import batch
 from vs_gym.features.base import Array, FeatureSet
 from vs_gym.features.points import point_interaction, transform_points
 
@@ -20,6 +21,10 @@ class PointsFeature(FeatureSet):
         self._planar = bool(np.allclose(self.points[:, 2], 0.0))
 
     def project(self, cTo: ArrayLike) -> Array:
+        cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            pc = batch.transform(cTo, self.points)
+            return (pc[..., :2] / pc[..., 2:3]).reshape(cTo.shape[:-2] + (-1,))
         pc = transform_points(cTo, self.points)
         return (pc[:, :2] / pc[:, 2:3]).reshape(-1)
 
@@ -31,6 +36,10 @@ class PointsFeature(FeatureSet):
         return ((pc[:, :2] / z[:, None]).reshape(-1) if d > near else None), d
 
     def interaction(self, cTo: ArrayLike) -> Array:
+        cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            pc = batch.transform(cTo, self.points)
+            return batch.point_interaction(pc[..., :2] / pc[..., 2:3], pc[..., 2])
         pc = transform_points(cTo, self.points)
         return point_interaction(pc[:, :2] / pc[:, 2:3], pc[:, 2])
 
@@ -38,14 +47,22 @@ class PointsFeature(FeatureSet):
         s = np.asarray(s, dtype=float)
         return s.reshape(*s.shape[:-1], -1, 2)
 
-    def min_depth(self, cTo: ArrayLike) -> float:
+    def min_depth(self, cTo: ArrayLike) -> float | Array:
+        cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            return batch.transform(cTo, self.points)[..., 2].min(axis=-1)
         return float(np.min(transform_points(cTo, self.points)[:, 2]))
 
     def occlusion_samples(self, cTo: ArrayLike) -> Array:
         return self.points
 
-    def facing(self, cTo: ArrayLike) -> bool:
+    def facing(self, cTo: ArrayLike) -> bool | NDArray[np.bool_]:
+        """Planar face: ``T . r3 > 0`` (SPEC I.2); batched over leading axes of ``cTo``."""
         cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            if not self._planar:
+                return np.ones(cTo.shape[:-2], dtype=bool)
+            return np.einsum("...i,...i->...", cTo[..., :3, 3], cTo[..., :3, 2]) > 0.0
         if not self._planar:
             return True
         return bool(cTo[:3, 3] @ cTo[:3, 2] > 0.0)

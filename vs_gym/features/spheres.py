@@ -5,8 +5,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
+from vs_gym.features import batch
 from vs_gym.features.base import Array, FeatureSet
 from vs_gym.features.ellipse import KEYPOINT_SIGNS, conic_moments, ellipse_interaction, sphere_conic
 from vs_gym.features.points import transform_points
@@ -49,7 +50,18 @@ class SpheresFeature(FeatureSet):
             out_list += [x0 * z0 / den, y0 * z0 / den, a]
         return np.array(out_list)
 
+    def _closed_form_b(self, cc: Array) -> Array:
+        """Batched :meth:`_closed_form`: camera-frame centres ``(..., k, 3)`` -> ``(..., 3k)``."""
+        x0, y0, z0 = cc[..., 0], cc[..., 1], cc[..., 2]
+        r2 = self.radii**2
+        den = z0 * z0 - r2
+        a = r2 * (x0 * x0 + y0 * y0 + 2.0 * (z0 * z0 - r2)) / (8.0 * den * den)
+        return np.stack([x0 * z0 / den, y0 * z0 / den, a], axis=-1).reshape(cc.shape[:-2] + (-1,))
+
     def project(self, cTo: ArrayLike) -> Array:
+        cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            return self._closed_form_b(batch.transform(cTo, self.centers))
         return self._closed_form(self._centers_cam(cTo))
 
     def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
@@ -60,6 +72,12 @@ class SpheresFeature(FeatureSet):
         return (self._closed_form(cc) if d > near else None), d
 
     def interaction(self, cTo: ArrayLike) -> Array:
+        cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            K, plane = batch.sphere_conic(batch.transform(cTo, self.centers), self.radii)
+            L = batch.ellipse_interaction(batch.conic_moments(K), plane)  # (..., k, 5, 6)
+            rows = np.stack([L[..., 0, :], L[..., 1, :], 0.5 * (L[..., 2, :] + L[..., 4, :])], axis=-2)
+            return rows.reshape(cTo.shape[:-2] + (-1, 6))
         cc = transform_points(cTo, self.centers)
         rows = []
         for c, r in zip(cc, self.radii):
@@ -87,7 +105,10 @@ class SpheresFeature(FeatureSet):
         out = blk[..., None, :2] + KEYPOINT_SIGNS * h[..., None]
         return out.reshape(*s.shape[:-1], -1, 2)
 
-    def min_depth(self, cTo: ArrayLike) -> float:
+    def min_depth(self, cTo: ArrayLike) -> float | Array:
+        cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            return (batch.transform(cTo, self.centers)[..., 2] - self.radii).min(axis=-1)
         cc = transform_points(cTo, self.centers)
         return float(np.min(cc[:, 2] - self.radii))
 
@@ -103,6 +124,8 @@ class SpheresFeature(FeatureSet):
         ``h = asin(r / d)``: ``cos(angle) > cos(h_i + h_j) = sqrt(1 - s_i^2) sqrt(1 - s_j^2) - s_i s_j``,
         ``s = r / d``."""
         cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            return self._mutual_occlusion_b(cTo)
         last = self._last
         cc = last[1] if last is not None and last[0] == cTo.tobytes() else self._centers_cam(cTo)
         dist, sn, cs = [], [], []
@@ -119,3 +142,18 @@ class SpheresFeature(FeatureSet):
             if cs[i] * cs[j] - sn[i] * sn[j] < cos_ang or (cs[i] == 0.0 and cs[j] == 0.0):
                 return True
         return False
+
+    def _mutual_occlusion_b(self, cTo: Array) -> NDArray[np.bool_]:
+        """Batched :meth:`mutual_occlusion` (same cone test) over poses ``(..., 4, 4)``."""
+        out = np.zeros(cTo.shape[:-2], dtype=bool)
+        if not self._pairs:
+            return out
+        cc = batch.transform(cTo, self.centers)
+        d = np.sqrt(np.einsum("...i,...i->...", cc, cc))
+        sn = np.minimum(self.radii / d, 1.0)
+        cs = np.sqrt(1.0 - sn * sn)
+        i, j = np.array(self._pairs).T
+        cos_ang = np.einsum("...i,...i->...", cc[..., i, :], cc[..., j, :]) / (d[..., i] * d[..., j])
+        hit = cs[..., i] * cs[..., j] - sn[..., i] * sn[..., j] < cos_ang
+        hit |= (cs[..., i] == 0.0) & (cs[..., j] == 0.0)
+        return hit.any(axis=-1)

@@ -44,6 +44,7 @@ from vs_gym import scene
 from vs_gym.geometry import inv_pose, make_pose, rot_log
 from vs_gym.plants.base import Array, Plant
 from vs_gym.scenarios import Scenario, load_scenario
+from vs_gym.targets import Ball, FaceBody
 
 PANDA_URDF = "franka_panda/panda.urdf"
 N_ARM_JOINTS = 7
@@ -313,13 +314,13 @@ class SphereModel:
         self.table_radii = np.where(self.not_base, self.radii, -np.inf)  # base spheres never count against the table
         wTo = np.asarray(scenario.world_target_pose, dtype=float)
         boxes = []  # (wTb, half extents)
-        if scenario.target.kind in ("points", "circle"):
-            size = scene.target_body_size(scenario)
-            boxes.append((wTo @ make_pose(np.eye(3), [0.0, 0.0, 0.5 * size[2]]), 0.5 * size))
         balls = []  # (centre, radius)
-        if scenario.target.kind == "spheres":
-            for c, r in zip(scenario.target.centers, scenario.target.radii):
-                balls.append((wTo[:3, :3] @ c + wTo[:3, 3], float(r)))
+        for part in scenario.target.parts(scenario.colors):  # the target's collision bodies (discs are visual)
+            if isinstance(part, FaceBody):
+                size = np.asarray(part.size, dtype=float)
+                boxes.append((wTo @ make_pose(np.eye(3), [0.0, 0.0, 0.5 * size[2]]), 0.5 * size))
+            elif isinstance(part, Ball):
+                balls.append((wTo[:3, :3] @ part.center + wTo[:3, 3], float(part.radius)))
         for ob in scenario.obstacles:
             if ob.shape == "box":
                 boxes.append((wTo @ make_pose(np.eye(3), ob.position), 0.5 * np.asarray(ob.size)))
@@ -473,7 +474,7 @@ class PandaPlant(Plant):
         self.table = scene.build_table(self._client, sc)
         self.target_bodies = scene.build_target_bodies(self._client, sc)
         self.camera_body = scene.create_box(self._client, np.eye(4), CAMERA_BOX, CAMERA_RGBA, collision=True)
-        self._obstacle_ids = [self.table, *scene.collision_body_ids(self.target_bodies)]
+        self._obstacle_ids = [self.table, *scene.collision_body_ids(self.target_bodies, sc.target)]
         self.kin = PandaKinematics(self._client, self.robot)
         self.lower, self.upper, self.max_velocity = self.kin.lower, self.kin.upper, self.kin.max_velocity
         self._inv_vmax = 1.0 / self.max_velocity
