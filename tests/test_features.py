@@ -7,16 +7,19 @@ import pytest
 from hypothesis import assume, given, settings
 
 from tests.conftest import poses
-from vs_gym.features import CircleFeature, PointsFeature, SpheresFeature
+from vs_gym.features import CircleFeature, SpheresFeature
 from vs_gym.features.ellipse import circle_conic, conic_moments, ellipse_extremes, sphere_conic
 from vs_gym.geometry import exp_se3
 from vs_gym.scenarios import load_scenario
+from vs_gym.targets import CircleTarget, PointsTarget, SpheresTarget
 
-FEATURES = {
-    "points": PointsFeature([[-0.04, -0.04, 0.0], [0.04, -0.04, 0.0], [0.04, 0.04, 0.0], [-0.04, 0.04, 0.0]]),
-    "circle": CircleFeature([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 0.05, [0.0, -0.05, 0.0]),
-    "spheres": SpheresFeature(load_scenario("threespheres").target.centers, [0.02, 0.02, 0.02]),
+#: one feature set per Target class (the FD tests below are parametrized over the classes)
+TARGETS = {
+    PointsTarget: PointsTarget([[-0.04, -0.04, 0.0], [0.04, -0.04, 0.0], [0.04, 0.04, 0.0], [-0.04, 0.04, 0.0]]),
+    CircleTarget: CircleTarget([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 0.05, [0.0, -0.05, 0.0]),
+    SpheresTarget: SpheresTarget(load_scenario("threespheres").target.centers, [0.02, 0.02, 0.02]),
 }
+FEATURES = {cls.kind: t.features for cls, t in TARGETS.items()}
 
 
 def _fd_interaction(f, cTo: np.ndarray, h: float = 1e-6) -> np.ndarray:
