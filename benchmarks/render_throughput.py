@@ -26,7 +26,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
 
 import vs_gym  # noqa: E402
-from vs_gym import render, scene  # noqa: E402
+from vs_gym.imaging import render_scene as render  # noqa: E402
+from vs_gym.imaging import sim_scene as scene
 
 #: the clock: process CPU time by default (PyBullet DIRECT renders in this process), so that other work on a shared
 #: machine does not count; ``--clock wall`` for wall-clock time

@@ -8,7 +8,7 @@ import subprocess
 import pytest
 
 import baselines
-from vs_gym.cli import main
+from agents.cli import main
 
 
 @pytest.mark.parametrize("policy", sorted(baselines.POLICIES))

@@ -1,4 +1,5 @@
-"""The PyBullet Panda eye-in-hand plant (vs_gym.plants.panda) and the PyBullet scene builders (vs_gym.scene)."""
+"""The PyBullet Panda eye-in-hand plant (vs_gym.plants.panda) and the PyBullet scene builders
+(vs_gym.imaging.sim_scene)."""
 
 from __future__ import annotations
 
@@ -12,8 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import vs_gym
-from vs_gym import scene
 from vs_gym.geometry import exp_se3, inv_pose, log_se3, make_pose, pose_distance, rpy_to_matrix
+from vs_gym.imaging import sim_scene as scene
 from vs_gym.plants.panda import COLLISION_MARGIN, N_ARM_JOINTS, PandaPlant
 from vs_gym.scenarios import load_scenario
 

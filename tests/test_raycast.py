@@ -1,4 +1,5 @@
-"""Ray-cast primitives (vs_gym.raycast) against independent geometry, and their compositing with TinyRenderer."""
+"""Ray-cast primitives (vs_gym.imaging.raycast) against independent geometry, and their compositing with
+TinyRenderer."""
 
 from __future__ import annotations
 
@@ -9,9 +10,11 @@ import pytest
 from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
-from vs_gym import raycast, render, vision
 from vs_gym.camera import Camera
 from vs_gym.geometry import inv_pose, make_pose
+from vs_gym.imaging import blob_measurement as vision
+from vs_gym.imaging import raycast
+from vs_gym.imaging import render_scene as render
 from vs_gym.scenarios import load_scenario
 
 CAM = Camera(400.0, 380.0, 159.5, 121.0, 320, 240, 0.01, 5.0)
@@ -246,7 +249,7 @@ def test_ray_cast_shading_matches_tinyrenderers_smooth_sphere() -> None:
 def test_ray_cast_primitives_have_the_analytic_moments_at_high_resolution(name: str) -> None:
     """At 1600x1200 the segmented region of every ray-cast primitive has the analytic ellipse's moments to 0.3 %."""
     from vs_gym.features import make_feature_set
-    from vs_gym.sensor import CameraSensor
+    from vs_gym.imaging.camera_sensor import CameraSensor
 
     sc = load_scenario(name)
     fs = make_feature_set(sc.target)

@@ -10,13 +10,14 @@ import numpy as np
 import pytest
 
 import vs_gym
-from vs_gym import render, vision
 from vs_gym.camera import Camera
 from vs_gym.features import make_feature_set
 from vs_gym.features.ellipse import circle_conic, conic_moments
 from vs_gym.geometry import exp_se3, inv_pose, make_pose, rpy_to_matrix
+from vs_gym.imaging import blob_measurement as vision
+from vs_gym.imaging import render_scene as render
+from vs_gym.imaging.camera_sensor import CameraSensor
 from vs_gym.scenarios import load_scenario
-from vs_gym.sensor import CameraSensor
 from vs_gym.visibility import check_visibility
 
 DATA = Path(__file__).parent / "data"
@@ -137,7 +138,7 @@ def test_rendered_features_agree_with_the_analytic_model(name: str, pixel_conven
 def test_marker_discs_have_negligible_perspective_bias(name: str) -> None:
     """The image of a marker disc is an ellipse whose centroid is not the projected centre; for the drawn radii
     the exact difference (circle conic) stays below 0.2 px on the agreement poses."""
-    from vs_gym import scene
+    from vs_gym.imaging import sim_scene as scene
 
     sc = load_scenario(name)
     fs = make_feature_set(sc.target)
@@ -178,7 +179,7 @@ def test_rendered_features_are_resolution_independent(pixel_convention_ok: None)
 def test_background_fill_matches_a_rasterised_table(far: bool) -> None:
     """The analytically filled table top equals TinyRenderer's own rendering of the table box (>= 99 % of pixels
     within 2 grey levels; the rest are on edges), both when the table fills the image and when its edges show."""
-    from vs_gym import scene
+    from vs_gym.imaging import sim_scene as scene
 
     sc = load_scenario("pointsface")
     rs = render.RenderScene(sc)

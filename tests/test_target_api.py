@@ -16,11 +16,11 @@ import yaml
 
 import baselines
 import vs_gym
-from vs_gym import vision
 from vs_gym.camera import Camera
 from vs_gym.features import PointsFeature
 from vs_gym.features.points import point_interaction, transform_points
 from vs_gym.geometry import exp_se3, make_pose, rpy_to_matrix
+from vs_gym.imaging import blob_measurement as vision
 from vs_gym.scenarios import TARGET_KINDS, ScenarioError, load_scenario, register_target_kind
 from vs_gym.targets import CircleTarget, Disc, FaceBody, PointsTarget, SpheresTarget, Target
 

@@ -187,7 +187,7 @@ class VisualServoEnv(gym.Env):
     def _make_sensor(self) -> Any:
         if self.obs_mode == "features" and self.feature_source == "analytic":
             return None
-        from vs_gym.sensor import CameraSensor
+        from vs_gym.imaging.camera_sensor import CameraSensor
 
         return CameraSensor(
             scenario=self.scenario, features=self.features, plant=self.plant, obs_mode=self.obs_mode,
@@ -401,7 +401,7 @@ class VisualServoEnv(gym.Env):
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode != "rgb_array":
             return None
-        from vs_gym.render import external_view
+        from vs_gym.imaging.render_scene import external_view
 
         return external_view(self)
 

@@ -40,8 +40,8 @@ import numpy as np
 import pybullet as p
 from scipy.linalg.lapack import dposv as _dposv
 
-from vs_gym import scene
 from vs_gym.geometry import inv_pose, make_pose, rot_log
+from vs_gym.imaging import sim_scene as scene
 from vs_gym.plants.base import Array, Plant
 from vs_gym.scenarios import Scenario, load_scenario
 from vs_gym.targets import Ball, FaceBody

@@ -29,13 +29,13 @@ from typing import Any, ClassVar
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vs_gym import vision
 from vs_gym.camera import Camera
 from vs_gym.features.base import FeatureSet
+from vs_gym.imaging import blob_measurement as vision
 
 Array = NDArray[np.float64]
 
-# ------------------------------------------------------------------ drawing constants (were in vs_gym.scene)
+# ------------------------------------------------------------ drawing constants (were in vs_gym.scene)
 BODY_RGBA = (0.92, 0.92, 0.92, 1.0)
 MARKER_LIFT = 0.0006
 MARKER_THICKNESS = 0.0008

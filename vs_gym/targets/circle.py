@@ -8,11 +8,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vs_gym import vision
 from vs_gym.camera import Camera
 from vs_gym.features.circle import CircleFeature
 from vs_gym.features.ellipse import circle_conic, ellipse_interaction
 from vs_gym.features.points import point_interaction
+from vs_gym.imaging import blob_measurement as vision
 from vs_gym.targets.base import (
     CIRCLE_MARKER_RADIUS,
     DEFAULT_PLATE_SIZE,

@@ -8,10 +8,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vs_gym import vision
 from vs_gym.camera import Camera
 from vs_gym.features.points import point_interaction, transform_points
 from vs_gym.features.pointset import PointsFeature
+from vs_gym.imaging import blob_measurement as vision
 from vs_gym.targets.base import (
     DEFAULT_BOX_SIZE,
     POINT_MARKER_RADIUS,

@@ -8,12 +8,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from vs_gym import vision
 from vs_gym.camera import Camera
 from vs_gym.features.ellipse import conic_moments, ellipse_interaction, sphere_conic
 from vs_gym.features.points import transform_points
 from vs_gym.features.spheres import SpheresFeature
 from vs_gym.geometry import inv_pose
+from vs_gym.imaging import blob_measurement as vision
 from vs_gym.targets.base import Array, Ball, Part, Target, color_list, distinct_rows, frozen_array
 
 

@@ -2,8 +2,9 @@
 
 TinyRenderer's cost grows with the pixels a triangle covers (~0.2 us per covered pixel, against ~20 ns per pixel
 for clearing its buffers), and a tessellated sphere renders ~7 % too small. Balls and the circle disc cover most of
-the pixels of their targets, so the render scene (:mod:`vs_gym.render`) does not rasterise them: it casts the rays
-of the pixels in their image bounding boxes here, in numpy, and composites the hits with TinyRenderer's depth buffer
+the pixels of their targets, so the render scene (:mod:`vs_gym.imaging.render_scene`) does not rasterise them: it
+casts the rays of the pixels in their image bounding boxes here, in numpy, and composites the hits with
+TinyRenderer's depth buffer
 (``z < z_rasterised``, camera-frame depths), so that meshes (arm stand-ins, obstacle boxes, posts, markers) still
 hide them and are hidden by them exactly. The result is what a rasteriser with pixel-centre sampling would draw of
 the exact surfaces (conventions: pixel ``(u, v)`` is the centre of column ``u``, row ``v``):

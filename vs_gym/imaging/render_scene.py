@@ -1,8 +1,9 @@
 """Render-only PyBullet scenes (TinyRenderer, DIRECT) for the eye-in-hand camera, and the external view.
 
 The render scene holds only what the camera can see: the target (same bodies, colours and poses as
-:mod:`vs_gym.scene` builds for the simulation), the table top, the scenario's obstacles and, for the Panda, low-poly
-stand-ins of the arm's links that are switched on only while a frustum test says they can be in view. It lives in its
+:mod:`vs_gym.imaging.sim_scene` builds for the simulation), the table top, the scenario's obstacles and, for the
+Panda, low-poly stand-ins of the arm's links that are switched on only while a frustum test says they can be in view.
+It lives in its
 own DIRECT client and is kept in step with the simulation by moving the camera (the view matrix) and, for the Panda,
 the few stand-ins that are in view.
 
@@ -11,10 +12,11 @@ Geometry is built so that the *image* agrees with the analytic camera model (:mo
 * marker discs (points, the circle's marker) are regular polygons with the area of the disc
   (:func:`polygon_radius`), lying exactly in the target face ``z = 0`` of the target frame; the target body behind
   them is recessed by :data:`FACE_RECESS` and the circle's marker is lifted by :data:`MARKER_LIFT` (parallax below
-  0.1 px). The simulation scene (:mod:`vs_gym.scene`) lifts its markers by about 1 mm to avoid z-fighting in the
-  arm's scene; that would bias rendered centroids by up to ~1 px, so the render scene does not copy the lift.
+  0.1 px). The simulation scene (:mod:`vs_gym.imaging.sim_scene`) lifts its markers by about 1 mm to avoid
+  z-fighting in the arm's scene; that would bias rendered centroids by up to ~1 px, so the render scene does not copy
+  the lift.
 * balls (target spheres and spherical obstacles) and the circle disc are not rasterised: they are ray-cast exactly
-  at the pixel centres of their image boxes (:mod:`vs_gym.raycast`) and composited with TinyRenderer's depth
+  at the pixel centres of their image boxes (:mod:`vs_gym.imaging.raycast`) and composited with TinyRenderer's depth
   buffer, so meshes still hide them and are hidden by them. TinyRenderer spends ~0.2 us per covered pixel and these
   primitives cover most of their targets' pixels (a tessellated ``GEOM_SPHERE`` also renders ~7 % too small).
   Small markers and all meshes (target body, posts, obstacle boxes, arm stand-ins) are rasterised by TinyRenderer.
@@ -39,9 +41,10 @@ import numpy as np
 import pybullet as p
 from numpy.typing import ArrayLike, NDArray
 
-from vs_gym import raycast, scene
 from vs_gym.camera import Camera
 from vs_gym.geometry import inv_pose, make_pose, plane_basis
+from vs_gym.imaging import raycast
+from vs_gym.imaging import sim_scene as scene
 from vs_gym.scenarios import Scenario
 from vs_gym.targets import Ball, Disc, FaceBody
 

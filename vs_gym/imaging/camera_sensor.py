@@ -3,12 +3,13 @@
 :class:`CameraSensor` is what :class:`vs_gym.env.VisualServoEnv` builds for ``obs_mode != "features"`` or
 ``feature_source="rendered"``; ``observe(cTo, s_true, analytic_reason) -> (s | None, pixels | None, reason | None)``.
 
-* The image comes from a render-only scene (:class:`vs_gym.render.RenderScene`, its own DIRECT client): target,
-  table top, obstacles and, for the Panda, stand-ins of the arm links that a frustum test finds in view.
+* The image comes from a render-only scene (:class:`vs_gym.imaging.render_scene.RenderScene`, its own DIRECT
+  client): target, table top, obstacles and, for the Panda, stand-ins of the arm links that a frustum test finds in
+  view.
 * It is rendered at ``image_size = (W, H)`` with the scenario camera's intrinsics scaled (``Camera.scaled``), or at
   the native size.
 * Measured features are returned in normalised coordinates, which do not depend on the resolution: pixels of the
-  render camera are converted back with its own (scaled) intrinsics (:mod:`vs_gym.vision`).
+  render camera are converted back with its own (scaled) intrinsics (:mod:`vs_gym.imaging.blob_measurement`).
 * A feature block that is not detected or whose blob touches the image border is lost: ``s = None`` and the reason
   is ``"fov"`` for a cut blob (or when the analytic check already says ``"fov"``), else the analytic reason if there
   is one, else :meth:`CameraSensor.unexplained_loss_reason` (``"occlusion"`` when an obstacle or an arm link can
@@ -26,12 +27,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from vs_gym import scene, vision
 from vs_gym.features.base import FeatureSet
 from vs_gym.features.ellipse import ellipse_extremes
 from vs_gym.features.spheres import SpheresFeature
 from vs_gym.geometry import inv_pose
-from vs_gym.render import ArmStandIns, RenderScene
+from vs_gym.imaging import blob_measurement as vision
+from vs_gym.imaging import sim_scene as scene
+from vs_gym.imaging.render_scene import ArmStandIns, RenderScene
 from vs_gym.scenarios import Scenario
 
 Array = NDArray[np.float64]
