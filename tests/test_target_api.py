@@ -168,9 +168,9 @@ def test_batched_math_equals_per_pose(name):
         np.testing.assert_allclose(s[idx], tgt.project(T[idx]), rtol=1e-13, atol=1e-15)
         np.testing.assert_allclose(L[idx], tgt.interaction(T[idx]), rtol=1e-13, atol=1e-15)
         np.testing.assert_allclose(K[idx], tgt.keypoints(tgt.project(T[idx])), rtol=1e-13, atol=1e-15)
-        assert f.min_depth(T)[idx] == pytest.approx(f.min_depth(T[idx]), rel=1e-14)
-        assert bool(f.facing(T)[idx]) == bool(f.facing(T[idx]))
-        assert bool(f.mutual_occlusion(T)[idx]) == bool(f.mutual_occlusion(T[idx]))
+        assert tgt.min_depth(T)[idx] == pytest.approx(f.min_depth(T[idx]), rel=1e-14)
+        assert bool(tgt.facing(T)[idx]) == bool(f.facing(T[idx]))
+        assert bool(tgt.mutual_occlusion(T)[idx]) == bool(f.mutual_occlusion(T[idx]))
     assert K.shape[:2] == (5, 3) and K.shape[-1] == 2
 
 
@@ -197,3 +197,15 @@ def test_vs_gym_imports_neither_agents_nor_baselines_nor_torch():
     root = Path(__file__).resolve().parents[1]
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True, cwd=root)
     assert out.stdout.strip() == "[]", out.stdout + out.stderr
+
+
+def test_batched_visibility_flags_take_both_values():
+    balls = SpheresTarget([[0.0, 0.0, 0.0], [0.0, 0.0, 0.1]], [0.02, 0.02])
+    T = np.stack([make_pose(np.eye(3), [0.0, 0.0, 0.5]), make_pose(np.eye(3), [0.3, 0.0, 0.5])])[None]  # (1, 2, 4, 4)
+    np.testing.assert_array_equal(balls.mutual_occlusion(T), [[True, False]])
+    assert [balls.mutual_occlusion(t) for t in T[0]] == [True, False]
+    face = PointsTarget([[0, 0, 0], [0.1, 0, 0], [0, 0.1, 0]])
+    flip = make_pose(rpy_to_matrix([np.pi, 0.0, 0.0]), [0.0, 0.0, 0.5])
+    T = np.stack([make_pose(np.eye(3), [0.0, 0.0, 0.5]), flip])
+    np.testing.assert_array_equal(face.facing(T), [face.facing(t) for t in T])
+    assert face.facing(T).tolist() == [True, False]

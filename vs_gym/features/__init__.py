@@ -1,4 +1,6 @@
-"""Visual features, one class per target kind, each with ``project(cTo)``, ``interaction(cTo)`` and key points."""
+"""Visual features: the math of the targets' feature sets (:attr:`vs_gym.targets.Target.features`), each with
+``project(cTo)``, ``interaction(cTo)`` (single poses or ``(..., 4, 4)`` batches, :mod:`vs_gym.features.batch`) and
+key points."""
 
 from vs_gym.features.base import FeatureSet, make_feature_set
 from vs_gym.features.circle import CircleFeature

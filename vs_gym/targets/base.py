@@ -183,8 +183,20 @@ class Target(ABC):
         return self.features.interaction(cTo)
 
     def keypoints(self, s: ArrayLike) -> Array:
-        """Key points ``(..., k, 2)`` of feature vectors ``(..., dim)``."""
+        """Key points ``(..., k, 2)`` of feature vectors ``(..., dim)`` (the FOV margin's inputs)."""
         return self.features.keypoints(s)
+
+    def min_depth(self, cTo: ArrayLike) -> float | Array:
+        """Smallest depth of any imaged part: a float, or ``(...)`` for poses ``(..., 4, 4)``."""
+        return self.features.min_depth(cTo)
+
+    def facing(self, cTo: ArrayLike) -> bool | NDArray[np.bool_]:
+        """Face seen from the front (SPEC I.2 for planar points); ``(...)`` for poses ``(..., 4, 4)``."""
+        return self.features.facing(cTo)
+
+    def mutual_occlusion(self, cTo: ArrayLike) -> bool | NDArray[np.bool_]:
+        """One part hides another (sphere behind sphere); ``(...)`` for poses ``(..., 4, 4)``."""
+        return self.features.mutual_occlusion(cTo)
 
     @abstractmethod
     def depth_model(self, cTo: ArrayLike) -> tuple[Array, Array | None]:
