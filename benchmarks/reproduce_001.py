@@ -38,6 +38,7 @@ import baselines  # noqa: E402
 import vs_gym  # noqa: E402, F401
 from baselines import planning  # noqa: E402
 from vs_gym.geometry import inv_pose, make_pose, rot_exp  # noqa: E402
+from vs_gym.targets import CircleTarget  # noqa: E402
 
 CIRCLE_ID, BALLS_ID = "vs_gym/CirclePoint-v0", "vs_gym/ThreeSpheres-v0"
 RHO = np.array([np.pi / 12, np.pi / 4, -np.pi / 6])
@@ -134,7 +135,7 @@ def image_frame(ax, camera, title: str) -> None:
 def moments_of(env: gym.Env, cTo: np.ndarray) -> list[np.ndarray]:
     """Full ellipse moments of every imaged body at ``cTo`` (circle: 1, spheres: k)."""
     fs = env.unwrapped.features
-    if env.unwrapped.model.target.kind == "circle":
+    if isinstance(env.unwrapped.model.target, CircleTarget):
         return [fs.project(cTo)[:5]]
     return list(fs.moments(cTo))
 
@@ -150,7 +151,7 @@ def plot_image_run(ax, env: gym.Env, poses: list[np.ndarray], color: str, n_outl
     cents = np.array([[cam.to_pixels(m[:2]) for m in moments_of(env, T)] for T in poses])
     for j in range(cents.shape[1]):
         ax.plot(cents[:, j, 0], cents[:, j, 1], color=color, lw=1.2, ls="--" if planned else "-")
-    if env.unwrapped.model.target.kind == "circle":
+    if isinstance(env.unwrapped.model.target, CircleTarget):
         mk = np.array([cam.to_pixels(env.unwrapped.features.project(T)[5:7]) for T in poses])
         ax.plot(mk[:, 0], mk[:, 1], ":", color=color, lw=1.2)
         ax.plot(mk[-1, 0], mk[-1, 1], "*", color=color, ms=8)

@@ -51,8 +51,9 @@ class FeatureSet(ABC):
     def facing(self, cTo: ArrayLike) -> bool | NDArray[np.bool_]:
         """False when the target's face is turned away from the camera (self-occlusion); True if not planar.
         Poses ``(..., 4, 4)`` give ``(...)`` booleans."""
-        cTo = np.asarray(cTo)
-        return np.ones(cTo.shape[:-2], dtype=bool) if cTo.ndim > 2 else True
+        if np.ndim(cTo) <= 2:  # the single-pose fast path
+            return True
+        return np.ones(np.shape(cTo)[:-2], dtype=bool)
 
     @abstractmethod
     def occlusion_samples(self, cTo: ArrayLike) -> Array:
@@ -61,8 +62,9 @@ class FeatureSet(ABC):
     def mutual_occlusion(self, cTo: ArrayLike) -> bool | NDArray[np.bool_]:
         """True when one part of the target hides another in the image (e.g. sphere behind sphere); poses
         ``(..., 4, 4)`` give ``(...)`` booleans."""
-        cTo = np.asarray(cTo)
-        return np.zeros(cTo.shape[:-2], dtype=bool) if cTo.ndim > 2 else False
+        if np.ndim(cTo) <= 2:  # the single-pose fast path
+            return False
+        return np.zeros(np.shape(cTo)[:-2], dtype=bool)
 
     # --------------------------------------------------------------- pixel units
     def pixel_affine(self, camera: Camera) -> tuple[Array, Array]:
