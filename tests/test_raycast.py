@@ -139,7 +139,7 @@ def test_eye_depth_reads_tinyrenderers_depth_buffer() -> None:
         rs.primitives.clear()
         for b in list(rs.bodies.values()):
             render.p.removeBody(b, physicsClientId=rs.client)
-        render.scene.create_box(rs.client, np.eye(4), [2, 2, 0.001], (1, 0, 0, 1), collision=False)
+        render.sim_scene.create_box(rs.client, np.eye(4), [2, 2, 0.001], (1, 0, 0, 1), collision=False)
         for dist in (0.2, 0.7, 1.6):
             wTc = render.look_at([0.0, 0.0, dist + 0.0005], [0.0, 0.0, 0.0], up=(0.0, 1.0, 0.0))
             _, depth = render.render_client(rs.client, CAM, wTc)
@@ -178,14 +178,14 @@ def test_a_mesh_in_front_hides_a_ball_and_a_mesh_behind_is_hidden() -> None:
         mid = 0.5 * (eye + ball.center_w)
         x_w, z_w = wTc[:3, 0], wTc[:3, 2]
         plate = make_pose(wTc[:3, :3], mid - 0.25 * x_w)
-        body = render.scene.create_box(rs.client, plate, [0.5, 0.5, 0.002], (0.5, 0.5, 0.5, 1), False)
+        body = render.sim_scene.create_box(rs.client, plate, [0.5, 0.5, 0.002], (0.5, 0.5, 0.5, 1), False)
         img = rs.render(CAM, wTc, background=False)
         half = vision.colour_mask(vision.to_hsv(img), hue).astype(bool)
         u_plate = CAM.project((cTw @ np.append(mid, 1.0))[:3])[0]
         cols = np.nonzero(half.any(axis=0))[0]
         assert cols.min() >= u_plate - 1 and half.sum() < 0.6 * alone.sum()
         # the same plate well behind the ball: the ball is whole again, the plate shows around it
-        render.scene.set_body_pose(rs.client, body, make_pose(wTc[:3, :3], ball.center_w + 0.3 * z_w))
+        render.sim_scene.set_body_pose(rs.client, body, make_pose(wTc[:3, :3], ball.center_w + 0.3 * z_w))
         img = rs.render(CAM, wTc, background=False)
         assert np.array_equal(vision.colour_mask(vision.to_hsv(img), hue).astype(bool), alone)
         assert (img[~alone] < 200).all(axis=1).mean() > 0.5, "the plate shows around the ball"

@@ -396,7 +396,7 @@ def test_panda_link_stand_ins_are_shown_only_in_view() -> None:
         arm.update(wTv, sensor.camera, np.inf)
         _, depth_subset = render.render_client(cl, sensor.camera, wTv)
         for fi, T, body, _ in arm.links:
-            render.scene.set_body_pose(cl, body, F[fi] @ T)
+            render.sim_scene.set_body_pose(cl, body, F[fi] @ T)
             render.p.changeVisualShape(body, -1, rgbaColor=[1, 1, 1, 1], physicsClientId=cl)
         _, depth_all = render.render_client(cl, sensor.camera, wTv)
         arm._shown[:] = True

@@ -31,15 +31,14 @@ from vs_gym.features.base import FeatureSet
 from vs_gym.features.ellipse import ellipse_extremes
 from vs_gym.features.spheres import SpheresFeature
 from vs_gym.geometry import inv_pose
-from vs_gym.imaging import blob_measurement as vision
-from vs_gym.imaging import sim_scene as scene
+from vs_gym.imaging import blob_measurement, sim_scene
 from vs_gym.imaging.render_scene import ArmStandIns, RenderScene
 from vs_gym.scenarios import Scenario
 
 Array = NDArray[np.float64]
 
 
-def blob_specs(scenario: Scenario) -> tuple[vision.BlobSpec, ...]:
+def blob_specs(scenario: Scenario) -> tuple[blob_measurement.BlobSpec, ...]:
     """The blobs that make up the target's feature vector, in feature order (:meth:`Target.blob_specs`)."""
     return scenario.target.blob_specs(scenario.colors, scenario.name)
 
@@ -71,7 +70,7 @@ class CameraSensor:
         self.links_in_view = 0
         self._far = self._target_far_distance()
         self._outline = self._outline_samples()
-        self._posts = scene.post_segments(scenario)
+        self._posts = sim_scene.post_segments(scenario)
         self.use_window = True  # render only the part of the image that holds the target (see window())
 
     def _outline_samples(self) -> Array:
@@ -95,7 +94,7 @@ class CameraSensor:
             return None
         spheres = bool(self._posts)
         uv = cam.project(pc)
-        pad = 3.0 + (scene.POST_RADIUS * max(cam.fx, cam.fy) / float(pc[:, 2].min()) if spheres else 0.0)
+        pad = 3.0 + (sim_scene.POST_RADIUS * max(cam.fx, cam.fy) / float(pc[:, 2].min()) if spheres else 0.0)
         lo, hi = uv.min(axis=0) - pad, uv.max(axis=0) + pad
         if isinstance(self.features, SpheresFeature) and not self.wants_pixels:
             if self.features.min_depth(cTo) <= cam.near:
@@ -134,7 +133,7 @@ class CameraSensor:
 
     def measure(self, rgb: NDArray[np.uint8], analytic_reason: str | None = None) -> tuple[Array | None, str | None]:
         """``(s, None)`` from the image, or ``(None, reason)`` if a feature block is lost (module docstring)."""
-        blobs = vision.measure_blobs(rgb, self.specs)
+        blobs = blob_measurement.measure_blobs(rgb, self.specs)
         if any(b is not None and b.on_border for b in blobs):
             return None, "fov"
         if any(b is None for b in blobs):

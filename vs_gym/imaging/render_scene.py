@@ -43,8 +43,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from vs_gym.camera import Camera
 from vs_gym.geometry import inv_pose, make_pose, plane_basis
-from vs_gym.imaging import raycast
-from vs_gym.imaging import sim_scene as scene
+from vs_gym.imaging import raycast, sim_scene
 from vs_gym.scenarios import Scenario
 from vs_gym.targets import Ball, Disc, FaceBody
 
@@ -264,7 +263,7 @@ def _mesh_body(client: int, mesh: tuple[Array, list[int], Array], rgba: Any, wTb
         p.GEOM_MESH, vertices=np.asarray(V).tolist(), indices=list(idx), normals=np.asarray(N).tolist(),
         rgbaColor=list(rgba), physicsClientId=client,
     )
-    pos, quat = scene.pose_to_pybullet(np.eye(4) if wTb is None else wTb)
+    pos, quat = sim_scene.pose_to_pybullet(np.eye(4) if wTb is None else wTb)
     return p.createMultiBody(baseVisualShapeIndex=vis, basePosition=pos, baseOrientation=quat, physicsClientId=client)
 
 
@@ -290,7 +289,7 @@ class RenderScene:
 
     def __init__(self, scenario: Scenario, draw_body: bool = True) -> None:
         self.scenario = scenario
-        self.client = scene.connect()
+        self.client = sim_scene.connect()
         self.wTo = np.asarray(scenario.world_target_pose, dtype=float)
         self.bodies: dict[str, int] = {}
         self.primitives: list[Primitive] = []
@@ -298,15 +297,15 @@ class RenderScene:
         self._body_rasterised = True
         self._build_target(draw_body)
         self._build_obstacles()
-        center, half = scene.table_top_box(scenario)
+        center, half = sim_scene.table_top_box(scenario)
         z = float(scenario.table_height)
         self._table_corners = np.array(
             [[center[0] + sx * half[0], center[1] + sy * half[1], z] for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
         )
-        self._table_faces = _box_faces(center, half, scene.TABLE_RGBA)
-        self.table_rgb = shaded_rgb(scene.TABLE_RGBA, (0.0, 0.0, 1.0))
+        self._table_faces = _box_faces(center, half, sim_scene.TABLE_RGBA)
+        self.table_rgb = shaded_rgb(sim_scene.TABLE_RGBA, (0.0, 0.0, 1.0))
         self._plain_table: NDArray[np.uint8] | None = None
-        self._finalizer = weakref.finalize(self, scene.disconnect, self.client)
+        self._finalizer = weakref.finalize(self, sim_scene.disconnect, self.client)
 
     # ------------------------------------------------------------------ construction
     def _build_target(self, draw_body: bool) -> None:
@@ -321,7 +320,7 @@ class RenderScene:
                 depth = float(size[2]) - FACE_RECESS
                 T = wTo @ make_pose(np.eye(3), [0.0, 0.0, FACE_RECESS + 0.5 * depth])
                 rgba = list(part.rgba)
-                self.bodies[part.name] = scene.create_box(cl, T, [size[0], size[1], depth], rgba, collision=False)
+                self.bodies[part.name] = sim_scene.create_box(cl, T, [size[0], size[1], depth], rgba, collision=False)
                 self._body_rgba = rgba
                 self._body_faces = _box_faces(np.zeros(3), [0.5 * size[0], 0.5 * size[1], 0.5 * depth], rgba, T)
             elif isinstance(part, Disc):
@@ -337,16 +336,16 @@ class RenderScene:
                     self.bodies[part.name] = _mesh_body(cl, mesh, list(part.rgba), wTo)
             elif isinstance(part, Ball):
                 self._add_ball(part.name, wTo[:3, :3] @ part.center + wTo[:3, 3], float(part.radius), list(part.rgba))
-        for i, (top, bottom) in enumerate(scene.post_segments(sc)):
+        for i, (top, bottom) in enumerate(sim_scene.post_segments(sc)):
             self.bodies[f"post{i}"] = _mesh_body(
-                cl, prism_mesh(bottom, top, scene.POST_RADIUS, POST_SIDES), scene.POST_RGBA
+                cl, prism_mesh(bottom, top, sim_scene.POST_RADIUS, POST_SIDES), sim_scene.POST_RGBA
             )
 
     def _build_obstacles(self) -> None:
         wTo = self.wTo
         for i, ob in enumerate(self.scenario.obstacles):
             if ob.shape == "box":
-                self.bodies[f"obstacle{i}"] = scene.create_box(
+                self.bodies[f"obstacle{i}"] = sim_scene.create_box(
                     self.client, wTo @ make_pose(np.eye(3), ob.position), ob.size, ob.rgba, collision=False)
             else:
                 self._add_ball(f"obstacle{i}", wTo[:3, :3] @ ob.position + wTo[:3, 3], float(ob.radius), ob.rgba)
@@ -555,7 +554,7 @@ class ArmStandIns:
         cl = self.scene.client
         for k, (fi, T, body, _) in enumerate(self.links):
             if show[k]:
-                scene.set_body_pose(cl, body, F[fi] @ T)
+                sim_scene.set_body_pose(cl, body, F[fi] @ T)
             if show[k] != self._shown[k]:
                 p.changeVisualShape(body, -1, rgbaColor=[*ARM_RGBA[:3], 1.0 if show[k] else 0.0], physicsClientId=cl)
         self._shown = show
@@ -618,5 +617,5 @@ def external_view(env: Any, width: int = EXTERNAL_SIZE[0], height: int = EXTERNA
         view = _EXTERNAL_SCENES[env] = _FreeView(env)
     wTo = np.asarray(env.scenario.world_target_pose, dtype=float)
     cTo = env.plant.cTo
-    scene.set_body_pose(view.scene.client, view.marker, wTo @ inv_pose(cTo))
+    sim_scene.set_body_pose(view.scene.client, view.marker, wTo @ inv_pose(cTo))
     return view.scene.render(cam, wTv, background=True, analytic_body=False)

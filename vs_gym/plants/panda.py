@@ -41,7 +41,7 @@ import pybullet as p
 from scipy.linalg.lapack import dposv as _dposv
 
 from vs_gym.geometry import inv_pose, make_pose, rot_log
-from vs_gym.imaging import sim_scene as scene
+from vs_gym.imaging import sim_scene
 from vs_gym.plants.base import Array, Plant
 from vs_gym.scenarios import Scenario, load_scenario
 from vs_gym.targets import Ball, FaceBody
@@ -185,7 +185,8 @@ def _joint_origin(client: int, robot: int, info: tuple) -> Array:
     frame, and its ``parentFrameOrn`` is the conjugate of the URDF origin rotation (checked against getLinkState)."""
     inertial = p.getDynamicsInfo(robot, info[16], physicsClientId=client)
     qx, qy, qz, qw = info[15]
-    return scene.pybullet_to_pose(inertial[3], inertial[4]) @ scene.pybullet_to_pose(info[14], (-qx, -qy, -qz, qw))
+    to_pose = sim_scene.pybullet_to_pose
+    return to_pose(inertial[3], inertial[4]) @ to_pose(info[14], (-qx, -qy, -qz, qw))
 
 
 def dls_solve(Jt: Array, xi: Array) -> Array:
@@ -209,7 +210,7 @@ def dls_solve(Jt: Array, xi: Array) -> Array:
 @functools.lru_cache(maxsize=1)
 def _link_hull_vertices() -> dict[int, Array]:
     """Convex-hull vertices PyBullet collides with, per PyBullet link index (-1 = base), in the URDF link frame."""
-    client = scene.connect()
+    client = sim_scene.connect()
     try:
         robot = scene_load_panda(client)
         out: dict[int, Array] = {}
@@ -218,11 +219,11 @@ def _link_hull_vertices() -> dict[int, Array]:
                 continue
             V = np.array(p.getMeshData(robot, j, physicsClientId=client)[1], dtype=float)
             d = p.getDynamicsInfo(robot, j, physicsClientId=client)
-            T = scene.pybullet_to_pose(d[3], d[4])  # mesh vertices are given in the inertial frame
+            T = sim_scene.pybullet_to_pose(d[3], d[4])  # mesh vertices are given in the inertial frame
             out[j] = V @ T[:3, :3].T + T[:3, 3]
         return out
     finally:
-        scene.disconnect(client)
+        sim_scene.disconnect(client)
 
 
 def _hull_surface_samples(V: Array, spacing: float = 0.004) -> Array:
@@ -331,10 +332,10 @@ class SphereModel:
         self.box_half = np.array([b[1] for b in boxes]).reshape(-1, 3)
         self.ball_c = np.array([b[0] for b in balls]).reshape(-1, 3)
         self.ball_r = np.array([b[1] for b in balls]).reshape(-1)
-        segs = scene.post_segments(scenario)
+        segs = sim_scene.post_segments(scenario)
         self.seg_a = np.array([sg[0] for sg in segs]).reshape(-1, 3)
         self.seg_d = np.array([sg[1] - sg[0] for sg in segs]).reshape(-1, 3)
-        self.seg_r = scene.POST_RADIUS
+        self.seg_r = sim_scene.POST_RADIUS
         # one ball bounding every target/obstacle primitive (quick rejection)
         pts = [t + R @ (hh * (2.0 * np.array(c) - 1.0)) for t, R, hh in zip(self.box_t, self.box_R, self.box_half)
                for c in np.ndindex(2, 2, 2)]
@@ -468,13 +469,13 @@ class PandaPlant(Plant):
         self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
         sc = self.scenario
         self.wTo = np.array(sc.world_target_pose, dtype=float)
-        self._client: int | None = scene.connect()
+        self._client: int | None = sim_scene.connect()
         kw = {"physicsClientId": self._client}
         self.robot = scene_load_panda(self._client)
-        self.table = scene.build_table(self._client, sc)
-        self.target_bodies = scene.build_target_bodies(self._client, sc)
-        self.camera_body = scene.create_box(self._client, np.eye(4), CAMERA_BOX, CAMERA_RGBA, collision=True)
-        self._obstacle_ids = [self.table, *scene.collision_body_ids(self.target_bodies, sc.target)]
+        self.table = sim_scene.build_table(self._client, sc)
+        self.target_bodies = sim_scene.build_target_bodies(self._client, sc)
+        self.camera_body = sim_scene.create_box(self._client, np.eye(4), CAMERA_BOX, CAMERA_RGBA, collision=True)
+        self._obstacle_ids = [self.table, *sim_scene.collision_body_ids(self.target_bodies, sc.target)]
         self.kin = PandaKinematics(self._client, self.robot)
         self.lower, self.upper, self.max_velocity = self.kin.lower, self.kin.upper, self.kin.max_velocity
         self._inv_vmax = 1.0 / self.max_velocity
@@ -589,7 +590,7 @@ class PandaPlant(Plant):
         for j in range(N_ARM_JOINTS):
             p.resetJointState(self.robot, j, HOME_Q[j], **kw)
         self._synced = False
-        pos, quat = scene.pose_to_pybullet(wTc_des @ inv_pose(self.kin.flange_T_camera))
+        pos, quat = sim_scene.pose_to_pybullet(wTc_des @ inv_pose(self.kin.flange_T_camera))
         lo, hi = [*self.lower, 0.0, 0.0], [*self.upper, 0.04, 0.04]
         sol = p.calculateInverseKinematics(
             self.robot, FLANGE_LINK, pos, quat, lowerLimits=lo, upperLimits=hi,
@@ -691,7 +692,7 @@ class PandaPlant(Plant):
         kw = {"physicsClientId": self.client}
         for j in range(N_ARM_JOINTS):
             p.resetJointState(self.robot, j, float(self._q[j]), **kw)
-        scene.set_body_pose(self.client, self.camera_body, self._wTc @ self._camera_box_offset)
+        sim_scene.set_body_pose(self.client, self.camera_body, self._wTc @ self._camera_box_offset)
         self._synced = True
 
     def in_collision(self) -> bool:
@@ -735,7 +736,7 @@ class PandaPlant(Plant):
     # ------------------------------------------------------------------ lifecycle
     def close(self) -> None:
         client, self._client = getattr(self, "_client", None), None
-        scene.disconnect(client)
+        sim_scene.disconnect(client)
 
     def __del__(self) -> None:
         try:

@@ -31,7 +31,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from vs_gym.camera import Camera
 from vs_gym.features.base import FeatureSet
-from vs_gym.imaging import blob_measurement as vision
+from vs_gym.imaging import blob_measurement
 
 Array = NDArray[np.float64]
 
@@ -220,23 +220,23 @@ class Target(ABC):
     def blob_kind(self, name: str) -> tuple[str, int | None]:
         """``(vision kind, dent_from)`` of the blob of part ``name``: ``"point"`` (centroid) or ``"ellipse"``."""
 
-    def blob_specs(self, colors: Mapping[str, Any], scenario_name: str = "") -> tuple[vision.BlobSpec, ...]:
+    def blob_specs(self, colors: Mapping[str, Any], scenario_name: str = "") -> tuple[blob_measurement.BlobSpec, ...]:
         """The blobs that make up ``s``, in feature order; ``ValueError`` if two hues are too close to tell apart."""
-        specs = [vision.BlobSpec(name, vision.hue_of(c), *self.blob_kind(name))
+        specs = [blob_measurement.BlobSpec(name, blob_measurement.hue_of(c), *self.blob_kind(name))
                  for name, c in self.feature_colors(colors).items()]
         hues = [s.hue for s in specs]
         for i in range(len(hues)):
             for j in range(i + 1, len(hues)):
                 d = abs(hues[i] - hues[j])
-                if min(d, 180 - d) <= 2 * vision.HUE_TOL:
+                if min(d, 180 - d) <= 2 * blob_measurement.HUE_TOL:
                     raise ValueError(
                         f"scenario {scenario_name!r}: colours of {specs[i].name} and {specs[j].name} are too close in "
-                        f"hue to tell apart (need > {2 * vision.HUE_TOL} OpenCV hue units)"
+                        f"hue to tell apart (need > {2 * blob_measurement.HUE_TOL} OpenCV hue units)"
                     )
         return tuple(specs)
 
     @abstractmethod
-    def assemble(self, blobs: list[vision.Blob], camera: Camera) -> Array:
+    def assemble(self, blobs: list[blob_measurement.Blob], camera: Camera) -> Array:
         """Feature vector (conventions, 'Feature vectors') from the measured blobs of :meth:`blob_specs`."""
 
     @abstractmethod

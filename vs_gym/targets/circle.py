@@ -12,7 +12,7 @@ from vs_gym.camera import Camera
 from vs_gym.features.circle import CircleFeature
 from vs_gym.features.ellipse import circle_conic, ellipse_interaction
 from vs_gym.features.points import point_interaction
-from vs_gym.imaging import blob_measurement as vision
+from vs_gym.imaging import blob_measurement
 from vs_gym.targets.base import (
     CIRCLE_MARKER_RADIUS,
     DEFAULT_PLATE_SIZE,
@@ -83,8 +83,9 @@ class CircleTarget(Target):
     def blob_kind(self, name: str) -> tuple[str, int | None]:
         return ("ellipse", 1) if name == "circle" else ("point", None)
 
-    def assemble(self, blobs: list[vision.Blob], camera: Camera) -> Array:
-        return np.concatenate([vision.normalized_moments(blobs[0], camera), vision.normalized_point(blobs[1], camera)])
+    def assemble(self, blobs: list[blob_measurement.Blob], camera: Camera) -> Array:
+        bm = blob_measurement
+        return np.concatenate([bm.normalized_moments(blobs[0], camera), bm.normalized_point(blobs[1], camera)])
 
     def feature_blocks(self) -> list[NDArray[np.int64]]:
         return [np.arange(0, 5), np.arange(5, 7)]

@@ -11,7 +11,7 @@ from numpy.typing import ArrayLike, NDArray
 from vs_gym.camera import Camera
 from vs_gym.features.points import point_interaction, transform_points
 from vs_gym.features.pointset import PointsFeature
-from vs_gym.imaging import blob_measurement as vision
+from vs_gym.imaging import blob_measurement
 from vs_gym.targets.base import (
     DEFAULT_BOX_SIZE,
     POINT_MARKER_RADIUS,
@@ -76,8 +76,8 @@ class PointsTarget(Target):
     def blob_kind(self, name: str) -> tuple[str, int | None]:
         return "point", None
 
-    def assemble(self, blobs: list[vision.Blob], camera: Camera) -> Array:
-        return np.concatenate([vision.normalized_point(b, camera) for b in blobs])
+    def assemble(self, blobs: list[blob_measurement.Blob], camera: Camera) -> Array:
+        return np.concatenate([blob_measurement.normalized_point(b, camera) for b in blobs])
 
     def feature_blocks(self) -> list[NDArray[np.int64]]:
         return [np.arange(i, i + 2) for i in range(0, 2 * len(self.points), 2)]

@@ -13,7 +13,7 @@ from vs_gym.features.ellipse import conic_moments, ellipse_interaction, sphere_c
 from vs_gym.features.points import transform_points
 from vs_gym.features.spheres import SpheresFeature
 from vs_gym.geometry import inv_pose
-from vs_gym.imaging import blob_measurement as vision
+from vs_gym.imaging import blob_measurement
 from vs_gym.targets.base import Array, Ball, Part, Target, color_list, distinct_rows, frozen_array
 
 
@@ -73,10 +73,10 @@ class SpheresTarget(Target):
     def blob_kind(self, name: str) -> tuple[str, int | None]:
         return "ellipse", None
 
-    def assemble(self, blobs: list[vision.Blob], camera: Camera) -> Array:
+    def assemble(self, blobs: list[blob_measurement.Blob], camera: Camera) -> Array:
         out = []
         for b in blobs:
-            m = vision.normalized_moments(b, camera)
+            m = blob_measurement.normalized_moments(b, camera)
             out += [m[0], m[1], 0.5 * (m[2] + m[4])]
         return np.array(out)
 
