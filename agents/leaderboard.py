@@ -112,7 +112,7 @@ def default_policies() -> list[str]:
     return [*baselines.POLICIES, *(f"zoo:{a}" for a in ALGOS)]
 
 
-def applicability(spec: str, suite: Suite, target_kind: str, obs_mode: str) -> str | None:
+def applicability(spec: str, suite: Suite, target: Any, obs_mode: str) -> str | None:
     """None if ``spec`` applies to ``suite``, else the reason it does not."""
     if spec.startswith("zoo:"):
         from agents.zoo import read_run_config, zoo_path
@@ -134,9 +134,10 @@ def applicability(spec: str, suite: Suite, target_kind: str, obs_mode: str) -> s
         return None
     import baselines
 
-    supported = getattr(baselines.policy_class(spec), "supported_targets", None)
-    if supported is not None and target_kind not in supported:
-        return f"supports {'/'.join(supported)} targets, not {target_kind}"
+    cls = baselines.policy_class(spec)
+    if not cls.supports(target):
+        names = "/".join(getattr(c, "kind", c.__name__) for c in cls.supported_targets)
+        return f"supports {names} targets, not {getattr(target, 'kind', type(target).__name__)}"
     return None
 
 
@@ -161,10 +162,10 @@ def run_suite(suite: Suite, specs: list[str], log: Callable[[str], None] = print
     env = make_suite_env(suite)
     try:
         u = env.unwrapped
-        kind, obs_mode = u.model.target.kind, str(getattr(u, "obs_mode", "features"))
+        target, obs_mode = u.model.target, str(getattr(u, "obs_mode", "features"))
         todo = []
         for spec in specs:
-            why = applicability(spec, suite, kind, obs_mode)
+            why = applicability(spec, suite, target, obs_mode)
             if why is None:
                 try:
                     make_policy(spec, env, suite.env_id)

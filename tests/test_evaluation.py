@@ -194,7 +194,8 @@ def test_evaluate_default_output_and_no_silent_overwrite(tmp_path, capsys, monke
 
 def test_compare_runs_the_first_episodes_and_plots_the_chosen_one(tmp_path, capsys):
     out = tmp_path / "cmp"
-    bad = ["compare", "--suite", "pointsface-free-easy", "--policies", "ibvs,pbvs", "--episodes", "2", "--out", str(out)]
+    bad = ["compare", "--suite", "pointsface-free-easy", "--policies", "ibvs,pbvs", "--episodes", "2",
+           "--out", str(out)]
     assert cli.main([*bad, "--plot-episode", "2"]) == 2 and "--plot-episode" in capsys.readouterr().err
     assert not out.exists()
     assert cli.main([*bad, "--plot-episode", "1"]) == 0

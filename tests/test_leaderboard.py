@@ -50,7 +50,8 @@ def test_leaderboard_writes_page_figures_json_and_prints_the_page(board_run, cap
     out = capsys.readouterr().out
     page = (tmp / "docs" / "leaderboard.md").read_text()
     assert out.strip() == page.strip()
-    assert "`vs-gym leaderboard --suites pointsface-free-easy circlepoint-free-easy --policies ibvs planned-ibvs zoo:td3 " \
+    assert "`vs-gym leaderboard --suites pointsface-free-easy circlepoint-free-easy " \
+           "--policies ibvs planned-ibvs zoo:td3 " \
            "--episodes 3" in page
     assert re.search(r"on \d{4}-\d\d-\d\d \d\d:\d\d UTC", page) and "Machine: " in page
     assert "### easy" in page and "#### pointsface-free-easy" in page and "#### circlepoint-free-easy" in page

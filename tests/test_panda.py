@@ -1,4 +1,5 @@
-"""The PyBullet Panda eye-in-hand plant (vs_gym.plants.panda) and the PyBullet scene builders (vs_gym.scene)."""
+"""The PyBullet Panda eye-in-hand plant (vs_gym.plants.panda) and the PyBullet scene builders
+(vs_gym.imaging.sim_scene)."""
 
 from __future__ import annotations
 
@@ -12,8 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import vs_gym
-from vs_gym import scene
 from vs_gym.geometry import exp_se3, inv_pose, log_se3, make_pose, pose_distance, rpy_to_matrix
+from vs_gym.imaging import sim_scene as scene
 from vs_gym.plants.panda import COLLISION_MARGIN, N_ARM_JOINTS, PandaPlant
 from vs_gym.scenarios import load_scenario
 
@@ -502,7 +503,7 @@ def test_scene_builders_place_the_target_at_wTo(env_id):
             for c, r in zip(tgt.centers, tgt.radii):  # the point of each ball nearest to the goal camera
                 cw = wTo[:3, :3] @ c + wTo[:3, 3]
                 pts_w.append(cw + r * (eye - cw) / np.linalg.norm(eye - cw))
-        collidable = set(scene.collision_body_ids(bodies))
+        collidable = set(scene.collision_body_ids(bodies, tgt))
         for pw in pts_w:  # rays from the goal camera stop at the modelled surface (markers are visual only)
             end = eye + 1.5 * (np.asarray(pw) - eye)
             body, frac, pos = scene.ray_test(client, [eye], [end])[0]

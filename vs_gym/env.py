@@ -17,7 +17,6 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from vs_gym.camera import MAX_IMAGE_SIDE, MIN_IMAGE_SIDE
-from vs_gym.features import make_feature_set
 from vs_gym.geometry import GoalPoseError
 from vs_gym.model import TaskModel
 from vs_gym.plants.base import Plant
@@ -124,7 +123,7 @@ class VisualServoEnv(gym.Env):
             raise ValueError(f"scenario={scenario!r} must be a scenario name, a .yaml path or a Scenario")
         self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
         sc = self.scenario
-        self.features = make_feature_set(sc.target)
+        self.features = sc.target.make_features()
         self.camera = sc.camera
         self._set_goal(sc.goal_pose)
 
@@ -193,7 +192,7 @@ class VisualServoEnv(gym.Env):
     def _make_sensor(self) -> Any:
         if self.obs_mode == "features" and self.feature_source == "analytic":
             return None
-        from vs_gym.sensor import CameraSensor
+        from vs_gym.imaging.camera_sensor import CameraSensor
 
         return CameraSensor(
             scenario=self.scenario, features=self.features, plant=self.plant, obs_mode=self.obs_mode,
@@ -434,7 +433,7 @@ class VisualServoEnv(gym.Env):
     def render(self) -> NDArray[np.uint8] | None:
         if self.render_mode != "rgb_array":
             return None
-        from vs_gym.render import external_view
+        from vs_gym.imaging.render_scene import external_view
 
         return external_view(self)
 

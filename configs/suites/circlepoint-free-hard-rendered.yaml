@@ -4,3 +4,4 @@ description: CirclePoint, free camera, 50 planner-selected starts (b = 0 leaves 
 env_id: vs_gym/CirclePoint-v1
 env_kwargs: {robot: free, scenario: circlepoint-hard, feature_source: rendered}
 starts: starts/circlepoint-free-hard.json
+seed: 1000

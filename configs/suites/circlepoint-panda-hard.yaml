@@ -5,3 +5,4 @@ description: CirclePoint, Panda arm, 50 planner-selected reachable starts.
 env_id: vs_gym/CirclePoint-v1
 env_kwargs: {robot: panda, scenario: circlepoint-hard}
 starts: starts/circlepoint-panda-hard.json
+seed: 1000

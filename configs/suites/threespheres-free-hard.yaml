@@ -6,3 +6,4 @@ description: ThreeSpheres, free camera, 50 planner-selected starts (b = 0 leaves
 env_id: vs_gym/ThreeSpheres-v1
 env_kwargs: {robot: free, scenario: threespheres-hard}
 starts: starts/threespheres-free-hard.json
+seed: 1000

@@ -5,3 +5,4 @@ description: ThreeSpheres, Panda arm, 50 planner-selected reachable starts.
 env_id: vs_gym/ThreeSpheres-v1
 env_kwargs: {robot: panda, scenario: threespheres-hard}
 starts: starts/threespheres-panda-hard.json
+seed: 1000

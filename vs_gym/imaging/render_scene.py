@@ -1,8 +1,9 @@
 """Render-only PyBullet scenes (TinyRenderer, DIRECT) for the eye-in-hand camera, and the external view.
 
 The render scene holds only what the camera can see: the target (same bodies, colours and poses as
-:mod:`vs_gym.scene` builds for the simulation), the table top, the scenario's obstacles and, for the Panda, low-poly
-stand-ins of the arm's links that are switched on only while a frustum test says they can be in view. It lives in its
+:mod:`vs_gym.imaging.sim_scene` builds for the simulation), the table top, the scenario's obstacles and, for the
+Panda, low-poly stand-ins of the arm's links that are switched on only while a frustum test says they can be in view.
+It lives in its
 own DIRECT client and is kept in step with the simulation by moving the camera (the view matrix) and, for the Panda,
 the few stand-ins that are in view.
 
@@ -11,10 +12,11 @@ Geometry is built so that the *image* agrees with the analytic camera model (:mo
 * marker discs (points, the circle's marker) are regular polygons with the area of the disc
   (:func:`polygon_radius`), lying exactly in the target face ``z = 0`` of the target frame; the target body behind
   them is recessed by :data:`FACE_RECESS` and the circle's marker is lifted by :data:`MARKER_LIFT` (parallax below
-  0.1 px). The simulation scene (:mod:`vs_gym.scene`) lifts its markers by about 1 mm to avoid z-fighting in the
-  arm's scene; that would bias rendered centroids by up to ~1 px, so the render scene does not copy the lift.
+  0.1 px). The simulation scene (:mod:`vs_gym.imaging.sim_scene`) lifts its markers by about 1 mm to avoid
+  z-fighting in the arm's scene; that would bias rendered centroids by up to ~1 px, so the render scene does not copy
+  the lift.
 * balls (target spheres and spherical obstacles) and the circle disc are not rasterised: they are ray-cast exactly
-  at the pixel centres of their image boxes (:mod:`vs_gym.raycast`) and composited with TinyRenderer's depth
+  at the pixel centres of their image boxes (:mod:`vs_gym.imaging.raycast`) and composited with TinyRenderer's depth
   buffer, so meshes still hide them and are hidden by them. TinyRenderer spends ~0.2 us per covered pixel and these
   primitives cover most of their targets' pixels (a tessellated ``GEOM_SPHERE`` also renders ~7 % too small).
   Small markers and all meshes (target body, posts, obstacle boxes, arm stand-ins) are rasterised by TinyRenderer.
@@ -39,10 +41,11 @@ import numpy as np
 import pybullet as p
 from numpy.typing import ArrayLike, NDArray
 
-from vs_gym import raycast, scene
 from vs_gym.camera import Camera
 from vs_gym.geometry import inv_pose, make_pose, plane_basis
+from vs_gym.imaging import raycast, sim_scene
 from vs_gym.scenarios import Scenario
+from vs_gym.targets import Ball, Disc, FaceBody
 
 Array = NDArray[np.float64]
 
@@ -260,7 +263,7 @@ def _mesh_body(client: int, mesh: tuple[Array, list[int], Array], rgba: Any, wTb
         p.GEOM_MESH, vertices=np.asarray(V).tolist(), indices=list(idx), normals=np.asarray(N).tolist(),
         rgbaColor=list(rgba), physicsClientId=client,
     )
-    pos, quat = scene.pose_to_pybullet(np.eye(4) if wTb is None else wTb)
+    pos, quat = sim_scene.pose_to_pybullet(np.eye(4) if wTb is None else wTb)
     return p.createMultiBody(baseVisualShapeIndex=vis, basePosition=pos, baseOrientation=quat, physicsClientId=client)
 
 
@@ -286,7 +289,7 @@ class RenderScene:
 
     def __init__(self, scenario: Scenario, draw_body: bool = True) -> None:
         self.scenario = scenario
-        self.client = scene.connect()
+        self.client = sim_scene.connect()
         self.wTo = np.asarray(scenario.world_target_pose, dtype=float)
         self.bodies: dict[str, int] = {}
         self.primitives: list[Primitive] = []
@@ -294,58 +297,55 @@ class RenderScene:
         self._body_rasterised = True
         self._build_target(draw_body)
         self._build_obstacles()
-        center, half = scene.table_top_box(scenario)
+        center, half = sim_scene.table_top_box(scenario)
         z = float(scenario.table_height)
         self._table_corners = np.array(
             [[center[0] + sx * half[0], center[1] + sy * half[1], z] for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
         )
-        self._table_faces = _box_faces(center, half, scene.TABLE_RGBA)
-        self.table_rgb = shaded_rgb(scene.TABLE_RGBA, (0.0, 0.0, 1.0))
+        self._table_faces = _box_faces(center, half, sim_scene.TABLE_RGBA)
+        self.table_rgb = shaded_rgb(sim_scene.TABLE_RGBA, (0.0, 0.0, 1.0))
         self._plain_table: NDArray[np.uint8] | None = None
-        self._finalizer = weakref.finalize(self, scene.disconnect, self.client)
+        self._finalizer = weakref.finalize(self, sim_scene.disconnect, self.client)
 
     # ------------------------------------------------------------------ construction
     def _build_target(self, draw_body: bool) -> None:
+        """The target's parts (:meth:`vs_gym.targets.Target.parts`): the face body (recessed, visual only), discs
+        as meshes (or ray-cast primitives), balls ray-cast, posts as prisms."""
         sc, cl, wTo = self.scenario, self.client, self.wTo
-        tgt, colors = sc.target, scene.feature_colors(sc)
-        out_o = np.array([0.0, 0.0, -1.0])  # face normal pointing out of the body (target frame)
-        if tgt.kind in ("points", "circle") and draw_body:
-            size = scene.target_body_size(sc)
-            depth = float(size[2]) - FACE_RECESS
-            T = wTo @ make_pose(np.eye(3), [0.0, 0.0, FACE_RECESS + 0.5 * depth])
-            rgba = scene._rgba(sc.body.get("rgba"), scene.BODY_RGBA)
-            self.bodies["body"] = scene.create_box(cl, T, [size[0], size[1], depth], rgba, collision=False)
-            self._body_rgba = rgba
-            self._body_faces = _box_faces(np.zeros(3), [0.5 * size[0], 0.5 * size[1], 0.5 * depth], rgba, T)
-        if tgt.kind == "points":
-            r = float(sc.body.get("marker_radius", scene.POINT_MARKER_RADIUS))
-            for i, pt in enumerate(tgt.points):
-                mesh = disc_mesh(pt, out_o, r, MARKER_SIDES)
-                self.bodies[f"point{i}"] = _mesh_body(cl, mesh, colors[f"point{i}"], wTo)
-        elif tgt.kind == "circle":
-            n_out = -np.asarray(tgt.normal, dtype=float)
-            self.primitives.append(Primitive(
-                "circle", wTo[:3, :3] @ np.asarray(tgt.center, dtype=float) + wTo[:3, 3], float(tgt.radius),
-                tuple(colors["circle"]), wTo[:3, :3] @ n_out,
-            ))
-            r = float(sc.body.get("marker_radius", scene.CIRCLE_MARKER_RADIUS))
-            self.bodies["marker"] = _mesh_body(
-                cl, disc_mesh(np.asarray(tgt.marker) + MARKER_LIFT * n_out, n_out, r, MARKER_SIDES), colors["marker"],
-                wTo,
+        for part in sc.target.parts(sc.colors):
+            if isinstance(part, FaceBody):
+                if not draw_body:
+                    continue
+                size = part.size
+                depth = float(size[2]) - FACE_RECESS
+                T = wTo @ make_pose(np.eye(3), [0.0, 0.0, FACE_RECESS + 0.5 * depth])
+                rgba = list(part.rgba)
+                self.bodies[part.name] = sim_scene.create_box(cl, T, [size[0], size[1], depth], rgba, collision=False)
+                self._body_rgba = rgba
+                self._body_faces = _box_faces(np.zeros(3), [0.5 * size[0], 0.5 * size[1], 0.5 * depth], rgba, T)
+            elif isinstance(part, Disc):
+                n_out = np.asarray(part.normal_out, dtype=float)
+                center = part.center if part.layer == 0 else part.center + (part.layer * MARKER_LIFT) * n_out
+                if part.raycast:
+                    self.primitives.append(Primitive(
+                        part.name, wTo[:3, :3] @ np.asarray(center, dtype=float) + wTo[:3, 3], float(part.radius),
+                        tuple(part.rgba), wTo[:3, :3] @ n_out,
+                    ))
+                else:
+                    mesh = disc_mesh(center, n_out, float(part.radius), MARKER_SIDES)
+                    self.bodies[part.name] = _mesh_body(cl, mesh, list(part.rgba), wTo)
+            elif isinstance(part, Ball):
+                self._add_ball(part.name, wTo[:3, :3] @ part.center + wTo[:3, 3], float(part.radius), list(part.rgba))
+        for i, (top, bottom) in enumerate(sim_scene.post_segments(sc)):
+            self.bodies[f"post{i}"] = _mesh_body(
+                cl, prism_mesh(bottom, top, sim_scene.POST_RADIUS, POST_SIDES), sim_scene.POST_RGBA
             )
-        elif tgt.kind == "spheres":
-            for i, (c, r) in enumerate(zip(tgt.centers, tgt.radii)):
-                self._add_ball(f"sphere{i}", wTo[:3, :3] @ c + wTo[:3, 3], float(r), colors[f"sphere{i}"])
-            for i, (top, bottom) in enumerate(scene.post_segments(sc)):
-                self.bodies[f"post{i}"] = _mesh_body(
-                    cl, prism_mesh(bottom, top, scene.POST_RADIUS, POST_SIDES), scene.POST_RGBA
-                )
 
     def _build_obstacles(self) -> None:
         wTo = self.wTo
         for i, ob in enumerate(self.scenario.obstacles):
             if ob.shape == "box":
-                self.bodies[f"obstacle{i}"] = scene.create_box(
+                self.bodies[f"obstacle{i}"] = sim_scene.create_box(
                     self.client, wTo @ make_pose(np.eye(3), ob.position), ob.size, ob.rgba, collision=False)
             else:
                 self._add_ball(f"obstacle{i}", wTo[:3, :3] @ ob.position + wTo[:3, 3], float(ob.radius), ob.rgba)
@@ -554,7 +554,7 @@ class ArmStandIns:
         cl = self.scene.client
         for k, (fi, T, body, _) in enumerate(self.links):
             if show[k]:
-                scene.set_body_pose(cl, body, F[fi] @ T)
+                sim_scene.set_body_pose(cl, body, F[fi] @ T)
             if show[k] != self._shown[k]:
                 p.changeVisualShape(body, -1, rgbaColor=[*ARM_RGBA[:3], 1.0 if show[k] else 0.0], physicsClientId=cl)
         self._shown = show
@@ -617,5 +617,5 @@ def external_view(env: Any, width: int = EXTERNAL_SIZE[0], height: int = EXTERNA
         view = _EXTERNAL_SCENES[env] = _FreeView(env)
     wTo = np.asarray(env.scenario.world_target_pose, dtype=float)
     cTo = env.plant.cTo
-    scene.set_body_pose(view.scene.client, view.marker, wTo @ inv_pose(cTo))
+    sim_scene.set_body_pose(view.scene.client, view.marker, wTo @ inv_pose(cTo))
     return view.scene.render(cam, wTv, background=True, analytic_body=False)
