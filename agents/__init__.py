@@ -34,4 +34,18 @@ def checkpoint_sidecar(path: str | Path, kind: str) -> Path | None:
     return None if n is None else Path(path).with_name(f"ckpt_{kind}_{n}_steps.pkl")
 
 
-__all__ = ["ALGOS", "algo_class", "checkpoint_sidecar", "checkpoint_steps"]
+def set_torch_threads(n: int = 1) -> int | None:
+    """Pin torch's intra-op threads (``evaluate``/``compare`` call it first, default 1, so per-step compute times
+    are comparable across machines and with the single-threaded baselines). Returns the count, or None without
+    torch (the analytic baselines do not need it)."""
+    if int(n) < 1:
+        raise ValueError(f"--threads must be a positive integer, got {n}")
+    try:
+        import torch
+    except ImportError:
+        return None
+    torch.set_num_threads(int(n))
+    return torch.get_num_threads()
+
+
+__all__ = ["ALGOS", "algo_class", "checkpoint_sidecar", "checkpoint_steps", "set_torch_threads"]

@@ -27,6 +27,9 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (e.g. for logs)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    p.add_argument("--eval-freq", type=int, default=None, help="evaluate every N steps (default 10000; also at the end)")
+    p.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation (default 20)")
+    p.add_argument("--save-freq", type=int, default=None, help="checkpoint every N env steps (default 10000)")
     p.add_argument("-v", "--verbose", type=int, default=0)
     p.set_defaults(func=functools.partial(_guarded, "train", _train))
 
@@ -41,6 +44,7 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V")
     p.add_argument("--out", default=None, help="output directory (default results/<suite>/)")
     p.add_argument("--overwrite", action="store_true")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: honest per-step times)")
     p.set_defaults(func=functools.partial(_guarded, "evaluate", _evaluate))
 
     p = subparsers.add_parser("compare", help="leaderboard of several policies on one suite",
@@ -50,23 +54,32 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--episode", type=int, default=0, help="episode drawn in the trajectory plots")
     p.add_argument("--out", default=None, help="output directory (default results/compare-<suite>/)")
     p.add_argument("--overwrite", action="store_true")
+    p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: honest per-step times)")
     p.set_defaults(func=functools.partial(_guarded, "compare", _compare))
 
 
 def _train(a: argparse.Namespace) -> int:
-    from agents.train import train
+    from agents.train import TrainingInterrupted, train
     from vs_gym.cli import parse_env_kwargs
 
-    path = train(a.algo, a.env, n_timesteps=a.n_timesteps, seed=a.seed, env_kwargs=parse_env_kwargs(a.env_kwargs),
-                 config=a.config, out=a.out, n_envs=a.n_envs, resume=a.resume, overwrite=a.overwrite,
-                 progress_bar=not a.no_progress, verbose=a.verbose, n_threads=a.threads)
+    try:
+        path = train(a.algo, a.env, n_timesteps=a.n_timesteps, seed=a.seed, env_kwargs=parse_env_kwargs(a.env_kwargs),
+                     config=a.config, out=a.out, n_envs=a.n_envs, resume=a.resume, overwrite=a.overwrite,
+                     progress_bar=not a.no_progress, verbose=a.verbose, n_threads=a.threads, eval_freq=a.eval_freq,
+                     eval_episodes=a.eval_episodes, save_freq=a.save_freq)
+    except TrainingInterrupted as e:
+        print(f"vs-gym train: {e}", file=sys.stderr)
+        return e.exit_status
     print(f"saved {path} (config.yaml, metadata.json, checkpoints/, eval/, tb/ beside it)")
     return 0
 
 
 def _evaluate(a: argparse.Namespace) -> int:
+    from agents import set_torch_threads
     from agents.evaluate import evaluate_policy, load_suite, make_suite, policy_label, prepare_out, write_result
     from vs_gym.cli import parse_env_kwargs
+
+    set_torch_threads(a.threads)
 
     if a.suite:
         if a.env_kwargs:
@@ -87,8 +100,11 @@ def _evaluate(a: argparse.Namespace) -> int:
 
 
 def _compare(a: argparse.Namespace) -> int:
+    from agents import set_torch_threads
     from agents.compare import compare
     from agents.evaluate import load_suite
+
+    set_torch_threads(a.threads)
 
     suite = load_suite(a.suite)
     specs = [s.strip() for s in a.policies.split(",") if s.strip()]

@@ -1,19 +1,35 @@
-"""``vs-gym train``: Stable-Baselines3 training with RL-Zoo-style hyperparameter files.
+"""``vs-gym train``: Stable-Baselines3 training from RL Baselines3 Zoo hyperparameter files.
+
+``configs/agents/<algo>.yaml`` is in the Zoo's own format (one complete entry per env id; ``default`` only a
+fallback), so ``python -m rl_zoo3.train --conf-file configs/agents/sac.yaml ...`` reads the same file. Keys handled
+here (as the Zoo does): ``policy`` (SB3 name or dotted class), ``n_timesteps``, ``n_envs``, ``normalize`` (bool, dict
+or Python-expression string of VecNormalize kwargs), ``env_wrapper`` (dotted class, ``{class: kwargs}`` or a list),
+``env_kwargs``, ``policy_kwargs`` / ``replay_buffer_class`` / ``replay_buffer_kwargs`` (Python-expression strings),
+``noise_type`` / ``noise_std``; everything else goes to the algorithm's constructor.
 
 Layout of an output directory::
 
-    DIR/model.zip  DIR/config.yaml  DIR/metadata.json  [DIR/vecnormalize.pkl]  DIR/best_model.zip
-    DIR/checkpoints/ckpt_<N>_steps.zip (+ _replay_buffer.pkl, _vecnormalize.pkl)  DIR/eval/evaluations.npz  DIR/tb/
+    DIR/model.zip  DIR/config.yaml  DIR/metadata.json  [DIR/vecnormalize.pkl]
+    DIR/best_model.zip [DIR/best_model.vecnormalize.pkl]
+    DIR/checkpoints/ckpt_<N>_steps.zip (+ ckpt_replay_buffer_<N>_steps.pkl, ckpt_vecnormalize_<N>_steps.pkl)
+    DIR/eval/evaluations.npz  DIR/tb/
+
+SIGINT (Ctrl-C) and SIGTERM stop training at the next step and save a checkpoint; ``--resume`` continues it.
 """
 
 from __future__ import annotations
 
 import copy
 import functools
+import importlib
 import json
+import os
 import platform
 import shutil
+import signal
+import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -26,15 +42,25 @@ from vs_gym.env import failure_mask
 
 #: hyperparameter YAMLs shipped with the package (agents/configs links to configs/agents in a checkout)
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
-#: keys of a hyperparameter entry that this module handles (everything else goes to the algorithm's constructor)
-SPECIAL_KEYS = ("n_timesteps", "policy", "normalize", "her", "n_envs", "eval_freq", "eval_episodes",
-                "checkpoint_freq", "env_kwargs", "reward_shaping", "frame_stack")
-ACTIVATIONS = {"relu": "ReLU", "tanh": "Tanh", "elu": "ELU", "leaky_relu": "LeakyReLU"}
+#: Zoo keys handled here (everything else goes to the algorithm's constructor)
+SPECIAL_KEYS = ("n_timesteps", "policy", "normalize", "n_envs", "env_kwargs", "env_wrapper", "noise_type",
+                "noise_std", "frame_stack")
+#: keys of the old vs-gym-only format and what replaces them
+LEGACY_KEYS = {
+    "her": "replay_buffer_class: HerReplayBuffer and replay_buffer_kwargs: \"dict(n_sampled_goal=4, "
+           "goal_selection_strategy='future')\"",
+    "reward_shaping": "env_wrapper: [{agents.train.ShapedReward: {...}}]",
+    "eval_freq": "vs-gym train --eval-freq (python -m rl_zoo3.train --eval-freq)",
+    "eval_episodes": "vs-gym train --eval-episodes (python -m rl_zoo3.train --eval-episodes)",
+    "checkpoint_freq": "vs-gym train --save-freq (python -m rl_zoo3.train --save-freq)",
+}
+#: defaults of the run settings that are not hyperparameters
+EVAL_FREQ, EVAL_EPISODES, SAVE_FREQ = 10_000, 20, 10_000
 
 
 # ---------------------------------------------------------------------------------------------- configuration
 def load_hyperparams(algo: str, env_id: str, config: str | Path | None = None) -> dict[str, Any]:
-    """Hyperparameters for ``env_id``: the file's ``default`` entry updated by the ``env_id`` entry.
+    """The hyperparameter entry of ``env_id`` (the Zoo's rule: the env id's entry, else ``default``).
 
     ``config`` may also be a ``config.yaml`` saved by a previous run (it has a ``hyperparams`` key).
     """
@@ -48,10 +74,83 @@ def load_hyperparams(algo: str, env_id: str, config: str | Path | None = None) -
     if not isinstance(data, dict):
         raise ValueError(f"{path}: expected a mapping of env ids to hyperparameters")
     if "hyperparams" in data:  # a saved run config
-        return copy.deepcopy(data["hyperparams"])
-    hp = copy.deepcopy(data.get("default", {}))
-    hp.update(copy.deepcopy(data.get(env_id, {})))
+        hp = copy.deepcopy(data["hyperparams"])
+    elif env_id in data:
+        hp = copy.deepcopy(data[env_id] or {})
+    elif "default" in data:
+        hp = copy.deepcopy(data["default"] or {})
+    else:
+        raise ValueError(f"{path}: no entry for {env_id} and no 'default'")
+    check_hyperparams(hp, path)
     return hp
+
+
+def check_hyperparams(hp: dict[str, Any], source: Any = "config") -> None:
+    """ValueError naming the replacement of any key of the old vs-gym-only format."""
+    pk = hp.get("policy_kwargs")
+    old = [k for k in hp if k in LEGACY_KEYS]
+    if isinstance(pk, dict) and "features_extractor" in pk:
+        raise ValueError(f"{source}: policy_kwargs features_extractor is gone; use policy: "
+                         "agents.policies.<SAC|TD3|PPO>ErrorPolicy (ErrorFeatures extractor)")
+    if old:
+        raise ValueError(f"{source}: key(s) {old} are not RL Zoo keys; use "
+                         + "; ".join(f"{k} -> {LEGACY_KEYS[k]}" for k in old))
+    if hp.get("frame_stack"):
+        raise ValueError(f"{source}: frame_stack is not supported by vs-gym train")
+
+
+def _eval_namespace() -> dict[str, Any]:
+    """Names a Zoo config's Python-expression strings may use (the Zoo evaluates them among its own imports)."""
+    import torch
+    from stable_baselines3 import HerReplayBuffer
+
+    return {"__builtins__": {}, "dict": dict, "list": list, "tuple": tuple, "float": float, "int": int,
+            "True": True, "False": False, "None": None, "nn": torch.nn, "th": torch, "np": np,
+            "HerReplayBuffer": HerReplayBuffer}
+
+
+def _expr(value: Any, ns: dict[str, Any]) -> Any:
+    return eval(value, ns) if isinstance(value, str) else value  # noqa: S307 (config files are code, as in the Zoo)
+
+
+def import_dotted(name: str) -> Any:
+    """``package.module.Class`` -> the class (as the Zoo's ``get_class_by_name``)."""
+    module, _, attr = name.rpartition(".")
+    if not module:
+        raise ValueError(f"{name!r} is not a dotted path module.Class")
+    try:
+        return getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as e:
+        raise ValueError(f"cannot import {name!r}: {e}") from e
+
+
+def env_wrappers(spec: Any) -> list[tuple[Any, dict[str, Any]]]:
+    """``env_wrapper`` (dotted name, ``{name: kwargs}`` or a list of those) -> [(class, kwargs)]."""
+    if spec is None:
+        return []
+    out = []
+    for item in spec if isinstance(spec, list) else [spec]:
+        if isinstance(item, dict):
+            if len(item) != 1:
+                raise ValueError(f"env_wrapper entry {item!r} must have one key (the class)")
+            (name, kw), = item.items()
+        else:
+            name, kw = item, {}
+        out.append((import_dotted(str(name)), dict(kw or {})))
+    return out
+
+
+def normalize_kwargs(hp: dict[str, Any]) -> dict[str, Any] | None:
+    """VecNormalize kwargs of ``normalize`` (the Zoo's rule: true, a dict or a string; gamma from the algo), or None."""
+    norm = hp.get("normalize", False)
+    if isinstance(norm, str):
+        norm = _expr(norm, {"__builtins__": {}, "dict": dict, "True": True, "False": False})
+    if not norm:
+        return None
+    kw = dict(norm) if isinstance(norm, dict) else {}
+    if "gamma" in hp:
+        kw["gamma"] = hp["gamma"]
+    return kw
 
 
 def error_scale(env: gym.Env) -> list[float]:
@@ -73,81 +172,12 @@ def error_scale(env: gym.Env) -> list[float]:
     return out
 
 
-def _error_features_class() -> Any:
-    import torch
-    from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, NatureCNN
-
-    class ErrorFeatures(BaseFeaturesExtractor):
-        """Goal-error features computed inside the network (so HER relabelling stays consistent)::
-
-            [sign(e) log(1 + |e| / zoom_px), 3 s, 3 s*, extra observation, CNN(pixels)],  e = (s - s*) * error_scale
-
-        (``e`` in px). The log zoom makes a 2 px error an O(1) input change; raw normalised features are ~0.01 per
-        pixel. With pixel observations (``obs_mode="pixels"`` / ``"features+pixels"``), SB3's NatureCNN on the image
-        (``cnn_dim`` outputs) is appended, so a goal-conditioned agent also sees the camera image.
-        """
-
-        def __init__(
-            self, observation_space: Any, scale: list[float], zoom_px: float = 2.0, cnn_dim: int = 256
-        ) -> None:
-            dim = observation_space["achieved_goal"].shape[0]
-            has_obs = "observation" in observation_space.spaces
-            self._extra = observation_space["observation"].shape[0] - dim if has_obs else 0
-            has_pixels = "pixels" in observation_space.spaces
-            super().__init__(observation_space, features_dim=3 * dim + self._extra + (cnn_dim if has_pixels else 0))
-            self.register_buffer("scale", torch.as_tensor(scale, dtype=torch.float32))
-            self.zoom_px = float(zoom_px)
-            if has_pixels and min(observation_space["pixels"].shape[-2:]) < 36:
-                raise ValueError(f"the CNN on 'pixels' needs images of at least 36x36 (NatureCNN), got shape "
-                                 f"{observation_space['pixels'].shape}: raise image_size")
-            self.cnn = NatureCNN(observation_space["pixels"], features_dim=cnn_dim) if has_pixels else None
-
-        def forward(self, obs: dict[str, Any]) -> Any:
-            s, g = obs["achieved_goal"], obs["desired_goal"]
-            e = (s - g) * self.scale
-            parts = [torch.sign(e) * torch.log1p(e.abs() / self.zoom_px), 3.0 * s, 3.0 * g]
-            if self._extra:
-                parts.append(obs["observation"][:, -self._extra:])
-            if self.cnn is not None:
-                parts.append(self.cnn(obs["pixels"]))
-            return torch.cat(parts, dim=1)
-
-    ErrorFeatures.__module__ = __name__  # pickled by reference: agents.train.ErrorFeatures (module __getattr__)
-    ErrorFeatures.__qualname__ = "ErrorFeatures"
-    return ErrorFeatures
-
-
-_ERROR_FEATURES: Any = None
-
-
-def error_features_class() -> Any:
-    """The ``ErrorFeatures`` extractor class (built lazily: torch is imported only when training/loading)."""
-    global _ERROR_FEATURES
-    if _ERROR_FEATURES is None:
-        _ERROR_FEATURES = _error_features_class()
-    return _ERROR_FEATURES
-
-
 def __getattr__(name: str) -> Any:
-    if name == "ErrorFeatures":
-        return error_features_class()
+    if name == "ErrorFeatures":  # older pickles and tests name agents.train.ErrorFeatures
+        from agents.policies import ErrorFeatures
+
+        return ErrorFeatures
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-
-
-def _policy_kwargs(pk: dict[str, Any] | None, env: Any = None) -> dict[str, Any]:
-    import torch.nn as nn
-
-    pk = dict(pk or {})
-    fe = pk.pop("features_extractor", None)
-    if fe == "error":
-        pk["features_extractor_class"] = error_features_class()
-        pk["features_extractor_kwargs"] = {"scale": error_scale(env), "zoom_px": float(pk.pop("zoom_px", 2.0))}
-    elif fe is not None:
-        raise ValueError(f"unknown features_extractor {fe!r}; known: 'error'")
-    if isinstance(pk.get("activation_fn"), str):
-        name = pk["activation_fn"]
-        pk["activation_fn"] = getattr(nn, ACTIVATIONS.get(name, name))
-    return pk
 
 
 # ---------------------------------------------------------------------------------------------- environments
@@ -190,35 +220,164 @@ class ShapedReward(gym.Wrapper):
         return obs, float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)), term, trunc, info
 
 
-def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, reward_shaping: dict[str, Any] | None = None,
+def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, wrappers: list | None = None,
              seed: int | None = None) -> gym.Env:
-    """One env (``import vs_gym`` first so the ids are registered in subprocesses too)."""
+    """One env: ``gym.make``, Monitor, then the ``env_wrapper`` classes (the Zoo's order). ``import vs_gym`` first
+    so the ids are registered in subprocesses too; subprocess workers ignore SIGINT (the trainer handles Ctrl-C)."""
+    import multiprocessing
+
     from stable_baselines3.common.monitor import Monitor
 
     import vs_gym  # noqa: F401
 
-    env = gym.make(env_id, **(env_kwargs or {}))
-    if reward_shaping:
-        env = ShapedReward(env, **reward_shaping)
-    env = Monitor(env, info_keywords=("is_success",))
+    if multiprocessing.parent_process() is not None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    env = Monitor(gym.make(env_id, **(env_kwargs or {})), info_keywords=("is_success",))
+    for cls, kw in wrappers or []:
+        env = cls(env, **kw)
     if seed is not None:
         env.reset(seed=seed)
         env.action_space.seed(seed)
     return env
 
 
-def make_vec(env_id: str, env_kwargs: dict, n_envs: int, seed: int, reward_shaping: dict | None = None) -> Any:
+def make_vec(env_id: str, env_kwargs: dict, n_envs: int, seed: int, wrappers: list | None = None) -> Any:
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    fns = [functools.partial(make_env, env_id, env_kwargs, reward_shaping, seed + i) for i in range(n_envs)]
+    fns = [functools.partial(make_env, env_id, env_kwargs, wrappers, seed + i) for i in range(n_envs)]
     return SubprocVecEnv(fns) if n_envs > 1 else DummyVecEnv(fns)
 
 
 # ---------------------------------------------------------------------------------------------- checkpoints
+def checkpoints(out: Path) -> list[tuple[Path, int]]:
+    """``checkpoints/ckpt_<N>_steps.zip`` of a run, newest (largest N) first."""
+    found = [(p, n) for p in (Path(out) / "checkpoints").glob("ckpt_*_steps.zip")
+             if (n := checkpoint_steps(p)) is not None]
+    return sorted(found, key=lambda pn: -pn[1])
+
+
 def latest_checkpoint(out: Path) -> tuple[Path, int] | None:
     """The newest ``checkpoints/ckpt_<N>_steps.zip`` (largest N)."""
-    found = [(p, n) for p in (out / "checkpoints").glob("ckpt_*_steps.zip") if (n := checkpoint_steps(p)) is not None]
-    return max(found, key=lambda pn: pn[1]) if found else None
+    found = checkpoints(out)
+    return found[0] if found else None
+
+
+def atomic_write(path: Path, write: Any, binary_file: bool = True) -> Path:
+    """Write ``path`` through a temporary file in the same folder, then ``os.replace`` (a reader, or a resume after
+    a kill, never sees a half-written file). ``write`` gets an open binary file, or the temporary path when
+    ``binary_file`` is false."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        if binary_file:
+            with open(tmp, "wb") as f:
+                write(f)
+                f.flush()
+                os.fsync(f.fileno())
+        else:
+            write(str(tmp))
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def save_checkpoint(model: Any, out: Path, steps: int) -> Path:
+    """``checkpoints/ckpt_<steps>_steps.zip`` with its replay buffer and VecNormalize sidecars, each written
+    atomically; the model zip last, so its presence means the checkpoint is complete."""
+    zpath = Path(out) / "checkpoints" / f"ckpt_{int(steps)}_steps.zip"
+    zpath.parent.mkdir(parents=True, exist_ok=True)
+    if getattr(model, "replay_buffer", None) is not None:
+        atomic_write(checkpoint_sidecar(zpath, "replay_buffer"), model.save_replay_buffer)
+    vn = model.get_vec_normalize_env()
+    if vn is not None:
+        atomic_write(checkpoint_sidecar(zpath, "vecnormalize"), vn.save, binary_file=False)
+    return atomic_write(zpath, model.save)
+
+
+def _callbacks() -> dict[str, Any]:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class Checkpointer(BaseCallback):
+        """Atomic checkpoints every ``save_freq`` calls (the model's steps are ``n_envs`` times the calls)."""
+
+        def __init__(self, out: Path, save_freq: int) -> None:
+            super().__init__()
+            self.out, self.save_freq, self.last = Path(out), int(save_freq), None
+
+        def _on_step(self) -> bool:
+            if self.save_freq > 0 and self.n_calls % self.save_freq == 0:
+                save_checkpoint(self.model, self.out, self.num_timesteps)
+                self.last = self.num_timesteps
+            return True
+
+    class StopOnSignal(BaseCallback):
+        """Stops ``learn`` at the next step once a signal has been received."""
+
+        def __init__(self, flag: dict[str, Any]) -> None:
+            super().__init__()
+            self.flag = flag
+
+        def _on_step(self) -> bool:
+            return self.flag.get("signum") is None
+
+    class SaveBestNormalization(BaseCallback):
+        """``callback_on_new_best``: the VecNormalize statistics of ``best_model.zip``."""
+
+        def __init__(self, path: Path) -> None:
+            super().__init__()
+            self.path = Path(path)
+
+        def _on_step(self) -> bool:
+            vn = self.model.get_vec_normalize_env()
+            if vn is not None:
+                atomic_write(self.path, vn.save, binary_file=False)
+            return True
+
+    return {"Checkpointer": Checkpointer, "StopOnSignal": StopOnSignal, "SaveBestNormalization": SaveBestNormalization}
+
+
+class TrainingInterrupted(Exception):
+    """Training stopped by SIGINT/SIGTERM after saving a checkpoint; ``str()`` says how to resume."""
+
+    def __init__(self, signum: int, checkpoint: Path, steps: int, resume_command: str, save_s: float) -> None:
+        self.signum, self.checkpoint, self.steps, self.save_s = signum, Path(checkpoint), int(steps), float(save_s)
+        self.resume_command = resume_command
+        name = signal.Signals(signum).name
+        super().__init__(f"{name}: training stopped at {steps} steps; checkpoint {checkpoint} saved in {save_s:.2f} s "
+                         f"(model, replay buffer, VecNormalize statistics). Resume with: {resume_command}")
+
+    @property
+    def exit_status(self) -> int:
+        """128 + signal number (the shell's convention for a job ended by a signal)."""
+        return 128 + self.signum
+
+
+class _SignalGuard:
+    """SIGINT/SIGTERM set ``flag['signum']`` (training stops at the next step); a second signal acts as usual."""
+
+    def __init__(self) -> None:
+        self.flag: dict[str, Any] = {"signum": None}
+        self.old: dict[int, Any] = {}
+
+    def _handler(self, signum: int, frame: Any) -> None:
+        self.flag["signum"] = signum
+        print(f"\n{signal.Signals(signum).name} received: saving a checkpoint at the next step "
+              "(send it again to abort without saving)", file=sys.stderr, flush=True)
+        signal.signal(signum, self.old.get(signum, signal.SIG_DFL))
+
+    def __enter__(self) -> _SignalGuard:
+        import threading
+
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                self.old[sig] = signal.signal(sig, self._handler)
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        for sig, h in self.old.items():
+            signal.signal(sig, h)
 
 
 def _prepare_out(out: Path, resume: bool, overwrite: bool) -> None:
@@ -228,17 +387,32 @@ def _prepare_out(out: Path, resume: bool, overwrite: bool) -> None:
         return
     if out.exists() and any(out.iterdir()):
         if not overwrite:
-            raise FileExistsError(f"output directory {out} exists and is not empty; use --overwrite or --resume")
+            hint = " (it holds a checkpoint: --resume continues it)" if latest_checkpoint(out) else ""
+            raise FileExistsError(f"output directory {out} exists and is not empty{hint}; use --overwrite or --resume")
         shutil.rmtree(out)
     out.mkdir(parents=True, exist_ok=True)
+
+
+def _differences(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
+    keys = sorted(set(old) | set(new))
+    missing = object()
+    return [f"{k}: {old.get(k, '<unset>')!r} (run) vs {new.get(k, '<unset>')!r} (now)" for k in keys
+            if old.get(k, missing) != new.get(k, missing)]
 
 
 # ---------------------------------------------------------------------------------------------- training
 def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
           env_kwargs: dict[str, Any] | None = None, config: str | Path | None = None, out: str | Path | None = None,
           n_envs: int | None = None, resume: bool = False, overwrite: bool = False, progress_bar: bool = True,
-          verbose: int = 0, n_threads: int = 1) -> Path:
-    """Train ``algo`` on ``env_id``; return the path of the saved ``model.zip``."""
+          verbose: int = 0, n_threads: int = 1, eval_freq: int | None = None, eval_episodes: int | None = None,
+          save_freq: int | None = None) -> Path:
+    """Train ``algo`` on ``env_id``; return the path of the saved ``model.zip``.
+
+    ``eval_freq`` / ``save_freq`` are in total env steps (over all ``n_envs``). SIGINT/SIGTERM: a checkpoint is
+    saved and :class:`TrainingInterrupted` raised. ``resume``: continue from the newest readable checkpoint (an
+    unreadable one is skipped with a warning); a ``config``, ``env_kwargs`` or ``n_envs`` differing from the run's
+    is refused (ValueError naming the difference); ``n_timesteps`` sets a new target.
+    """
     if algo not in ALGOS:
         raise ValueError(f"unknown algorithm {algo!r}; choose one of {list(ALGOS)}")
     import vs_gym
@@ -249,27 +423,45 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
 
     out = Path(out) if out else Path("runs") / f"{env_short(env_id)}-{algo}-s{seed}"
     _prepare_out(out, resume, overwrite)
+    given = {"eval_freq": eval_freq, "eval_episodes": eval_episodes, "save_freq": save_freq}
     if resume:
         with open(out / "config.yaml") as f:
             run = yaml.safe_load(f)
         if run["algo"] != algo or run["env_id"] != env_id:
             raise ValueError(f"--resume: {out} holds a {run['algo']} run on {run['env_id']}, not {algo} on {env_id}")
+        if "hyperparams" not in run or "n_timesteps" not in run["hyperparams"] or "run" not in run:
+            raise ValueError(f"--resume: {out / 'config.yaml'} was written by an older vs-gym; start a new run")
+        hp_run = run["hyperparams"]
+        if config is not None:
+            hp = load_hyperparams(algo, env_id, config)
+            diff = _differences({k: v for k, v in hp_run.items() if k not in ("n_timesteps", "n_envs")},
+                                {k: v for k, v in hp.items() if k not in ("n_timesteps", "n_envs")})
+            if diff:
+                raise ValueError(f"--resume: the hyperparameters of {config} differ from the run's: {'; '.join(diff)}")
+        if env_kwargs:
+            kw = {"robot": "free", **hp_run.get("env_kwargs", {}), **env_kwargs}
+            diff = _differences(run["env_kwargs"], kw)
+            if diff:
+                raise ValueError(f"--resume: --env-kwargs differ from the run's: {'; '.join(diff)}")
+        if n_envs is not None and int(n_envs) != int(hp_run["n_envs"]):
+            raise ValueError(f"--resume: n_envs {n_envs} differs from the run's {hp_run['n_envs']}")
         if n_timesteps is not None:
-            run["n_timesteps"] = int(n_timesteps)
+            hp_run["n_timesteps"] = int(n_timesteps)
+        run["run"].update({k: int(v) for k, v in given.items() if v is not None})
     else:
         hp = load_hyperparams(algo, env_id, config)
+        hp["n_timesteps"] = int(n_timesteps if n_timesteps is not None else hp.get("n_timesteps", 100_000))
+        hp["n_envs"] = int(n_envs if n_envs is not None else hp.get("n_envs", 1))
         run = {
             "algo": algo, "env_id": env_id,
-            "env_kwargs": {**hp.get("env_kwargs", {}), **(env_kwargs or {})},
+            "env_kwargs": {"robot": "free", **hp.get("env_kwargs", {}), **(env_kwargs or {})},
             "seed": int(seed),
-            "n_timesteps": int(n_timesteps if n_timesteps is not None else hp.get("n_timesteps", 100_000)),
-            "n_envs": int(n_envs if n_envs is not None else hp.get("n_envs", 1)),
-            "hyperparams": hp,
+            "run": {"eval_freq": int(eval_freq or EVAL_FREQ), "eval_episodes": int(eval_episodes or EVAL_EPISODES),
+                    "save_freq": int(save_freq or SAVE_FREQ)},
+            "hyperparams": hp,  # the Zoo entry as run: n_timesteps / n_envs are the effective values
+            "versions": _versions(),
         }
-        run["env_kwargs"].setdefault("robot", "free")
-        run["versions"] = _versions()
-        with open(out / "config.yaml", "w") as f:
-            yaml.safe_dump(run, f, sort_keys=False)
+    atomic_write(out / "config.yaml", lambda f: f.write(yaml.safe_dump(run, sort_keys=False).encode()))
     return _run(run, out, resume, progress_bar, verbose, n_threads)
 
 
@@ -283,94 +475,175 @@ def _versions() -> dict[str, str]:
             "torch": str(torch.__version__), "python": platform.python_version()}
 
 
+def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env, n_actions: int) -> tuple[Any, dict[str, Any]]:
+    """(policy, constructor kwargs) of a Zoo entry: the Python-expression strings evaluated, the dotted policy
+    imported, noise built, and :class:`~agents.policies.ErrorFeatures` given the env's own ``scale``."""
+    ns = _eval_namespace()
+    kwargs = {k: v for k, v in hp.items() if k not in SPECIAL_KEYS}
+    for key in ("policy_kwargs", "replay_buffer_class", "replay_buffer_kwargs"):
+        if key in kwargs:
+            kwargs[key] = _expr(kwargs[key], ns)
+    if isinstance(kwargs.get("replay_buffer_class"), str):
+        kwargs["replay_buffer_class"] = import_dotted(kwargs["replay_buffer_class"])
+    if isinstance(kwargs.get("train_freq"), list):
+        kwargs["train_freq"] = tuple(kwargs["train_freq"])
+    if "noise_type" in hp:
+        from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+        std = float(hp.get("noise_std", 0.1)) * np.ones(n_actions)
+        noise = NormalActionNoise if "normal" in hp["noise_type"] else OrnsteinUhlenbeckActionNoise
+        kwargs["action_noise"] = noise(np.zeros(n_actions), std)
+    policy = hp.get("policy", "MultiInputPolicy")
+    if isinstance(policy, str) and "." in policy:
+        policy = import_dotted(policy)
+    pk = dict(kwargs.get("policy_kwargs") or {})
+    from agents.policies import ErrorFeatures
+
+    uses_error = pk.get("features_extractor_class") is ErrorFeatures or (
+        isinstance(policy, type) and policy.__module__ == "agents.policies")
+    if uses_error and pk.get("features_extractor_class", ErrorFeatures) is ErrorFeatures:
+        fek = dict(pk.get("features_extractor_kwargs") or {})
+        if "scale" not in fek:  # the env actually trained on (its kwargs included), not the config's env_id
+            fek.pop("env_id", None)
+            fek.pop("env_kwargs", None)
+            fek["scale"] = error_scale(probe)
+        pk["features_extractor_class"] = ErrorFeatures
+        pk["features_extractor_kwargs"] = fek
+        if normalize_kwargs(hp):
+            raise ValueError("normalize must be false with the ErrorFeatures extractor (it reads raw features)")
+    kwargs["policy_kwargs"] = pk
+    return policy, kwargs
+
+
+def _load_checkpoint(cls: Any, out: Path, venv: Any, norm_kw: dict | None) -> tuple[Any, Any, int]:
+    """(model, venv, steps) of the newest readable checkpoint; unreadable ones are skipped with a warning."""
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    found = checkpoints(out)
+    if not found:
+        raise FileNotFoundError(f"--resume: no checkpoint in {out / 'checkpoints'}")
+    base = venv.venv if isinstance(venv, VecNormalize) else venv
+    for path, steps in found:
+        try:
+            env = venv
+            vn_path = checkpoint_sidecar(path, "vecnormalize")
+            if norm_kw is not None:
+                env = VecNormalize.load(str(vn_path), base)
+            model = cls.load(str(path), env=env, device="cpu", tensorboard_log=str(out / "tb"))
+            rb = checkpoint_sidecar(path, "replay_buffer")
+            if hasattr(model, "load_replay_buffer"):
+                model.load_replay_buffer(str(rb))
+            return model, env, steps
+        except Exception as e:  # noqa: BLE001 (a truncated zip/pickle raises many kinds)
+            msg = f"checkpoint {path.name} is unreadable ({type(e).__name__}: {e}); falling back to the previous one"
+            warnings.warn(msg, RuntimeWarning, stacklevel=2)
+            print(f"warning: {msg}", file=sys.stderr)
+    raise FileNotFoundError(f"--resume: no readable checkpoint in {out / 'checkpoints'}")
+
+
+def _restore_history(eval_cb: Any, out: Path, steps: int) -> None:
+    """Preload ``eval/evaluations.npz`` (entries up to the checkpoint) so the resumed run appends to it."""
+    path = out / "eval" / "evaluations.npz"
+    if not path.is_file():
+        return
+    d = np.load(path)
+    keep = [i for i, t in enumerate(d["timesteps"]) if t <= steps]
+    eval_cb.evaluations_timesteps = [int(d["timesteps"][i]) for i in keep]
+    eval_cb.evaluations_results = [list(d["results"][i]) for i in keep]
+    eval_cb.evaluations_length = [list(d["ep_lengths"][i]) for i in keep]
+    if "successes" in d:
+        eval_cb.evaluations_successes = [list(d["successes"][i]) for i in keep]
+    if keep:
+        eval_cb.best_mean_reward = float(max(np.mean(r) for r in eval_cb.evaluations_results))
+
+
 def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbose: int, n_threads: int) -> Path:
     import torch
-    from stable_baselines3.common.callbacks import CallbackList, CheckpointCallback, EvalCallback
+    from stable_baselines3.common.callbacks import CallbackList, EvalCallback
     from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(max(1, n_threads))
-    algo, env_id, hp = run["algo"], run["env_id"], dict(run["hyperparams"])
-    n_envs, seed, total = run["n_envs"], run["seed"], run["n_timesteps"]
-    shaping = hp.get("reward_shaping")
-    venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, shaping)
-    eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + 10_000)  # the env's own reward
-    norm = hp.get("normalize", False)
-    if norm and (hp.get("policy_kwargs") or {}).get("features_extractor") == "error":
-        raise ValueError("normalize must be false with features_extractor 'error' (it reads raw features)")
-    norm_kw = norm if isinstance(norm, dict) else {}
-    if norm:
-        norm_kw = {"norm_obs": True, "norm_reward": False, "gamma": hp.get("gamma", 0.99), **norm_kw}
-        norm_kw.setdefault("norm_obs_keys", [k for k in venv.observation_space.spaces if k != "pixels"])
-        venv = VecNormalize(venv, **norm_kw)
-        eval_env = VecNormalize(eval_env, training=False, norm_obs=norm_kw["norm_obs"], norm_reward=False,
-                                norm_obs_keys=norm_kw["norm_obs_keys"])
+    with _SignalGuard() as guard:
+        algo, env_id, hp = run["algo"], run["env_id"], dict(run["hyperparams"])
+        n_envs, seed, total = int(hp["n_envs"]), run["seed"], int(hp["n_timesteps"])
+        settings = run["run"]
+        wrappers = env_wrappers(hp.get("env_wrapper"))
+        venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, wrappers)
+        eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + 10_000)  # the env's own reward
+        norm_kw = normalize_kwargs(hp)
+        if norm_kw is not None:
+            norm_kw.setdefault("norm_obs_keys", [k for k in venv.observation_space.spaces if k != "pixels"])
+            venv = VecNormalize(venv, **norm_kw)
+            eval_env = VecNormalize(eval_env, training=False, norm_obs=norm_kw.get("norm_obs", True),
+                                    norm_reward=False, norm_obs_keys=norm_kw["norm_obs_keys"])
+        if "pixels" in eval_env.observation_space.spaces:  # SB3 wraps the training env the same way
+            from stable_baselines3.common.vec_env import VecTransposeImage
 
-    if "pixels" in eval_env.observation_space.spaces:  # SB3 wraps the training env the same way
-        from stable_baselines3.common.vec_env import VecTransposeImage
+            eval_env = VecTransposeImage(eval_env)
+        cls = algo_class(algo)
+        probe = make_env(env_id, run["env_kwargs"])
+        policy, kwargs = build_model_kwargs(algo, hp, probe, venv.action_space.shape[0])
+        probe.close()
 
-        eval_env = VecTransposeImage(eval_env)
-    cls = algo_class(algo)
-    kwargs = {k: v for k, v in hp.items() if k not in SPECIAL_KEYS}
-    probe = make_env(env_id, run["env_kwargs"])
-    kwargs["policy_kwargs"] = _policy_kwargs(kwargs.get("policy_kwargs"), probe)
-    probe.close()
-    if algo == "td3" and isinstance(kwargs.get("action_noise"), (int, float)):
-        from stable_baselines3.common.noise import NormalActionNoise
+        done_steps = 0
+        if resume:
+            model, venv, done_steps = _load_checkpoint(cls, out, venv, norm_kw)
+        else:
+            model = cls(policy, venv, seed=seed, verbose=verbose, device="cpu", tensorboard_log=str(out / "tb"),
+                        **kwargs)
+        cb = _callbacks()
+        ckpt_cb = cb["Checkpointer"](out, max(1, int(settings["save_freq"]) // n_envs))
+        eval_cb = EvalCallback(eval_env, n_eval_episodes=int(settings["eval_episodes"]),
+                               eval_freq=max(1, int(settings["eval_freq"]) // n_envs), log_path=str(out / "eval"),
+                               best_model_save_path=str(out), deterministic=True, verbose=verbose,
+                               callback_on_new_best=cb["SaveBestNormalization"](out / "best_model.vecnormalize.pkl"))
+        if resume:
+            _restore_history(eval_cb, out, done_steps)
+        t0 = time.time()
+        remaining = max(0, total - done_steps)
+        if remaining:
+            model.learn(total_timesteps=remaining, callback=CallbackList([ckpt_cb, eval_cb, cb["StopOnSignal"](
+                guard.flag)]), progress_bar=progress_bar, reset_num_timesteps=not resume, tb_log_name=algo)
+        signum = guard.flag["signum"]
+        steps = int(model.num_timesteps)
+        if signum is not None:
+            t1 = time.time()
+            ckpt = save_checkpoint(model, out, steps)
+            save_s = time.time() - t1
+            _write_metadata(out, run, steps, time.time() - t0, done_steps, interrupted=True)
+            venv.close()
+            eval_env.close()
+            cmd = (f"python3 -m agents.cli train --algo {algo} --env {env_id} --out {out} --resume"
+                   + ("" if run["seed"] == 0 else f" --seed {run['seed']}"))
+            raise TrainingInterrupted(signum, ckpt, steps, cmd, save_s)
+        last_eval = eval_cb.evaluations_timesteps[-1] if eval_cb.evaluations_timesteps else None
+        if remaining and last_eval != steps:
+            eval_cb.eval_freq = 1  # a run shorter than eval_freq (or ending between two) still ends evaluated
+            eval_cb.on_step()
+        if ckpt_cb.last != steps and not (checkpoints(out) and checkpoints(out)[0][1] == steps):
+            save_checkpoint(model, out, steps)
+        atomic_write(out / "model.zip", model.save)
+        if norm_kw is not None:
+            atomic_write(out / "vecnormalize.pkl", venv.save, binary_file=False)
+        _write_metadata(out, run, steps, time.time() - t0, done_steps, interrupted=False)
+        venv.close()
+        eval_env.close()
+    return out / "model.zip"
 
-        n = venv.action_space.shape[0]
-        kwargs["action_noise"] = NormalActionNoise(np.zeros(n), float(kwargs["action_noise"]) * np.ones(n))
-    if hp.get("her") and algo in ("sac", "td3"):
-        from stable_baselines3 import HerReplayBuffer
 
-        her = hp["her"] if isinstance(hp["her"], dict) else {}
-        kwargs["replay_buffer_class"] = HerReplayBuffer
-        kwargs["replay_buffer_kwargs"] = {"n_sampled_goal": 4, "goal_selection_strategy": "future", **her}
-    policy = hp.get("policy", "MultiInputPolicy")
-
-    done_steps = 0
-    ckpt = latest_checkpoint(out) if resume else None
-    if resume and ckpt is None:
-        raise FileNotFoundError(f"--resume: no checkpoint in {out / 'checkpoints'}")
-    if ckpt is not None:
-        path, done_steps = ckpt
-        vn_path = checkpoint_sidecar(path, "vecnormalize")
-        if norm and vn_path.is_file():
-            venv = VecNormalize.load(str(vn_path), venv.venv)
-        model = cls.load(str(path), env=venv, device="cpu", tensorboard_log=str(out / "tb"))
-        rb = checkpoint_sidecar(path, "replay_buffer")
-        if hasattr(model, "load_replay_buffer") and rb.is_file():
-            model.load_replay_buffer(str(rb))
-    else:
-        model = cls(policy, venv, seed=seed, verbose=verbose, device="cpu", tensorboard_log=str(out / "tb"), **kwargs)
-
-    freq = max(1, int(hp.get("eval_freq", 10_000)) // n_envs)
-    cfreq = max(1, int(hp.get("checkpoint_freq", 20_000)) // n_envs)
-    callbacks = CallbackList([
-        CheckpointCallback(cfreq, str(out / "checkpoints"), name_prefix="ckpt",
-                           save_replay_buffer=algo != "ppo", save_vecnormalize=bool(norm)),
-        EvalCallback(eval_env, n_eval_episodes=int(hp.get("eval_episodes", 20)), eval_freq=freq,
-                     log_path=str(out / "eval"), best_model_save_path=str(out), deterministic=True, verbose=verbose),
-    ])
-    t0 = time.time()
-    remaining = max(0, total - done_steps)
-    model.learn(total_timesteps=remaining, callback=callbacks, progress_bar=progress_bar,
-                reset_num_timesteps=not resume, tb_log_name=algo)
-    wall = time.time() - t0
-    model.save(str(out / "model.zip"))
-    if norm:
-        venv.save(str(out / "vecnormalize.pkl"))
+def _write_metadata(out: Path, run: dict[str, Any], steps: int, wall: float, resumed_from: int,
+                    interrupted: bool) -> None:
+    """``metadata.json``: wall clock accumulated over every session of the run."""
     meta_path = out / "metadata.json"
     meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {"wall_clock_s": 0.0}
-    meta.update({"algo": algo, "env_id": env_id, "timesteps": int(model.num_timesteps),
-                 "wall_clock_s": round(float(meta.get("wall_clock_s", 0.0)) + wall, 1), "seed": seed,
-                 "n_envs": n_envs, "resumed_from": done_steps or None})
+    meta.update({"algo": run["algo"], "env_id": run["env_id"], "timesteps": steps,
+                 "wall_clock_s": round(float(meta.get("wall_clock_s", 0.0)) + wall, 2), "seed": run["seed"],
+                 "n_envs": int(run["hyperparams"]["n_envs"]), "resumed_from": resumed_from or None,
+                 "sessions": int(meta.get("sessions", 0)) + 1, "interrupted": interrupted})
     ev = out / "eval" / "evaluations.npz"
     if ev.is_file():
         d = np.load(ev)
         if "successes" in d and len(d["successes"]):
             meta["eval_success_rate_last"] = float(np.mean(d["successes"][-1]))
             meta["eval_success_rate_best"] = float(np.max(np.mean(d["successes"], axis=1)))
-    meta_path.write_text(json.dumps(meta, indent=2))
-    venv.close()
-    eval_env.close()
-    return out / "model.zip"
+    atomic_write(meta_path, lambda f: f.write(json.dumps(meta, indent=2).encode()))

@@ -24,22 +24,30 @@ from agents.evaluate import (  # noqa: E402
     make_suite_env,
     suite_starts,
 )
-from agents.train import ShapedReward, latest_checkpoint, load_hyperparams, train  # noqa: E402
+from agents.train import ShapedReward, latest_checkpoint, load_hyperparams  # noqa: E402
+from agents.train import train as _train  # noqa: E402
 
 ENV = "vs_gym/PointsFace-v1"
 TINY = {
     "ppo": {"n_steps": 64, "batch_size": 32, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
     "sac": {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000, "policy_kwargs": {"net_arch": [16]}},
-    "td3": {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000, "action_noise": 0.1,
+    "td3": {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000, "noise_type": "normal", "noise_std": 0.1,
             "policy_kwargs": {"net_arch": [16]}},
 }
-COMMON = {"normalize": True, "gamma": 0.98, "eval_freq": 100, "eval_episodes": 1, "checkpoint_freq": 100,
-          "reward_shaping": {"scale_px": 100.0, "cap": 3.0, "bonus": 10.0}}
+COMMON = {"normalize": "dict(norm_obs=True, norm_reward=False)", "gamma": 0.98,
+          "env_wrapper": [{"agents.train.ShapedReward": {"scale_px": 100.0, "cap": 3.0, "bonus": 10.0}}]}
+#: run settings (command-line options of vs-gym train, not hyperparameters)
+RUN = {"eval_freq": 100, "eval_episodes": 1, "save_freq": 100}
+
+
+def train(*args, **kw):
+    return _train(*args, **{**RUN, **kw})
 
 
 def tiny_config(tmp_path, algo, **extra):
+    """A Zoo-format file: the env id's entry is complete (the Zoo reads no 'default' when the id has one)."""
     path = tmp_path / f"{algo}-tiny.yaml"
-    path.write_text(yaml.safe_dump({"default": {**COMMON, **TINY[algo], **extra}, ENV: {}}))
+    path.write_text(yaml.safe_dump({ENV: {**COMMON, **TINY[algo], **extra}}))
     return path
 
 
@@ -65,7 +73,7 @@ def test_train_writes_model_config_logs_and_evaluate_loads_it(tmp_path, algo, n_
     model = train(algo, ENV, n_timesteps=200, seed=1, config=tiny_config(tmp_path, algo), out=tmp_path / "run",
                   progress_bar=False, n_envs=n_envs)
     _check_run(model, algo, 200)
-    assert yaml.safe_load((model.parent / "config.yaml").read_text())["n_envs"] == n_envs
+    assert yaml.safe_load((model.parent / "config.yaml").read_text())["hyperparams"]["n_envs"] == n_envs
 
 
 def test_sac_run_is_complete_and_loads(sac_run):
@@ -76,7 +84,8 @@ def _check_run(model, algo, steps):
     out = model.parent
     assert model.is_file() and (out / "vecnormalize.pkl").is_file()
     cfg = yaml.safe_load((out / "config.yaml").read_text())
-    assert cfg["algo"] == algo and cfg["env_id"] == ENV and cfg["n_timesteps"] == steps
+    assert cfg["algo"] == algo and cfg["env_id"] == ENV and cfg["hyperparams"]["n_timesteps"] == steps
+    assert "n_timesteps" not in cfg  # one n_timesteps in the saved config
     assert cfg["env_kwargs"] == {"robot": "free"} and cfg["hyperparams"]["gamma"] == 0.98
     assert any((out / "tb").rglob("events.out.tfevents*"))
     assert latest_checkpoint(out) is not None
@@ -121,8 +130,9 @@ def test_shipped_zoo_agent_behaves_like_its_run(sac_run, tmp_path, monkeypatch):
 
 
 def test_sac_with_her_trains(tmp_path):
-    cfg = tiny_config(tmp_path, "sac", her={"n_sampled_goal": 2}, normalize=False,
-                      policy_kwargs={"net_arch": [16], "features_extractor": "error"})
+    cfg = tiny_config(tmp_path, "sac", replay_buffer_class="HerReplayBuffer",
+                      replay_buffer_kwargs="dict(n_sampled_goal=2)", normalize=False,
+                      policy="agents.policies.SACErrorPolicy", policy_kwargs="dict(net_arch=[16])")
     model = train("sac", ENV, n_timesteps=200, config=cfg, out=tmp_path / "her", progress_bar=False)
     from stable_baselines3.common.save_util import load_from_zip_file
 
@@ -355,19 +365,19 @@ def test_pixel_observation_training(tmp_path):
     from stable_baselines3.common.torch_layers import NatureCNN
 
     kw = {"obs_mode": "pixels", "image_size": [64, 48]}
-    cfg = tiny_config(tmp_path, "ppo", env_kwargs=kw, eval_freq=10_000)
-    model = train("ppo", ENV, n_timesteps=64, config=cfg, out=tmp_path / "px", progress_bar=False)
+    cfg = tiny_config(tmp_path, "ppo", env_kwargs=kw)
+    model = train("ppo", ENV, n_timesteps=64, config=cfg, out=tmp_path / "px", progress_bar=False, eval_freq=10_000)
     extractor = PPO.load(model, device="cpu").policy.features_extractor
     assert isinstance(extractor.extractors["pixels"], NatureCNN)
     # the goal-error extractor of the shipped configs keeps its error features and adds the CNN on the image
-    cfg = tiny_config(tmp_path, "ppo", env_kwargs=kw, eval_freq=10_000, normalize=False,
-                      policy_kwargs={"net_arch": [16], "features_extractor": "error"})
-    model = train("ppo", ENV, n_timesteps=64, config=cfg, out=tmp_path / "px-error", progress_bar=False)
+    cfg = tiny_config(tmp_path, "ppo", env_kwargs=kw, normalize=False, policy="agents.policies.PPOErrorPolicy")
+    model = train("ppo", ENV, n_timesteps=64, config=cfg, out=tmp_path / "px-error", progress_bar=False,
+                  eval_freq=10_000)
     extractor = PPO.load(model, device="cpu").policy.features_extractor
     assert type(extractor).__name__ == "ErrorFeatures" and isinstance(extractor.cnn, NatureCNN)
     assert extractor.features_dim == 3 * 8 + 256
     small = tiny_config(tmp_path, "ppo", env_kwargs={"obs_mode": "pixels", "image_size": [32, 24]}, normalize=False,
-                        policy_kwargs={"net_arch": [16], "features_extractor": "error"})
+                        policy="agents.policies.PPOErrorPolicy")
     with pytest.raises(ValueError, match="at least 36x36"):
         train("ppo", ENV, n_timesteps=64, config=small, out=tmp_path / "px-small", progress_bar=False)
     suite = Suite(name="px", env_id=ENV, env_kwargs={"robot": "free", **kw}, seed=0, episodes=1, max_steps=10)

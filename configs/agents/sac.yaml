@@ -1,15 +1,22 @@
-# SAC hyperparameters, RL-Zoo style: 'default' updated by the env id's entry. Keys handled by agents/train.py:
-# n_timesteps, policy, normalize (VecNormalize; bool or kwargs; keep false with the error extractor), her (HerReplayBuffer; bool or kwargs), n_envs,
-# eval_freq, eval_episodes, checkpoint_freq, env_kwargs, reward_shaping (training-only reward, see ShapedReward).
-# Everything else goes to stable_baselines3.SAC(...).
-#
-# HER relabels goals with achieved feature vectors, so the rare <2 px arrivals are seen for many goals
-# (VecNormalize is off with HER: the env's desired goal is constant, so its running variance is zero).
-default:
-  policy: MultiInputPolicy
+# SAC hyperparameters in the RL Baselines3 Zoo's own format: one complete entry per env id (the Zoo reads only
+# the env id's entry; 'default' is a fallback for other ids). Read by both
+#   python -m rl_zoo3.train --algo sac --env vs_gym/PointsFace-v1 --gym-packages vs_gym \
+#       --conf-file configs/agents/sac.yaml --env-kwargs robot:"'free'"
+#   python3 -m agents.cli train --algo sac --env vs_gym/PointsFace-v1 --env-kwargs robot=free
+# policy: agents.policies.SACErrorPolicy = SB3's MultiInputPolicy with the ErrorFeatures extractor (goal error in
+#   px, log zoom; its scale is computed from features_extractor_kwargs' env_id). normalize: false with it (it reads
+#   raw features; with HER the desired goal is constant, so VecNormalize's variance would be zero).
+# env_wrapper: agents.train.ShapedReward, the training-only reward (evaluation uses the env's own reward).
+# Strings (policy_kwargs, replay_buffer_kwargs) are Python expressions, evaluated as the Zoo does.
+# Run settings are command-line options, not hyperparameters: --eval-freq, --eval-episodes, --save-freq.
+
+vs_gym/PointsFace-v1:
+  policy: agents.policies.SACErrorPolicy
   n_timesteps: 150000
+  n_envs: 1
   normalize: false
-  her: {n_sampled_goal: 4, goal_selection_strategy: future}
+  replay_buffer_class: HerReplayBuffer
+  replay_buffer_kwargs: "dict(n_sampled_goal=4, goal_selection_strategy='future')"
   gamma: 0.98
   learning_rate: 0.001
   buffer_size: 300000
@@ -19,12 +26,49 @@ default:
   train_freq: 1
   gradient_steps: 1
   ent_coef: auto
-  policy_kwargs: {net_arch: [128, 128], features_extractor: error}
-  reward_shaping: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0, bonus: 10.0,
-                   penalty: 100.0}
-  eval_freq: 10000
-  eval_episodes: 20
-  checkpoint_freq: 10000
-vs_gym/PointsFace-v1: {}
-vs_gym/CirclePoint-v1: {}
-vs_gym/ThreeSpheres-v1: {}
+  policy_kwargs: "dict(net_arch=[128, 128], features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v1'))"
+  env_wrapper:
+    - agents.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
+                                  bonus: 10.0, penalty: 100.0}
+
+vs_gym/CirclePoint-v1:
+  policy: agents.policies.SACErrorPolicy
+  n_timesteps: 150000
+  n_envs: 1
+  normalize: false
+  replay_buffer_class: HerReplayBuffer
+  replay_buffer_kwargs: "dict(n_sampled_goal=4, goal_selection_strategy='future')"
+  gamma: 0.98
+  learning_rate: 0.001
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 2000
+  tau: 0.01
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  policy_kwargs: "dict(net_arch=[128, 128], features_extractor_kwargs=dict(env_id='vs_gym/CirclePoint-v1'))"
+  env_wrapper:
+    - agents.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
+                                  bonus: 10.0, penalty: 100.0}
+
+vs_gym/ThreeSpheres-v1:
+  policy: agents.policies.SACErrorPolicy
+  n_timesteps: 150000
+  n_envs: 1
+  normalize: false
+  replay_buffer_class: HerReplayBuffer
+  replay_buffer_kwargs: "dict(n_sampled_goal=4, goal_selection_strategy='future')"
+  gamma: 0.98
+  learning_rate: 0.001
+  buffer_size: 300000
+  batch_size: 256
+  learning_starts: 2000
+  tau: 0.01
+  train_freq: 1
+  gradient_steps: 1
+  ent_coef: auto
+  policy_kwargs: "dict(net_arch=[128, 128], features_extractor_kwargs=dict(env_id='vs_gym/ThreeSpheres-v1'))"
+  env_wrapper:
+    - agents.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
+                                  bonus: 10.0, penalty: 100.0}

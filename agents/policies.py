@@ -1,0 +1,103 @@
+"""Importable SB3 pieces named by dotted path in ``configs/agents/<algo>.yaml`` (RL Baselines3 Zoo format).
+
+The Zoo evaluates ``policy_kwargs`` strings in its own namespace, so a custom feature extractor is reached through
+a policy class named by its dotted path (``policy: agents.policies.SACErrorPolicy``), whose default extractor is
+:class:`ErrorFeatures`. Importing this module imports torch and Stable-Baselines3.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, NatureCNN
+from stable_baselines3.ppo.policies import MultiInputPolicy as _PPOMultiInput
+from stable_baselines3.sac.policies import MultiInputPolicy as _SACMultiInput
+from stable_baselines3.td3.policies import MultiInputPolicy as _TD3MultiInput
+
+
+def env_error_scale(env_id: str, env_kwargs: dict[str, Any] | None = None) -> list[float]:
+    """:func:`agents.train.error_scale` of a fresh ``gym.make(env_id, **env_kwargs)`` (robot ``free`` by default)."""
+    import gymnasium as gym
+
+    import vs_gym  # noqa: F401
+    from agents.train import error_scale
+
+    env = gym.make(env_id, **{"robot": "free", **(env_kwargs or {})})
+    try:
+        return error_scale(env)
+    finally:
+        env.close()
+
+
+class ErrorFeatures(BaseFeaturesExtractor):
+    """Goal-error features computed inside the network (so HER relabelling stays consistent)::
+
+        [sign(e) log(1 + |e| / zoom_px), 3 s, 3 s*, extra observation, CNN(pixels)],  e = (s - s*) * scale
+
+    (``e`` in px). The log zoom makes a 2 px error an O(1) input change; raw normalised features are ~0.01 per
+    pixel. With pixel observations (``obs_mode="pixels"`` / ``"features+pixels"``), SB3's NatureCNN on the image
+    (``cnn_dim`` outputs) is appended, so a goal-conditioned agent also sees the camera image.
+
+    ``scale`` (per feature, :func:`agents.train.error_scale`) may be given, or computed from ``env_id`` and
+    ``env_kwargs`` (the form a Zoo config uses: ``features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v1')``).
+    """
+
+    def __init__(self, observation_space: Any, scale: list[float] | None = None, zoom_px: float = 2.0,
+                 cnn_dim: int = 256, env_id: str | None = None, env_kwargs: dict[str, Any] | None = None) -> None:
+        if scale is None:
+            if env_id is None:
+                raise ValueError("ErrorFeatures needs scale=[...] or env_id='vs_gym/...' (features_extractor_kwargs)")
+            scale = env_error_scale(env_id, env_kwargs)
+        dim = observation_space["achieved_goal"].shape[0]
+        if len(scale) != dim:
+            raise ValueError(f"ErrorFeatures: {len(scale)} scale factors for {dim} features")
+        has_obs = "observation" in observation_space.spaces
+        self._extra = observation_space["observation"].shape[0] - dim if has_obs else 0
+        has_pixels = "pixels" in observation_space.spaces
+        super().__init__(observation_space, features_dim=3 * dim + self._extra + (cnn_dim if has_pixels else 0))
+        self.register_buffer("scale", torch.as_tensor(scale, dtype=torch.float32))
+        self.zoom_px = float(zoom_px)
+        if has_pixels and min(observation_space["pixels"].shape[-2:]) < 36:
+            raise ValueError(f"the CNN on 'pixels' needs images of at least 36x36 (NatureCNN), got shape "
+                             f"{observation_space['pixels'].shape}: raise image_size")
+        self.cnn = NatureCNN(observation_space["pixels"], features_dim=cnn_dim) if has_pixels else None
+
+    def forward(self, obs: dict[str, Any]) -> Any:
+        s, g = obs["achieved_goal"], obs["desired_goal"]
+        e = (s - g) * self.scale
+        parts = [torch.sign(e) * torch.log1p(e.abs() / self.zoom_px), 3.0 * s, 3.0 * g]
+        if self._extra:
+            parts.append(obs["observation"][:, -self._extra:])
+        if self.cnn is not None:
+            parts.append(self.cnn(obs["pixels"]))
+        return torch.cat(parts, dim=1)
+
+
+def _with_error_features(kwargs: dict[str, Any]) -> dict[str, Any]:
+    kwargs.setdefault("features_extractor_class", ErrorFeatures)
+    return kwargs
+
+
+class SACErrorPolicy(_SACMultiInput):
+    """SAC's ``MultiInputPolicy`` with :class:`ErrorFeatures` as the default feature extractor."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **_with_error_features(kwargs))
+
+
+class TD3ErrorPolicy(_TD3MultiInput):
+    """TD3's ``MultiInputPolicy`` with :class:`ErrorFeatures` as the default feature extractor."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **_with_error_features(kwargs))
+
+
+class PPOErrorPolicy(_PPOMultiInput):
+    """PPO's ``MultiInputPolicy`` with :class:`ErrorFeatures` as the default feature extractor."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **_with_error_features(kwargs))
+
+
+ERROR_POLICIES = {"sac": SACErrorPolicy, "td3": TD3ErrorPolicy, "ppo": PPOErrorPolicy}
