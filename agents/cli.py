@@ -27,7 +27,7 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (e.g. for logs)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
-    p.add_argument("--eval-freq", type=int, default=None, help="evaluate every N steps (default 10000; also at the end)")
+    p.add_argument("--eval-freq", type=int, default=None, help="evaluate every N steps (default 10000, and at the end)")
     p.add_argument("--eval-episodes", type=int, default=None, help="episodes per evaluation (default 20)")
     p.add_argument("--save-freq", type=int, default=None, help="checkpoint every N env steps (default 10000)")
     p.add_argument("-v", "--verbose", type=int, default=0)

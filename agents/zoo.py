@@ -45,8 +45,12 @@ def resolve_model_path(spec: str, env_id: str) -> Path:
 
 
 def sidecar(model_path: Path, name: str) -> Path:
-    """A file stored beside a model: ``run/model.zip`` -> ``run/<name>``; ``zoo/x/sac.zip`` -> ``zoo/x/sac.<name>``."""
+    """A file stored beside a model: ``run/model.zip`` -> ``run/<name>``; ``zoo/x/sac.zip`` -> ``zoo/x/sac.<name>``;
+    ``run/best_model.zip`` -> the run's ``config.yaml`` / ``metadata.json`` and its own
+    ``best_model.vecnormalize.pkl``."""
     model_path = Path(model_path)
+    if model_path.stem == "best_model" and name != "vecnormalize.pkl":
+        return model_path.parent / name
     if model_path.stem == "model" or model_path.parent.name == "checkpoints":
         base = model_path.parent.parent if model_path.parent.name == "checkpoints" else model_path.parent
         return base / name

@@ -1,0 +1,193 @@
+"""Training that survives SIGINT/SIGTERM, resumes (appended history, fallback, refusals), RL Zoo-format configs."""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+
+from agents import cli  # noqa: E402
+from agents.evaluate import Suite, evaluate_policy  # noqa: E402
+from agents.train import checkpoints, latest_checkpoint, load_hyperparams, train  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+ENV = "vs_gym/PointsFace-v1"
+TINY = {"normalize": "dict(norm_obs=True, norm_reward=False)", "gamma": 0.98, "learning_starts": 50,
+        "batch_size": 32, "buffer_size": 2000, "policy_kwargs": "dict(net_arch=[16])",
+        "env_wrapper": [{"agents.train.ShapedReward": {"scale_px": 100.0, "cap": 3.0, "bonus": 10.0}}]}
+RUN = {"eval_freq": 100, "eval_episodes": 1, "save_freq": 100, "progress_bar": False}
+
+
+def tiny(tmp_path: Path, **extra) -> Path:
+    path = tmp_path / "sac-tiny.yaml"
+    path.write_text(yaml.safe_dump({ENV: {**TINY, **extra}}))
+    return path
+
+
+def history(out: Path) -> list[int]:
+    return [int(t) for t in np.load(out / "eval" / "evaluations.npz")["timesteps"]]
+
+
+def suite(episodes: int = 1) -> Suite:
+    return Suite(name="t", env_id=ENV, env_kwargs={"robot": "free"}, seed=5, episodes=episodes, max_steps=20)
+
+
+# ---------------------------------------------------------------------------------------------- signals
+@pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGINT])
+def test_signal_saves_a_checkpoint_and_resume_continues_with_appended_history(tmp_path, sig):
+    cfg, out = tiny(tmp_path), tmp_path / "run"
+    cmd = [sys.executable, "-m", "agents.cli", "train", "--algo", "sac", "--env", ENV, "--config", str(cfg),
+           "--out", str(out), "-n", "1000000", "--eval-freq", "100", "--eval-episodes", "1",
+           "--save-freq", "1000000", "--no-progress"]
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 120
+        while not (out / "eval" / "evaluations.npz").is_file():  # stepping: the first evaluation (100 steps) is in
+            assert proc.poll() is None, proc.communicate()
+            assert time.time() < deadline, "training never started stepping"
+            time.sleep(0.2)
+        assert latest_checkpoint(out) is None  # interrupted before the first periodic checkpoint
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 128 + sig, err
+    assert "Resume with:" in err and "--resume" in err and "Traceback" not in err
+    save_s = float(re.search(r"saved in ([0-9.]+) s", err).group(1))
+    assert save_s < 10
+    ckpt, steps = latest_checkpoint(out)
+    assert steps >= 100
+    for kind in ("replay_buffer", "vecnormalize"):
+        assert (ckpt.parent / f"ckpt_{kind}_{steps}_steps.pkl").is_file()
+    assert not list(out.rglob("*.tmp"))
+    meta1 = json.loads((out / "metadata.json").read_text())
+    assert meta1["interrupted"] and meta1["timesteps"] == steps
+    first = history(out)
+    assert first and first[0] == 100
+    # a plain rerun is refused with a hint; --resume continues to the new target
+    assert cli.main(["train", "--algo", "sac", "--env", ENV, "--out", str(out)]) == 2
+    target = steps + 150
+    train("sac", ENV, n_timesteps=target, out=out, resume=True, **RUN)
+    meta2 = json.loads((out / "metadata.json").read_text())
+    assert meta2["timesteps"] == target and meta2["resumed_from"] == steps and not meta2["interrupted"]
+    assert meta2["wall_clock_s"] > meta1["wall_clock_s"] and meta2["sessions"] == 2
+    second = history(out)
+    assert second[: len([t for t in first if t <= steps])] == [t for t in first if t <= steps]  # appended
+    assert second[-1] == target and len(second) > len(first) - 1
+    assert yaml.safe_load((out / "config.yaml").read_text())["hyperparams"]["n_timesteps"] == target
+    print(f"\n{signal.Signals(sig).name}: checkpoint of {steps} steps saved in {save_s:.3f} s")
+
+
+# ---------------------------------------------------------------------------------------------- resume
+def test_truncated_last_checkpoint_falls_back_to_the_previous_one(tmp_path):
+    out = tmp_path / "run"
+    train("sac", ENV, n_timesteps=200, config=tiny(tmp_path), out=out, **RUN)
+    assert [n for _, n in checkpoints(out)] == [200, 100]
+    last = out / "checkpoints" / "ckpt_200_steps.zip"
+    last.write_bytes(last.read_bytes()[: last.stat().st_size // 2])
+    with pytest.warns(RuntimeWarning, match="ckpt_200_steps.zip is unreadable"):
+        train("sac", ENV, n_timesteps=300, out=out, resume=True, **RUN)
+    meta = json.loads((out / "metadata.json").read_text())
+    assert meta["resumed_from"] == 100 and meta["timesteps"] == 300
+    assert history(out) == [100, 200, 300]  # the evaluation after the lost checkpoint is redone, not duplicated
+
+
+def test_resume_refuses_other_env_kwargs_or_hyperparameters(tmp_path, capsys):
+    out = tmp_path / "run"
+    cfg = tiny(tmp_path)
+    train("sac", ENV, n_timesteps=100, config=cfg, out=out, **RUN)
+    with pytest.raises(ValueError, match="feature_noise_px"):
+        train("sac", ENV, n_timesteps=200, out=out, resume=True, env_kwargs={"feature_noise_px": 1.0}, **RUN)
+    other = tmp_path / "other"
+    other.mkdir()
+    with pytest.raises(ValueError, match=r"gamma: 0\.98 \(run\) vs 0\.9 \(now\)"):
+        train("sac", ENV, n_timesteps=200, out=out, resume=True, config=tiny(other, gamma=0.9), **RUN)
+    args = ["train", "--algo", "sac", "--env", ENV, "--out", str(out), "--resume", "--env-kwargs", "robot=panda"]
+    assert cli.main(args) == 2
+    assert "robot: 'free' (run) vs 'panda' (now)" in capsys.readouterr().err
+    # the same config and env kwargs are accepted
+    train("sac", ENV, n_timesteps=150, out=out, resume=True, config=cfg, env_kwargs={"robot": "free"}, **RUN)
+    assert latest_checkpoint(out)[1] == 150
+
+
+def test_short_run_evaluates_at_the_end_and_best_model_loads_in_evaluate(tmp_path):
+    out = tmp_path / "run"
+    train("sac", ENV, n_timesteps=120, config=tiny(tmp_path), out=out, **{**RUN, "eval_freq": 10_000})
+    assert history(out) == [120]
+    cfg = yaml.safe_load((out / "config.yaml").read_text())
+    assert "n_timesteps" not in cfg and cfg["hyperparams"]["n_timesteps"] == 120
+    assert (out / "best_model.zip").is_file() and (out / "best_model.vecnormalize.pkl").is_file()
+    res = evaluate_policy(suite(), str(out / "best_model.zip"))
+    assert 1 <= res["episodes"][0]["steps"] <= 20
+    assert load_hyperparams("sac", ENV, out / "config.yaml")["n_timesteps"] == 120
+
+
+def test_checkpoints_are_written_atomically(tmp_path, monkeypatch):
+    """A save that dies half-way leaves the previous file intact and no partial file behind."""
+    from agents import train as tr
+
+    path = tmp_path / "f.bin"
+    path.write_bytes(b"old")
+
+    def dies(f):
+        f.write(b"partial")
+        raise OSError("disk full")
+
+    with pytest.raises(OSError, match="disk full"):
+        tr.atomic_write(path, dies)
+    assert path.read_bytes() == b"old" and os.listdir(tmp_path) == ["f.bin"]
+
+
+def test_old_vs_gym_only_keys_name_their_replacement(tmp_path):
+    path = tmp_path / "old.yaml"
+    path.write_text(yaml.safe_dump({ENV: {"her": True, "reward_shaping": {"cap": 2.0}}}))
+    with pytest.raises(ValueError, match="HerReplayBuffer.*ShapedReward"):
+        load_hyperparams("sac", ENV, path)
+    path.write_text(yaml.safe_dump({ENV: {"policy_kwargs": {"features_extractor": "error"}}}))
+    with pytest.raises(ValueError, match="ErrorPolicy"):
+        load_hyperparams("sac", ENV, path)
+
+
+# ---------------------------------------------------------------------------------------------- RL Zoo
+@pytest.mark.parametrize("algo", ["sac", "td3", "ppo"])
+def test_shipped_configs_are_complete_zoo_entries(algo):
+    data = yaml.safe_load((ROOT / "configs" / "agents" / f"{algo}.yaml").read_text())
+    import vs_gym
+
+    assert set(vs_gym.ENV_IDS) <= set(data)
+    for env_id in vs_gym.ENV_IDS:
+        hp = data[env_id]
+        assert {"policy", "n_timesteps", "n_envs", "normalize", "policy_kwargs", "env_wrapper"} <= set(hp)
+        assert isinstance(hp["policy_kwargs"], str) and env_id in hp["policy_kwargs"]
+        assert hp["policy"] == f"agents.policies.{algo.upper()}ErrorPolicy"
+        if algo != "ppo":
+            assert hp["replay_buffer_class"] == "HerReplayBuffer" and isinstance(hp["replay_buffer_kwargs"], str)
+
+
+def test_rl_zoo_trains_from_the_shipped_config(tmp_path):
+    pytest.importorskip("rl_zoo3")
+    cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "sac", "--env", ENV, "--gym-packages", "vs_gym",
+           "--conf-file", "configs/agents/sac.yaml", "--env-kwargs", "robot:'free'", "-n", "300",
+           "--eval-freq", "-1", "-f", str(tmp_path / "logs"), "--seed", "1", "--log-interval", "-1"]
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
+    assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
+    model = next((tmp_path / "logs" / "sac").rglob("vs_gym-PointsFace-v1.zip"))
+    from stable_baselines3 import SAC
+
+    m = SAC.load(model, device="cpu", custom_objects={"replay_buffer_class": None, "replay_buffer_kwargs": {}})
+    assert type(m.policy).__name__ == "SACErrorPolicy"
+    assert type(m.policy.actor.features_extractor).__name__ == "ErrorFeatures"
+    assert m.num_timesteps >= 300
