@@ -155,7 +155,7 @@ def policy_label(spec: str) -> str:
 
 def make_policy(spec: str, env: gym.Env, env_id: str) -> Any:
     """``NAME`` (``baselines.make``), ``PATH.zip`` or ``zoo:ALGO`` -> an object with ``reset`` and ``predict``."""
-    if spec.startswith("zoo:") or spec.endswith(".zip"):
+    if spec.startswith("zoo:") or spec.endswith((".zip", ".json")):
         from agents.zoo import load_agent
 
         return load_agent(spec, env_id, env)

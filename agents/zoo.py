@@ -1,4 +1,10 @@
-"""Shipped agents (``agents/zoo/<env-short>/<algo>.zip``) and loading saved agents as policies."""
+"""Shipped agents and loading saved agents as policies.
+
+The zoo is laid out by env and robot: ``agents/zoo/<env-short>/<robot>/<algo>.json`` + ``<algo>.safetensors``
+(:mod:`agents.safemodel`: loaded without unpickling), with ``<algo>.config.yaml`` and ``<algo>.metadata.json``.
+``zoo:<algo>`` resolves by the env id and the env's robot. A ``PATH.zip`` (SB3) is unpickled on load: it can run
+code, so load only models you trust.
+"""
 
 from __future__ import annotations
 
@@ -24,19 +30,28 @@ def env_short(env_id: str) -> str:
     return env_id.split("/")[-1].split("-v")[0].lower()
 
 
-def zoo_path(env_id: str, algo: str) -> Path:
-    """Path of the shipped ``algo`` agent for ``env_id`` (free camera)."""
+def zoo_path(env_id: str, algo: str, robot: str = "free") -> Path:
+    """Path of the shipped ``algo`` agent description for ``env_id`` and ``robot``."""
     if algo not in ALGOS:
         raise ValueError(f"unknown algorithm {algo!r} in zoo:{algo}; choose one of {list(ALGOS)}")
-    return ZOO_DIR / env_short(env_id) / f"{algo}.zip"
+    return ZOO_DIR / env_short(env_id) / robot / f"{algo}.json"
 
 
-def resolve_model_path(spec: str, env_id: str) -> Path:
-    """``zoo:ALGO`` or ``PATH.zip`` -> an existing model file (FileNotFoundError with a clear message if not)."""
+def shipped_agents(env_id: str) -> list[str]:
+    """``<robot>/<algo>`` of every agent shipped for ``env_id``."""
+    base = ZOO_DIR / env_short(env_id)
+    return sorted(f"{p.parent.name}/{p.stem}" for p in base.glob("*/*.json")) if base.is_dir() else []
+
+
+def resolve_model_path(spec: str, env_id: str, robot: str = "free") -> Path:
+    """``zoo:ALGO``, ``PATH.json`` or ``PATH.zip`` -> an existing model file (FileNotFoundError with a clear
+    message if not, naming what the zoo has for this env)."""
     if spec.startswith("zoo:"):
-        path = zoo_path(env_id, spec[4:])
+        path = zoo_path(env_id, spec[4:], robot)
         if not path.is_file():
-            raise FileNotFoundError(f"no shipped agent {spec!r} for {env_id}: {path} does not exist")
+            have = shipped_agents(env_id)
+            raise FileNotFoundError(f"no shipped agent {spec!r} for {env_id} with robot {robot!r} ({path} does not "
+                                    f"exist); shipped for this env: {', '.join(have) if have else 'none'}")
         return path
     path = Path(spec)
     if not path.is_file():
@@ -97,9 +112,17 @@ class AgentPolicy:
         return np.clip(action, -1.0, 1.0), state
 
 
-def load_agent(spec: str, env_id: str, env: Any = None) -> AgentPolicy:
-    """Load ``zoo:ALGO`` or a ``.zip`` saved by ``vs-gym train`` (algorithm read from its config, or guessed)."""
-    path = resolve_model_path(spec, env_id)
+def load_agent(spec: str, env_id: str, env: Any = None, robot: str | None = None) -> AgentPolicy:
+    """Load ``zoo:ALGO`` (for the env's robot), an agent description ``PATH.json`` (no unpickling) or a ``.zip``
+    saved by ``vs-gym train`` (unpickled: trusted files only). A file that is not a model: ValueError naming it."""
+    if robot is None:
+        robot = getattr(getattr(env, "unwrapped", None), "robot", None) or "free"
+    path = resolve_model_path(spec, env_id, robot)
+    if path.suffix == ".json":
+        from agents.safemodel import load_policy
+
+        policy, obs_rms, _ = load_policy(path)
+        return AgentPolicy(policy, obs_rms, name=spec)
     cfg = read_run_config(path)
     algo = cfg.get("algo") or (spec[4:] if spec.startswith("zoo:") else _guess_algo(path))
     if algo not in ALGOS:
@@ -108,7 +131,14 @@ def load_agent(spec: str, env_id: str, env: Any = None) -> AgentPolicy:
     kw: dict[str, Any] = {"device": "cpu"}
     if algo in ("sac", "td3"):
         kw["custom_objects"] = {"replay_buffer_class": None, "replay_buffer_kwargs": {}}
-    model = cls.load(str(path), **kw)
+    import zipfile
+
+    if not zipfile.is_zipfile(path):
+        raise ValueError(f"{path} is not a model: not an SB3 zip file")
+    try:
+        model = cls.load(str(path), **kw)
+    except (AssertionError, KeyError, zipfile.BadZipFile, EOFError, pickle.UnpicklingError, ValueError) as e:
+        raise ValueError(f"{path} is not a readable {algo} model: {type(e).__name__}: {e}") from e
     obs_rms = None
     norm = checkpoint_sidecar(path, "vecnormalize") or sidecar(path, "vecnormalize.pkl")
     if norm.is_file():
@@ -133,17 +163,22 @@ def read_metadata(model_path: Path) -> dict[str, Any]:
     return json.loads(path.read_text()) if path.is_file() else {}
 
 
+def _robot_of(cfg: dict[str, Any]) -> str:
+    return str((cfg.get("env_kwargs") or {}).get("robot", "free"))
+
+
 def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra: dict[str, Any] | None = None,
-               zoo_dir: Path | None = None) -> Path:
-    """Copy a run's model (or one of its checkpoints, with its VecNormalize stats) into the zoo as
-    ``<zoo>/<env-short>/<algo>.zip`` with ``<algo>.config.yaml``, ``<algo>.vecnormalize.pkl`` and
-    ``<algo>.metadata.json`` beside it."""
+               zoo_dir: Path | None = None, fmt: str = "safe") -> Path:
+    """Put a run's model (or one of its checkpoints, with its VecNormalize stats) into the zoo as
+    ``<zoo>/<env-short>/<robot>/<algo>.json`` + ``.safetensors`` (``fmt="safe"``; ``fmt="zip"``: the SB3 zip and
+    ``.vecnormalize.pkl`` instead, for SB3/RL Zoo users; ``zoo:`` never loads those), with ``<algo>.config.yaml``
+    and ``<algo>.metadata.json`` beside it. Returns the model file written."""
     import shutil
 
     run_dir = Path(run_dir)
     cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
     algo, env_id = cfg["algo"], cfg["env_id"]
-    dest = (zoo_dir or ZOO_DIR) / env_short(env_id)
+    dest = (zoo_dir or ZOO_DIR) / env_short(env_id) / _robot_of(cfg)
     dest.mkdir(parents=True, exist_ok=True)
     meta = read_metadata(run_dir / "model.zip")
     if checkpoint is None:
@@ -157,10 +192,61 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
         meta["timesteps_shipped"] = steps
         # wall clock from the run's start (config.yaml written) to this checkpoint
         meta["wall_clock_to_checkpoint_s"] = round(src.stat().st_mtime - (run_dir / "config.yaml").stat().st_mtime, 1)
-    shutil.copyfile(src, dest / f"{algo}.zip")
-    if norm.is_file():
-        shutil.copyfile(norm, dest / f"{algo}.vecnormalize.pkl")
+    if fmt == "safe":
+        out = convert_zip(src, dest / f"{algo}.json", algo, norm if norm.is_file() else None)
+    elif fmt == "zip":
+        out = dest / f"{algo}.zip"
+        shutil.copyfile(src, out)
+        if norm.is_file():
+            shutil.copyfile(norm, dest / f"{algo}.vecnormalize.pkl")
+    else:
+        raise ValueError(f"unknown format {fmt!r}; 'safe' or 'zip'")
     shutil.copyfile(run_dir / "config.yaml", dest / f"{algo}.config.yaml")
     meta.update(extra or {})
     (dest / f"{algo}.metadata.json").write_text(json.dumps(meta, indent=2))
-    return dest / f"{algo}.zip"
+    return out
+
+
+def convert_zip(model_zip: str | Path, dest: str | Path, algo: str, vecnormalize: str | Path | None = None) -> Path:
+    """A trusted SB3 zip (+ its VecNormalize pickle) -> ``dest`` (``<algo>.json`` + ``<algo>.safetensors``).
+    This unpickles the inputs: run it only on your own models."""
+    from agents.safemodel import export
+
+    kw: dict[str, Any] = {"device": "cpu"}
+    if algo in ("sac", "td3"):
+        kw["custom_objects"] = {"replay_buffer_class": None, "replay_buffer_kwargs": {}}
+    model = algo_class(algo).load(str(model_zip), **kw)
+    obs_rms = None
+    if vecnormalize is not None:
+        with open(vecnormalize, "rb") as f:
+            vn = pickle.load(f)
+        obs_rms = (vn.obs_rms, vn.clip_obs, vn.epsilon)
+    return export(model, algo, dest, obs_rms)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m agents.zoo ship RUN_DIR [--checkpoint CKPT] [--format safe|zip]`` or
+    ``python -m agents.zoo convert MODEL.zip --algo sac --out DIR/sac.json [--vecnormalize PKL]``."""
+    import argparse
+
+    parser = argparse.ArgumentParser(prog="python -m agents.zoo")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("ship", help="put a run's model into agents/zoo/<env>/<robot>/")
+    p.add_argument("run_dir")
+    p.add_argument("--checkpoint", default=None)
+    p.add_argument("--format", choices=("safe", "zip"), default="safe")
+    p = sub.add_parser("convert", help="a trusted SB3 zip -> JSON description + safetensors")
+    p.add_argument("model_zip")
+    p.add_argument("--algo", required=True, choices=ALGOS)
+    p.add_argument("--out", required=True, help="the .json to write (the .safetensors goes beside it)")
+    p.add_argument("--vecnormalize", default=None)
+    a = parser.parse_args(argv)
+    if a.command == "ship":
+        print(ship_agent(a.run_dir, a.checkpoint, fmt=a.format))
+    else:
+        print(convert_zip(a.model_zip, a.out, a.algo, a.vecnormalize))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

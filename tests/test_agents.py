@@ -120,9 +120,10 @@ def test_shipped_zoo_agent_behaves_like_its_run(sac_run, tmp_path, monkeypatch):
     monkeypatch.setattr(zoo, "ZOO_DIR", tmp_path / "zoo")
     ckpt, steps = latest_checkpoint(sac_run.parent)
     shipped = zoo.ship_agent(sac_run.parent, ckpt)
-    assert shipped == tmp_path / "zoo" / "pointsface" / "sac.zip"
-    for ext in ("config.yaml", "vecnormalize.pkl", "metadata.json"):
+    assert shipped == tmp_path / "zoo" / "pointsface" / "free" / "sac.json"  # by env and robot, no pickle
+    for ext in ("config.yaml", "safetensors", "metadata.json"):
         assert (shipped.parent / f"sac.{ext}").is_file()
+    assert not list(shipped.parent.glob("*.pkl")) and not list(shipped.parent.glob("*.zip"))
     assert json.loads((shipped.parent / "sac.metadata.json").read_text())["timesteps_shipped"] == steps
     suite = small_suite(2)
     a, b = evaluate_policy(suite, "zoo:sac")["episodes"], evaluate_policy(suite, str(ckpt))["episodes"]

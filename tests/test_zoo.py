@@ -1,0 +1,179 @@
+"""Shipped agents without pickle: JSON description + safetensors, zoo by env and robot, a safe loader that refuses
+code, clean errors for files that are not models."""
+
+from __future__ import annotations
+
+import json
+import os
+import pickle
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("safetensors")
+
+import gymnasium as gym  # noqa: E402
+
+import vs_gym  # noqa: E402
+from agents import cli, zoo  # noqa: E402
+from agents.evaluate import Suite, evaluate_policy  # noqa: E402
+from agents.safemodel import load_policy, read_description  # noqa: E402
+from agents.train import train  # noqa: E402
+
+DATA = Path(__file__).resolve().parent / "data"
+ENV = "vs_gym/PointsFace-v1"
+TINY = {"normalize": "dict(norm_obs=True, norm_reward=False)", "gamma": 0.98, "learning_starts": 50,
+        "batch_size": 32, "buffer_size": 2000, "policy_kwargs": "dict(net_arch=[16])"}
+
+
+def recorded(short: str) -> tuple[dict[str, np.ndarray], np.ndarray]:
+    d = np.load(DATA / f"zoo_{short}_free_sac.npz")
+    return {k[4:]: d[k] for k in d.files if k.startswith("obs_")}, d["actions"]
+
+
+@pytest.fixture(scope="module")
+def tiny_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("run")
+    cfg = tmp / "sac.yaml"
+    cfg.write_text(yaml.safe_dump({ENV: TINY}))
+    return train("sac", ENV, n_timesteps=150, config=cfg, out=tmp / "run", progress_bar=False, eval_freq=10_000,
+                 eval_episodes=1, save_freq=10_000)
+
+
+# ---------------------------------------------------------------------------------------------- shipped agents
+@pytest.mark.parametrize("env_id", vs_gym.ENV_IDS)
+def test_shipped_agent_predicts_what_its_zip_predicted(env_id):
+    """The zip's actions on recorded observations (tests/data, recorded at conversion) are reproduced exactly."""
+    short = zoo.env_short(env_id)
+    path = zoo.zoo_path(env_id, "sac", "free")
+    assert path == zoo.ZOO_DIR / short / "free" / "sac.json" and path.with_suffix(".safetensors").is_file()
+    assert not list((zoo.ZOO_DIR / short).rglob("*.zip")) and not list((zoo.ZOO_DIR / short).rglob("*.pkl"))
+    obs, actions = recorded(short)
+    agent = zoo.load_agent("zoo:sac", env_id, robot="free")
+    got, _ = agent.model.predict(obs, deterministic=True)
+    np.testing.assert_allclose(got, actions, rtol=0, atol=1e-6)
+    desc = read_description(path)
+    assert desc["algo"] == "sac" and desc["policy_kwargs"]["features_extractor_class"] == "ErrorFeatures"
+    cfg = yaml.safe_load(path.with_name("sac.config.yaml").read_text())
+    assert cfg["env_id"] == env_id and "her" not in cfg["hyperparams"]
+
+
+def test_zoo_resolves_by_robot_and_names_what_exists(monkeypatch):
+    env = gym.make(ENV)  # robot panda (the env's default): nothing shipped for it
+    with pytest.raises(FileNotFoundError, match=r"robot 'panda'.*shipped for this env: free/sac"):
+        zoo.load_agent("zoo:sac", ENV, env)
+    env.close()
+    suite = Suite(name="panda", env_id=ENV, env_kwargs={"robot": "panda"}, seed=0, episodes=1, max_steps=5)
+    with pytest.raises(FileNotFoundError, match="robot 'panda'"):
+        evaluate_policy(suite, "zoo:sac")
+    env = gym.make(ENV, robot="free")
+    assert isinstance(zoo.load_agent("zoo:sac", ENV, env).model.predict(env.reset(seed=0)[0])[0], np.ndarray)
+
+
+def test_export_of_a_trained_run_predicts_like_its_zip_with_normalisation(tiny_run, tmp_path, monkeypatch):
+    monkeypatch.setattr(zoo, "ZOO_DIR", tmp_path / "zoo")
+    shipped = zoo.ship_agent(tiny_run.parent)
+    assert shipped == tmp_path / "zoo" / "pointsface" / "free" / "sac.json"
+    assert read_description(shipped)["normalization"]["keys"]["observation"]["mean"]
+    env = gym.make(ENV, robot="free")
+    safe, unsafe = zoo.load_agent("zoo:sac", ENV, env), zoo.load_agent(str(tiny_run), ENV, env)
+    for seed in range(5):
+        obs, _ = env.reset(seed=seed)
+        for _ in range(5):
+            a, _ = safe.predict(obs)
+            np.testing.assert_allclose(a, unsafe.predict(obs)[0], rtol=0, atol=1e-6)
+            obs = env.step(a)[0]
+    suite = Suite(name="t", env_id=ENV, env_kwargs={"robot": "free"}, seed=3, episodes=2, max_steps=15)
+    strip = lambda r: [{k: v for k, v in e.items() if k != "step_time_ms"} for e in r["episodes"]]  # noqa: E731
+    assert strip(evaluate_policy(suite, str(shipped))) == strip(evaluate_policy(suite, str(tiny_run)))
+    # --format zip exports the SB3 files instead (never loaded by zoo:)
+    z = zoo.ship_agent(tiny_run.parent, zoo_dir=tmp_path / "zipzoo", fmt="zip")
+    assert z.suffix == ".zip" and z.with_name("sac.vecnormalize.pkl").is_file()
+
+
+# ---------------------------------------------------------------------------------------------- security
+class _Payload:
+    def __init__(self, marker: Path) -> None:
+        self.marker = marker
+
+    def __reduce__(self):
+        return (os.system, (f"touch {self.marker}",))
+
+
+def _copy_shipped(tmp_path: Path, name: str) -> Path:
+    src = zoo.zoo_path(ENV, "sac")
+    dest = tmp_path / name
+    dest.mkdir()
+    for f in src.parent.iterdir():
+        shutil.copyfile(f, dest / f.name)
+    return dest / "sac.json"
+
+
+def test_safe_loader_refuses_a_pickle_payload_without_running_it(tmp_path):
+    marker = tmp_path / "pwned"
+    payload = pickle.dumps(_Payload(marker))
+    desc = _copy_shipped(tmp_path, "a")
+    weights = desc.with_suffix(".safetensors")
+    # 1. weights replaced by a pickle (description's hash updated so only the format stops it)
+    weights.write_bytes(payload)
+    d = json.loads(desc.read_text())
+    d.pop("weights_sha256")
+    desc.write_text(json.dumps(d))
+    with pytest.raises(ValueError, match="not a safetensors file"):
+        load_policy(desc)
+    # 2. a description that is itself a pickle
+    desc.write_bytes(payload)
+    with pytest.raises(ValueError, match="not a vs-gym agent description"):
+        load_policy(desc)
+    # 3. a description naming a callable outside the allow-list
+    desc = _copy_shipped(tmp_path, "b")
+    d = json.loads(desc.read_text())
+    for key, value in (("policy_class", "os.system"), ("policy_kwargs", {"features_extractor_class": "os.system"}),
+                       ("policy_kwargs", {"activation_fn": "posix.system"})):
+        bad = {**d, key: value}
+        desc.write_text(json.dumps(bad))
+        with pytest.raises(ValueError, match="allow-list"):
+            load_policy(desc)
+    # 4. weights swapped behind the description's back
+    desc.write_text(json.dumps(d))
+    weights = desc.with_suffix(".safetensors")
+    weights.write_bytes(weights.read_bytes()[:-8] + b"\0" * 8)
+    with pytest.raises(ValueError, match="SHA-256"):
+        load_policy(desc)
+    assert not marker.exists()
+    pickle.loads(payload)  # sanity: the payload is live
+    assert marker.exists()
+
+
+def test_a_file_that_is_not_a_model_is_a_clean_error(tmp_path, capsys):
+    suite = Suite(name="t", env_id=ENV, env_kwargs={"robot": "free"}, seed=0, episodes=1, max_steps=5)
+    for name, body in (("notes.zip", b"just text"), ("agent.json", b"{not json"), ("other.json", b'{"a": 1}')):
+        f = tmp_path / name
+        f.write_bytes(body)
+        with pytest.raises(ValueError, match=name):
+            evaluate_policy(suite, str(f))
+        args = ["evaluate", "--env", ENV, "--policy", str(f), "--episodes", "1", "--out", str(tmp_path / name[:-5])]
+        assert cli.main(args) == 2
+        err = capsys.readouterr().err
+        assert name in err and "Traceback" not in err and "AssertionError" not in err
+
+
+def test_evaluate_and_compare_pin_torch_threads(tmp_path):
+    import torch
+
+    from agents import set_torch_threads
+
+    before = torch.get_num_threads()
+    try:
+        assert set_torch_threads(1) == 1
+        args = ["evaluate", "--env", ENV, "--policy", "ibvs", "--episodes", "1", "--out", str(tmp_path / "e"),
+                "--threads", "2"]
+        assert cli.main(args) == 0 and torch.get_num_threads() == 2
+        with pytest.raises(ValueError, match="positive"):
+            set_torch_threads(0)
+    finally:
+        torch.set_num_threads(before)
