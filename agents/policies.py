@@ -30,6 +30,25 @@ def env_error_scale(env_id: str, env_kwargs: dict[str, Any] | None = None) -> li
         env.close()
 
 
+def env_for_dimension(dim: int) -> str:
+    """The registered vs-gym env id whose goal has ``dim`` features (the fallback when neither ``scale`` nor
+    ``env_id`` is given, e.g. the RL Zoo's Optuna samplers replace ``policy_kwargs`` wholesale)."""
+    import gymnasium as gym
+
+    import vs_gym
+
+    found = []
+    for env_id in vs_gym.ENV_IDS:
+        env = gym.make(env_id, robot="free")
+        if env.observation_space["achieved_goal"].shape[0] == dim:
+            found.append(env_id)
+        env.close()
+    if len(found) != 1:
+        raise ValueError(f"ErrorFeatures: {dim} goal features match env ids {found}; give "
+                         "features_extractor_kwargs=dict(env_id=...) or scale=[...]")
+    return found[0]
+
+
 class ErrorFeatures(BaseFeaturesExtractor):
     """Goal-error features computed inside the network (so HER relabelling stays consistent)::
 
@@ -40,16 +59,15 @@ class ErrorFeatures(BaseFeaturesExtractor):
     (``cnn_dim`` outputs) is appended, so a goal-conditioned agent also sees the camera image.
 
     ``scale`` (per feature, :func:`agents.train.error_scale`) may be given, or computed from ``env_id`` and
-    ``env_kwargs`` (the form a Zoo config uses: ``features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v1')``).
+    ``env_kwargs`` (the form a Zoo config uses: ``features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v1')``),
+    or, with neither, from the one vs-gym env whose goal has as many features (:func:`env_for_dimension`).
     """
 
     def __init__(self, observation_space: Any, scale: list[float] | None = None, zoom_px: float = 2.0,
                  cnn_dim: int = 256, env_id: str | None = None, env_kwargs: dict[str, Any] | None = None) -> None:
-        if scale is None:
-            if env_id is None:
-                raise ValueError("ErrorFeatures needs scale=[...] or env_id='vs_gym/...' (features_extractor_kwargs)")
-            scale = env_error_scale(env_id, env_kwargs)
         dim = observation_space["achieved_goal"].shape[0]
+        if scale is None:
+            scale = env_error_scale(env_id or env_for_dimension(dim), env_kwargs)
         if len(scale) != dim:
             raise ValueError(f"ErrorFeatures: {len(scale)} scale factors for {dim} features")
         has_obs = "observation" in observation_space.spaces

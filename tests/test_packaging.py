@@ -51,10 +51,13 @@ def test_an_installed_wheel_finds_its_scenarios_configs_suites_and_agents(unpack
         for env_id in vs_gym.ENV_IDS:
             gym.make(env_id, robot="free").reset(seed=0)
         hp = load_hyperparams("sac", "vs_gym/PointsFace-v1")
-        assert hp["policy"] == "MultiInputPolicy", hp
+        assert hp["policy"] == "agents.policies.SACErrorPolicy", hp
         suite = load_suite("pointsface-free")
         assert suite.env_id == "vs_gym/PointsFace-v1" and suite.episodes >= 20
         assert zoo_path("vs_gym/PointsFace-v1", "sac").is_file()
+        from agents.zoo import load_agent
+
+        assert load_agent("zoo:sac", "vs_gym/PointsFace-v1", robot="free").model is not None
         print("ok")
         """
     ).replace("SITE", repr(str(unpacked_wheel)))
