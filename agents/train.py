@@ -345,8 +345,11 @@ class TrainingInterrupted(Exception):
         self.signum, self.checkpoint, self.steps, self.save_s = signum, Path(checkpoint), int(steps), float(save_s)
         self.resume_command = resume_command
         name = signal.Signals(signum).name
+        parts = ["model"] + [what for kind, what in (("replay_buffer", "replay buffer"),
+                                                     ("vecnormalize", "VecNormalize statistics"))
+                             if checkpoint_sidecar(checkpoint, kind).is_file()]
         super().__init__(f"{name}: training stopped at {steps} steps; checkpoint {checkpoint} saved in {save_s:.2f} s "
-                         f"(model, replay buffer, VecNormalize statistics). Resume with: {resume_command}")
+                         f"({', '.join(parts)}). Resume with: {resume_command}")
 
     @property
     def exit_status(self) -> int:
