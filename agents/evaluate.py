@@ -318,9 +318,9 @@ def policy_label(spec: str) -> str:
 
 
 def make_policy(spec: str, env: gym.Env, env_id: str, policy_kwargs: dict[str, Any] | None = None) -> Any:
-    """``NAME`` (``baselines.make``, with ``policy_kwargs``), ``PATH.zip`` or ``zoo:ALGO`` -> an object with
-    ``reset`` and ``predict``."""
-    if spec.startswith("zoo:") or spec.endswith(".zip"):
+    """``NAME`` (``baselines.make``, with ``policy_kwargs``), ``PATH.zip``, ``PATH.json`` (a safe agent) or
+    ``zoo:ALGO`` -> an object with ``reset`` and ``predict``."""
+    if spec.startswith("zoo:") or spec.endswith((".zip", ".json")):
         from agents.zoo import load_agent
 
         if policy_kwargs:
