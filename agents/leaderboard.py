@@ -199,7 +199,7 @@ def machine_info() -> str:
 
 
 def canonical_command(suites: list[str] | None, policies: list[str] | None, episodes: int | None,
-                      out: Path, json_path: Path | None) -> str:
+                      out: Path, json_path: Path | None, readme: str | Path | None = None) -> str:
     parts = ["vs-gym", "leaderboard"]
     if suites:
         parts += ["--suites", *suites]
@@ -210,14 +210,17 @@ def canonical_command(suites: list[str] | None, policies: list[str] | None, epis
     parts += ["--out", str(out)]
     if json_path is not None:
         parts += ["--json", str(json_path)]
+    if readme is not None:
+        parts += ["--readme", str(readme)]
     return shlex.join(parts)
 
 
 def leaderboard(suites: list[str] | None = None, policies: list[str] | None = None, episodes: int | None = None,
                 out: str | Path = "docs", json_path: str | Path | None = None,
-                log: Callable[[str], None] = print) -> tuple[str, dict[str, Path]]:
+                log: Callable[[str], None] = print, readme: str | Path | None = None) -> tuple[str, dict[str, Path]]:
     """Run and write the page (``out/leaderboard.md``, figures under ``out/figures/leaderboard/``, optionally the
-    JSON of all results); returns (Markdown, written paths). Checks every input before the first episode."""
+    JSON of all results, and with ``readme`` the README's summary block); returns (Markdown, written paths). Checks
+    every input before the first episode."""
     import baselines
 
     out = Path(out)
@@ -231,9 +234,14 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
         raise ValueError(f"--policies lists a policy twice: {specs}")
     if episodes is not None and (isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1):
         raise ValueError(f"--episodes must be a positive integer, got {episodes!r}")
+    if readme is not None:
+        text = Path(readme).read_text() if Path(readme).is_file() else ""
+        if README_START not in text or README_END not in text:
+            raise ValueError(f"--readme {readme}: no {README_START} ... {README_END} block to rewrite")
     chosen = resolve_suites(suites)
     chosen = [with_episodes(s, min(episodes, s.episodes)) if episodes is not None else s for s in chosen]
-    command = canonical_command(suites, policies, episodes, out, None if json_path is None else Path(json_path))
+    command = canonical_command(suites, policies, episodes, out, None if json_path is None else Path(json_path),
+                                readme)
     runs = [run_suite(s, specs, log) for s in chosen]
     board = Board(runs=runs, out=out, command=command, date=_dt.datetime.now(_dt.timezone.utc).strftime(
         "%Y-%m-%d %H:%M UTC"), machine=machine_info(), episodes=episodes)
@@ -243,6 +251,10 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
     md = render(board)
     paths = {"markdown": out / PAGE}
     atomic_write(paths["markdown"], md)
+    if readme is not None:
+        paths["readme"] = Path(readme)
+        write_readme_block(paths["readme"], summary_markdown(board) + f"\n\nAll tables and figures: "
+                           f"[{(Path(out) / PAGE).as_posix()}]({(Path(out) / PAGE).as_posix()}).")
     if json_path is not None:
         paths["json"] = Path(json_path)
         body = {"command": command, "date": board.date, "machine": board.machine,
@@ -275,6 +287,68 @@ def _header(board: Board) -> str:
         "",
         f"Machine: {board.machine}.",
     ])
+
+
+#: the block of a README that ``--readme`` rewrites with :func:`summary_markdown`
+README_START, README_END = "<!-- leaderboard:summary:start -->", "<!-- leaderboard:summary:end -->"
+_ENV_SHORT = {"vs_gym/PointsFace-v1": "PointsFace", "vs_gym/CirclePoint-v1": "CirclePoint",
+              "vs_gym/ThreeSpheres-v1": "ThreeSpheres"}
+
+
+def _cell(summary: dict[str, Any]) -> str:
+    """``success % (median final pose error mm / deg)``."""
+    mm, deg = summary.get("median_final_pose_error_mm"), summary.get("median_final_pose_error_deg")
+    err = "" if mm is None or deg is None else f" ({mm:.1f} mm / {deg:.1f}°)"
+    return f"{summary['success_pct']:.0f}{err}"
+
+
+def _tier_label(s: Suite) -> str:
+    """``easy`` of ``pointsface-free-easy``; ``hard`` of ``pointsface-free-hard-rendered``."""
+    parts = s.name.split("-")
+    return parts[-2] if s.tier_name == "rendered" and len(parts) > 1 else s.tier_name
+
+
+def summary_markdown(board: Board) -> str:
+    """The headline: one table per robot (and one for rendered features), rows policies, columns suites, cells
+    ``success % (median final pose error)``; every number is the per-suite tables'."""
+    groups: dict[str, list[SuiteRun]] = {}
+    for r in board.runs:
+        key = "rendered features, free camera" if r.suite.tier_name == "rendered" else f"{r.suite.robot} camera" \
+            if r.suite.robot == "free" else "Panda arm"
+        groups.setdefault(key, []).append(r)
+    lines = ["Success % (median final pose error: camera-centre distance / rotation to the goal pose), "
+             f"from `{board.command}` on {board.date}. A `-` is a policy that does not apply (or did not run)."]
+    order = {t: i for i, t in enumerate(TIERS)}
+    for key in sorted(groups, key=lambda k: ("rendered" in k, "Panda" in k)):
+        runs = sorted(groups[key], key=lambda r: (list(_ENV_SHORT).index(r.suite.env_id)
+                                                  if r.suite.env_id in _ENV_SHORT else 9,
+                                                  order.get(r.suite.tier_name, 9), r.suite.name))
+        policies: list[str] = []
+        for r in runs:
+            policies += [x["policy"] for x in r.results if x["policy"] not in policies]
+        head = [f"{_ENV_SHORT.get(r.suite.env_id, r.suite.env_id)} {_tier_label(r.suite)}" for r in runs]
+        lines += ["", f"**{key}**", "", "| policy | " + " | ".join(head) + " |", "|---|" + "---:|" * len(runs)]
+        for pol in policies:
+            cells = []
+            for r in runs:
+                hit = [x for x in r.results if x["policy"] == pol]
+                cells.append(_cell(hit[0]["summary"]) if hit else "-")
+            lines.append(f"| {pol} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def write_readme_block(path: Path, text: str) -> None:
+    """Replace the README's block between :data:`README_START` and :data:`README_END` with ``text`` (atomic)."""
+    page = path.read_text()
+    i, j = page.find(README_START), page.find(README_END)
+    if i < 0 or j < i:
+        raise ValueError(f"{path} has no {README_START} ... {README_END} block for the leaderboard summary")
+    atomic_write(path, page[:i + len(README_START)] + "\n" + text.rstrip("\n") + "\n" + page[j:])
+
+
+@register_section("summary", order=5)
+def _summary(board: Board) -> str:
+    return "## Summary\n\n" + summary_markdown(board)
 
 
 def _suite_line(s: Suite) -> str:
@@ -332,6 +406,8 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
     p.add_argument("--episodes", type=int, default=None, help="run each suite's first N starts (default: all)")
     p.add_argument("--out", default="docs", help="folder of leaderboard.md and figures/leaderboard/ (default docs)")
     p.add_argument("--json", default=None, metavar="PATH", help="also write every result (episodes included)")
+    p.add_argument("--readme", default=None, metavar="PATH",
+                   help="also rewrite the summary block of this README (between leaderboard:summary markers)")
     p.set_defaults(func=lambda a: guard(_main, a))
 
 
@@ -339,7 +415,8 @@ def _main(a: argparse.Namespace) -> int:
     import sys
 
     md, paths = leaderboard(_split(a.suites), _split(a.policies), a.episodes, Path(a.out),
-                            None if a.json is None else Path(a.json), log=lambda m: print(m, file=sys.stderr))
+                            None if a.json is None else Path(a.json), log=lambda m: print(m, file=sys.stderr),
+                            readme=a.readme)
     print(md)
     print("wrote " + ", ".join(str(p) for p in paths.values()), file=sys.stderr)
     return 0

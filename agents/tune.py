@@ -65,6 +65,11 @@ def grid_points(grid: dict[str, list[Any]]) -> list[dict[str, Any]]:
     return [dict(zip(keys, combo)) for combo in itertools.product(*(grid[k] for k in keys))]
 
 
+def _rounded(t: float | None) -> float | None:
+    """A time in seconds without float noise (steps x dt)."""
+    return None if t is None else round(float(t), 4)
+
+
 def objective(summary: dict[str, Any]) -> tuple[float, float]:
     """Sort key, smaller is better: (-success %, median time to success; none -> inf)."""
     t = summary.get("median_time_to_success_s")
@@ -113,7 +118,7 @@ def write_gains(result: dict[str, Any], path: Path) -> Path:
         "kwargs": dict(result["best"]),
         "tuned": {"grid": result["grid"], "episodes": result["episodes"], "seeds": result["seeds"],
                   "success_pct": float(s["success_pct"]),
-                  "median_time_to_success_s": s["median_time_to_success_s"],
+                  "median_time_to_success_s": _rounded(s["median_time_to_success_s"]),
                   "date": _dt.date.today().isoformat()},
     }
     per_env = data.get(result["env_id"]) or {}
@@ -151,7 +156,8 @@ def _main(a: argparse.Namespace) -> int:
     res = tune(a.policy, a.env, a.robot, grid, a.episodes, a.seed)
     s = res["best_summary"]
     print(f"best {a.policy} on {a.env} robot={a.robot}: {res['best']} (success {s['success_pct']:.1f}%, median time "
-          f"to success {s['median_time_to_success_s']} s over tuning seeds {res['seeds'][0]}..{res['seeds'][1]})")
+          f"to success {_rounded(s['median_time_to_success_s'])} s over tuning seeds "
+          f"{res['seeds'][0]}..{res['seeds'][1]})")
     if not a.dry_run:
         path = write_gains(res, Path(a.config_out) if a.config_out else baselines.gains_path(a.policy))
         print(f"wrote {path}")

@@ -2,9 +2,12 @@
 
 Random actions, episodes reset when they end (the reset time is counted), medians over ``--repeats`` interleaved
 runs (so machine load hits all rows alike). Prints a Markdown table with the ratios to PandaReach-v3
-(targets: free >= 20x, panda >= 5x) and the command line that produced it.
+(targets: free >= 20x, panda >= 5x, on the easy scenarios) and the command line that produced it. The occluded
+scenarios (obstacles: ray tests, the free camera's collision ball) are reported beside them, and a second table
+gives the median time to sample a start of the geometric hard scenario (target <= 50 ms).
 
     python3 benchmarks/env_throughput.py [--steps 3000] [--repeats 3] [--envs ID ...] [--robots free panda]
+        [--scenarios SUFFIX ...] [--hard-resets 50]
 """
 
 from __future__ import annotations
@@ -89,12 +92,20 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--envs", nargs="*", default=list(vs_gym.ENV_IDS))
     ap.add_argument("--robots", nargs="*", default=["free", "panda"], choices=["free", "panda"])
     ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--scenarios", nargs="*", default=["occluded"],
+                    help="scenario tiers reported beside the easy rows (<env>-<tier>.yaml)")
+    ap.add_argument("--hard-resets", type=int, default=50, help="resets timed per geometric hard scenario (0: none)")
     args = ap.parse_args(argv)
 
     rows: dict[str, Callable[[], gym.Env]] = {REFERENCE_ID: make_reference}
     for robot in args.robots:
         for env_id in args.envs:
             rows[f"{env_id} robot={robot}"] = lambda e=env_id, r=robot: gym.make(e, robot=r)
+        for tier in args.scenarios:
+            for env_id in args.envs:
+                sc = f"{vs_gym.ENV_SCENARIOS[env_id]}-{tier}"
+                rows[f"{env_id} robot={robot} scenario={sc}"] = lambda e=env_id, r=robot, c=sc: gym.make(
+                    e, robot=r, scenario=c)
     results: dict[str, list[tuple[float, float, float]]] = {k: [] for k in rows}
     for rep in range(args.repeats):
         for name, make in rows.items():
@@ -112,14 +123,38 @@ def main(argv: list[str] | None = None) -> None:
     print("|---|---:|---:|---:|---:|---:|---|")
     for name in rows:
         wall, cpu, ep = med(name, 0), med(name, 1), med(name, 2)
-        robot = name.rsplit("robot=", 1)[-1] if "robot=" in name else None
+        robot = name.rsplit("robot=", 1)[-1].split()[0] if "robot=" in name else None
         if robot is None:
             target = "reference"
+        elif "scenario=" in name:
+            target = f"reported ({wall / ref_wall:.1f}x)"
         else:
             goal = TARGET_RATIO[robot]
             target = f">= {goal:.0f}x: {'met' if wall / ref_wall >= goal else 'NOT met'}"
         ratio, ratio_cpu = wall / ref_wall, cpu / ref_cpu
         print(f"| {name} | {wall:.0f} | {ratio:.1f} | {cpu:.0f} | {ratio_cpu:.1f} | {ep:.1f} | {target} |")
+    if args.hard_resets > 0:
+        print(f"\nStart sampling of the geometric hard scenario ({args.hard_resets} resets, seeds 1000...; the "
+              "planner-selected hard tiers ship explicit starts):\n")
+        print("| scenario | robot | median ms | p90 ms | target |")
+        print("|---|---|---:|---:|---|")
+        for robot in args.robots:
+            ms = hard_reset_ms("vs_gym/PointsFace-v1", "pointsface-hard", robot, args.hard_resets)
+            med_ms = statistics.median(ms)
+            target = f"<= 50 ms: {'met' if med_ms <= 50 else 'NOT met'}" if robot == "free" else "reported"
+            print(f"| pointsface-hard | {robot} | {med_ms:.1f} | {float(np.percentile(ms, 90)):.1f} | {target} |")
+
+
+def hard_reset_ms(env_id: str, scenario: str, robot: str, n: int) -> list[float]:
+    """Wall-clock milliseconds of ``n`` seeded resets (rejection sampling of a start)."""
+    env = gym.make(env_id, robot=robot, scenario=scenario)
+    out = []
+    for i in range(n):
+        t0 = time.perf_counter()
+        env.reset(seed=1000 + i)
+        out.append(1e3 * (time.perf_counter() - t0))
+    env.close()
+    return out
 
 
 if __name__ == "__main__":

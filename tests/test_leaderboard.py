@@ -106,3 +106,20 @@ def test_bad_leaderboard_arguments_write_nothing(tmp_path, capsys, args, match):
     out = tmp_path / "d"
     assert cli.main(["leaderboard", "--out", str(out), *args]) == 2
     assert match in capsys.readouterr().err and not out.exists()
+
+
+def test_readme_block_is_rewritten_with_the_summary_and_nothing_else(tmp_path):
+    readme = tmp_path / "README.md"
+    readme.write_text("# head\n\n<!-- leaderboard:summary:start -->\nstale\n<!-- leaderboard:summary:end -->\n\ntail\n")
+    md, paths = leaderboard.leaderboard(["pointsface-free-easy", "pointsface-free-hard"], ["ibvs", "nf"], 2,
+                                        tmp_path / "docs", readme=readme, log=lambda m: None)
+    text = readme.read_text()
+    assert text.startswith("# head\n") and text.endswith("\ntail\n") and "stale" not in text
+    block = text.split("<!-- leaderboard:summary:start -->")[1].split("<!-- leaderboard:summary:end -->")[0]
+    assert "| policy | PointsFace easy | PointsFace hard |" in block and "--readme" in block
+    assert block.strip().splitlines()[2:-2] == md.split("## Summary\n\n")[1].split("\n\n## ")[0].splitlines()[2:]
+    bad = tmp_path / "no_block.md"
+    bad.write_text("# nothing here\n")
+    with pytest.raises(ValueError, match="leaderboard:summary"):
+        leaderboard.leaderboard(["pointsface-free-easy"], ["ibvs"], 1, tmp_path / "d2", readme=bad, log=lambda m: None)
+    assert not (tmp_path / "d2").exists()

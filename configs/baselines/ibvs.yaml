@@ -1,0 +1,91 @@
+# Tuned default gains of the analytic policy, per env id and robot: written by `vs-gym tune`
+# (agents/tune.py); baselines.make uses `kwargs` by default (explicit kwargs override).
+vs_gym/CirclePoint-v1:
+  free:
+    kwargs:
+      gain: 16
+    tuned:
+      date: '2026-12-17'
+      episodes: 20
+      grid:
+        gain:
+        - 0.5
+        - 1
+        - 2
+        - 4
+        - 8
+        - 12
+        - 16
+        - 24
+        - 32
+        - 48
+      median_time_to_success_s: 0.95
+      seeds:
+      - 100000
+      - 100019
+      success_pct: 95.0
+vs_gym/PointsFace-v1:
+  free:
+    kwargs:
+      gain: 16
+    tuned:
+      date: '2026-12-17'
+      episodes: 20
+      grid:
+        gain:
+        - 0.5
+        - 1
+        - 2
+        - 4
+        - 8
+        - 12
+        - 16
+        - 24
+        - 32
+        - 48
+      median_time_to_success_s: 0.95
+      seeds:
+      - 100000
+      - 100019
+      success_pct: 100.0
+  panda:
+    kwargs:
+      gain: 16
+    tuned:
+      date: '2026-12-17'
+      episodes: 20
+      grid:
+        gain:
+        - 0.5
+        - 1
+        - 2
+        - 4
+        - 8
+        - 12
+        - 16
+      median_time_to_success_s: 0.95
+      seeds:
+      - 100000
+      - 100019
+      success_pct: 100.0
+vs_gym/ThreeSpheres-v1:
+  free:
+    kwargs:
+      gain: 16
+    tuned:
+      date: '2026-12-17'
+      episodes: 20
+      grid:
+        gain:
+        - 0.5
+        - 1
+        - 2
+        - 4
+        - 8
+        - 12
+        - 16
+      median_time_to_success_s: 0.8500000000000001
+      seeds:
+      - 100000
+      - 100019
+      success_pct: 95.0

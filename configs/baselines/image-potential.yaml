@@ -1,0 +1,23 @@
+# Tuned default gains of the analytic policy, per env id and robot: written by `vs-gym tune`
+# (agents/tune.py); baselines.make uses `kwargs` by default (explicit kwargs override).
+vs_gym/PointsFace-v1:
+  free:
+    kwargs:
+      gain: 16
+    tuned:
+      date: '2026-12-17'
+      episodes: 20
+      grid:
+        gain:
+        - 1
+        - 2
+        - 4
+        - 6
+        - 8
+        - 12
+        - 16
+      median_time_to_success_s: 4.15
+      seeds:
+      - 100000
+      - 100019
+      success_pct: 65.0

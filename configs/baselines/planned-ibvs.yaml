@@ -1,0 +1,52 @@
+# Tuned default gains of the analytic policy, per env id and robot: written by `vs-gym tune`
+# (agents/tune.py); baselines.make uses `kwargs` by default (explicit kwargs override).
+vs_gym/CirclePoint-v1:
+  free:
+    kwargs:
+      lambda1: 0.1
+      lambda2: 0.2
+    tuned:
+      date: '2026-12-17'
+      episodes: 20
+      grid:
+        lambda1:
+        - 0.1
+        - 0.2
+        - 0.3
+        - 0.5
+        - 0.8
+        lambda2:
+        - 0.03
+        - 0.06
+        - 0.12
+        - 0.2
+      median_time_to_success_s: 1.625
+      seeds:
+      - 100000
+      - 100019
+      success_pct: 100.0
+vs_gym/ThreeSpheres-v1:
+  free:
+    kwargs:
+      lambda1: 0.1
+      lambda2: 0.2
+    tuned:
+      date: '2026-12-17'
+      episodes: 20
+      grid:
+        lambda1:
+        - 0.1
+        - 0.2
+        - 0.3
+        - 0.5
+        - 0.8
+        lambda2:
+        - 0.03
+        - 0.06
+        - 0.12
+        - 0.2
+      median_time_to_success_s: 1.45
+      seeds:
+      - 100000
+      - 100019
+      success_pct: 100.0
