@@ -200,3 +200,18 @@ def test_samplers_are_deterministic_per_seed() -> None:
 def test_all_shipped_scenarios_load() -> None:
     for name in vs_gym.scenarios.available_scenarios():
         load_scenario(name)
+
+
+def test_threespheres_occluded_tier_has_starts_where_balls_hide_one_another_on_the_direct_path() -> None:
+    from benchmarks.select_occluded_starts import direct_path
+
+    starts = _starts("threespheres-free-occluded")
+    mutual = [s for s in starts if s["mutual_occlusion_on_direct_path"]]
+    assert len(starts) == 50 and 10 <= len(mutual) <= 25
+    env = gym.make(ENVS["threespheres"], robot="free", scenario="threespheres-occluded")
+    u = env.unwrapped
+    for s in mutual[:3] + [x for x in starts if not x["mutual_occlusion_on_direct_path"]][:3]:
+        T = np.array(s["initial_pose"])
+        env.reset(seed=s["seed"], options={"initial_pose": T})  # a valid start: visible, unoccluded, no collision
+        path = direct_path(T, u.model.goal_pose)
+        assert bool(np.any(u.scenario.target.mutual_occlusion(path))) == s["mutual_occlusion_on_direct_path"]

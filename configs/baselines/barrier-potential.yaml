@@ -3,20 +3,23 @@
 vs_gym/PointsFace-v1:
   free:
     kwargs:
-      gain: 12
+      gain: 24
     tuned:
       date: '2026-12-17'
       episodes: 20
       grid:
         gain:
+        - 0.5
         - 1
         - 2
         - 4
-        - 6
         - 8
         - 12
         - 16
-      median_time_to_success_s: 4.375
+        - 24
+        - 32
+        - 48
+      median_time_to_success_s: 4.2
       seeds:
       - 100000
       - 100019

@@ -9,13 +9,16 @@ vs_gym/PointsFace-v1:
       episodes: 20
       grid:
         gain:
+        - 0.5
         - 1
         - 2
         - 4
-        - 6
         - 8
         - 12
         - 16
+        - 24
+        - 32
+        - 48
       median_time_to_success_s: 1.0
       seeds:
       - 100000

@@ -16,6 +16,9 @@ vs_gym/CirclePoint-v1:
         - 8
         - 12
         - 16
+        - 24
+        - 32
+        - 48
       median_time_to_success_s: 0.925
       seeds:
       - 100000
@@ -68,7 +71,7 @@ vs_gym/PointsFace-v1:
 vs_gym/ThreeSpheres-v1:
   free:
     kwargs:
-      gain: 16
+      gain: 24
     tuned:
       date: '2026-12-17'
       episodes: 20
@@ -81,7 +84,10 @@ vs_gym/ThreeSpheres-v1:
         - 8
         - 12
         - 16
-      median_time_to_success_s: 0.875
+        - 24
+        - 32
+        - 48
+      median_time_to_success_s: 0.85
       seeds:
       - 100000
       - 100019
