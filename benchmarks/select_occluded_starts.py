@@ -6,9 +6,9 @@ distribution (balls line up only in views well off the goal's), each kept only i
 occluded scene too (visible, unoccluded, no collision). The *direct path* from a start to the goal moves the camera
 centre on the straight segment and turns it about one fixed axis (``rot_exp(w rot_log(R0^T R1))``, w in [0, 1]); a
 start is a *ball-on-ball* start when some ball hides another along it (``Target.mutual_occlusion``, the visibility
-test the env uses). The suite takes ``--mutual`` ball-on-ball starts (15 shipped) and fills the rest with the others, each group
-in seed order, so both ways of losing the target (behind a post, behind another ball) are in the tier. Purely
-geometric: no controller or planner is consulted.
+test the env uses). The suite takes ``--mutual`` ball-on-ball starts (15 shipped) and fills the rest with the
+others, each group in seed order, so both ways of losing the target (behind a post, behind another ball) are in
+the tier. Purely geometric: no controller or planner is consulted.
 
 Writes ``configs/suites/starts/threespheres-<robot>-occluded.json`` and prints the counts.
 

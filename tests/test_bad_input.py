@@ -217,3 +217,12 @@ def test_a_binary_scenario_file_is_a_clear_error(tmp_path) -> None:
     p.write_bytes(bytes(range(256)) * 4)
     with pytest.raises(ScenarioError, match="bin.yaml"):
         load_scenario(p)
+
+
+def test_a_body_shape_the_target_does_not_draw_is_refused(tmp_path) -> None:
+    from vs_gym.scenarios import ScenarioError, load_scenario
+
+    p = tmp_path / "cyl.yaml"
+    p.write_text(open(load_scenario("pointsface").path).read().replace("shape: box", "shape: cylinder"))
+    with pytest.raises(ScenarioError, match="body.shape='cylinder'"):
+        load_scenario(p)

@@ -154,9 +154,15 @@ class Target(ABC):
     planar_face: ClassVar[bool] = False
     #: bound on the distance of any target point from the target origin (m)
     extent: float
+    #: the ``body.shape`` values this kind draws (empty: any); checked when the target is built
+    body_shapes: ClassVar[tuple[str, ...]] = ()
 
     def __init__(self, body: Mapping[str, Any] | None = None) -> None:
         self.body: dict[str, Any] = dict(body or {})
+        shape = self.body.get("shape")
+        if self.body_shapes and shape is not None and shape not in self.body_shapes:
+            raise ValueError(f"body.shape={shape!r} is not drawn for a {self.kind or type(self).__name__} target; "
+                             f"choose one of {list(self.body_shapes)}")
         self.body_rgba = tuple(rgba(self.body.get("rgba"), BODY_RGBA))
 
     @classmethod

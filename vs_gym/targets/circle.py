@@ -32,6 +32,8 @@ class CircleTarget(Target):
     ``body.size`` (default 0.16 x 0.16 x 0.01), the disc (``colors.circle``) and a marker dot of radius
     ``body.marker_radius`` (default 4 mm, ``colors.marker``)."""
 
+    body_shapes = ("plate", "box")
+
     kind = "circle"
     planar_face = True
 

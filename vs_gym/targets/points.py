@@ -32,6 +32,8 @@ class PointsTarget(Target):
     body. Body: a box of ``body.size`` (default 0.12 x 0.12 x 0.06) behind the face and a disc of radius
     ``body.marker_radius`` (default 8 mm) per point, coloured ``colors.points``."""
 
+    body_shapes = ("box",)
+
     kind = "points"
     planar_face = True
 

@@ -21,6 +21,8 @@ class SpheresTarget(Target):
     """k balls: ``centers`` (k x 3) and ``radii`` (k,), coloured ``colors.spheres``, each on a thin post down to
     the table."""
 
+    body_shapes = ("spheres_on_posts",)
+
     kind = "spheres"
 
     def __init__(self, centers: ArrayLike, radii: ArrayLike, body: Mapping[str, Any] | None = None) -> None:
