@@ -24,3 +24,26 @@ vs_gym/PointsFace-v1:
       - 100000
       - 100019
       success_pct: 100.0
+  panda:
+    kwargs:
+      gain: 16
+    tuned:
+      date: '2026-12-17'
+      episodes: 20
+      grid:
+        gain:
+        - 0.5
+        - 1
+        - 2
+        - 4
+        - 8
+        - 12
+        - 16
+        - 24
+        - 32
+        - 48
+      median_time_to_success_s: 1.0
+      seeds:
+      - 100000
+      - 100019
+      success_pct: 100.0

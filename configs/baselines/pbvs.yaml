@@ -24,6 +24,29 @@ vs_gym/CirclePoint-v1:
       - 100000
       - 100019
       success_pct: 100.0
+  panda:
+    kwargs:
+      gain: 24
+    tuned:
+      date: '2026-12-17'
+      episodes: 20
+      grid:
+        gain:
+        - 0.5
+        - 1
+        - 2
+        - 4
+        - 8
+        - 12
+        - 16
+        - 24
+        - 32
+        - 48
+      median_time_to_success_s: 0.95
+      seeds:
+      - 100000
+      - 100019
+      success_pct: 100.0
 vs_gym/PointsFace-v1:
   free:
     kwargs:
@@ -63,6 +86,9 @@ vs_gym/PointsFace-v1:
         - 8
         - 12
         - 16
+        - 24
+        - 32
+        - 48
       median_time_to_success_s: 0.95
       seeds:
       - 100000
@@ -72,6 +98,29 @@ vs_gym/ThreeSpheres-v1:
   free:
     kwargs:
       gain: 24
+    tuned:
+      date: '2026-12-17'
+      episodes: 20
+      grid:
+        gain:
+        - 0.5
+        - 1
+        - 2
+        - 4
+        - 8
+        - 12
+        - 16
+        - 24
+        - 32
+        - 48
+      median_time_to_success_s: 0.85
+      seeds:
+      - 100000
+      - 100019
+      success_pct: 100.0
+  panda:
+    kwargs:
+      gain: 16
     tuned:
       date: '2026-12-17'
       episodes: 20

@@ -3,24 +3,48 @@
 vs_gym/CirclePoint-v1:
   free:
     kwargs:
-      lambda1: 0.1
-      lambda2: 0.2
+      lambda1: 0.05
+      lambda2: 0.5
     tuned:
       date: '2026-12-17'
       episodes: 20
       grid:
         lambda1:
+        - 0.05
         - 0.1
         - 0.2
         - 0.3
-        - 0.5
-        - 0.8
         lambda2:
-        - 0.03
         - 0.06
         - 0.12
         - 0.2
-      median_time_to_success_s: 1.625
+        - 0.3
+        - 0.5
+      median_time_to_success_s: 1.125
+      seeds:
+      - 100000
+      - 100019
+      success_pct: 100.0
+  panda:
+    kwargs:
+      lambda1: 0.3
+      lambda2: 0.5
+    tuned:
+      date: '2026-12-17'
+      episodes: 20
+      grid:
+        lambda1:
+        - 0.05
+        - 0.1
+        - 0.2
+        - 0.3
+        lambda2:
+        - 0.06
+        - 0.12
+        - 0.2
+        - 0.3
+        - 0.5
+      median_time_to_success_s: 1.125
       seeds:
       - 100000
       - 100019
@@ -28,24 +52,48 @@ vs_gym/CirclePoint-v1:
 vs_gym/ThreeSpheres-v1:
   free:
     kwargs:
-      lambda1: 0.1
-      lambda2: 0.2
+      lambda1: 0.05
+      lambda2: 0.5
     tuned:
       date: '2026-12-17'
       episodes: 20
       grid:
         lambda1:
+        - 0.05
         - 0.1
         - 0.2
         - 0.3
-        - 0.5
-        - 0.8
         lambda2:
-        - 0.03
         - 0.06
         - 0.12
         - 0.2
-      median_time_to_success_s: 1.45
+        - 0.3
+        - 0.5
+      median_time_to_success_s: 1.0
+      seeds:
+      - 100000
+      - 100019
+      success_pct: 100.0
+  panda:
+    kwargs:
+      lambda1: 0.2
+      lambda2: 0.5
+    tuned:
+      date: '2026-12-17'
+      episodes: 20
+      grid:
+        lambda1:
+        - 0.05
+        - 0.1
+        - 0.2
+        - 0.3
+        lambda2:
+        - 0.06
+        - 0.12
+        - 0.2
+        - 0.3
+        - 0.5
+      median_time_to_success_s: 1.0
       seeds:
       - 100000
       - 100019
