@@ -83,7 +83,10 @@ def _default_env_for(policy: str) -> str:
 
 
 def add_subcommands(subparsers: Any) -> None:
-    """Add ``train``, ``evaluate``, ``compare``, ``leaderboard`` and ``tune`` to an argparse subparsers object."""
+    """Add ``train``, ``evaluate``, ``compare``, ``leaderboard``, ``tune`` and ``sweep`` to an argparse subparsers
+    object."""
+    from agents.backends import add_backend_arguments
+
     p = subparsers.add_parser("train", help="train a Stable-Baselines3 agent",
                               description="Train PPO/SAC/TD3 with hyperparameters from configs/agents/<algo>.yaml.")
     p.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
@@ -117,6 +120,7 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--out", default=None, help="output directory (default results/<suite>/): <policy>.json, .csv")
     p.add_argument("--overwrite", action="store_true", help="replace existing <policy>.json/.csv in --out")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: honest per-step times)")
+    add_backend_arguments(p, "chunks of episodes")
     p.set_defaults(func=functools.partial(_guarded, "evaluate", _evaluate))
 
     p = subparsers.add_parser("compare", help="leaderboard of several policies on one suite",
@@ -128,13 +132,16 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--out", default=None, help="output directory (default results/compare-<suite>/)")
     p.add_argument("--overwrite", action="store_true")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: honest per-step times)")
+    add_backend_arguments(p, "chunks of each policy's episodes")
     p.set_defaults(func=functools.partial(_guarded, "compare", _compare))
 
     from agents.leaderboard import add_parser as add_leaderboard
+    from agents.sweep import add_parser as add_sweep
     from agents.tune import add_parser as add_tune
 
     add_leaderboard(subparsers, functools.partial(_guarded, "leaderboard"))
     add_tune(subparsers, functools.partial(_guarded, "tune"))
+    add_sweep(subparsers, functools.partial(_guarded, "sweep"))
 
 
 def _train(a: argparse.Namespace) -> int:
@@ -154,9 +161,9 @@ def _train(a: argparse.Namespace) -> int:
 
 def _evaluate(a: argparse.Namespace) -> int:
     from agents import set_torch_threads
+    from agents.backends import Cell, backend_of, evaluate_cells
     from agents.evaluate import (
         check_no_results,
-        evaluate_policy,
         load_suite,
         make_suite,
         policy_label,
@@ -166,6 +173,7 @@ def _evaluate(a: argparse.Namespace) -> int:
     )
 
     set_torch_threads(a.threads)
+    backend = backend_of(a)
 
     if a.suite:
         if a.env_kwargs:
@@ -180,7 +188,7 @@ def _evaluate(a: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise FileExistsError(f"--out {out} exists and is not a directory")
     check_no_results(list(result_paths(out, label)), a.overwrite)  # before the run, not after it
-    result = evaluate_policy(suite, a.policy)
+    result = evaluate_cells([Cell(suite, a.policy)], backend)[0][0]
     jpath, cpath = write_result(result, out, label, overwrite=a.overwrite)
     s = result["summary"]
     fmt = lambda v, d, u: "-" if v is None else f"{v:.{d}f} {u}"  # noqa: E731
@@ -193,15 +201,17 @@ def _evaluate(a: argparse.Namespace) -> int:
 
 def _compare(a: argparse.Namespace) -> int:
     from agents import set_torch_threads
+    from agents.backends import backend_of
     from agents.compare import compare
     from agents.evaluate import load_suite, with_episodes
 
     set_torch_threads(a.threads)
+    backend = backend_of(a)
 
     suite = with_episodes(load_suite(a.suite), a.episodes)
     specs = [s.strip() for s in a.policies.split(",") if s.strip()]
     out = Path(a.out) if a.out else Path("results") / f"compare-{suite.name}"
-    paths = compare(suite, specs, out, episode=a.plot_episode, overwrite=a.overwrite)
+    paths = compare(suite, specs, out, episode=a.plot_episode, overwrite=a.overwrite, backend=backend)
     print(paths["markdown"].read_text())
     print("wrote " + ", ".join(str(p) for p in paths.values()))
     return 0

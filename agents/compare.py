@@ -12,7 +12,6 @@ from agents.evaluate import (
     Suite,
     atomic_write,
     check_no_results,
-    evaluate_policy,
     policy_label,
     prepare_out,
     result_paths,
@@ -186,9 +185,11 @@ def plot_camera_paths(results: list[dict[str, Any]], episode: int, path: Path, t
 
 
 # ---------------------------------------------------------------------------------------------- driver
-def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwrite: bool = False) -> dict[str, Path]:
+def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwrite: bool = False,
+            backend: Any = None) -> dict[str, Path]:
     """Evaluate every policy on ``suite``; write per-policy JSON/CSV, leaderboard.{md,json} and plots (``episode``
-    is the one drawn in the trajectory plots). Nothing is written, and no folder created, when a check fails."""
+    is the one drawn in the trajectory plots). Nothing is written, and no folder created, when a check fails.
+    ``backend``: an :class:`agents.backends.BackendSpec` (default local)."""
     if not specs:
         raise ValueError("--policies is empty")
     if len(set(specs)) != len(specs):
@@ -209,7 +210,9 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
              "success_plot": out / "success.png", "image_plot": out / f"image_trajectories_ep{episode}.png",
              "camera_plot": out / f"camera_paths_ep{episode}.png"}
     check_no_results([*paths.values(), *(p for s in specs for p in result_paths(out, policy_label(s)))], overwrite)
-    results = [evaluate_policy(suite, spec, record=True) for spec in specs]
+    from agents.backends import Cell, evaluate_cells
+
+    results = evaluate_cells([Cell(suite, spec, record=True) for spec in specs], backend)[0]
     for r in results:
         write_result(r, out, policy_label(r["policy"]))
     from agents.evaluate import _jsonable

@@ -406,19 +406,34 @@ def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int, goal_pos
 def evaluate_policy(suite: Suite, spec: str, record: bool = False, policy_kwargs: dict[str, Any] | None = None
                     ) -> dict[str, Any]:
     """Run the policy ``spec`` on every start of ``suite``; ``{"suite", "policy", "summary", "episodes"}``
-    (plus ``"trajectories"`` when ``record``)."""
+    (plus ``"trajectories"`` when ``record``). :mod:`agents.backends` runs the same episodes in parallel chunks
+    (:func:`run_episodes`) and assembles the same result (:func:`make_result`)."""
+    episodes, trajs = run_episodes(suite, spec, range(suite.episodes), record, policy_kwargs)
+    return make_result(suite, spec, episodes, trajs, record, policy_kwargs)
+
+
+def run_episodes(suite: Suite, spec: str, indices: Any, record: bool = False,
+                 policy_kwargs: dict[str, Any] | None = None) -> tuple[list[dict[str, Any]], list[dict[str, Any]]]:
+    """Episodes ``indices`` of ``suite`` with a fresh env and policy: (episode records, trajectories if ``record``).
+    Every episode resets with its own seed and start, so any split of the indices gives the same records."""
     starts, goals = suite_starts(suite), suite_goals(suite)
     env = make_suite_env(suite)
     try:
         policy = make_policy(spec, env, suite.env_id, policy_kwargs)
         episodes, trajs = [], []
-        for i, (cTo0, goal) in enumerate(zip(starts, goals)):
-            m, tr = run_episode(env, policy, cTo0, suite.seed + i, goal)
+        for i in indices:
+            m, tr = run_episode(env, policy, starts[i], suite.seed + i, goals[i])
             episodes.append({"episode": i, **m})
             if record:
                 trajs.append(tr)
     finally:
         env.close()
+    return episodes, trajs
+
+
+def make_result(suite: Suite, spec: str, episodes: list[dict[str, Any]], trajs: list[dict[str, Any]],
+                record: bool = False, policy_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The result dict of :func:`evaluate_policy` from its episode records (in episode order)."""
     result = {"suite": asdict(suite), "policy": spec, "summary": summarize(episodes), "episodes": episodes}
     if policy_kwargs:
         result["policy_kwargs"] = dict(policy_kwargs)

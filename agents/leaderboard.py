@@ -59,6 +59,7 @@ class SuiteRun:
     results: list[dict[str, Any]] = field(default_factory=list)
     skipped: dict[str, str] = field(default_factory=dict)
     wall_s: float = 0.0
+    todo: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -156,7 +157,10 @@ def resolve_suites(names: list[str] | None) -> list[Suite]:
     return sorted(suites, key=lambda s: (TIERS.index(s.tier_name), s.name))
 
 
-def run_suite(suite: Suite, specs: list[str], log: Callable[[str], None] = print) -> SuiteRun:
+def run_suite(suite: Suite, specs: list[str], log: Callable[[str], None] = print, evaluate: bool = True
+              ) -> SuiteRun:
+    """The suite's applicable policies (the others in ``skipped``), evaluated unless ``evaluate`` is False (then
+    ``results`` is empty and ``todo`` lists the cells left to run, as :func:`leaderboard` does with a backend)."""
     run = SuiteRun(suite)
     t0 = time.perf_counter()
     env = make_suite_env(suite)
@@ -177,9 +181,11 @@ def run_suite(suite: Suite, specs: list[str], log: Callable[[str], None] = print
                 run.skipped[spec] = why
     finally:
         env.close()
-    for spec in todo:
-        log(f"leaderboard: {suite.name}: {spec} ...")
-        run.results.append(evaluate_policy(suite, spec))
+    run.todo = todo
+    if evaluate:
+        for spec in todo:
+            log(f"leaderboard: {suite.name}: {spec} ...")
+            run.results.append(evaluate_policy(suite, spec))
     run.wall_s = time.perf_counter() - t0
     return run
 
@@ -215,10 +221,13 @@ def canonical_command(suites: list[str] | None, policies: list[str] | None, epis
 
 def leaderboard(suites: list[str] | None = None, policies: list[str] | None = None, episodes: int | None = None,
                 out: str | Path = "docs", json_path: str | Path | None = None,
-                log: Callable[[str], None] = print) -> tuple[str, dict[str, Path]]:
+                log: Callable[[str], None] = print, backend: Any = None) -> tuple[str, dict[str, Path]]:
     """Run and write the page (``out/leaderboard.md``, figures under ``out/figures/leaderboard/``, optionally the
-    JSON of all results); returns (Markdown, written paths). Checks every input before the first episode."""
+    JSON of all results); returns (Markdown, written paths). Checks every input before the first episode.
+    ``backend`` (:class:`agents.backends.BackendSpec`, default local): with Ray every (suite, policy) cell's
+    episodes run as parallel tasks, and a suite's wall clock is its applicability check plus its tasks' seconds."""
     import baselines
+    from agents.backends import Cell, evaluate_cells
 
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -234,7 +243,15 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
     chosen = resolve_suites(suites)
     chosen = [with_episodes(s, min(episodes, s.episodes)) if episodes is not None else s for s in chosen]
     command = canonical_command(suites, policies, episodes, out, None if json_path is None else Path(json_path))
-    runs = [run_suite(s, specs, log) for s in chosen]
+    if backend is None or backend.name == "local":
+        runs = [run_suite(s, specs, log) for s in chosen]
+    else:
+        runs = [run_suite(s, specs, log, evaluate=False) for s in chosen]
+        cells = [(r, Cell(r.suite, spec)) for r in runs for spec in r.todo]
+        results, secs = evaluate_cells([c for _, c in cells], backend, log=lambda m: log(f"leaderboard: {m}"))
+        for (r, _), res, sec in zip(cells, results, secs):
+            r.results.append(res)
+            r.wall_s += sec
     board = Board(runs=runs, out=out, command=command, date=_dt.datetime.now(_dt.timezone.utc).strftime(
         "%Y-%m-%d %H:%M UTC"), machine=machine_info(), episodes=episodes)
     if board.figures_dir.is_dir():  # this command owns the folder: no figure of an earlier run stays behind
@@ -332,14 +349,21 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
     p.add_argument("--episodes", type=int, default=None, help="run each suite's first N starts (default: all)")
     p.add_argument("--out", default="docs", help="folder of leaderboard.md and figures/leaderboard/ (default docs)")
     p.add_argument("--json", default=None, metavar="PATH", help="also write every result (episodes included)")
+    from agents.backends import add_backend_arguments
+
+    add_backend_arguments(p, "every (suite, policy) cell's episodes")
     p.set_defaults(func=lambda a: guard(_main, a))
 
 
 def _main(a: argparse.Namespace) -> int:
     import sys
 
+    from agents.backends import backend_of
+
+    backend = backend_of(a)
     md, paths = leaderboard(_split(a.suites), _split(a.policies), a.episodes, Path(a.out),
-                            None if a.json is None else Path(a.json), log=lambda m: print(m, file=sys.stderr))
+                            None if a.json is None else Path(a.json), log=lambda m: print(m, file=sys.stderr),
+                            backend=backend)
     print(md)
     print("wrote " + ", ".join(str(p) for p in paths.values()), file=sys.stderr)
     return 0

@@ -1,0 +1,307 @@
+"""``vs-gym sweep``: a grid of training runs from ``configs/sweeps/<name>.yaml``.
+
+A sweep config::
+
+    name: sac-pointsface-free          # default: the file's stem
+    description: ...
+    algo: sac                          # each of algo, env, robot, seed, n_timesteps: a value or a list (grid axis)
+    env: vs_gym/PointsFace-v1
+    robot: free
+    seed: [0, 1, 2]
+    n_timesteps: 20000                 # default: the hyperparameter file's
+    env_kwargs: {}                     # extra env kwargs of every trial
+    hyperparams: {learning_rate: 0.001}  # fixed overrides of configs/agents/<algo>.yaml's entry
+    grid: {batch_size: [128, 256]}       # hyperparameter axes: every combination is a trial
+    n_envs: 1
+    eval_freq: 5000
+    eval_episodes: 10
+    save_freq: 5000
+
+Every grid point is a trial trained by :func:`agents.train.train` into ``OUT/<trial>/``, the trial's name a
+deterministic function of its grid point. A failed trial is reported and the others finish; a rerun skips the
+finished trials (``metadata.json`` not interrupted, ``model.zip``) and resumes interrupted ones from their newest
+checkpoint. ``OUT/summary.md`` and ``OUT/summary.json`` list trial, status, final success rate and wall clock.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import re
+import sys
+import time
+import traceback
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from agents import ALGOS
+
+#: sweep configs shipped with the package (agents/sweeps links to configs/sweeps in a checkout)
+SWEEP_DIR = Path(__file__).resolve().parent / "sweeps"
+AXES = ("algo", "env", "robot", "seed", "n_timesteps")
+SWEEP_KEYS = ("name", "description", *AXES, "env_kwargs", "hyperparams", "grid", "n_envs", "eval_freq",
+              "eval_episodes", "save_freq")
+ROBOTS = ("free", "panda")
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One grid point: what :func:`agents.train.train` gets."""
+
+    name: str
+    algo: str
+    env: str
+    robot: str
+    seed: int
+    n_timesteps: int | None
+    hyperparams: dict[str, Any] = field(default_factory=dict)
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    run: dict[str, int] = field(default_factory=dict)  # n_envs, eval_freq, eval_episodes, save_freq
+
+
+@dataclass(frozen=True)
+class Sweep:
+    name: str
+    trials: list[Trial]
+    description: str = ""
+
+
+def available_sweeps() -> list[str]:
+    return sorted(p.stem for p in SWEEP_DIR.glob("*.yaml"))
+
+
+def _as_list(v: Any) -> list[Any]:
+    return list(v) if isinstance(v, list) else [v]
+
+
+def _slug(v: Any) -> str:
+    s = re.sub(r"[^A-Za-z0-9_.+-]+", "_", str(v).replace("vs_gym/", "")).strip("._")
+    return re.sub(r"\.{2,}", "_", s) or "x"
+
+
+def _pos_int(v: Any, what: str, zero: bool = False) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < (0 if zero else 1):
+        raise ValueError(f"{what} must be a {'non-negative' if zero else 'positive'} integer, got {v!r}")
+    return v
+
+
+def load_sweep(path: str | Path) -> Sweep:
+    """Read and validate a sweep config (or a shipped sweep by name): every problem, unknown keys included, is a
+    ValueError naming the file and key, raised before anything runs."""
+    import vs_gym
+    from agents.evaluate import check_name
+    from agents.zoo import env_short
+
+    path = Path(path)
+    if not path.is_file() and path.suffix == "" and len(path.parts) == 1 and (SWEEP_DIR / f"{path}.yaml").is_file():
+        path = SWEEP_DIR / f"{path}.yaml"
+    if not path.is_file():
+        raise FileNotFoundError(f"sweep config {path} does not exist (shipped sweeps: {available_sweeps()})")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise ValueError(f"sweep {path}: not valid YAML ({e})") from e
+    if not isinstance(data, dict):
+        raise ValueError(f"sweep {path}: expected a mapping with algo, env, seed, ...")
+    extra = set(data) - set(SWEEP_KEYS)
+    if extra:
+        raise ValueError(f"sweep {path}: unknown key(s) {sorted(extra)}; allowed: {list(SWEEP_KEYS)}")
+    for key in ("algo", "env"):
+        if key not in data:
+            raise ValueError(f"sweep {path}: missing key {key!r}")
+    axes: dict[str, list[Any]] = {}
+    for key in AXES:
+        vals = _as_list(data.get(key, {"robot": "free", "seed": 0, "n_timesteps": None}.get(key)))
+        if not vals:
+            raise ValueError(f"sweep {path}: {key} is an empty list")
+        for v in vals:
+            if key == "algo" and v not in ALGOS:
+                raise ValueError(f"sweep {path}: algo {v!r} is not one of {list(ALGOS)}")
+            if key == "env" and v not in vs_gym.ENV_IDS:
+                raise ValueError(f"sweep {path}: env {v!r} is not one of {list(vs_gym.ENV_IDS)}")
+            if key == "robot" and v not in ROBOTS:
+                raise ValueError(f"sweep {path}: robot {v!r} is not one of {list(ROBOTS)}")
+            if key == "seed":
+                _pos_int(v, f"sweep {path}: seed", zero=True)
+            if key == "n_timesteps" and v is not None:
+                _pos_int(v, f"sweep {path}: n_timesteps")
+        if len(set(map(str, vals))) != len(vals):
+            raise ValueError(f"sweep {path}: {key} lists a value twice: {vals}")
+        axes[key] = vals
+    maps = {}
+    for key in ("env_kwargs", "hyperparams", "grid"):
+        m = data.get(key) or {}
+        if not isinstance(m, dict):
+            raise ValueError(f"sweep {path}: {key} must be a mapping, got {m!r}")
+        maps[key] = m
+    if "robot" in maps["env_kwargs"]:
+        raise ValueError(f"sweep {path}: env_kwargs.robot: use the robot key")
+    for k, v in maps["grid"].items():
+        if not isinstance(v, list) or not v:
+            raise ValueError(f"sweep {path}: grid.{k} must be a non-empty list of values, got {v!r}")
+        if k in maps["hyperparams"]:
+            raise ValueError(f"sweep {path}: {k} is both in hyperparams and in grid")
+        if k in ("n_timesteps", "n_envs"):
+            raise ValueError(f"sweep {path}: grid.{k}: use the {k} key")
+    for k in ("n_timesteps", "n_envs"):
+        if k in maps["hyperparams"]:
+            raise ValueError(f"sweep {path}: hyperparams.{k}: use the {k} key")
+    run = {k: _pos_int(data[k], f"sweep {path}: {k}") for k in ("n_envs", "eval_freq", "eval_episodes", "save_freq")
+           if data.get(k) is not None}
+    name = check_name(data.get("name", path.stem), f"sweep {path}: name")
+    gkeys = sorted(maps["grid"])
+    trials, seen = [], set()
+    for algo, env, robot, n, *gvals, seed in itertools.product(
+            axes["algo"], axes["env"], axes["robot"], axes["n_timesteps"], *(maps["grid"][k] for k in gkeys),
+            axes["seed"]):
+        over = dict(zip(gkeys, gvals))
+        parts = [env_short(env), robot, algo, *(f"{k}{_slug(v)}" for k, v in over.items())]
+        if n is not None:
+            parts.append(f"n{n}")
+        tname = "-".join([*map(_slug, parts), f"s{seed}"])
+        if tname in seen:
+            raise ValueError(f"sweep {path}: two grid points share the trial name {tname!r}")
+        seen.add(tname)
+        trials.append(Trial(tname, algo, env, robot, int(seed), n, {**maps["hyperparams"], **over},
+                            dict(maps["env_kwargs"]), run))
+    return Sweep(name, trials, str(data.get("description", "")))
+
+
+# ---------------------------------------------------------------------------------------------- running
+def trial_state(out: Path) -> str:
+    """``done`` (finished), ``interrupted`` (a checkpoint to resume), ``new`` (nothing usable: start afresh)."""
+    from agents.train import latest_checkpoint
+
+    meta = out / "metadata.json"
+    if (out / "model.zip").is_file() and meta.is_file():
+        try:
+            if not json.loads(meta.read_text()).get("interrupted", True):
+                return "done"
+        except (OSError, ValueError):
+            pass
+    if (out / "config.yaml").is_file() and latest_checkpoint(out) is not None:
+        return "interrupted"
+    return "new"
+
+
+def _read_meta(out: Path) -> dict[str, Any]:
+    try:
+        return json.loads((out / "metadata.json").read_text())
+    except (OSError, ValueError):
+        return {}
+
+
+def run_trial(trial: Trial, root: str) -> dict[str, Any]:
+    """Train one trial into ``root/<name>`` (resume or skip as its state says); a row of the summary, never
+    raises (a failure is ``status: failed`` with the error, also written to ``<name>/error.txt``)."""
+    from agents.evaluate import atomic_write
+    from agents.train import TrainingInterrupted, load_hyperparams, train
+
+    out = Path(root) / trial.name
+    state = trial_state(out)
+    row: dict[str, Any] = {"trial": trial.name, "status": "skipped (done)" if state == "done" else "",
+                           "success_rate": None, "wall_clock_s": None, "error": None}
+    if state != "done":
+        t0 = time.time()
+        try:
+            config = None
+            if state == "new":
+                hp = load_hyperparams(trial.algo, trial.env)
+                hp.update(trial.hyperparams)
+                config = Path(root) / ".configs" / f"{trial.name}.yaml"
+                atomic_write(config, yaml.safe_dump({"hyperparams": hp}, sort_keys=False))
+            r = trial.run
+            train(trial.algo, trial.env, n_timesteps=trial.n_timesteps, seed=trial.seed,
+                  env_kwargs={**trial.env_kwargs, "robot": trial.robot}, config=config, out=out,
+                  n_envs=r.get("n_envs") if state == "new" else None, resume=state == "interrupted",
+                  overwrite=state == "new", progress_bar=False, eval_freq=r.get("eval_freq"),
+                  eval_episodes=r.get("eval_episodes"), save_freq=r.get("save_freq"))
+            row["status"] = "resumed" if state == "interrupted" else "trained"
+            (out / "error.txt").unlink(missing_ok=True)
+        except BaseException as e:  # noqa: BLE001  (one trial's failure must not end the sweep)
+            if isinstance(e, (KeyboardInterrupt, TrainingInterrupted)):
+                raise  # the sweep stops (a checkpoint is saved); a rerun resumes
+            row.update(status="failed", error=f"{type(e).__name__}: {e}", wall_clock_s=round(time.time() - t0, 2))
+            try:
+                out.mkdir(parents=True, exist_ok=True)
+                (out / "error.txt").write_text(traceback.format_exc())
+            except OSError:
+                pass
+            return row
+    meta = _read_meta(out)
+    row["success_rate"] = meta.get("eval_success_rate_last")
+    row["wall_clock_s"] = meta.get("wall_clock_s")
+    return row
+
+
+def summary_markdown(sweep: Sweep, rows: list[dict[str, Any]]) -> str:
+    lines = [f"# Sweep {sweep.name}", "", "| trial | status | final success rate | wall clock s |",
+             "|---|---|---:|---:|"]
+    for r in rows:
+        sr = "-" if r["success_rate"] is None else f"{r['success_rate']:.2f}"
+        wc = "-" if r["wall_clock_s"] is None else f"{r['wall_clock_s']:.1f}"
+        status = r["status"] + (f": {r['error']}" if r["error"] else "")
+        lines.append(f"| {r['trial']} | {status.replace('|', '/')} | {sr} | {wc} |")
+    return "\n".join(lines) + "\n"
+
+
+def sweep(config: str | Path, out: str | Path | None = None, backend: Any = None,
+          log: Any = print) -> tuple[list[dict[str, Any]], dict[str, Path]]:
+    """Run every trial of the sweep ``config`` (local: one after another; Ray: one task per trial, ``n_envs`` CPUs
+    each); write ``OUT/summary.{md,json}`` (default ``OUT``: ``runs/sweeps/<name>``). Returns (rows, paths)."""
+    from agents.backends import run_tasks
+    from agents.evaluate import atomic_write
+
+    sw = load_sweep(config)
+    out = Path(out) if out else Path("runs") / "sweeps" / sw.name
+    if out.exists() and not out.is_dir():
+        raise FileExistsError(f"--out {out} exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    states = {t.name: trial_state(out / t.name) for t in sw.trials}
+    log(f"sweep {sw.name}: {len(sw.trials)} trials ({sum(s == 'done' for s in states.values())} done, "
+        f"{sum(s == 'interrupted' for s in states.values())} to resume) in {out}")
+
+    def done(i: int, row: dict[str, Any]) -> None:
+        log(f"sweep: {row['trial']}: {row['status']}" + (f" ({row['error']})" if row["error"] else ""))
+
+    rows = run_tasks(run_trial, [(t, str(out)) for t in sw.trials], backend,
+                     num_cpus=[float(t.run.get("n_envs", 1)) for t in sw.trials], on_done=done)
+    md = summary_markdown(sw, rows)
+    paths = {"markdown": out / "summary.md", "json": out / "summary.json"}
+    atomic_write(paths["markdown"], md)
+    atomic_write(paths["json"], json.dumps({"sweep": sw.name, "config": str(config),
+                                            "trials": [asdict(t) for t in sw.trials], "rows": rows}, indent=2))
+    return rows, paths
+
+
+# ---------------------------------------------------------------------------------------------- CLI
+def add_parser(subparsers: Any, guard: Any) -> None:
+    from agents.backends import add_backend_arguments
+
+    p = subparsers.add_parser("sweep", help="a grid of training runs from configs/sweeps/<name>.yaml",
+                              description="Train every grid point of a sweep config into OUT/<trial>/; a rerun skips "
+                                          "finished trials and resumes interrupted ones; prints a summary table.")
+    p.add_argument("--config", required=True, help="sweep YAML or a shipped sweep's name (configs/sweeps/)")
+    p.add_argument("--out", default=None, help="folder of the trial directories (default runs/sweeps/<name>)")
+    add_backend_arguments(p, "trials")
+    p.set_defaults(func=lambda a: guard(_main, a))
+
+
+def _main(a: argparse.Namespace) -> int:
+    from agents.backends import backend_of
+    from agents.train import TrainingInterrupted
+
+    backend = backend_of(a)
+    load_sweep(a.config)  # refuse a bad config before Ray starts
+    try:
+        rows, paths = sweep(a.config, a.out, backend, log=lambda m: print(m, file=sys.stderr))
+    except TrainingInterrupted as e:
+        print(f"vs-gym sweep: interrupted ({e}); rerun the same command to resume", file=sys.stderr)
+        return e.exit_status
+    print(paths["markdown"].read_text())
+    print("wrote " + ", ".join(str(p) for p in paths.values()), file=sys.stderr)
+    return 1 if any(r["status"] == "failed" for r in rows) else 0
