@@ -36,8 +36,8 @@ class BackendSpec:
 
 
 def check_backend(name: str = "local", workers: int | None = None, address: str | None = None) -> BackendSpec:
-    """ValueError for an unknown backend, a non-positive ``workers`` or ``--address`` without ``--backend ray``;
-    ImportError when Ray is missing for ``ray``."""
+    """ValueError for an unknown backend, a non-positive ``workers``, ``--workers``/``--address`` without
+    ``--backend ray`` or an unreachable ``--address``; ImportError when Ray is missing for ``ray``."""
     if name not in BACKENDS:
         raise ValueError(f"unknown --backend {name!r}; one of {list(BACKENDS)}")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
@@ -49,6 +49,8 @@ def check_backend(name: str = "local", workers: int | None = None, address: str 
             import ray  # noqa: F401
         except ImportError as e:
             raise ImportError(f"--backend ray needs Ray: pip install -e '.[distributed]' ({e})") from e
+    if address is not None:
+        resolve_address(address)  # an unreachable cluster is an error now, not after minutes of ray.init retries
     return BackendSpec(name, workers, address)
 
 
@@ -104,28 +106,35 @@ def resolve_address(address: str, timeout: float = CONNECT_TIMEOUT_S) -> str:
     return addr
 
 
+def init_ray(spec: BackendSpec) -> bool:
+    """``ray.init`` for ``spec`` (a local Ray of ``workers`` CPUs whose workers import this checkout, or the cluster
+    at ``spec.address``); every worker gets :data:`WORKER_ENV`. False when Ray was already initialised here."""
+    import logging
+
+    import ray
+
+    if ray.is_initialized():
+        return False
+    env_vars = dict(WORKER_ENV)
+    kw: dict[str, Any] = {}
+    if spec.address is None:
+        root = str(Path(__file__).resolve().parent.parent)  # local workers import the driver's packages
+        env_vars["PYTHONPATH"] = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH", "")) if p)
+        kw["num_cpus"] = spec.workers or os.cpu_count() or 1
+        kw["include_dashboard"] = False
+    else:
+        kw["address"] = resolve_address(spec.address)
+    ray.init(runtime_env={"env_vars": env_vars}, logging_level=logging.WARNING, log_to_driver=False, **kw)
+    return True
+
+
 @contextlib.contextmanager
 def ray_session(spec: BackendSpec) -> Iterator[int]:
     """Connect to (or start) Ray for ``spec``; yields the CPUs available. A Ray already initialised in this process
     (e.g. a test fixture) is reused and left running; one started here is shut down at the end."""
     import ray
 
-    started = False
-    if not ray.is_initialized():
-        env_vars = dict(WORKER_ENV)
-        kw: dict[str, Any] = {}
-        if spec.address is None:
-            # local workers import this checkout's packages, as the driver does
-            root = str(Path(__file__).resolve().parent.parent)
-            env_vars["PYTHONPATH"] = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH", "")) if p)
-            kw["num_cpus"] = spec.workers or os.cpu_count() or 1
-            kw["include_dashboard"] = False
-        else:
-            kw["address"] = resolve_address(spec.address)
-        import logging
-
-        ray.init(runtime_env={"env_vars": env_vars}, logging_level=logging.WARNING, log_to_driver=False, **kw)
-        started = True
+    started = init_ray(spec)
     try:
         yield int(ray.cluster_resources().get("CPU", 1))
     finally:
