@@ -33,7 +33,8 @@ def unpacked_wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
         z.extractall(site)
     for required in ("vs_gym/scenarios/pointsface.yaml", "agents/configs/sac.yaml",
                      "agents/suites/pointsface-free-easy.yaml", "agents/zoo/pointsface/free/sac.json",
-                     "agents/zoo/pointsface/free/sac.safetensors"):
+                     "agents/zoo/pointsface/free/sac.safetensors", "agents/sweeps/sac-pointsface-free.yaml",
+                     "agents/sweeps/tiny.yaml"):
         assert required in names, f"{required} missing from the wheel"
     return site
 
@@ -55,6 +56,9 @@ def test_an_installed_wheel_finds_its_scenarios_configs_suites_and_agents(unpack
         suite = load_suite("pointsface-free-easy")
         assert suite.env_id == "vs_gym/PointsFace-v1" and suite.episodes >= 20
         assert zoo_path("vs_gym/PointsFace-v1", "sac").is_file()
+        from agents.sweep import load_sweep
+
+        assert len(load_sweep("sac-pointsface-free").trials) == 3
         from agents.zoo import load_agent
 
         assert load_agent("zoo:sac", "vs_gym/PointsFace-v1", robot="free").model is not None
