@@ -37,7 +37,7 @@ class BackendSpec:
 
 def check_backend(name: str = "local", workers: int | None = None, address: str | None = None) -> BackendSpec:
     """ValueError for an unknown backend, a non-positive ``workers``, ``--workers``/``--address`` without
-    ``--backend ray`` or an unreachable ``--address``; ImportError when Ray is missing for ``ray``."""
+    ``--backend ray`` an unreachable ``--address`` or (``ray``) no Ray installed."""
     if name not in BACKENDS:
         raise ValueError(f"unknown --backend {name!r}; one of {list(BACKENDS)}")
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int) or workers < 1):
@@ -48,7 +48,7 @@ def check_backend(name: str = "local", workers: int | None = None, address: str 
         try:
             import ray  # noqa: F401
         except ImportError as e:
-            raise ImportError(f"--backend ray needs Ray: pip install -e '.[distributed]' ({e})") from e
+            raise ValueError(f"--backend ray needs Ray: pip install -e '.[distributed]' ({e})") from e
     if address is not None:
         resolve_address(address)  # an unreachable cluster is an error now, not after minutes of ray.init retries
     return BackendSpec(name, workers, address)
@@ -142,18 +142,22 @@ def ray_session(spec: BackendSpec) -> Iterator[int]:
             ray.shutdown()
 
 
-def _pin_threads() -> None:
+def _prepare_worker(cwd: str) -> None:
+    """One thread for torch/OpenMP/MKL, and the driver's working directory (relative ``PATH.zip`` policies and
+    output folders), where this machine has it."""
     for k, v in WORKER_ENV.items():
         os.environ[k] = v
     from agents import set_torch_threads
 
     set_torch_threads(1)
+    if os.path.isdir(cwd):
+        os.chdir(cwd)
 
 
-def _chunk_task(suite: Any, spec: str, indices: list[int], record: bool,
+def _chunk_task(cwd: str, suite: Any, spec: str, indices: list[int], record: bool,
                 policy_kwargs: dict[str, Any] | None) -> tuple[list[dict], list[dict], float]:
     """One Ray task: episodes ``indices`` of a cell, and the task's wall clock."""
-    _pin_threads()
+    _prepare_worker(cwd)
     from agents.evaluate import run_episodes
 
     t0 = time.perf_counter()
@@ -208,7 +212,7 @@ def evaluate_cells(cells: Sequence[Cell], backend: BackendSpec | None = None,
         plan = []
         for c in cells:
             sref = suite_refs.setdefault(id(c.suite), ray.put(c.suite))
-            plan.append([task.remote(sref, c.spec, idx, c.record, c.policy_kwargs)
+            plan.append([task.remote(os.getcwd(), sref, c.spec, idx, c.record, c.policy_kwargs)
                          for idx in chunks(c.suite.episodes, workers)])
         if log:
             log(f"ray: {len(cells)} cells as {sum(map(len, plan))} tasks on {workers} workers")
@@ -238,8 +242,10 @@ def run_tasks(fn: Callable[..., Any], args: Sequence[tuple], backend: BackendSpe
     import ray
 
     with ray_session(backend):
-        remote = ray.remote(max_retries=0)(_threaded(fn))
-        refs = [remote.options(num_cpus=(num_cpus[i] if num_cpus else 1)).remote(*a) for i, a in enumerate(args)]
+        remote = ray.remote(max_retries=0)(_in_worker(fn))
+        cwd = os.getcwd()
+        refs = [remote.options(num_cpus=(num_cpus[i] if num_cpus else 1)).remote(cwd, *a)
+                for i, a in enumerate(args)]
         index = {r: i for i, r in enumerate(refs)}
         results: list[Any] = [None] * len(refs)
         pending = list(refs)
@@ -252,13 +258,13 @@ def run_tasks(fn: Callable[..., Any], args: Sequence[tuple], backend: BackendSpe
         return results
 
 
-def _threaded(fn: Callable[..., Any]) -> Callable[..., Any]:
-    """``fn`` with the worker's threads pinned first."""
-    import functools
-
-    @functools.wraps(fn)
-    def wrapper(*a: Any) -> Any:
-        _pin_threads()
+def _in_worker(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """``fn(*a)`` as ``wrapper(cwd, *a)``, after :func:`_prepare_worker`."""
+    def wrapper(cwd: str, *a: Any) -> Any:
+        _prepare_worker(cwd)
         return fn(*a)
+
+    wrapper.__name__ = wrapper.__qualname__ = getattr(fn, "__name__", "task")  # Ray's task name (no __wrapped__:
+    # Ray would check the arguments against fn's signature)
 
     return wrapper

@@ -268,7 +268,7 @@ def sweep(config: str | Path, out: str | Path | None = None, backend: Any = None
     def done(i: int, row: dict[str, Any]) -> None:
         log(f"sweep: {row['trial']}: {row['status']}" + (f" ({row['error']})" if row["error"] else ""))
 
-    rows = run_tasks(run_trial, [(t, str(out)) for t in sw.trials], backend,
+    rows = run_tasks(run_trial, [(t, str(out.resolve())) for t in sw.trials], backend,
                      num_cpus=[float(t.run.get("n_envs", 1)) for t in sw.trials], on_done=done)
     md = summary_markdown(sw, rows)
     paths = {"markdown": out / "summary.md", "json": out / "summary.json"}

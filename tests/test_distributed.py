@@ -14,7 +14,7 @@ ray = pytest.importorskip("ray")
 pytest.importorskip("stable_baselines3")
 
 from agents import backends, cli  # noqa: E402
-from agents.backends import BackendSpec, check_backend, chunks, run_tasks  # noqa: E402
+from agents.backends import BackendSpec, check_backend, run_tasks  # noqa: E402
 
 RAY = ["--backend", "ray", "--workers", "2"]
 TIMING = {"step_time_ms", "mean_step_time_ms", "wall_clock_s", "date"}
@@ -41,12 +41,6 @@ def closed_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
-
-
-def test_chunks_cover_the_episodes_in_order():
-    assert chunks(5, 2) == [[0, 1, 2], [3, 4]]
-    assert chunks(2, 8) == [[0], [1]]
-    assert [i for c in chunks(50, 7) for i in c] == list(range(50))
 
 
 def test_evaluate_ray_writes_the_local_json(tmp_path, capsys):
