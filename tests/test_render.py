@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import json
 import math
+import subprocess
+import sys
 from pathlib import Path
 
 import gymnasium as gym
@@ -444,3 +447,24 @@ def test_windowed_render_equals_full_frame(env_id: str, robot: str, obs_mode: st
         assert np.abs(s_win - s_full)[:2].max() * px < 0.05
     assert windowed >= 1  # (a close target covers more than half the image: then the full frame is rendered)
     env.close()
+
+
+# ---------------------------------------------------------------------------------------------- memory
+def test_make_close_cycles_do_not_leak_render_scene_memory() -> None:
+    """40 make/reset/step/close cycles of a Panda pixel env (render scene with arm stand-ins) grow RSS by < 30 MB
+    after 3 warm-up cycles (PyBullet kept ~3.3 MB per cycle of vertex-list meshes before ``mesh_file``)."""
+    bench = Path(__file__).resolve().parents[1] / "benchmarks" / "memory_cycles.py"
+    out = subprocess.run([sys.executable, str(bench), "--robots", "panda", "--modes", "pixels", "--cycles", "40",
+                          "--warmup", "3", "--json"], capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    r = json.loads(out.stdout.strip().splitlines()[-1])
+    assert r["growth_mb"] < 30.0, f"RSS grew by {r['growth_mb']:.1f} MB over 40 cycles: {r['trace_mb']}"
+
+
+def test_mesh_files_are_shared_and_load_the_same_mesh() -> None:
+    mesh = render.disc_mesh([0.0, 0.0, 0.0], [0.0, 0.0, 1.0], 0.01, 24)
+    path = render.mesh_file(mesh)
+    assert render.mesh_file(mesh) == path and Path(path).exists()
+    V = np.array([[float(v) for v in ln.split()[1:]] for ln in Path(path).read_text().splitlines()
+                  if ln.startswith("v ")])
+    assert np.array_equal(V, mesh[0])

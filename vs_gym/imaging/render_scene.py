@@ -31,7 +31,12 @@ All PyBullet matrices come from :meth:`vs_gym.camera.Camera.opengl_view_matrix` 
 
 from __future__ import annotations
 
+import atexit
+import hashlib
 import math
+import os
+import shutil
+import tempfile
 import weakref
 from dataclasses import dataclass
 from typing import Any
@@ -257,12 +262,47 @@ def render_client(
 
 
 # ---------------------------------------------------------------------------------------------- bodies
-def _mesh_body(client: int, mesh: tuple[Array, list[int], Array], rgba: Any, wTb: ArrayLike | None = None) -> int:
+_MESH_FILES: dict[str, str] = {}
+_MESH_DIR: list[tuple[int, str]] = []  # [(owner pid, folder)]
+
+
+def _remove_mesh_dir(path: str, pid: int) -> None:
+    if os.getpid() == pid:  # never from a forked child: the folder is its parent's
+        shutil.rmtree(path, ignore_errors=True)
+
+
+def mesh_file(mesh: tuple[Array, list[int], Array]) -> str:
+    """Path of a Wavefront ``.obj`` file holding ``mesh`` (per-vertex normals, same vertex order), written once per
+    process into a temporary folder removed at exit (content-addressed, so equal meshes share one file).
+
+    PyBullet keeps about 380 bytes per vertex of every ``createVisualShape(vertices=...)`` for the life of the
+    process, even after ``resetSimulation`` and ``disconnect``; a mesh loaded from a file is freed with its client
+    (``benchmarks/memory_cycles.py``)."""
     V, idx, N = mesh
-    vis = p.createVisualShape(
-        p.GEOM_MESH, vertices=np.asarray(V).tolist(), indices=list(idx), normals=np.asarray(N).tolist(),
-        rgbaColor=list(rgba), physicsClientId=client,
-    )
+    V, N = np.ascontiguousarray(V, dtype=float), np.ascontiguousarray(N, dtype=float)
+    I = np.asarray(idx, dtype=np.int64)
+    key = hashlib.sha1(V.tobytes() + N.tobytes() + I.tobytes()).hexdigest()
+    if not _MESH_DIR or _MESH_DIR[0][0] != os.getpid():  # a forked child gets its own folder
+        folder = tempfile.mkdtemp(prefix="vs_gym_meshes_")
+        atexit.register(_remove_mesh_dir, folder, os.getpid())
+        _MESH_DIR[:] = [(os.getpid(), folder)]
+        _MESH_FILES.clear()
+    path = _MESH_FILES.get(key)
+    if path is None or not os.path.exists(path):
+        path = os.path.join(_MESH_DIR[0][1], f"{key}.obj")
+        lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in V.tolist()]
+        lines += [f"vn {x!r} {y!r} {z!r}" for x, y, z in N.tolist()]
+        lines += [f"f {a}//{a} {b}//{b} {c}//{c}" for a, b, c in (I.reshape(-1, 3) + 1).tolist()]
+        tmp = f"{path}.{os.getpid()}.tmp"
+        with open(tmp, "w") as fh:
+            fh.write("\n".join(lines) + "\n")
+        os.replace(tmp, path)
+        _MESH_FILES[key] = path
+    return path
+
+
+def _mesh_body(client: int, mesh: tuple[Array, list[int], Array], rgba: Any, wTb: ArrayLike | None = None) -> int:
+    vis = p.createVisualShape(p.GEOM_MESH, fileName=mesh_file(mesh), rgbaColor=list(rgba), physicsClientId=client)
     pos, quat = sim_scene.pose_to_pybullet(np.eye(4) if wTb is None else wTb)
     return p.createMultiBody(baseVisualShapeIndex=vis, basePosition=pos, baseOrientation=quat, physicsClientId=client)
 
