@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -68,7 +69,7 @@ class VisualServoEnv(gym.Env):
     velocities divided by their limits (``control="joints"``, Panda only).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
 
     def __init__(
         self,
@@ -98,7 +99,11 @@ class VisualServoEnv(gym.Env):
         self.obs_mode = _choice("obs_mode", obs_mode, OBS_MODES)
         self.feature_source = _choice("feature_source", feature_source, FEATURE_SOURCES)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode={render_mode!r} is not allowed; choose one of [None, 'rgb_array']")
+            raise ValueError(f"render_mode={render_mode!r} is not allowed; choose one of [None, 'rgb_array', 'human']")
+        if render_mode == "human":
+            from vs_gym.imaging.views import check_display
+
+            check_display()
         self.render_mode = render_mode
         if isinstance(feature_noise_px, bool) or not isinstance(feature_noise_px, (int, float)) or not (
             math.isfinite(feature_noise_px) and feature_noise_px >= 0
@@ -187,7 +192,7 @@ class VisualServoEnv(gym.Env):
             return FreeCameraPlant(self.scenario.obstacles, self.scenario.camera_radius)
         from vs_gym.plants.panda import PandaPlant
 
-        return PandaPlant(self.scenario)
+        return PandaPlant(self.scenario, gui=self.render_mode == "human")
 
     def _make_sensor(self) -> Any:
         if self.obs_mode == "features" and self.feature_source == "analytic":
@@ -279,6 +284,8 @@ class VisualServoEnv(gym.Env):
         self._hold = 0
         self._cTo = self.plant.cTo
         obs, _, _, info = self._evaluate(initial=True)
+        if self.render_mode == "human":
+            self.render()
         return obs, info
 
     def _sample_initial_pose(self, max_tries: int = 5000) -> None:
@@ -319,6 +326,8 @@ class VisualServoEnv(gym.Env):
         self._steps += 1
         self._cTo = self.plant.cTo
         obs, reward, terminated, info = self._evaluate()
+        if self.render_mode == "human":
+            self.render()
         return obs, reward, terminated, False, info
 
     def _evaluate(self, initial: bool = False) -> tuple[dict, float, bool, dict]:
@@ -349,6 +358,7 @@ class VisualServoEnv(gym.Env):
         self._s_obs = s_obs
         # success is judged on the true features, the reward on the observed ones (the same without noise)
         err_true = self._error_to_goal_px(kp_true)
+        self._err_px = err_true
         err_obs = self._error_to_goal_px(self.features.keypoints(s_obs)) if altered else err_true
         px_true = s_true * self._feat_scale + self._feat_offset
         px_obs = s_obs * self._feat_scale + self._feat_offset if altered else px_true.copy()
@@ -431,6 +441,14 @@ class VisualServoEnv(gym.Env):
 
     # ------------------------------------------------------------------ rendering, pickling, closing
     def render(self) -> NDArray[np.uint8] | None:
+        """``rgb_array``: the external view (uint8 HxWx3). ``human``: show the external view and the eye-in-hand
+        image (features drawn) in a window, and for the Panda the simulation in PyBullet's GUI; returns None."""
+        if self.render_mode == "human":
+            if self._cTo is not None:
+                from vs_gym.imaging.views import render_human
+
+                render_human(self)
+            return None
         if self.render_mode != "rgb_array":
             return None
         from vs_gym.imaging.render_scene import external_view
@@ -438,6 +456,10 @@ class VisualServoEnv(gym.Env):
         return external_view(self)
 
     def close(self) -> None:
+        if "vs_gym.imaging.render_scene" in sys.modules:  # something may have been viewed: close its scenes
+            from vs_gym.imaging.views import close_views
+
+            close_views(self)
         if getattr(self, "_sensor", None) is not None:
             self._sensor.close()
         if getattr(self, "plant", None) is not None:

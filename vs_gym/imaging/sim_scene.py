@@ -48,10 +48,14 @@ POST_RGBA = (0.35, 0.35, 0.35, 1.0)
 
 
 # ---------------------------------------------------------------------------------------------- client lifecycle
-def connect() -> int:
-    """A new PyBullet ``DIRECT`` client (own id; never the global default) with ``pybullet_data`` on the path."""
-    client = p.connect(p.DIRECT)
+def connect(gui: bool = False) -> int:
+    """A new PyBullet ``DIRECT`` client (own id; never the global default) with ``pybullet_data`` on the path;
+    ``gui=True``: a ``GUI`` client instead (one per process, PyBullet's rule; for ``render_mode="human"``)."""
+    client = p.connect(p.GUI if gui else p.DIRECT)
     if client < 0:
+        if gui:
+            raise RuntimeError("could not open PyBullet's GUI (PyBullet allows one GUI client per process, and it "
+                               "needs a display with OpenGL)")
         raise RuntimeError("could not start a PyBullet DIRECT client")
     p.setAdditionalSearchPath(pybullet_data.getDataPath(), physicsClientId=client)
     p.setGravity(0.0, 0.0, 0.0, physicsClientId=client)

@@ -465,12 +465,15 @@ class PandaPlant(Plant):
 
     n_joints = N_ARM_JOINTS
 
-    def __init__(self, scenario: Scenario | str = "pointsface") -> None:
+    def __init__(self, scenario: Scenario | str = "pointsface", gui: bool = False) -> None:
         self.scenario = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
         sc = self.scenario
         self.wTo = np.array(sc.world_target_pose, dtype=float)
-        self._client: int | None = sim_scene.connect()
+        self._client: int | None = sim_scene.connect(gui=gui)
         kw = {"physicsClientId": self._client}
+        if gui:  # no side panels, and no drawing while the scene is built
+            p.configureDebugVisualizer(p.COV_ENABLE_GUI, 0, **kw)
+            p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 0, **kw)
         self.robot = scene_load_panda(self._client)
         self.table = sim_scene.build_table(self._client, sc)
         self.target_bodies = sim_scene.build_target_bodies(self._client, sc)
@@ -501,6 +504,10 @@ class PandaPlant(Plant):
         self._seed_wTc = self._wTc.copy()
         Jt = self.kin.world_jacobian_t(self._F, self._seed_wTc[:3, 3])
         self._seed_pinv = Jt @ np.linalg.inv(Jt.T @ Jt + 1e-12 * np.eye(6))
+        if gui:
+            target = self.wTo[:3, 3]
+            p.resetDebugVisualizerCamera(1.5, 50.0, -30.0, [0.5 * target[0], 0.5 * target[1], 0.3], **kw)
+            p.configureDebugVisualizer(p.COV_ENABLE_RENDERING, 1, **kw)
 
     # ------------------------------------------------------------------ state
     def _set_q(self, q: Array, F: Array | None = None) -> None:
