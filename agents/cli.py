@@ -117,6 +117,8 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--out", default=None, help="output directory (default results/<suite>/): <policy>.json, .csv")
     p.add_argument("--overwrite", action="store_true", help="replace existing <policy>.json/.csv in --out")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: honest per-step times)")
+    p.add_argument("--video", default=None, metavar="DIR", help="film one episode to DIR/<policy>_ep<K>.mp4")
+    p.add_argument("--video-episode", type=int, default=0, metavar="K", help="episode filmed by --video (default 0)")
     p.set_defaults(func=functools.partial(_guarded, "evaluate", _evaluate))
 
     p = subparsers.add_parser("compare", help="leaderboard of several policies on one suite",
@@ -128,6 +130,7 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--out", default=None, help="output directory (default results/compare-<suite>/)")
     p.add_argument("--overwrite", action="store_true")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: honest per-step times)")
+    p.add_argument("--video", default=None, metavar="DIR", help="film the --plot-episode of each policy to DIR")
     p.set_defaults(func=functools.partial(_guarded, "compare", _compare))
 
     from agents.leaderboard import add_parser as add_leaderboard
@@ -180,14 +183,14 @@ def _evaluate(a: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise FileExistsError(f"--out {out} exists and is not a directory")
     check_no_results(list(result_paths(out, label)), a.overwrite)  # before the run, not after it
-    result = evaluate_policy(suite, a.policy)
+    result = evaluate_policy(suite, a.policy, video=a.video, video_episode=a.video_episode)
     jpath, cpath = write_result(result, out, label, overwrite=a.overwrite)
     s = result["summary"]
     fmt = lambda v, d, u: "-" if v is None else f"{v:.{d}f} {u}"  # noqa: E731
     print(f"{a.policy} on {suite.name}: success {s['success_pct']:.1f}% ({s['episodes']} episodes), "
           f"FOV loss {s['fov_pct']:.1f}%, median final error {fmt(s['median_final_error_px'], 2, 'px')}, "
           f"median time to success {fmt(s['median_time_to_success_s'], 2, 's')}")
-    print(f"wrote {jpath} and {cpath}")
+    print(f"wrote {jpath} and {cpath}" + (f" and {result['video']}" if "video" in result else ""))
     return 0
 
 
@@ -201,7 +204,7 @@ def _compare(a: argparse.Namespace) -> int:
     suite = with_episodes(load_suite(a.suite), a.episodes)
     specs = [s.strip() for s in a.policies.split(",") if s.strip()]
     out = Path(a.out) if a.out else Path("results") / f"compare-{suite.name}"
-    paths = compare(suite, specs, out, episode=a.plot_episode, overwrite=a.overwrite)
+    paths = compare(suite, specs, out, episode=a.plot_episode, overwrite=a.overwrite, video=a.video)
     print(paths["markdown"].read_text())
     print("wrote " + ", ".join(str(p) for p in paths.values()))
     return 0

@@ -186,9 +186,11 @@ def plot_camera_paths(results: list[dict[str, Any]], episode: int, path: Path, t
 
 
 # ---------------------------------------------------------------------------------------------- driver
-def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwrite: bool = False) -> dict[str, Path]:
+def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwrite: bool = False,
+            video: str | Path | None = None) -> dict[str, Path]:
     """Evaluate every policy on ``suite``; write per-policy JSON/CSV, leaderboard.{md,json} and plots (``episode``
-    is the one drawn in the trajectory plots). Nothing is written, and no folder created, when a check fails."""
+    is the one drawn in the trajectory plots; with ``video``, also filmed: ``video/<policy>_ep<episode>.mp4``).
+    Nothing is written, and no folder created, when a check fails."""
     if not specs:
         raise ValueError("--policies is empty")
     if len(set(specs)) != len(specs):
@@ -209,7 +211,7 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
              "success_plot": out / "success.png", "image_plot": out / f"image_trajectories_ep{episode}.png",
              "camera_plot": out / f"camera_paths_ep{episode}.png"}
     check_no_results([*paths.values(), *(p for s in specs for p in result_paths(out, policy_label(s)))], overwrite)
-    results = [evaluate_policy(suite, spec, record=True) for spec in specs]
+    results = [evaluate_policy(suite, spec, record=True, video=video, video_episode=episode) for spec in specs]
     for r in results:
         write_result(r, out, policy_label(r["policy"]))
     from agents.evaluate import _jsonable
@@ -224,4 +226,7 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
     plot_image_trajectories(results, episode, cam.width, cam.height, paths["image_plot"], suite.name)
     plot_camera_paths(results, episode, paths["camera_plot"], suite.name)
     atomic_write(paths["markdown"], leaderboard_markdown(suite, results))
+    for r in results:
+        if "video" in r:
+            paths[f"video:{r['policy']}"] = Path(r["video"])
     return paths

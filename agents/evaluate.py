@@ -20,6 +20,7 @@ import os
 import re
 import tempfile
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -337,11 +338,13 @@ def make_policy(spec: str, env: gym.Env, env_id: str, policy_kwargs: dict[str, A
 
 
 # ---------------------------------------------------------------------------------------------- evaluation
-def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int, goal_pose: np.ndarray | None = None
+def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int, goal_pose: np.ndarray | None = None,
+                on_step: Callable[[gym.Env, dict[str, Any]], None] | None = None,
                 ) -> tuple[dict[str, Any], dict[str, Any]]:
     """One episode from ``cTo0`` (and ``goal_pose``, default the scenario's): (metrics, trajectory with
     ``keypoints_px`` (T+1,k,2) and ``camera`` (T+1,3)). ``metrics["initial_pose"]`` (and ``goal_pose``) with
-    ``seed`` replay the episode: ``run_episode(env, policy, metrics["initial_pose"], metrics["seed"])``."""
+    ``seed`` replay the episode: ``run_episode(env, policy, metrics["initial_pose"], metrics["seed"])``.
+    ``on_step(env, info)`` is called after the reset and after every step (e.g. :class:`agents.video.EpisodeVideo`)."""
     options: dict[str, Any] = {"initial_pose": np.array(cTo0, dtype=float)}
     if goal_pose is not None:
         options["goal_pose"] = np.array(goal_pose, dtype=float)
@@ -351,6 +354,8 @@ def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int, goal_pos
     if hasattr(policy, "observe_info"):
         policy.observe_info(info)
     u = env.unwrapped
+    if on_step is not None:
+        on_step(env, info)
     feats, cams = [keypoints_px(u, info["target_pose_cam"])], [camera_position(info["target_pose_cam"])]
     err0 = float(info["feature_error_px"])
     margin = float(info["min_fov_margin_px"])
@@ -364,6 +369,8 @@ def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int, goal_pos
         steps += 1
         if hasattr(policy, "observe_info"):
             policy.observe_info(info)
+        if on_step is not None:
+            on_step(env, info)
         feats.append(keypoints_px(u, info["target_pose_cam"]))
         cams.append(camera_position(info["target_pose_cam"]))
         margin = min(margin, float(info["min_fov_margin_px"]))
@@ -403,20 +410,36 @@ def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int, goal_pos
     return metrics, traj
 
 
-def evaluate_policy(suite: Suite, spec: str, record: bool = False, policy_kwargs: dict[str, Any] | None = None
-                    ) -> dict[str, Any]:
+def evaluate_policy(suite: Suite, spec: str, record: bool = False, policy_kwargs: dict[str, Any] | None = None,
+                    video: str | Path | None = None, video_episode: int = 0) -> dict[str, Any]:
     """Run the policy ``spec`` on every start of ``suite``; ``{"suite", "policy", "summary", "episodes"}``
-    (plus ``"trajectories"`` when ``record``)."""
+    (plus ``"trajectories"`` when ``record``). ``video``: a folder; episode ``video_episode`` is filmed to
+    ``video/<policy label>_ep<K>.mp4`` (:mod:`agents.video`; its path is ``result["video"]``)."""
+    if video is not None and (isinstance(video_episode, bool) or not isinstance(video_episode, int)
+                              or not 0 <= video_episode < suite.episodes):
+        raise ValueError(f"--video-episode {video_episode} is outside the suite's {suite.episodes} episodes")
     starts, goals = suite_starts(suite), suite_goals(suite)
     env = make_suite_env(suite)
+    film = None
     try:
         policy = make_policy(spec, env, suite.env_id, policy_kwargs)
         episodes, trajs = [], []
         for i, (cTo0, goal) in enumerate(zip(starts, goals)):
-            m, tr = run_episode(env, policy, cTo0, suite.seed + i, goal)
+            if video is not None and i == video_episode:
+                from agents.video import EpisodeVideo, video_path
+
+                label = policy_label(spec)
+                film = EpisodeVideo(video_path(video, label, i), label, 1.0 / float(env.unwrapped.model.dt))
+            m, tr = run_episode(env, policy, cTo0, suite.seed + i, goal, on_step=film if i == video_episode else None)
+            if film is not None and i == video_episode:
+                video_file = film.close()
             episodes.append({"episode": i, **m})
             if record:
                 trajs.append(tr)
+    except BaseException:
+        if film is not None:
+            film.abort()
+        raise
     finally:
         env.close()
     result = {"suite": asdict(suite), "policy": spec, "summary": summarize(episodes), "episodes": episodes}
@@ -424,6 +447,8 @@ def evaluate_policy(suite: Suite, spec: str, record: bool = False, policy_kwargs
         result["policy_kwargs"] = dict(policy_kwargs)
     if record:
         result["trajectories"] = trajs
+    if film is not None:
+        result["video"] = str(video_file)
     return result
 
 

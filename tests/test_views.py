@@ -145,3 +145,50 @@ def test_video_recorder_writes_atomically(tmp_path: Path) -> None:
     cap = cv2.VideoCapture(str(path))
     assert cap.isOpened() and int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) == 5
     cap.release()
+
+
+def _read_video(path: Path) -> tuple[list[np.ndarray], int, int, int]:
+    cap = cv2.VideoCapture(str(path))
+    assert cap.isOpened(), f"cv2.VideoCapture cannot open {path}"
+    n, w, h = (int(cap.get(k)) for k in (cv2.CAP_PROP_FRAME_COUNT, cv2.CAP_PROP_FRAME_WIDTH,
+                                         cv2.CAP_PROP_FRAME_HEIGHT))
+    frames = []
+    while True:
+        ok, f = cap.read()
+        if not ok:
+            break
+        frames.append(f)
+    cap.release()
+    return frames, n, w, h
+
+
+def test_evaluate_video_films_the_chosen_episode(tmp_path: Path) -> None:
+    from agents.cli import main
+
+    rc = main(["evaluate", "--env", "vs_gym/PointsFace-v1", "--policy", "ibvs", "--episodes", "2", "--env-kwargs",
+               "robot=free", "--out", str(tmp_path / "res"), "--video", str(tmp_path / "v"), "--video-episode", "1"])
+    assert rc == 0
+    result = json.loads((tmp_path / "res" / "ibvs.json").read_text())
+    path = tmp_path / "v" / "ibvs_ep1.mp4"
+    assert sorted(p.name for p in (tmp_path / "v").iterdir()) == ["ibvs_ep1.mp4"], "no temporary file is left"
+    frames, n, w, h = _read_video(path)
+    steps = result["episodes"][1]["steps"]
+    env = gym.make("vs_gym/PointsFace-v1", robot="free")
+    cam = env.unwrapped.camera
+    env.close()
+    ext_w, ext_h = views.EXTERNAL_SIZE
+    assert n == len(frames) == steps + 1, "one frame after the reset and one per step"
+    assert (w, h) == (ext_w + round(cam.width * ext_h / cam.height), ext_h + views.CAPTION_HEIGHT)
+    diff = np.abs(frames[0].astype(int) - frames[-1].astype(int)).max(axis=2)
+    assert (diff > 40).mean() > 0.002, "the last frame differs from the first (camera marker, image, caption)"
+
+
+def test_compare_video_films_the_plot_episode_per_policy(tmp_path: Path) -> None:
+    from agents.cli import main
+
+    rc = main(["compare", "--suite", "pointsface-free-easy", "--policies", "ibvs,pbvs", "--episodes", "1",
+               "--out", str(tmp_path / "cmp"), "--video", str(tmp_path / "v")])
+    assert rc == 0
+    for name in ("ibvs", "pbvs"):
+        frames, n, w, h = _read_video(tmp_path / "v" / f"{name}_ep0.mp4")
+        assert n == len(frames) > 1
