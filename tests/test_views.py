@@ -105,13 +105,20 @@ def test_human_render_mode_opens_windows_under_xvfb(xdisplay: str, robot: str) -
     assert res["gui"] == (robot == "panda"), "the Panda's simulation runs in PyBullet's GUI client"
 
 
-def test_human_mode_is_registered_and_needs_a_display(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_human_mode_without_a_display_warns_and_shows_nothing(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Headless (Gymnasium's check_env makes every declared render mode): a warning, no window, render() -> None."""
     assert "human" in vs_gym.VisualServoEnv.metadata["render_modes"]
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    if sys.platform.startswith("linux"):
-        with pytest.raises(RuntimeError, match="needs a display"):
-            gym.make("vs_gym/PointsFace-v1", robot="free", render_mode="human")
+    if not sys.platform.startswith("linux"):
+        pytest.skip("the display test is for Linux")
+    for robot in ("free", "panda"):
+        with pytest.warns(UserWarning, match="without a display"):
+            env = gym.make("vs_gym/PointsFace-v1", robot=robot, render_mode="human")
+        env.reset(seed=0)
+        env.step(np.zeros(6, np.float32))
+        assert env.render() is None and env.unwrapped not in views._VIEWERS
+        env.close()
 
 
 @pytest.mark.parametrize("robot", ["free", "panda"])

@@ -100,11 +100,16 @@ class VisualServoEnv(gym.Env):
         self.feature_source = _choice("feature_source", feature_source, FEATURE_SOURCES)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode={render_mode!r} is not allowed; choose one of [None, 'rgb_array', 'human']")
-        if render_mode == "human":
-            from vs_gym.imaging.views import check_display
-
-            check_display()
         self.render_mode = render_mode
+        self._show = False  # human mode with a display: windows are opened
+        if render_mode == "human":
+            import warnings
+
+            from vs_gym.imaging.views import NO_DISPLAY_WARNING, display_available
+
+            self._show = display_available()
+            if not self._show:  # e.g. Gymnasium's check_env makes every declared render mode, headless too
+                warnings.warn(NO_DISPLAY_WARNING, stacklevel=2)
         if isinstance(feature_noise_px, bool) or not isinstance(feature_noise_px, (int, float)) or not (
             math.isfinite(feature_noise_px) and feature_noise_px >= 0
         ):
@@ -192,7 +197,7 @@ class VisualServoEnv(gym.Env):
             return FreeCameraPlant(self.scenario.obstacles, self.scenario.camera_radius)
         from vs_gym.plants.panda import PandaPlant
 
-        return PandaPlant(self.scenario, gui=self.render_mode == "human")
+        return PandaPlant(self.scenario, gui=self._show)
 
     def _make_sensor(self) -> Any:
         if self.obs_mode == "features" and self.feature_source == "analytic":
@@ -444,7 +449,7 @@ class VisualServoEnv(gym.Env):
         """``rgb_array``: the external view (uint8 HxWx3). ``human``: show the external view and the eye-in-hand
         image (features drawn) in a window, and for the Panda the simulation in PyBullet's GUI; returns None."""
         if self.render_mode == "human":
-            if self._cTo is not None:
+            if self._show and self._cTo is not None:
                 from vs_gym.imaging.views import render_human
 
                 render_human(self)
@@ -473,6 +478,10 @@ class VisualServoEnv(gym.Env):
     def __setstate__(self, state: dict[str, Any]) -> None:
         plant_state = state.pop("_plant_state")
         self.__dict__.update(state)
+        if getattr(self, "_show", False):  # a window only where this process has a display
+            from vs_gym.imaging.views import display_available
+
+            self._show = display_available()
         self.plant = self._make_plant()
         self.plant.set_state(plant_state)
         self._sensor = self._make_sensor()

@@ -145,12 +145,15 @@ _VIEWERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _NON_INTERACTIVE = ("agg", "pdf", "ps", "svg", "pgf", "cairo", "template")
 
 
-def check_display() -> None:
-    """Raise a clear error when no window can be opened (no ``DISPLAY`` on Linux)."""
-    if os.name == "posix" and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY") \
-            and os.uname().sysname == "Linux":
-        raise RuntimeError("render_mode='human' needs a display (DISPLAY is not set): run under a desktop or "
-                           "`xvfb-run`, or use render_mode='rgb_array'")
+def display_available() -> bool:
+    """Whether a window can be opened: a ``DISPLAY`` (or Wayland) on Linux; assumed elsewhere."""
+    if os.name == "posix" and os.uname().sysname == "Linux":
+        return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+    return True
+
+
+NO_DISPLAY_WARNING = ("render_mode='human' without a display (DISPLAY is not set): nothing is shown and the Panda "
+                      "runs in a DIRECT client; run under a desktop or `xvfb-run`, or use render_mode='rgb_array'")
 
 
 class HumanViewer:
