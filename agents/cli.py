@@ -121,6 +121,8 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--overwrite", action="store_true", help="replace existing <policy>.json/.csv in --out")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: honest per-step times)")
     add_backend_arguments(p, "chunks of episodes")
+    p.add_argument("--video", default=None, metavar="DIR", help="film one episode to DIR/<policy>_ep<K>.mp4")
+    p.add_argument("--video-episode", type=int, default=0, metavar="K", help="episode filmed by --video (default 0)")
     p.set_defaults(func=functools.partial(_guarded, "evaluate", _evaluate))
 
     p = subparsers.add_parser("compare", help="leaderboard of several policies on one suite",
@@ -133,6 +135,7 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--overwrite", action="store_true")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: honest per-step times)")
     add_backend_arguments(p, "chunks of each policy's episodes")
+    p.add_argument("--video", default=None, metavar="DIR", help="film the --plot-episode of each policy to DIR")
     p.set_defaults(func=functools.partial(_guarded, "compare", _compare))
 
     from agents.leaderboard import add_parser as add_leaderboard
@@ -164,6 +167,7 @@ def _evaluate(a: argparse.Namespace) -> int:
     from agents.backends import Cell, backend_of, evaluate_cells
     from agents.evaluate import (
         check_no_results,
+        evaluate_policy,
         load_suite,
         make_suite,
         policy_label,
@@ -188,14 +192,19 @@ def _evaluate(a: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise FileExistsError(f"--out {out} exists and is not a directory")
     check_no_results(list(result_paths(out, label)), a.overwrite)  # before the run, not after it
-    result = evaluate_cells([Cell(suite, a.policy)], backend)[0][0]
+    if a.video is not None:
+        if backend is not None and backend.name != "local":
+            raise ValueError("--video films in this process: use it with --backend local")
+        result = evaluate_policy(suite, a.policy, video=a.video, video_episode=a.video_episode)
+    else:
+        result = evaluate_cells([Cell(suite, a.policy)], backend)[0][0]
     jpath, cpath = write_result(result, out, label, overwrite=a.overwrite)
     s = result["summary"]
     fmt = lambda v, d, u: "-" if v is None else f"{v:.{d}f} {u}"  # noqa: E731
     print(f"{a.policy} on {suite.name}: success {s['success_pct']:.1f}% ({s['episodes']} episodes), "
           f"FOV loss {s['fov_pct']:.1f}%, median final error {fmt(s['median_final_error_px'], 2, 'px')}, "
           f"median time to success {fmt(s['median_time_to_success_s'], 2, 's')}")
-    print(f"wrote {jpath} and {cpath}")
+    print(f"wrote {jpath} and {cpath}" + (f" and {result['video']}" if "video" in result else ""))
     return 0
 
 
@@ -211,7 +220,8 @@ def _compare(a: argparse.Namespace) -> int:
     suite = with_episodes(load_suite(a.suite), a.episodes)
     specs = [s.strip() for s in a.policies.split(",") if s.strip()]
     out = Path(a.out) if a.out else Path("results") / f"compare-{suite.name}"
-    paths = compare(suite, specs, out, episode=a.plot_episode, overwrite=a.overwrite, backend=backend)
+    paths = compare(suite, specs, out, episode=a.plot_episode, overwrite=a.overwrite, backend=backend,
+                    video=a.video)
     print(paths["markdown"].read_text())
     print("wrote " + ", ".join(str(p) for p in paths.values()))
     return 0
