@@ -1,6 +1,7 @@
 """vs-gym: constrained visual servoing as a Gymnasium environment. Conventions: :mod:`vs_gym.conventions`.
 
-``import vs_gym`` registers the ids in :data:`ENV_IDS`.
+``import vs_gym`` registers the ids in :data:`ENV_IDS`, each with the native batch
+(:class:`vs_gym.vector_env.VisualServoVectorEnv`, ``gym.make_vec(..., vectorization_mode="vector_entry_point")``).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ for _env_id, _scenario in ENV_SCENARIOS.items():
         gym.register(
             id=_env_id,
             entry_point="vs_gym.env:VisualServoEnv",
+            vector_entry_point="vs_gym.vector_env:VisualServoVectorEnv",  # the native batch (robot="free")
             kwargs={"scenario": _scenario},
             max_episode_steps=load_scenario(_scenario).max_episode_steps,
         )

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -114,11 +115,16 @@ class Camera:
             np.minimum(u + 0.5, self.width - 0.5 - u), np.minimum(v + 0.5, self.height - 0.5 - v)
         )
 
-    def min_margin_px(self, xy: ArrayLike) -> float:
+    def min_margin_px(self, xy: ArrayLike) -> Any:
         """``min(fov_margin_px(to_pixels(xy)))`` for normalised points ``(k, 2)``, from their bounding box in
-        normalised coordinates (no per-point conversion: this runs at every step)."""
+        normalised coordinates (no per-point conversion: this runs at every step). Points ``(..., k, 2)`` give
+        ``(...)`` margins (the same operations, elementwise)."""
         xmin, xmax, ymin, ymax = self.normalized_bounds
         xy = np.asarray(xy, dtype=float)
+        if xy.ndim > 2:
+            lo, hi = xy.min(axis=-2), xy.max(axis=-2)
+            return np.minimum(np.minimum(lo[..., 0] - xmin, xmax - hi[..., 0]) * self.fx,
+                              np.minimum(lo[..., 1] - ymin, ymax - hi[..., 1]) * self.fy)
         (x0, y0), (x1, y1) = xy.min(axis=0).tolist(), xy.max(axis=0).tolist()
         return min(min(x0 - xmin, xmax - x1) * self.fx, min(y0 - ymin, ymax - y1) * self.fy)
 

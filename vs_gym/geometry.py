@@ -90,6 +90,41 @@ def exp_se3(xi: ArrayLike) -> Array:
     )
 
 
+def exp_se3_batch(xi: ArrayLike) -> Array:
+    """:func:`exp_se3` over leading axes: twists ``(..., 6)`` -> poses ``(..., 4, 4)`` (the same closed form, SPEC I.8,
+    evaluated elementwise with the same operation order; the Taylor branch where ``th^2 < 1e-10``)."""
+    x = np.asarray(xi, dtype=float)
+    vx, vy, vz, wx, wy, wz = np.moveaxis(x, -1, 0)
+    th2 = wx * wx + wy * wy + wz * wz
+    small = th2 < 1e-10
+    with np.errstate(divide="ignore", invalid="ignore"):
+        th = np.sqrt(th2)
+        st, ct = np.sin(th), np.cos(th)
+        a = np.where(small, 1.0 - th2 / 6.0, st / th)
+        b = np.where(small, 0.5 - th2 / 24.0, (1.0 - ct) / th2)
+        c = np.where(small, 1.0 / 6.0 - th2 / 120.0, (th - st) / (th2 * th))
+    xx, yy, zz, xy, xz, yz = wx * wx, wy * wy, wz * wz, wx * wy, wx * wz, wy * wz
+    out = np.empty(x.shape[:-1] + (4, 4))
+    out[..., 0, 0] = 1.0 + b * (xx - th2)
+    out[..., 0, 1] = -a * wz + b * xy
+    out[..., 0, 2] = a * wy + b * xz
+    out[..., 1, 0] = a * wz + b * xy
+    out[..., 1, 1] = 1.0 + b * (yy - th2)
+    out[..., 1, 2] = -a * wx + b * yz
+    out[..., 2, 0] = -a * wy + b * xz
+    out[..., 2, 1] = a * wx + b * yz
+    out[..., 2, 2] = 1.0 + b * (zz - th2)
+    j00, j01, j02 = 1.0 + c * (xx - th2), -b * wz + c * xy, b * wy + c * xz
+    j10, j11, j12 = b * wz + c * xy, 1.0 + c * (yy - th2), -b * wx + c * yz
+    j20, j21, j22 = -b * wy + c * xz, b * wx + c * yz, 1.0 + c * (zz - th2)
+    out[..., 0, 3] = j00 * vx + j01 * vy + j02 * vz
+    out[..., 1, 3] = j10 * vx + j11 * vy + j12 * vz
+    out[..., 2, 3] = j20 * vx + j21 * vy + j22 * vz
+    out[..., 3, :3] = 0.0
+    out[..., 3, 3] = 1.0
+    return out
+
+
 def log_se3(T: ArrayLike) -> Array:
     """Logarithm of a pose: the twist ``(v, w)`` with ``exp_se3(xi) = T``."""
     T = np.asarray(T, dtype=float)

@@ -59,6 +59,51 @@ def occluded_by_obstacles(cTo: Array, samples_o: Array, obstacles: tuple[Obstacl
     return False
 
 
+def segments_hit_box(p0: Array, p1: Array, center: Array, half: Array) -> NDArray[np.bool_]:
+    """:func:`segment_hits_box` over leading axes: segments ``p0 -> p1`` ``(..., 3)`` (broadcast) -> ``(...)``."""
+    d = p1 - p0
+    lo, hi = center - half - p0, center + half - p0
+    flat = np.abs(d) < 1e-15
+    with np.errstate(divide="ignore", invalid="ignore"):
+        a, b = lo / d, hi / d
+    a, b = np.minimum(a, b), np.maximum(a, b)
+    a = np.where(flat, -np.inf, a)
+    b = np.where(flat, np.inf, b)
+    t0 = np.maximum(1e-9, a.max(axis=-1))
+    t1 = np.minimum(1.0 - 1e-9, b.min(axis=-1))
+    miss_flat = (flat & ((lo > 0.0) | (hi < 0.0))).any(axis=-1)
+    return (t0 <= t1) & ~miss_flat
+
+
+def segments_hit_sphere(p0: Array, p1: Array, center: Array, radius: float) -> NDArray[np.bool_]:
+    """:func:`segment_hits_sphere` over leading axes (broadcast ``(..., 3)``) -> ``(...)``."""
+    d = p1 - p0
+    dd = np.sum(d * d, axis=-1)
+    t = np.clip(np.sum((center - p0) * d, axis=-1) / dd, 0.0, 1.0)
+    q = p0 + t[..., None] * d - center
+    return np.sum(q * q, axis=-1) < radius * radius
+
+
+def occluded_by_obstacles_batch(cTo: Array, samples_o: Array, obstacles: tuple[Obstacle, ...]) -> NDArray[np.bool_]:
+    """:func:`occluded_by_obstacles` for poses ``(..., 4, 4)``, samples ``(k, 3)`` or ``(..., k, 3)`` -> ``(...)``."""
+    out = np.zeros(cTo.shape[:-2], dtype=bool)
+    if not obstacles:
+        return out
+    R, t = cTo[..., :3, :3], cTo[..., :3, 3]
+    eye = -np.einsum("...ji,...j->...i", R, t)[..., None, :]  # (..., 1, 3)
+    for ob in obstacles:
+        if ob.shape == "box":
+            hit = segments_hit_box(eye, samples_o, ob.position, 0.5 * ob.size)
+        else:
+            hit = segments_hit_sphere(eye, samples_o, ob.position, float(ob.radius))
+        out |= hit.any(axis=-1)
+    return out
+
+
+#: reason codes of :func:`observe_view_batch` (index -> :attr:`View.reason`)
+VIEW_REASONS: tuple[str | None, ...] = (None, "fov", "self_occlusion", "occlusion")
+
+
 class View(NamedTuple):
     """What the camera sees at one pose: the first failed check, the FOV margin, features and their key points."""
 
@@ -97,6 +142,43 @@ def observe_view(
     return View(None, margin, s, kp)
 
 
+class ViewBatch(NamedTuple):
+    """:class:`View` for a batch of poses ``(N, 4, 4)``: reason codes (index into :data:`VIEW_REASONS`), margins
+    (``-inf`` where the target reaches the camera plane), features and key points (undefined where ``front`` is
+    False), and ``front``."""
+
+    code: NDArray[np.int8]
+    margin_px: Array
+    s: Array
+    keypoints: Array
+    front: NDArray[np.bool_]
+
+
+def observe_view_batch(
+    features: FeatureSet,
+    cTo: Array,
+    camera: Camera,
+    margin_px: float,
+    obstacles: tuple[Obstacle, ...] = (),
+    quantize: bool = False,
+) -> ViewBatch:
+    """:func:`observe_view` over poses ``(N, 4, 4)`` with the features' batched methods: the same checks in the same
+    order of precedence (in front, inside the image, facing, mutual occlusion, obstacles), no loop over poses."""
+    front = features.min_depth(cTo) > camera.near
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        s = features.project(cTo)
+        if quantize:
+            s = s.astype(np.float32).astype(np.float64)
+        kp = features.keypoints(s)
+        margin = np.where(front, camera.min_margin_px(kp), -np.inf)
+        fov = ~front | (margin < margin_px)
+        occluded = features.mutual_occlusion(cTo)
+        if obstacles:
+            occluded = occluded | occluded_by_obstacles_batch(cTo, features.occlusion_samples(cTo), obstacles)
+        code = np.select([fov, ~features.facing(cTo), occluded], [1, 2, 3], 0).astype(np.int8)
+    return ViewBatch(code, margin, s, kp, front)
+
+
 def check_visibility(
     features: FeatureSet,
     cTo: Array,
@@ -108,6 +190,22 @@ def check_visibility(
     ``"occlusion"``; ``s`` is None when the target reaches the camera plane (which counts as ``"fov"``)."""
     v = observe_view(features, cTo, camera, margin_px, obstacles)
     return v.reason, v.margin_px, v.s
+
+
+def in_admissible_set_batch(cTo: Array, alpha: float, beta: float, d: float) -> NDArray[np.bool_]:
+    """:func:`in_admissible_set` over poses ``(..., 4, 4)`` (SPEC I.5) -> ``(...)``."""
+    T, r3 = cTo[..., :3, 3], cTo[..., :3, 2]
+    w = T - np.array([0.0, 0.0, d])
+    n = np.sqrt(np.sum(w * w, axis=-1))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        u = w / n[..., None]
+        return (
+            (n > 0.0)
+            & (np.abs(np.arctan2(u[..., 0], u[..., 2])) < alpha)
+            & (np.abs(np.arcsin(np.clip(u[..., 1], -1.0, 1.0))) < beta)
+            & (np.sum(u * r3, axis=-1) > 0.0)
+            & (np.sum(T * r3, axis=-1) > 0.0)
+        )
 
 
 def admissible_cone(camera: Camera, rho: float, margin_px: float = 0.5) -> tuple[float, float, float]:

@@ -113,8 +113,13 @@ class SpheresFeature(FeatureSet):
         return float(np.min(cc[:, 2] - self.radii))
 
     def occlusion_samples(self, cTo: ArrayLike) -> Array:
-        """For each ball, its surface point nearest to the camera."""
+        """For each ball, its surface point nearest to the camera: ``(k, 3)``, or ``(..., k, 3)`` for poses
+        ``(..., 4, 4)``."""
         cTo = np.asarray(cTo, dtype=float)
+        if batch.is_batch(cTo):
+            eye_b = -np.einsum("...ji,...j->...i", cTo[..., :3, :3], cTo[..., :3, 3])[..., None, :]
+            d_b = eye_b - self.centers
+            return self.centers + self.radii[:, None] * d_b / np.sqrt(np.sum(d_b * d_b, axis=-1, keepdims=True))
         eye = -cTo[:3, :3].T @ cTo[:3, 3]
         d = eye - self.centers
         return self.centers + self.radii[:, None] * d / np.linalg.norm(d, axis=1, keepdims=True)

@@ -1,0 +1,277 @@
+"""``VisualServoVectorEnv``: N free-camera :class:`~vs_gym.env.VisualServoEnv` episodes stepped as one batch.
+
+``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point", robot="free", ...)`` builds it (issue #11).
+The step has no Python loop over the N envs: the camera update (SPEC I.8, :func:`vs_gym.plants.free.move_batch`),
+the features and visibility checks (:func:`vs_gym.visibility.observe_view_batch`, the target classes' batched
+methods), the v1 success test, the reward and the time limit are array operations. Resets loop over the envs being
+reset only to draw each one's candidate starts from its own ``np_random`` (the single env's sampler, so that starts
+equal ``SyncVectorEnv``'s on the same seeds); the candidates are checked as one batch.
+
+Semantics are those of N single envs (``gym.make``, TimeLimit) in a ``SyncVectorEnv`` with the default autoreset
+(``NEXT_STEP``): observations, rewards, terminations, truncations and the info keys (Gymnasium's vector format,
+``_key`` masks) agree within float32 rounding. With ``feature_noise_px`` the noise of all envs comes from one
+generator (seeded from the reset seed): equal in distribution, deterministic per seed.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+from numpy.typing import NDArray
+
+from vs_gym.env import OBS_BOUND, TERMINATION_REASONS, VisualServoEnv
+from vs_gym.geometry import camera_pose_error
+from vs_gym.plants.free import in_collision_batch, move_batch
+from vs_gym.visibility import admissible_cone, in_admissible_set_batch, observe_view_batch
+
+Array = NDArray[np.float64]
+
+#: reason codes of the batch: index -> ``info["termination_reason"]``
+REASONS: tuple[str | None, ...] = (None, *TERMINATION_REASONS)
+_CODE = {r: i for i, r in enumerate(REASONS)}
+_VIEW_TO_CODE = np.array([0, _CODE["fov"], _CODE["self_occlusion"], _CODE["occlusion"]], dtype=np.int8)
+_REASON_OBJ = np.array(REASONS, dtype=object)
+#: what the batch cannot do, and the value it needs
+_UNBATCHABLE = {"robot": "free", "control": "twist", "obs_mode": "features", "feature_source": "analytic",
+                "render_mode": None}
+_ALTERNATIVE = "use gym.make_vec(..., vectorization_mode='async') or 'sync' (one VisualServoEnv per sub-env)"
+
+
+class VisualServoVectorEnv(VectorEnv):
+    """The native batch (module docstring). Keyword arguments are :class:`VisualServoEnv`'s plus ``num_envs`` and
+    ``max_episode_steps`` (the id's TimeLimit, passed by ``gym.make_vec``)."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, **env_kwargs: Any) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
+            raise ValueError(f"num_envs={num_envs!r} must be an integer >= 1")
+        env_kwargs.setdefault("robot", "panda")  # VisualServoEnv's default, refused below with the alternative
+        for key, need in _UNBATCHABLE.items():
+            value = env_kwargs.get(key, need)
+            if value != need:
+                raise ValueError(f"the native batch (vectorization_mode='vector_entry_point') needs {key}={need!r}, "
+                                 f"got {key}={value!r}; {_ALTERNATIVE}")
+        self._env = env = VisualServoEnv(**env_kwargs)  # validation, spaces, model, sampler: the template
+        self.num_envs = int(num_envs)
+        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
+        self.single_observation_space = env.observation_space
+        self.single_action_space = env.action_space
+        self.observation_space = batch_space(env.observation_space, self.num_envs)
+        self.action_space = batch_space(env.action_space, self.num_envs)
+        self.render_mode = None
+        self.scenario, self.model, self.features = env.scenario, env.model, env.features
+        sc, n = env.scenario, self.num_envs
+        self._cone = admissible_cone(sc.camera, sc.target.extent) if sc.sampler.admissible else None
+        self._limits = np.asarray(env._limits, dtype=float)
+        self._goal32 = env._goal32
+        self._goal_kp = env._goal_kp
+        self._noise_std = env._noise_std
+        self._noisy = env._noisy
+        self._noise_rng = np.random.default_rng()
+        self._rngs: list[np.random.Generator | None] = [None] * n
+        self._cTo = np.tile(np.eye(4), (n, 1, 1))
+        self._s_obs = np.tile(self._goal32.astype(np.float64), (n, 1))
+        self._hold = np.zeros(n, dtype=np.int64)
+        self._steps = np.zeros(n, dtype=np.int64)
+        self._autoreset = np.zeros(n, dtype=bool)
+        self._needs_reset = True
+        self._all = np.arange(n)
+
+    # ------------------------------------------------------------------ Gymnasium VectorEnv API
+    def reset(self, *, seed: int | list[int | None] | None = None,
+              options: dict[str, Any] | None = None) -> tuple[dict[str, Any], dict[str, Any]]:
+        """Reset every sub-env: sub-env ``i`` is seeded with ``seed + i`` (a list: one seed each), as
+        ``SyncVectorEnv`` does; ``None`` keeps each one's generator (a fresh random one the first time)."""
+        if options:
+            raise ValueError(f"reset options {sorted(options)} are not supported by the native batch; {_ALTERNATIVE}")
+        n = self.num_envs
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, (int, np.integer)):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)
+            if len(seeds) != n:
+                raise ValueError(f"reset(seed=list) needs {n} seeds, got {len(seeds)}")
+        for i, s in enumerate(seeds):
+            if s is not None or self._rngs[i] is None:
+                self._rngs[i] = gym.utils.seeding.np_random(s)[0]
+        if seeds[0] is not None:
+            self._noise_rng = np.random.default_rng([int(seeds[0]), 11])
+        self._cTo = self._sample_starts(self._all)
+        self._hold[:] = 0
+        self._steps[:] = 0
+        initial = np.ones(n, dtype=bool)
+        obs, _, _, info = self._evaluate(initial)
+        self._autoreset = np.zeros(n, dtype=bool)
+        self._needs_reset = False
+        return obs, info
+
+    def step(self, actions: Any) -> tuple[dict[str, Any], Array, NDArray[np.bool_], NDArray[np.bool_], dict]:
+        """One step of every sub-env; those that ended at the previous step are reset instead (``NEXT_STEP``)."""
+        if self._needs_reset:
+            raise RuntimeError("call reset() before step()")
+        ar = self._autoreset
+        any_reset = bool(ar.any())
+        a = self._validate(actions, ar if any_reset else None)
+        self._cTo = move_batch(self._cTo, a * self._limits, self.model.dt)
+        self._steps += 1
+        if any_reset:
+            idx = np.flatnonzero(ar)
+            self._cTo[idx] = self._sample_starts(idx)
+            self._steps[idx] = 0
+            self._hold[idx] = 0
+        obs, reward, terminated, info = self._evaluate(ar)
+        if self.max_episode_steps is not None:
+            truncated = self._steps >= self.max_episode_steps
+            if any_reset:
+                truncated &= ~ar
+        else:
+            truncated = np.zeros(self.num_envs, dtype=bool)
+        self._autoreset = terminated | truncated
+        return obs, reward, terminated, truncated, info
+
+    def close_extras(self, **kwargs: Any) -> None:
+        self._env.close()
+
+    # ------------------------------------------------------------------ HER helpers (vectorised)
+    def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
+        """:meth:`VisualServoEnv.compute_reward` (dense / sparse, failure penalty), vectorised; ``info`` may also be
+        this batch's vector-format info dict."""
+        if isinstance(info, dict) and isinstance(info.get("termination_reason"), np.ndarray):
+            info = [{"termination_reason": r} for r in info["termination_reason"]]
+        return self._env.compute_reward(achieved_goal, desired_goal, info)
+
+    def error_px(self, achieved: Any, desired: Any) -> Array:
+        """:meth:`VisualServoEnv.error_px` (largest key-point distance, pixels), vectorised."""
+        return self._env.error_px(achieved, desired)
+
+    # ------------------------------------------------------------------ internals
+    def _validate(self, actions: Any, skip: NDArray[np.bool_] | None) -> Array:
+        """The single env's action check on every stepped row (rows being reset are ignored, as by SyncVectorEnv)."""
+        shape = (self.num_envs,) + self.single_action_space.shape
+        try:
+            a = np.asarray(actions, dtype=float)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"actions must be an array of shape {shape}, got {actions!r}") from e
+        if a.shape != shape:
+            raise ValueError(f"actions must have shape {shape}, got shape {a.shape}")
+        if skip is not None:
+            a = np.where(skip[:, None], 0.0, a)
+        peak = float(np.abs(a).max())
+        if not peak <= 1.0:
+            if not np.all(np.isfinite(a)):
+                raise ValueError("actions contain NaN or inf")
+            if peak > 1.0 + 1e-6:
+                raise ValueError(f"action components must lie in [-1, 1], got a peak of {peak}")
+            a = np.clip(a, -1.0, 1.0)
+        return a
+
+    def _sample_starts(self, idx: NDArray[np.int64], max_tries: int = 5000) -> Array:
+        """Starts of the sub-envs ``idx``: each draws candidate batches from its own generator with the scenario's
+        sampler (as :meth:`VisualServoEnv._sample_initial_pose`) and keeps the first that is visible with the
+        sampler's margin, inside V' if asked, and collision-free; the candidates are checked as one batch."""
+        sc, sampler, goal = self.scenario, self.scenario.sampler, self.model.goal_pose
+        out = np.empty((len(idx), 4, 4))
+        pending = list(range(len(idx)))
+        tries = np.zeros(len(idx), dtype=np.int64)
+        while pending:
+            cands = [sampler.candidates(self._rngs[idx[j]], goal, sc.camera) for j in pending]
+            counts = [len(c) for c in cands]
+            C = np.concatenate(cands) if sum(counts) else np.empty((0, 4, 4))
+            ok = observe_view_batch(self.features, C, sc.camera, sampler.min_margin_px, sc.obstacles).code == 0
+            if self._cone is not None:
+                ok &= in_admissible_set_batch(C, *self._cone)
+            ok &= ~in_collision_batch(C, sc.obstacles, sc.camera_radius)
+            left, start = [], 0
+            for j, k in zip(pending, counts):
+                hit = np.flatnonzero(ok[start:start + k])
+                if hit.size:
+                    out[j] = C[start + hit[0]]
+                else:
+                    tries[j] += k
+                    if tries[j] >= max_tries:
+                        raise RuntimeError(f"could not sample a valid initial pose in {max_tries} tries")
+                    left.append(j)
+                start += k
+            pending = left
+        return out
+
+    def _keypoint_error(self, kp: Array) -> Array:
+        """``VisualServoEnv._error_to_goal_px`` per row: largest key-point distance to the goal (pixels)."""
+        d = (kp - self._goal_kp) * self._env._px_scale
+        d *= d
+        return np.sqrt(np.max(d[..., 0] + d[..., 1], axis=-1))
+
+    def _evaluate(self, initial: NDArray[np.bool_]) -> tuple[dict[str, Any], Array, NDArray[np.bool_], dict]:
+        """``VisualServoEnv._evaluate`` for every sub-env at once (``initial``: rows just reset)."""
+        sc, env, cTo, n = self.scenario, self._env, self._cTo, self.num_envs
+        view = observe_view_batch(self.features, cTo, sc.camera, sc.fov_margin_px, sc.obstacles, quantize=True)
+        code = _VIEW_TO_CODE[view.code]
+        if sc.obstacles:
+            code = np.where(in_collision_batch(cTo, sc.obstacles, sc.camera_radius) & ~initial, _CODE["collision"],
+                            code)
+        front = view.front
+        all_front = bool(front.all())
+        s_true = view.s if all_front else np.where(front[:, None], view.s, self._s_obs)
+        kp_true = view.keypoints if all_front else self.features.keypoints(s_true)
+        if self._noisy:
+            s32 = (s_true + self._noise_rng.normal(size=s_true.shape) * self._noise_std).astype(np.float32)
+            check = np.ones(n, dtype=bool)
+        else:
+            s32 = s_true.astype(np.float32)
+            check = code != 0
+        if check.any():
+            with np.errstate(invalid="ignore"):
+                bad = check & ~(np.abs(s32).max(axis=-1) < OBS_BOUND)
+            if bad.any():
+                s32[bad] = np.clip(np.nan_to_num(s32[bad], nan=0.0), -OBS_BOUND, OBS_BOUND)
+        s_obs = s32.astype(np.float64)
+        err_true = self._keypoint_error(kp_true)
+        px_true = s_true * env._feat_scale + env._feat_offset
+        altered = (s_obs != s_true).any(axis=-1)
+        if altered.any():
+            err_obs = np.where(altered, self._keypoint_error(self.features.keypoints(s_obs)), err_true)
+            px_obs = s_obs * env._feat_scale + env._feat_offset
+        else:
+            err_obs, px_obs = err_true, px_true.copy()
+        self._s_obs = s_obs
+        # success test v1: inside the threshold for success_hold_steps consecutive steps (docs/conventions.md)
+        inside = (code == 0) & (err_true < sc.success_threshold_px) & ~initial
+        self._hold = np.where(inside, self._hold + 1, 0)
+        success = self._hold >= sc.success_hold_steps
+        code = np.where(success, _CODE["success"], code)
+        terminated = (code != 0) & ~initial
+        pose_m, pose_rad = camera_pose_error(cTo, env._pose_error.center, env.model.goal_pose[:3, :3])
+        if env.reward_type == "dense":
+            reward = -np.minimum(err_obs / sc.reward_scale_px, 1.0)
+        else:
+            reward = -(err_obs >= sc.success_threshold_px).astype(float)
+        failed = terminated & (code != _CODE["success"])
+        reward = np.where(failed, reward - sc.failure_penalty, reward)
+        reward[initial] = 0.0
+        goal = np.broadcast_to(self._goal32, s32.shape).copy()
+        obs = {"observation": s32.copy(), "achieved_goal": s32, "desired_goal": goal}
+        values = {
+            "is_success": success,
+            "termination_reason": _REASON_OBJ[np.where(terminated, code, 0)],
+            "features_px": px_obs,
+            "features_px_true": px_true,
+            "feature_error_px": err_true,
+            "target_pose_cam": cTo.copy(),
+            "min_fov_margin_px": view.margin_px,
+            "hold_steps": self._hold.copy(),
+            "pose_error_m": pose_m,
+            "pose_error_rad": pose_rad,
+            "steps": self._steps.copy(),
+        }
+        info: dict[str, Any] = {}
+        for k, v in values.items():
+            info[k] = v
+            info["_" + k] = np.ones(n, dtype=bool)
+        return obs, reward, terminated, info
