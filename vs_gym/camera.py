@@ -122,7 +122,10 @@ class Camera:
         xmin, xmax, ymin, ymax = self.normalized_bounds
         xy = np.asarray(xy, dtype=float)
         if xy.ndim > 2:
-            lo, hi = xy.min(axis=-2), xy.max(axis=-2)
+            lo, hi = xy[..., 0, :].copy(), xy[..., 0, :].copy()  # pairwise: exact, faster than min(axis=-2)
+            for k in range(1, xy.shape[-2]):
+                np.minimum(lo, xy[..., k, :], out=lo)
+                np.maximum(hi, xy[..., k, :], out=hi)
             return np.minimum(np.minimum(lo[..., 0] - xmin, xmax - hi[..., 0]) * self.fx,
                               np.minimum(lo[..., 1] - ymin, ymax - hi[..., 1]) * self.fy)
         (x0, y0), (x1, y1) = xy.min(axis=0).tolist(), xy.max(axis=0).tolist()

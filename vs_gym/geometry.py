@@ -94,7 +94,19 @@ def exp_se3_batch(xi: ArrayLike) -> Array:
     """:func:`exp_se3` over leading axes: twists ``(..., 6)`` -> poses ``(..., 4, 4)`` (the same closed form, SPEC I.8,
     evaluated elementwise with the same operation order; the Taylor branch where ``th^2 < 1e-10``)."""
     x = np.asarray(xi, dtype=float)
-    vx, vy, vz, wx, wy, wz = np.moveaxis(x, -1, 0)
+    rows = exp_se3_rows(*np.moveaxis(x, -1, 0))
+    out = np.empty(x.shape[:-1] + (4, 4))
+    for i in range(3):
+        for j in range(4):
+            out[..., i, j] = rows[i][j]
+    out[..., 3, :3] = 0.0
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def exp_se3_rows(vx: Array, vy: Array, vz: Array, wx: Array, wy: Array, wz: Array) -> list[list[Array]]:
+    """The top three rows ``[[r00, r01, r02, t0], ...]`` of :func:`exp_se3_batch` from the twist components (arrays
+    of any one shape): what a structure-of-arrays pose update composes with."""
     th2 = wx * wx + wy * wy + wz * wz
     small = th2 < 1e-10
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -104,25 +116,14 @@ def exp_se3_batch(xi: ArrayLike) -> Array:
         b = np.where(small, 0.5 - th2 / 24.0, (1.0 - ct) / th2)
         c = np.where(small, 1.0 / 6.0 - th2 / 120.0, (th - st) / (th2 * th))
     xx, yy, zz, xy, xz, yz = wx * wx, wy * wy, wz * wz, wx * wy, wx * wz, wy * wz
-    out = np.empty(x.shape[:-1] + (4, 4))
-    out[..., 0, 0] = 1.0 + b * (xx - th2)
-    out[..., 0, 1] = -a * wz + b * xy
-    out[..., 0, 2] = a * wy + b * xz
-    out[..., 1, 0] = a * wz + b * xy
-    out[..., 1, 1] = 1.0 + b * (yy - th2)
-    out[..., 1, 2] = -a * wx + b * yz
-    out[..., 2, 0] = -a * wy + b * xz
-    out[..., 2, 1] = a * wx + b * yz
-    out[..., 2, 2] = 1.0 + b * (zz - th2)
     j00, j01, j02 = 1.0 + c * (xx - th2), -b * wz + c * xy, b * wy + c * xz
     j10, j11, j12 = b * wz + c * xy, 1.0 + c * (yy - th2), -b * wx + c * yz
     j20, j21, j22 = -b * wy + c * xz, b * wx + c * yz, 1.0 + c * (zz - th2)
-    out[..., 0, 3] = j00 * vx + j01 * vy + j02 * vz
-    out[..., 1, 3] = j10 * vx + j11 * vy + j12 * vz
-    out[..., 2, 3] = j20 * vx + j21 * vy + j22 * vz
-    out[..., 3, :3] = 0.0
-    out[..., 3, 3] = 1.0
-    return out
+    return [
+        [1.0 + b * (xx - th2), -a * wz + b * xy, a * wy + b * xz, j00 * vx + j01 * vy + j02 * vz],
+        [a * wz + b * xy, 1.0 + b * (yy - th2), -a * wx + b * yz, j10 * vx + j11 * vy + j12 * vz],
+        [-a * wy + b * xz, a * wx + b * yz, 1.0 + b * (zz - th2), j20 * vx + j21 * vy + j22 * vz],
+    ]
 
 
 def log_se3(T: ArrayLike) -> Array:
@@ -174,7 +175,17 @@ def adjoint(T: ArrayLike) -> Array:
 
 
 def rpy_to_matrix(rpy: ArrayLike) -> Array:
-    """Rotation ``Rz(yaw) @ Ry(pitch) @ Rx(roll)`` from ``(roll, pitch, yaw)`` in radians."""
+    """Rotation ``Rz(yaw) @ Ry(pitch) @ Rx(roll)`` from ``(roll, pitch, yaw)`` in radians; ``(..., 3)`` angles give
+    ``(..., 3, 3)`` (the same products, elementwise)."""
+    if np.ndim(rpy) > 1:
+        a = np.asarray(rpy, dtype=float)
+        cr, sr, cp, sp = np.cos(a[..., 0]), np.sin(a[..., 0]), np.cos(a[..., 1]), np.sin(a[..., 1])
+        cy, sy = np.cos(a[..., 2]), np.sin(a[..., 2])
+        return np.stack([
+            np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], -1),
+            np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], -1),
+            np.stack([-sp, cp * sr, cp * cr], -1),
+        ], -2)
     r, p, y = np.asarray(rpy, dtype=float).reshape(3).tolist()
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
     return np.array(
@@ -202,10 +213,14 @@ def camera_pose_error(cTo: ArrayLike, goal_center_o: ArrayLike, goal_R: ArrayLik
     The angle is ``acos((tr(R R*^T) - 1) / 2)`` with ``tr(R R*^T) = sum(R * R*)``; its resolution is ~1e-8 rad."""
     T = np.asarray(cTo, dtype=float)
     R, t = T[..., :3, :3], T[..., :3, 3]
-    center = -np.einsum("...ji,...j->...i", R, t)
-    dist = np.sqrt(np.sum((center - goal_center_o) ** 2, axis=-1))
-    cos = 0.5 * (np.sum(R * goal_R, axis=(-2, -1)) - 1.0)
-    return dist, np.arccos(np.clip(cos, -1.0, 1.0))
+    g = np.asarray(goal_center_o, dtype=float)
+    d2 = 0.0
+    for i in range(3):  # component-wise: reductions over short axes are slow for large batches
+        ci = -(R[..., 0, i] * t[..., 0] + R[..., 1, i] * t[..., 1] + R[..., 2, i] * t[..., 2]) - g[i]
+        d2 = d2 + ci * ci
+    tr = np.ascontiguousarray(R).reshape(R.shape[:-2] + (9,)) @ np.asarray(goal_R, dtype=float).reshape(9)
+    cos = 0.5 * (tr - 1.0)
+    return np.sqrt(d2), np.arccos(np.clip(cos, -1.0, 1.0))
 
 
 class GoalPoseError:

@@ -39,6 +39,20 @@ class StartSampler(ABC):
     def candidates(self, rng: np.random.Generator, goal_pose: Array, camera: Camera) -> Array:
         """A small batch ``(n, 4, 4)`` of candidate relative poses ``cTo``."""
 
+    def candidates_batch(self, rngs: list[np.random.Generator], goal_pose: Array,
+                         camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
+        """One :meth:`candidates` call per generator (each consumes its generator as that call does), as
+        ``(poses (M, n, 4, 4), valid (M, n))``; row ``m``'s valid poses are ``candidates(rngs[m], ...)``. This
+        default loops; subclasses draw per generator and evaluate the math as one batch."""
+        cands = [self.candidates(r, goal_pose, camera) for r in rngs]
+        n = max([len(c) for c in cands] + [1])
+        out = np.tile(np.eye(4), (len(rngs), n, 1, 1))
+        valid = np.zeros((len(rngs), n), dtype=bool)
+        for m, c in enumerate(cands):
+            out[m, :len(c)] = c
+            valid[m, :len(c)] = True
+        return out, valid
+
 
 @dataclass(frozen=True, eq=False)
 class GoalOffsetSampler(StartSampler):
@@ -63,10 +77,26 @@ class GoalOffsetSampler(StartSampler):
             out[k, 3] = (0.0, 0.0, 0.0, 1.0)
         return out
 
+    def candidates_batch(self, rngs: list[np.random.Generator], goal_pose: Array,
+                         camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
+        lo = np.concatenate([self.translation[:, 0], self.rpy[:, 0]])
+        span = np.concatenate([self.translation[:, 1], self.rpy[:, 1]]) - lo
+        p = lo + np.stack([r.random((self.batch, 6)) for r in rngs]) * span  # (M, n, 6), the same draws
+        Rt = np.swapaxes(rpy_to_matrix(p[..., 3:]), -1, -2)
+        out = np.zeros(p.shape[:-1] + (4, 4))
+        out[..., :3, :3] = Rt @ goal_pose[:3, :3]
+        out[..., :3, 3] = (Rt @ (goal_pose[:3, 3] - p[..., :3])[..., None])[..., 0]
+        out[..., 3, 3] = 1.0
+        return out, np.ones(p.shape[:-1], dtype=bool)
+
 
 def random_rotations(rng: np.random.Generator, n: int) -> Array:
     """``n`` rotations uniform on SO(3) (Shoemake's unit quaternions), ``(n, 3, 3)``."""
-    u1, u2, u3 = rng.random((3, n))
+    return rotations_from_uniforms(*rng.random((3, n)))
+
+
+def rotations_from_uniforms(u1: Array, u2: Array, u3: Array) -> Array:
+    """Shoemake's map from three uniforms ``(...)`` to rotations ``(..., 3, 3)`` (:func:`random_rotations`)."""
     a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
     w, x, y, z = a * np.sin(2 * np.pi * u2), a * np.cos(2 * np.pi * u2), b * np.sin(2 * np.pi * u3), b * np.cos(
         2 * np.pi * u3)
@@ -92,20 +122,32 @@ class VisibleSetSampler(StartSampler):
 
     def candidates(self, rng: np.random.Generator, goal_pose: Array, camera: Camera) -> Array:
         n = self.batch
-        uv = rng.random((n, 2))
-        u = self.border_px + uv[:, 0] * (camera.width - 2 * self.border_px) - 0.5
-        v = self.border_px + uv[:, 1] * (camera.height - 2 * self.border_px) - 0.5
-        z = self.depth[0] + rng.random(n) * (self.depth[1] - self.depth[0])
-        t = np.column_stack([(u - camera.cx) / camera.fx * z, (v - camera.cy) / camera.fy * z, z])
-        Q = random_rotations(rng, n)  # camera rotation c*Rc, goal camera to start camera
-        out = np.zeros((n, 4, 4))
-        out[:, :3, :3] = np.swapaxes(Q, 1, 2) @ goal_pose[:3, :3]  # cRo = (c*Rc)^T c*Ro
-        out[:, :3, 3] = t
-        out[:, 3, 3] = 1.0
-        if self.max_rotation < math.pi:
-            angle = np.arccos(np.clip(0.5 * (np.trace(Q, axis1=1, axis2=2) - 1.0), -1.0, 1.0))
-            out = out[angle <= self.max_rotation]
-        return out
+        out, valid = self._from_draws(rng.random((n, 2)), rng.random(n), rng.random((3, n)), goal_pose, camera)
+        return out if self.max_rotation >= math.pi else out[valid]
+
+    def candidates_batch(self, rngs: list[np.random.Generator], goal_pose: Array,
+                         camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
+        n = self.batch
+        uv, z, u = zip(*[(r.random((n, 2)), r.random(n), r.random((3, n))) for r in rngs])
+        return self._from_draws(np.stack(uv), np.stack(z), np.moveaxis(np.stack(u), 1, 0), goal_pose, camera)
+
+    def _from_draws(self, uv: Array, zu: Array, u: Array, goal_pose: Array,
+                    camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
+        """Poses ``(..., n, 4, 4)`` and the rotation bound's mask from the uniforms ``uv (..., n, 2)``,
+        ``zu (..., n)``, ``u (3, ..., n)``."""
+        u_px = self.border_px + uv[..., 0] * (camera.width - 2 * self.border_px) - 0.5
+        v_px = self.border_px + uv[..., 1] * (camera.height - 2 * self.border_px) - 0.5
+        z = self.depth[0] + zu * (self.depth[1] - self.depth[0])
+        t = np.stack([(u_px - camera.cx) / camera.fx * z, (v_px - camera.cy) / camera.fy * z, z], axis=-1)
+        Q = rotations_from_uniforms(*u)  # camera rotation c*Rc, goal camera to start camera
+        out = np.zeros(z.shape + (4, 4))
+        out[..., :3, :3] = np.swapaxes(Q, -1, -2) @ goal_pose[:3, :3]  # cRo = (c*Rc)^T c*Ro
+        out[..., :3, 3] = t
+        out[..., 3, 3] = 1.0
+        if self.max_rotation >= math.pi:
+            return out, np.ones(z.shape, dtype=bool)
+        angle = np.arccos(np.clip(0.5 * (np.trace(Q, axis1=-2, axis2=-1) - 1.0), -1.0, 1.0))
+        return out, angle <= self.max_rotation
 
 
 SAMPLERS = {"goal_offset": GoalOffsetSampler, "visible_set": VisibleSetSampler}

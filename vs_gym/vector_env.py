@@ -24,6 +24,7 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from vs_gym.env import OBS_BOUND, TERMINATION_REASONS, VisualServoEnv
+from vs_gym.features.batch import amax
 from vs_gym.geometry import camera_pose_error
 from vs_gym.plants.free import in_collision_batch, move_batch
 from vs_gym.visibility import admissible_cone, in_admissible_set_batch, observe_view_batch
@@ -178,35 +179,31 @@ class VisualServoVectorEnv(VectorEnv):
         sampler's margin, inside V' if asked, and collision-free; the candidates are checked as one batch."""
         sc, sampler, goal = self.scenario, self.scenario.sampler, self.model.goal_pose
         out = np.empty((len(idx), 4, 4))
-        pending = list(range(len(idx)))
+        pending = np.arange(len(idx))
         tries = np.zeros(len(idx), dtype=np.int64)
-        while pending:
-            cands = [sampler.candidates(self._rngs[idx[j]], goal, sc.camera) for j in pending]
-            counts = [len(c) for c in cands]
-            C = np.concatenate(cands) if sum(counts) else np.empty((0, 4, 4))
-            ok = observe_view_batch(self.features, C, sc.camera, sampler.min_margin_px, sc.obstacles).code == 0
+        while pending.size:
+            C, valid = sampler.candidates_batch([self._rngs[idx[j]] for j in pending], goal, sc.camera)
+            m, k = valid.shape
+            flat = C.reshape(m * k, 4, 4)
+            ok = observe_view_batch(self.features, flat, sc.camera, sampler.min_margin_px, sc.obstacles).code == 0
             if self._cone is not None:
-                ok &= in_admissible_set_batch(C, *self._cone)
-            ok &= ~in_collision_batch(C, sc.obstacles, sc.camera_radius)
-            left, start = [], 0
-            for j, k in zip(pending, counts):
-                hit = np.flatnonzero(ok[start:start + k])
-                if hit.size:
-                    out[j] = C[start + hit[0]]
-                else:
-                    tries[j] += k
-                    if tries[j] >= max_tries:
-                        raise RuntimeError(f"could not sample a valid initial pose in {max_tries} tries")
-                    left.append(j)
-                start += k
-            pending = left
+                ok &= in_admissible_set_batch(flat, *self._cone)
+            ok &= ~in_collision_batch(flat, sc.obstacles, sc.camera_radius)
+            ok = ok.reshape(m, k) & valid
+            found = ok.any(axis=1)
+            first = ok.argmax(axis=1)
+            out[pending[found]] = C[found, first[found]]
+            tries[pending] += valid.sum(axis=1)
+            pending = pending[~found]
+            if pending.size and tries[pending].max() >= max_tries:
+                raise RuntimeError(f"could not sample a valid initial pose in {max_tries} tries")
         return out
 
     def _keypoint_error(self, kp: Array) -> Array:
         """``VisualServoEnv._error_to_goal_px`` per row: largest key-point distance to the goal (pixels)."""
         d = (kp - self._goal_kp) * self._env._px_scale
         d *= d
-        return np.sqrt(np.max(d[..., 0] + d[..., 1], axis=-1))
+        return np.sqrt(amax(d[..., 0] + d[..., 1]))
 
     def _evaluate(self, initial: NDArray[np.bool_]) -> tuple[dict[str, Any], Array, NDArray[np.bool_], dict]:
         """``VisualServoEnv._evaluate`` for every sub-env at once (``initial``: rows just reset)."""
@@ -228,13 +225,13 @@ class VisualServoVectorEnv(VectorEnv):
             check = code != 0
         if check.any():
             with np.errstate(invalid="ignore"):
-                bad = check & ~(np.abs(s32).max(axis=-1) < OBS_BOUND)
+                bad = check & ~(amax(np.abs(s32)) < OBS_BOUND)
             if bad.any():
                 s32[bad] = np.clip(np.nan_to_num(s32[bad], nan=0.0), -OBS_BOUND, OBS_BOUND)
         s_obs = s32.astype(np.float64)
         err_true = self._keypoint_error(kp_true)
         px_true = s_true * env._feat_scale + env._feat_offset
-        altered = (s_obs != s_true).any(axis=-1)
+        altered = amax(s_obs != s_true)
         if altered.any():
             err_obs = np.where(altered, self._keypoint_error(self.features.keypoints(s_obs)), err_true)
             px_obs = s_obs * env._feat_scale + env._feat_offset

@@ -20,9 +20,30 @@ def is_batch(cTo: Array) -> bool:
 
 
 def transform(cTo: Array, points_o: ArrayLike) -> Array:
-    """Camera-frame points ``(..., N, 3)`` of target-frame points ``(N, 3)`` at poses ``(..., 4, 4)``."""
+    """Camera-frame points ``(..., N, 3)`` of target-frame points ``(N, 3)`` at poses ``(..., 4, 4)``: one matrix
+    product ``[cTo rows] @ [p; 1]`` over all poses (a stacked 4 x 4 product is ~8x slower in numpy)."""
     P = np.asarray(points_o, dtype=float)
-    return P @ np.swapaxes(cTo[..., :3, :3], -1, -2) + cTo[..., None, :3, 3]
+    T = np.ascontiguousarray(cTo[..., :3, :])
+    Ph = np.empty((P.shape[0], 4))
+    Ph[:, :3], Ph[:, 3] = P, 1.0
+    out = T.reshape(-1, 4) @ Ph.T  # (M * 3, N)
+    return np.swapaxes(out.reshape(cTo.shape[:-2] + (3, P.shape[0])), -1, -2)
+
+
+def amin(x: Array) -> Array:
+    """``x.min(axis=-1)`` as pairwise minima over the (short) last axis: exact, and much faster for batches."""
+    out = x[..., 0].copy()
+    for k in range(1, x.shape[-1]):
+        np.minimum(out, x[..., k], out=out)
+    return out
+
+
+def amax(x: Array) -> Array:
+    """``x.max(axis=-1)`` (see :func:`amin`)."""
+    out = x[..., 0].copy()
+    for k in range(1, x.shape[-1]):
+        np.maximum(out, x[..., k], out=out)
+    return out
 
 
 def rotate(cTo: Array, v_o: ArrayLike) -> Array:

@@ -50,7 +50,7 @@ class PointsFeature(FeatureSet):
     def min_depth(self, cTo: ArrayLike) -> float | Array:
         cTo = np.asarray(cTo, dtype=float)
         if batch.is_batch(cTo):
-            return batch.transform(cTo, self.points)[..., 2].min(axis=-1)
+            return batch.amin(batch.transform(cTo, self.points)[..., 2])
         return float(np.min(transform_points(cTo, self.points)[:, 2]))
 
     def occlusion_samples(self, cTo: ArrayLike) -> Array:

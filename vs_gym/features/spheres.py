@@ -108,7 +108,7 @@ class SpheresFeature(FeatureSet):
     def min_depth(self, cTo: ArrayLike) -> float | Array:
         cTo = np.asarray(cTo, dtype=float)
         if batch.is_batch(cTo):
-            return (batch.transform(cTo, self.centers)[..., 2] - self.radii).min(axis=-1)
+            return batch.amin(batch.transform(cTo, self.centers)[..., 2] - self.radii)
         cc = transform_points(cTo, self.centers)
         return float(np.min(cc[:, 2] - self.radii))
 
