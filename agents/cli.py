@@ -94,6 +94,8 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--config", default=None, help="hyperparameter YAML (or a run's saved config.yaml)")
     p.add_argument("--out", default=None, help="output directory (default runs/<env>-<algo>-s<seed>)")
     p.add_argument("--n-envs", type=int, default=None, help="parallel envs (>1: subprocess vector env)")
+    p.add_argument("--vec", choices=("subproc", "native"), default=None,
+                   help="vector env: subprocesses (default) or native (one numpy batch, free camera)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted run from its last checkpoint")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (e.g. for logs)")
@@ -144,7 +146,7 @@ def _train(a: argparse.Namespace) -> int:
         path = train(a.algo, a.env, n_timesteps=a.n_timesteps, seed=a.seed, env_kwargs=parse_env_kwargs(a.env_kwargs),
                      config=a.config, out=a.out, n_envs=a.n_envs, resume=a.resume, overwrite=a.overwrite,
                      progress_bar=not a.no_progress, verbose=a.verbose, n_threads=a.threads, eval_freq=a.eval_freq,
-                     eval_episodes=a.eval_episodes, save_freq=a.save_freq)
+                     eval_episodes=a.eval_episodes, save_freq=a.save_freq, vec=a.vec)
     except TrainingInterrupted as e:
         print(f"vs-gym train: {e}", file=sys.stderr)
         return e.exit_status

@@ -408,14 +408,17 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
           env_kwargs: dict[str, Any] | None = None, config: str | Path | None = None, out: str | Path | None = None,
           n_envs: int | None = None, resume: bool = False, overwrite: bool = False, progress_bar: bool = True,
           verbose: int = 0, n_threads: int = 1, eval_freq: int | None = None, eval_episodes: int | None = None,
-          save_freq: int | None = None) -> Path:
+          save_freq: int | None = None, vec: str | None = None) -> Path:
     """Train ``algo`` on ``env_id``; return the path of the saved ``model.zip``.
 
     ``eval_freq`` / ``save_freq`` are in total env steps (over all ``n_envs``). SIGINT/SIGTERM: a checkpoint is
     saved and :class:`TrainingInterrupted` raised. ``resume``: continue from the newest readable checkpoint (an
     unreadable one is skipped with a warning); a ``config``, ``env_kwargs`` or ``n_envs`` differing from the run's
-    is refused (ValueError naming the difference); ``n_timesteps`` sets a new target.
+    is refused (ValueError naming the difference); ``n_timesteps`` sets a new target. ``vec="native"``: the training
+    envs are one native batch (:func:`agents.vector.make_vec_env`, free camera) instead of subprocesses.
     """
+    if vec not in (None, "subproc", "native"):
+        raise ValueError(f"vec={vec!r}: choose 'subproc' or 'native'")
     if algo not in ALGOS:
         raise ValueError(f"unknown algorithm {algo!r}; choose one of {list(ALGOS)}")
     import vs_gym
@@ -451,6 +454,8 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
         if n_timesteps is not None:
             hp_run["n_timesteps"] = int(n_timesteps)
         run["run"].update({k: int(v) for k, v in given.items() if v is not None})
+        if vec is not None:
+            run["run"]["vec"] = vec
     else:
         hp = load_hyperparams(algo, env_id, config)
         hp["n_timesteps"] = int(n_timesteps if n_timesteps is not None else hp.get("n_timesteps", 100_000))
@@ -460,7 +465,7 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
             "env_kwargs": {"robot": "free", **hp.get("env_kwargs", {}), **(env_kwargs or {})},
             "seed": int(seed),
             "run": {"eval_freq": int(eval_freq or EVAL_FREQ), "eval_episodes": int(eval_episodes or EVAL_EPISODES),
-                    "save_freq": int(save_freq or SAVE_FREQ)},
+                    "save_freq": int(save_freq or SAVE_FREQ), "vec": vec or "subproc"},
             "hyperparams": hp,  # the Zoo entry as run: n_timesteps / n_envs are the effective values
             "versions": _versions(),
         }
@@ -571,7 +576,15 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         n_envs, seed, total = int(hp["n_envs"]), run["seed"], int(hp["n_timesteps"])
         settings = run["run"]
         wrappers = env_wrappers(hp.get("env_wrapper"))
-        venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, wrappers)
+        if settings.get("vec") == "native":
+            if wrappers:
+                raise ValueError("vec='native' takes no env_wrapper (the batch is not a stack of gym.Env); "
+                                 "use vec='subproc'")
+            from agents.vector import make_vec_env
+
+            venv = make_vec_env(env_id, n_envs, seed=seed, **run["env_kwargs"])
+        else:
+            venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, wrappers)
         eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + 10_000)  # the env's own reward
         norm_kw = normalize_kwargs(hp)
         if norm_kw is not None:

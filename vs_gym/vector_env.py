@@ -137,6 +137,17 @@ class VisualServoVectorEnv(VectorEnv):
         self._autoreset = terminated | truncated
         return obs, reward, terminated, truncated, info
 
+    def reset_envs(self, rows: NDArray[np.int64]) -> tuple[dict[str, Any], dict[str, Any]]:
+        """Reset the sub-envs ``rows`` now (for same-step autoreset, e.g. Stable-Baselines3's ``VecEnv``): their
+        observations and reset infos (arrays over ``rows``); they are not reset again at the next :meth:`step`."""
+        rows = np.asarray(rows, dtype=np.int64)
+        self._cTo[rows] = self._sample_starts(rows)
+        self._steps[rows] = 0
+        self._hold[rows] = 0
+        obs, _, _, info = self._evaluate(np.ones(len(rows), dtype=bool), rows)
+        self._autoreset[rows] = False
+        return obs, info
+
     def close_extras(self, **kwargs: Any) -> None:
         self._env.close()
 
@@ -205,9 +216,16 @@ class VisualServoVectorEnv(VectorEnv):
         d *= d
         return np.sqrt(amax(d[..., 0] + d[..., 1]))
 
-    def _evaluate(self, initial: NDArray[np.bool_]) -> tuple[dict[str, Any], Array, NDArray[np.bool_], dict]:
-        """``VisualServoEnv._evaluate`` for every sub-env at once (``initial``: rows just reset)."""
-        sc, env, cTo, n = self.scenario, self._env, self._cTo, self.num_envs
+    def _evaluate(self, initial: NDArray[np.bool_],
+                  rows: NDArray[np.int64] | None = None) -> tuple[dict[str, Any], Array, NDArray[np.bool_], dict]:
+        """``VisualServoEnv._evaluate`` for every sub-env at once, or for the sub-envs ``rows`` only (``initial``:
+        rows just reset)."""
+        sc, env = self.scenario, self._env
+        cTo = self._cTo if rows is None else self._cTo[rows]
+        s_prev = self._s_obs if rows is None else self._s_obs[rows]
+        hold = self._hold if rows is None else self._hold[rows]
+        steps = self._steps if rows is None else self._steps[rows]
+        n = len(cTo)
         view = observe_view_batch(self.features, cTo, sc.camera, sc.fov_margin_px, sc.obstacles, quantize=True)
         code = _VIEW_TO_CODE[view.code]
         if sc.obstacles:
@@ -215,7 +233,7 @@ class VisualServoVectorEnv(VectorEnv):
                             code)
         front = view.front
         all_front = bool(front.all())
-        s_true = view.s if all_front else np.where(front[:, None], view.s, self._s_obs)
+        s_true = view.s if all_front else np.where(front[:, None], view.s, s_prev)
         kp_true = view.keypoints if all_front else self.features.keypoints(s_true)
         if self._noisy:
             s32 = (s_true + self._noise_rng.normal(size=s_true.shape) * self._noise_std).astype(np.float32)
@@ -237,11 +255,14 @@ class VisualServoVectorEnv(VectorEnv):
             px_obs = s_obs * env._feat_scale + env._feat_offset
         else:
             err_obs, px_obs = err_true, px_true.copy()
-        self._s_obs = s_obs
         # success test v1: inside the threshold for success_hold_steps consecutive steps (docs/conventions.md)
         inside = (code == 0) & (err_true < sc.success_threshold_px) & ~initial
-        self._hold = np.where(inside, self._hold + 1, 0)
-        success = self._hold >= sc.success_hold_steps
+        hold = np.where(inside, hold + 1, 0)
+        if rows is None:
+            self._s_obs, self._hold = s_obs, hold
+        else:
+            self._s_obs[rows], self._hold[rows] = s_obs, hold
+        success = hold >= sc.success_hold_steps
         code = np.where(success, _CODE["success"], code)
         terminated = (code != 0) & ~initial
         pose_m, pose_rad = camera_pose_error(cTo, env._pose_error.center, env.model.goal_pose[:3, :3])
@@ -262,10 +283,10 @@ class VisualServoVectorEnv(VectorEnv):
             "feature_error_px": err_true,
             "target_pose_cam": cTo.copy(),
             "min_fov_margin_px": view.margin_px,
-            "hold_steps": self._hold.copy(),
+            "hold_steps": hold.copy(),
             "pose_error_m": pose_m,
             "pose_error_rad": pose_rad,
-            "steps": self._steps.copy(),
+            "steps": steps.copy(),
         }
         info: dict[str, Any] = {}
         for k, v in values.items():
