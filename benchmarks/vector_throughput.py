@@ -1,0 +1,89 @@
+"""Steps/s of the native batch (``vectorization_mode="vector_entry_point"``) against one single env, every id.
+
+Run on one core, BLAS single-threaded::
+
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 taskset -c 0 python3 benchmarks/vector_throughput.py
+
+Random actions (drawn before timing), resets counted (NEXT_STEP autoreset in the batch, ``reset()`` after each
+episode for the single env), ``robot="free"``; each number is the median of ``--repeats`` timed runs of at least
+``--seconds`` each. Prints a Markdown table (the README's 'Native batch' table).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import time
+from pathlib import Path
+
+for _v in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_v, "1")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+
+import vs_gym  # noqa: E402
+
+SIZES = (1, 16, 256, 4096, 16384)
+
+
+def single_rate(env_id: str, seconds: float, seed: int = 0) -> float:
+    """Steps/s of ``gym.make(env_id, robot="free")`` with random actions, resets counted."""
+    env = gym.make(env_id, robot="free")
+    env.reset(seed=seed)
+    acts = np.random.default_rng(seed).uniform(-1, 1, (4096, 6)).astype(np.float32)
+    steps, t0 = 0, time.perf_counter()
+    while True:
+        for a in acts[:512]:
+            _, _, term, trunc, _ = env.step(a)
+            if term or trunc:
+                env.reset()
+        steps += 512
+        if time.perf_counter() - t0 >= seconds:
+            return steps / (time.perf_counter() - t0)
+
+
+def batch_rate(env_id: str, n: int, seconds: float, seed: int = 0) -> float:
+    """Steps/s (env steps: calls x n) of the native batch of ``n`` envs with random actions, resets counted."""
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", robot="free")
+    venv.reset(seed=seed)
+    k = max(2, min(64, 2_000_000 // (6 * n)))
+    acts = np.random.default_rng(seed).uniform(-1, 1, (k, n, 6)).astype(np.float32)
+    for a in acts[:2]:  # warm-up
+        venv.step(a)
+    calls, t0 = 0, time.perf_counter()
+    while True:
+        for a in acts:
+            venv.step(a)
+        calls += k
+        if time.perf_counter() - t0 >= seconds:
+            return calls * n / (time.perf_counter() - t0)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--ids", nargs="*", default=list(vs_gym.ENV_IDS))
+    p.add_argument("--sizes", nargs="*", type=int, default=list(SIZES))
+    p.add_argument("--repeats", type=int, default=3)
+    p.add_argument("--seconds", type=float, default=1.0)
+    a = p.parse_args(argv)
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    print(f"# {cores} core(s) allowed, OMP/OPENBLAS/MKL threads = {os.environ['OMP_NUM_THREADS']}, numpy "
+          f"{np.__version__}, median of {a.repeats}")
+    print("| id | single env | " + " | ".join(f"N = {n}" for n in a.sizes) + " |")
+    print("|---|---|" + "---|" * len(a.sizes))
+    for env_id in a.ids:
+        single = statistics.median(single_rate(env_id, a.seconds) for _ in range(a.repeats))
+        cells = []
+        for n in a.sizes:
+            rate = statistics.median(batch_rate(env_id, n, a.seconds) for _ in range(a.repeats))
+            cells.append(f"{rate:,.0f} ({rate / single:.0f}x)")
+        print(f"| {env_id} | {single:,.0f} | " + " | ".join(cells) + " |", flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
