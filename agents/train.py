@@ -577,12 +577,9 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         settings = run["run"]
         wrappers = env_wrappers(hp.get("env_wrapper"))
         if settings.get("vec") == "native":
-            if wrappers:
-                raise ValueError("vec='native' takes no env_wrapper (the batch is not a stack of gym.Env); "
-                                 "use vec='subproc'")
             from agents.vector import make_vec_env
 
-            venv = make_vec_env(env_id, n_envs, seed=seed, **run["env_kwargs"])
+            venv = make_vec_env(env_id, n_envs, seed=seed, reward_wrappers=wrappers, **run["env_kwargs"])
         else:
             venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, wrappers)
         eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + 10_000)  # the env's own reward

@@ -27,12 +27,19 @@ class NativeVecEnv(VecEnv):
     """SB3 ``VecEnv`` over the native batch (module docstring). ``get_attr`` / ``env_method`` reach the batch
     itself (one object shared by every index): ``compute_reward`` and ``error_px`` are vectorised."""
 
-    def __init__(self, env_id: str, n_envs: int, seed: int | None = None, **env_kwargs: Any) -> None:
+    def __init__(self, env_id: str, n_envs: int, seed: int | None = None,
+                 reward_wrappers: Sequence[tuple[type, dict[str, Any]]] = (), **env_kwargs: Any) -> None:
         import vs_gym  # noqa: F401  (registers the ids)
 
         self.venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs)
         self.batch = self.venv.unwrapped
         super().__init__(n_envs, self.batch.single_observation_space, self.batch.single_action_space)
+        self._reward_fns = []
+        for cls, kw in reward_wrappers:
+            if "compute_reward" not in vars(cls):
+                raise ValueError(f"env_wrapper {cls.__name__} has no vectorised compute_reward: the native batch "
+                                 "applies reward wrappers only; use vec='subproc'")
+            self._reward_fns.append(cls(_BatchView(self.batch), **kw).compute_reward)
         self._actions: np.ndarray | None = None
         self._first_seed = seed
         self._ep_ret = np.zeros(n_envs)
@@ -58,9 +65,11 @@ class NativeVecEnv(VecEnv):
     def step_wait(self) -> VecEnvStepReturn:
         obs, rew, term, trunc, info = self.venv.step(self._actions)
         done = term | trunc
-        self._ep_ret += rew
+        self._ep_ret += rew  # the env's own reward (Monitor sits inside the reward wrappers)
         self._ep_len += 1
         infos = self._infos(info)
+        for fn in self._reward_fns:  # a reward wrapper's step: reward = compute_reward(obs, info)
+            rew = np.asarray(fn(obs["achieved_goal"], obs["desired_goal"], infos), dtype=float)
         if done.any():
             rows = np.flatnonzero(done)
             new_obs, _ = self.batch.reset_envs(rows)
@@ -104,11 +113,25 @@ class NativeVecEnv(VecEnv):
         return [{k: v[i] for k, v in cols} for i in range(self.num_envs)]
 
 
-def make_vec_env(env_id: str, n_envs: int, seed: int | None = None, **env_kwargs: Any) -> NativeVecEnv:
+class _BatchView(gym.Env):
+    """What a reward wrapper (e.g. :class:`agents.train.ShapedReward`) reads of its env, for the batch: the
+    single spaces, ``scenario`` and the vectorised ``error_px``."""
+
+    def __init__(self, batch: Any) -> None:
+        self.observation_space = batch.single_observation_space
+        self.action_space = batch.single_action_space
+        self.scenario = batch.scenario
+        self.error_px = batch.error_px
+
+
+def make_vec_env(env_id: str, n_envs: int, seed: int | None = None,
+                 reward_wrappers: Sequence[tuple[type, dict[str, Any]]] = (), **env_kwargs: Any) -> NativeVecEnv:
     """An SB3 ``VecEnv`` of ``n_envs`` free-camera envs stepped as one native batch (``robot="free"`` by default;
-    sub-env ``i`` seeded with ``seed + i`` at the first reset, as SB3's ``make_vec_env`` does)."""
+    sub-env ``i`` seeded with ``seed + i`` at the first reset, as SB3's ``make_vec_env`` does). ``reward_wrappers``:
+    ``[(class, kwargs)]`` of reward-only wrappers with a vectorised ``compute_reward`` (the config's
+    ``env_wrapper``), applied to the batch."""
     env_kwargs.setdefault("robot", "free")
-    return NativeVecEnv(env_id, n_envs, seed=seed, **env_kwargs)
+    return NativeVecEnv(env_id, n_envs, seed=seed, reward_wrappers=reward_wrappers, **env_kwargs)
 
 
 def episode_returns(infos: Sequence[dict[str, Any]]) -> list[float]:

@@ -54,6 +54,29 @@ def test_same_step_reset_terminal_observation_equal_dummy_vec_env() -> None:
     assert dones > 5
 
 
+def test_reward_wrapper_applied_to_the_batch_equals_the_wrapped_single_env() -> None:
+    from agents.train import ShapedReward
+
+    kw = {"scale_px": 100.0, "cap": 2.0, "log_weight": 1.0, "bonus": 10.0, "penalty": 100.0}
+    n = 4
+    native = make_vec_env(ENV, n, reward_wrappers=[(ShapedReward, kw)], max_episode_steps=30)
+    dummy = DummyVecEnv([lambda: ShapedReward(gym.make(ENV, robot="free", max_episode_steps=30), **kw)
+                         for _ in range(n)])
+    native.seed(2)
+    dummy.seed(2)
+    native.reset()
+    dummy.reset()
+    rng = np.random.default_rng(1)
+    for _ in range(80):
+        a = rng.uniform(-0.5, 0.5, (n, 6)).astype(np.float32)
+        _, r1, d1, _ = native.step(a)
+        _, r2, d2, _ = dummy.step(a)
+        np.testing.assert_allclose(r1, r2, atol=1e-4)
+        assert (d1 == d2).all()
+    with pytest.raises(ValueError, match="subproc"):
+        make_vec_env(ENV, 2, reward_wrappers=[(gym.wrappers.ClipAction, {})])
+
+
 def test_her_helpers_through_env_method_and_get_attr() -> None:
     venv = make_vec_env(ENV, 4, reward_type="sparse")
     venv.reset()
@@ -83,9 +106,11 @@ def test_sac_her_learns_on_the_native_batch() -> None:
 
 
 def test_cli_train_vec_native(tmp_path: Path) -> None:
-    cfg = tmp_path / "ppo.yaml"
-    cfg.write_text(yaml.safe_dump({ENV: {"n_steps": 8, "batch_size": 64, "n_epochs": 1,
-                                         "policy_kwargs": "dict(net_arch=[16])"}}))
+    cfg = tmp_path / "ppo.yaml"  # the shipped config's policy and reward wrapper, small rollouts
+    cfg.write_text(yaml.safe_dump({ENV: {
+        "policy": "agents.policies.PPOErrorPolicy", "normalize": False, "n_steps": 8, "batch_size": 64,
+        "n_epochs": 1, "policy_kwargs": "dict(net_arch=[16], features_extractor_kwargs=dict(env_id='" + ENV + "'))",
+        "env_wrapper": [{"agents.train.ShapedReward": {"scale_px": 100.0, "cap": 2.0, "log_weight": 1.0}}]}}))
     out = tmp_path / "run"
     rc = cli.main(["train", "--algo", "ppo", "--env", ENV, "--n-envs", "32", "--vec", "native", "-n", "512",
                    "--config", str(cfg), "--out", str(out), "--eval-freq", "256", "--eval-episodes", "1",

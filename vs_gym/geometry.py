@@ -107,15 +107,17 @@ def exp_se3_batch(xi: ArrayLike) -> Array:
 def exp_se3_rows(vx: Array, vy: Array, vz: Array, wx: Array, wy: Array, wz: Array) -> list[list[Array]]:
     """The top three rows ``[[r00, r01, r02, t0], ...]`` of :func:`exp_se3_batch` from the twist components (arrays
     of any one shape): what a structure-of-arrays pose update composes with."""
-    th2 = wx * wx + wy * wy + wz * wz
+    xx, yy, zz, xy, xz, yz = wx * wx, wy * wy, wz * wz, wx * wy, wx * wz, wy * wz
+    th2 = xx + yy + zz
     small = th2 < 1e-10
     with np.errstate(divide="ignore", invalid="ignore"):
         th = np.sqrt(th2)
-        st, ct = np.sin(th), np.cos(th)
-        a = np.where(small, 1.0 - th2 / 6.0, st / th)
-        b = np.where(small, 0.5 - th2 / 24.0, (1.0 - ct) / th2)
-        c = np.where(small, 1.0 / 6.0 - th2 / 120.0, (th - st) / (th2 * th))
-    xx, yy, zz, xy, xz, yz = wx * wx, wy * wy, wz * wz, wx * wy, wx * wz, wy * wz
+        st = np.sin(th)
+        a, b, c = st / th, (1.0 - np.cos(th)) / th2, (th - st) / (th2 * th)
+    if small.any():  # the Taylor series near th = 0 (rare: only there are both branches evaluated)
+        a = np.where(small, 1.0 - th2 / 6.0, a)
+        b = np.where(small, 0.5 - th2 / 24.0, b)
+        c = np.where(small, 1.0 / 6.0 - th2 / 120.0, c)
     j00, j01, j02 = 1.0 + c * (xx - th2), -b * wz + c * xy, b * wy + c * xz
     j10, j11, j12 = b * wz + c * xy, 1.0 + c * (yy - th2), -b * wx + c * yz
     j20, j21, j22 = -b * wy + c * xz, b * wx + c * yz, 1.0 + c * (zz - th2)
