@@ -1,0 +1,133 @@
+"""PPO on PointsFace (free camera, easy starts) with three SB3 vector envs: the native batch (256 envs,
+:func:`agents.vector.make_vec_env`), ``SubprocVecEnv`` (2 envs, one per core) and ``DummyVecEnv`` (256 envs)::
+
+    OMP_NUM_THREADS=1 python3 benchmarks/vec_training.py --budget 120
+
+The shipped PPO entry (``configs/agents/ppo.yaml``: PPOErrorPolicy, ShapedReward) with the same samples per update
+for every setup (``n_steps = 4096 / n_envs``, ``batch_size`` 512, ``n_epochs`` 5), torch on one thread, seed 0.
+Per setup: raw env steps/s (random actions, no learning), then training for ``--budget`` seconds of wall-clock
+(evaluation time excluded) with the deterministic policy's success rate on ``--episodes`` validation starts
+(single env, seeds 1000...) every ``--eval-every`` seconds; a run stops early at ``--target`` success. One run each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import gymnasium as gym  # noqa: E402
+import numpy as np  # noqa: E402
+
+ENV = "vs_gym/PointsFace-v1"
+SETUPS = (("native", 256), ("subproc", 2), ("dummy", 256))
+
+
+def make_venv(kind: str, n: int, wrappers: list, seed: int = 0):  # noqa: ANN201 - an SB3 VecEnv
+    from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+    from agents.train import make_env
+    from agents.vector import make_vec_env
+
+    if kind == "native":
+        return make_vec_env(ENV, n, seed=seed, reward_wrappers=wrappers)
+    fns = [functools.partial(make_env, ENV, {"robot": "free"}, wrappers, seed + i) for i in range(n)]
+    return SubprocVecEnv(fns) if kind == "subproc" else DummyVecEnv(fns)
+
+
+def raw_rate(venv, seconds: float = 3.0) -> float:  # noqa: ANN001
+    """Env steps/s of ``venv`` with random actions (no policy, no learning)."""
+    venv.reset()
+    rng = np.random.default_rng(0)
+    steps, t0 = 0, time.perf_counter()
+    while time.perf_counter() - t0 < seconds:
+        venv.step(rng.uniform(-1, 1, (venv.num_envs, 6)).astype(np.float32))
+        steps += venv.num_envs
+    return steps / (time.perf_counter() - t0)
+
+
+def success_rate(model, episodes: int) -> float:  # noqa: ANN001
+    """Deterministic policy on ``episodes`` validation starts (seeds 1000...) of the single env."""
+    env = gym.make(ENV, robot="free")
+    wins = 0
+    for k in range(episodes):
+        obs, _ = env.reset(seed=1000 + k)
+        done = False
+        while not done:
+            obs, _, term, trunc, info = env.step(model.predict(obs, deterministic=True)[0])
+            done = term or trunc
+        wins += bool(info["is_success"])
+    return wins / episodes
+
+
+def run(kind: str, n: int, a: argparse.Namespace) -> dict:
+    import torch
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    from agents.train import build_model_kwargs, env_wrappers, load_hyperparams
+
+    torch.set_num_threads(1)
+    hp = load_hyperparams("ppo", ENV)
+    hp.update(n_steps=max(8, 4096 // n), batch_size=512, n_epochs=5)
+    wrappers = env_wrappers(hp.get("env_wrapper"))
+    venv = make_venv(kind, n, wrappers)
+    raw = raw_rate(venv)
+    policy, kwargs = build_model_kwargs("ppo", hp, gym.make(ENV, robot="free"), 6)
+    model = PPO(policy, venv, seed=0, device="cpu", **kwargs)
+    log: list[tuple[float, int, float]] = []
+
+    class Clock(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.train_s, self.t, self.next_eval = 0.0, time.perf_counter(), a.eval_every
+
+        def _on_step(self) -> bool:
+            now = time.perf_counter()
+            self.train_s += now - self.t
+            self.t = now
+            if self.train_s >= self.next_eval or self.train_s >= a.budget:
+                self.next_eval += a.eval_every
+                rate = success_rate(self.model, a.episodes)
+                log.append((self.train_s, self.num_timesteps, rate))
+                print(f"  {kind:8s} t={self.train_s:6.1f}s steps={self.num_timesteps:8d} success={rate:.2f}",
+                      flush=True)
+                self.t = time.perf_counter()  # evaluation time excluded
+                return rate < a.target and self.train_s < a.budget
+            return True
+
+    clock = Clock()
+    model.learn(total_timesteps=10**9, callback=clock)
+    venv.close()
+    t, steps, rate = log[-1]
+    reached = next((x for x in log if x[2] >= a.target), None)
+    return {"kind": kind, "n": n, "raw": raw, "train_rate": steps / t, "steps": steps, "t": t, "success": rate,
+            "reached": reached}
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--budget", type=float, default=120.0, help="training wall-clock per setup (s)")
+    p.add_argument("--eval-every", type=float, default=30.0)
+    p.add_argument("--episodes", type=int, default=10)
+    p.add_argument("--target", type=float, default=0.8, help="stop at this validation success rate")
+    a = p.parse_args(argv)
+    rows = [run(kind, n, a) for kind, n in SETUPS]
+    print(f"\n| vector env | env steps/s (random actions) | PPO env steps/s | steps in {a.budget:.0f} s | "
+          f"success ({a.episodes} episodes) | time to {a.target:.0%} |")
+    print("|---|---|---|---|---|---|")
+    for r in rows:
+        reach = f"{r['reached'][0]:.0f} s ({r['reached'][1]:,} steps)" if r["reached"] else "not reached"
+        print(f"| {r['kind']} x {r['n']} | {r['raw']:,.0f} | {r['train_rate']:,.0f} | {r['steps']:,} | "
+              f"{r['success']:.0%} | {reach} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
