@@ -6,7 +6,8 @@ Run on one core, BLAS single-threaded::
 
 Random actions (drawn before timing), resets counted (NEXT_STEP autoreset in the batch, ``reset()`` after each
 episode for the single env), ``robot="free"``; each number is the median of ``--repeats`` timed runs of at least
-``--seconds`` each. Prints a Markdown table (the README's 'Native batch' table).
+``--seconds`` each. Rates use the process's CPU time (one thread: compute time, robust to other load on a
+shared machine). Prints a Markdown table (the README's 'Native batch' table).
 """
 
 from __future__ import annotations
@@ -35,15 +36,15 @@ def single_rate(env_id: str, seconds: float, seed: int = 0) -> float:
     env = gym.make(env_id, robot="free")
     env.reset(seed=seed)
     acts = np.random.default_rng(seed).uniform(-1, 1, (4096, 6)).astype(np.float32)
-    steps, t0 = 0, time.perf_counter()
+    steps, t0 = 0, time.process_time()
     while True:
         for a in acts[:512]:
             _, _, term, trunc, _ = env.step(a)
             if term or trunc:
                 env.reset()
         steps += 512
-        if time.perf_counter() - t0 >= seconds:
-            return steps / (time.perf_counter() - t0)
+        if time.process_time() - t0 >= seconds:
+            return steps / (time.process_time() - t0)
 
 
 def batch_rate(env_id: str, n: int, seconds: float, seed: int = 0) -> float:
@@ -54,13 +55,13 @@ def batch_rate(env_id: str, n: int, seconds: float, seed: int = 0) -> float:
     acts = np.random.default_rng(seed).uniform(-1, 1, (k, n, 6)).astype(np.float32)
     for a in acts[:2]:  # warm-up
         venv.step(a)
-    calls, t0 = 0, time.perf_counter()
+    calls, t0 = 0, time.process_time()
     while True:
         for a in acts:
             venv.step(a)
         calls += k
-        if time.perf_counter() - t0 >= seconds:
-            return calls * n / (time.perf_counter() - t0)
+        if time.process_time() - t0 >= seconds:
+            return calls * n / (time.process_time() - t0)
 
 
 def main(argv: list[str] | None = None) -> int:
