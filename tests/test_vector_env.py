@@ -52,6 +52,7 @@ def rollout(env_id: str, steps: int, n: int = 8, seed: int = 3, **kw: Any) -> co
     o1, i1 = sync.reset(seed=seed)
     o2, i2 = vec.reset(seed=seed)
     base = sync.envs[0].unwrapped
+    keys = set(gym.make(env_id, robot="free", **kw).reset(seed=0)[1])
     G, lim, dt = base.model.goal_pose, base._limits, base.model.dt
     rng = np.random.default_rng(seed)
     mode, bias = rng.integers(0, 4, n), rng.uniform(-1, 1, (n, 6))
@@ -60,8 +61,10 @@ def rollout(env_id: str, steps: int, n: int = 8, seed: int = 3, **kw: Any) -> co
     def compare() -> None:
         for key in o1:
             _close(o1[key], o2[key], key, 2e-6)
-        assert set(i1) == set(i2)
-        for key in i1:
+        # every key of the env's info and its mask (keys other wrappers may add, e.g. an rl_zoo3 patch's
+        # TimeLimit.truncated after another test imported it, are not the env's)
+        assert set(i2) == {k for key in keys for k in (key, "_" + key)} and set(i2) <= set(i1)
+        for key in i2:
             _close(i1[key], i2[key], key, TOL.get(key, 1e-7))
 
     compare()
