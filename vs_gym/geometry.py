@@ -90,6 +90,44 @@ def exp_se3(xi: ArrayLike) -> Array:
     )
 
 
+def exp_se3_batch(xi: ArrayLike) -> Array:
+    """:func:`exp_se3` over leading axes: twists ``(..., 6)`` -> poses ``(..., 4, 4)`` (the same closed form, SPEC I.8,
+    evaluated elementwise with the same operation order; the Taylor branch where ``th^2 < 1e-10``)."""
+    x = np.asarray(xi, dtype=float)
+    rows = exp_se3_rows(*np.moveaxis(x, -1, 0))
+    out = np.empty(x.shape[:-1] + (4, 4))
+    for i in range(3):
+        for j in range(4):
+            out[..., i, j] = rows[i][j]
+    out[..., 3, :3] = 0.0
+    out[..., 3, 3] = 1.0
+    return out
+
+
+def exp_se3_rows(vx: Array, vy: Array, vz: Array, wx: Array, wy: Array, wz: Array) -> list[list[Array]]:
+    """The top three rows ``[[r00, r01, r02, t0], ...]`` of :func:`exp_se3_batch` from the twist components (arrays
+    of any one shape): what a structure-of-arrays pose update composes with."""
+    xx, yy, zz, xy, xz, yz = wx * wx, wy * wy, wz * wz, wx * wy, wx * wz, wy * wz
+    th2 = xx + yy + zz
+    small = th2 < 1e-10
+    with np.errstate(divide="ignore", invalid="ignore"):
+        th = np.sqrt(th2)
+        st = np.sin(th)
+        a, b, c = st / th, (1.0 - np.cos(th)) / th2, (th - st) / (th2 * th)
+    if small.any():  # the Taylor series near th = 0 (rare: only there are both branches evaluated)
+        a = np.where(small, 1.0 - th2 / 6.0, a)
+        b = np.where(small, 0.5 - th2 / 24.0, b)
+        c = np.where(small, 1.0 / 6.0 - th2 / 120.0, c)
+    j00, j01, j02 = 1.0 + c * (xx - th2), -b * wz + c * xy, b * wy + c * xz
+    j10, j11, j12 = b * wz + c * xy, 1.0 + c * (yy - th2), -b * wx + c * yz
+    j20, j21, j22 = -b * wy + c * xz, b * wx + c * yz, 1.0 + c * (zz - th2)
+    return [
+        [1.0 + b * (xx - th2), -a * wz + b * xy, a * wy + b * xz, j00 * vx + j01 * vy + j02 * vz],
+        [a * wz + b * xy, 1.0 + b * (yy - th2), -a * wx + b * yz, j10 * vx + j11 * vy + j12 * vz],
+        [-a * wy + b * xz, a * wx + b * yz, 1.0 + b * (zz - th2), j20 * vx + j21 * vy + j22 * vz],
+    ]
+
+
 def log_se3(T: ArrayLike) -> Array:
     """Logarithm of a pose: the twist ``(v, w)`` with ``exp_se3(xi) = T``."""
     T = np.asarray(T, dtype=float)
@@ -139,7 +177,17 @@ def adjoint(T: ArrayLike) -> Array:
 
 
 def rpy_to_matrix(rpy: ArrayLike) -> Array:
-    """Rotation ``Rz(yaw) @ Ry(pitch) @ Rx(roll)`` from ``(roll, pitch, yaw)`` in radians."""
+    """Rotation ``Rz(yaw) @ Ry(pitch) @ Rx(roll)`` from ``(roll, pitch, yaw)`` in radians; ``(..., 3)`` angles give
+    ``(..., 3, 3)`` (the same products, elementwise)."""
+    if np.ndim(rpy) > 1:
+        a = np.asarray(rpy, dtype=float)
+        cr, sr, cp, sp = np.cos(a[..., 0]), np.sin(a[..., 0]), np.cos(a[..., 1]), np.sin(a[..., 1])
+        cy, sy = np.cos(a[..., 2]), np.sin(a[..., 2])
+        return np.stack([
+            np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], -1),
+            np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], -1),
+            np.stack([-sp, cp * sr, cp * cr], -1),
+        ], -2)
     r, p, y = np.asarray(rpy, dtype=float).reshape(3).tolist()
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
     return np.array(
@@ -167,10 +215,14 @@ def camera_pose_error(cTo: ArrayLike, goal_center_o: ArrayLike, goal_R: ArrayLik
     The angle is ``acos((tr(R R*^T) - 1) / 2)`` with ``tr(R R*^T) = sum(R * R*)``; its resolution is ~1e-8 rad."""
     T = np.asarray(cTo, dtype=float)
     R, t = T[..., :3, :3], T[..., :3, 3]
-    center = -np.einsum("...ji,...j->...i", R, t)
-    dist = np.sqrt(np.sum((center - goal_center_o) ** 2, axis=-1))
-    cos = 0.5 * (np.sum(R * goal_R, axis=(-2, -1)) - 1.0)
-    return dist, np.arccos(np.clip(cos, -1.0, 1.0))
+    g = np.asarray(goal_center_o, dtype=float)
+    d2 = 0.0
+    for i in range(3):  # component-wise: reductions over short axes are slow for large batches
+        ci = -(R[..., 0, i] * t[..., 0] + R[..., 1, i] * t[..., 1] + R[..., 2, i] * t[..., 2]) - g[i]
+        d2 = d2 + ci * ci
+    tr = np.ascontiguousarray(R).reshape(R.shape[:-2] + (9,)) @ np.asarray(goal_R, dtype=float).reshape(9)
+    cos = 0.5 * (tr - 1.0)
+    return np.sqrt(d2), np.arccos(np.clip(cos, -1.0, 1.0))
 
 
 class GoalPoseError:
