@@ -295,7 +295,7 @@ def test_ibvs_converges_from_small_offsets(env_id, kw):
 def test_pbvs_converges_from_small_offsets_on_a_straight_path(env_id):
     env = make_env(env_id)
     goal = env.unwrapped.model.goal_pose
-    pol = baselines.make("pbvs", env)
+    pol = baselines.make("pbvs", env, gain=1.0)  # the law's straight path, at a step small against 1 / gain
     for cTo in small_starts(SCENARIOS[env_id]):
         info, poses = run_episode(env, pol, cTo)
         assert info["termination_reason"] == "success"
@@ -328,7 +328,7 @@ def test_pbvs_circle_tracks_the_right_branch_with_noise_and_without_reset(noise_
     """Image noise near the frontal goal (where the two circle poses merge) and consecutive episodes without
     policy.reset(): PBVS still converges (the mirrored branch would drive the camera away: self-occlusion)."""
     env = gym.make("vs_gym/CirclePoint-v1", robot="free", feature_noise_px=noise_px)
-    pol = baselines.make("pbvs", env)
+    pol = baselines.make("pbvs", env, gain=1.0)
     for seed in (3, 5, 12):  # starts that failed before the twin branch was re-tracked near the goal
         obs, info = env.reset(seed=seed)
         for _ in range(200):

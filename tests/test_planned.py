@@ -292,10 +292,15 @@ def test_estimate_pose_spheres(seed: int) -> None:
 
 
 # ----------------------------------------------------------------------------- closed loop through the env
+#: the paper's gains (SPEC II.12): the closed-loop properties below are seed 001's claims at these gains; the
+#: benchmark's tuned defaults (configs/baselines/planned-ibvs.yaml) trade some path fidelity for speed
+PAPER_GAINS = {"lambda1": 0.3, "lambda2": None}
+
+
 def run_episode(env_id: str, initial_pose: np.ndarray | None = None, seed: int | None = None, **kw):
     env = gym.make(env_id, robot="free")
     model = env.unwrapped.model
-    pol = baselines.make("planned-ibvs", env, **kw)
+    pol = baselines.make("planned-ibvs", env, **{**PAPER_GAINS, **kw})
     obs, info = env.reset(seed=seed, options=None if initial_pose is None else {"initial_pose": initial_pose})
     pol.reset()
     true_start = info["target_pose_cam"]
