@@ -83,7 +83,10 @@ def _default_env_for(policy: str) -> str:
 
 
 def add_subcommands(subparsers: Any) -> None:
-    """Add ``train``, ``evaluate``, ``compare``, ``leaderboard`` and ``tune`` to an argparse subparsers object."""
+    """Add ``train``, ``evaluate``, ``compare``, ``leaderboard``, ``tune`` and ``sweep`` to an argparse subparsers
+    object."""
+    from agents.backends import add_backend_arguments
+
     p = subparsers.add_parser("train", help="train a Stable-Baselines3 agent",
                               description="Train PPO/SAC/TD3 with hyperparameters from configs/agents/<algo>.yaml.")
     p.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
@@ -94,6 +97,8 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--config", default=None, help="hyperparameter YAML (or a run's saved config.yaml)")
     p.add_argument("--out", default=None, help="output directory (default runs/<env>-<algo>-s<seed>)")
     p.add_argument("--n-envs", type=int, default=None, help="parallel envs (>1: subprocess vector env)")
+    p.add_argument("--vec", choices=("subproc", "native"), default=None,
+                   help="vector env: subprocesses (default) or native (one numpy batch, free camera)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted run from its last checkpoint")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (e.g. for logs)")
@@ -117,6 +122,9 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--out", default=None, help="output directory (default results/<suite>/): <policy>.json, .csv")
     p.add_argument("--overwrite", action="store_true", help="replace existing <policy>.json/.csv in --out")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: honest per-step times)")
+    add_backend_arguments(p, "chunks of episodes")
+    p.add_argument("--video", default=None, metavar="DIR", help="film one episode to DIR/<policy>_ep<K>.mp4")
+    p.add_argument("--video-episode", type=int, default=0, metavar="K", help="episode filmed by --video (default 0)")
     p.set_defaults(func=functools.partial(_guarded, "evaluate", _evaluate))
 
     p = subparsers.add_parser("compare", help="leaderboard of several policies on one suite",
@@ -128,13 +136,17 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--out", default=None, help="output directory (default results/compare-<suite>/)")
     p.add_argument("--overwrite", action="store_true")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1: honest per-step times)")
+    add_backend_arguments(p, "chunks of each policy's episodes")
+    p.add_argument("--video", default=None, metavar="DIR", help="film the --plot-episode of each policy to DIR")
     p.set_defaults(func=functools.partial(_guarded, "compare", _compare))
 
     from agents.leaderboard import add_parser as add_leaderboard
+    from agents.sweep import add_parser as add_sweep
     from agents.tune import add_parser as add_tune
 
     add_leaderboard(subparsers, functools.partial(_guarded, "leaderboard"))
     add_tune(subparsers, functools.partial(_guarded, "tune"))
+    add_sweep(subparsers, functools.partial(_guarded, "sweep"))
 
 
 def _train(a: argparse.Namespace) -> int:
@@ -144,7 +156,7 @@ def _train(a: argparse.Namespace) -> int:
         path = train(a.algo, a.env, n_timesteps=a.n_timesteps, seed=a.seed, env_kwargs=parse_env_kwargs(a.env_kwargs),
                      config=a.config, out=a.out, n_envs=a.n_envs, resume=a.resume, overwrite=a.overwrite,
                      progress_bar=not a.no_progress, verbose=a.verbose, n_threads=a.threads, eval_freq=a.eval_freq,
-                     eval_episodes=a.eval_episodes, save_freq=a.save_freq)
+                     eval_episodes=a.eval_episodes, save_freq=a.save_freq, vec=a.vec)
     except TrainingInterrupted as e:
         print(f"vs-gym train: {e}", file=sys.stderr)
         return e.exit_status
@@ -154,6 +166,7 @@ def _train(a: argparse.Namespace) -> int:
 
 def _evaluate(a: argparse.Namespace) -> int:
     from agents import set_torch_threads
+    from agents.backends import Cell, backend_of, evaluate_cells
     from agents.evaluate import (
         check_no_results,
         evaluate_policy,
@@ -166,6 +179,7 @@ def _evaluate(a: argparse.Namespace) -> int:
     )
 
     set_torch_threads(a.threads)
+    backend = backend_of(a)
 
     if a.suite:
         if a.env_kwargs:
@@ -180,28 +194,36 @@ def _evaluate(a: argparse.Namespace) -> int:
     if out.exists() and not out.is_dir():
         raise FileExistsError(f"--out {out} exists and is not a directory")
     check_no_results(list(result_paths(out, label)), a.overwrite)  # before the run, not after it
-    result = evaluate_policy(suite, a.policy)
+    if a.video is not None:
+        if backend is not None and backend.name != "local":
+            raise ValueError("--video films in this process: use it with --backend local")
+        result = evaluate_policy(suite, a.policy, video=a.video, video_episode=a.video_episode)
+    else:
+        result = evaluate_cells([Cell(suite, a.policy)], backend)[0][0]
     jpath, cpath = write_result(result, out, label, overwrite=a.overwrite)
     s = result["summary"]
     fmt = lambda v, d, u: "-" if v is None else f"{v:.{d}f} {u}"  # noqa: E731
     print(f"{a.policy} on {suite.name}: success {s['success_pct']:.1f}% ({s['episodes']} episodes), "
           f"FOV loss {s['fov_pct']:.1f}%, median final error {fmt(s['median_final_error_px'], 2, 'px')}, "
           f"median time to success {fmt(s['median_time_to_success_s'], 2, 's')}")
-    print(f"wrote {jpath} and {cpath}")
+    print(f"wrote {jpath} and {cpath}" + (f" and {result['video']}" if "video" in result else ""))
     return 0
 
 
 def _compare(a: argparse.Namespace) -> int:
     from agents import set_torch_threads
+    from agents.backends import backend_of
     from agents.compare import compare
     from agents.evaluate import load_suite, with_episodes
 
     set_torch_threads(a.threads)
+    backend = backend_of(a)
 
     suite = with_episodes(load_suite(a.suite), a.episodes)
     specs = [s.strip() for s in a.policies.split(",") if s.strip()]
     out = Path(a.out) if a.out else Path("results") / f"compare-{suite.name}"
-    paths = compare(suite, specs, out, episode=a.plot_episode, overwrite=a.overwrite)
+    paths = compare(suite, specs, out, episode=a.plot_episode, overwrite=a.overwrite, backend=backend,
+                    video=a.video)
     print(paths["markdown"].read_text())
     print("wrote " + ", ".join(str(p) for p in paths.values()))
     return 0

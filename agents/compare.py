@@ -12,7 +12,6 @@ from agents.evaluate import (
     Suite,
     atomic_write,
     check_no_results,
-    evaluate_policy,
     policy_label,
     prepare_out,
     result_paths,
@@ -186,16 +185,19 @@ def plot_camera_paths(results: list[dict[str, Any]], episode: int, path: Path, t
 
 
 # ---------------------------------------------------------------------------------------------- driver
-def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwrite: bool = False) -> dict[str, Path]:
+def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwrite: bool = False,
+            backend: Any = None, video: str | Path | None = None) -> dict[str, Path]:
     """Evaluate every policy on ``suite``; write per-policy JSON/CSV, leaderboard.{md,json} and plots (``episode``
-    is the one drawn in the trajectory plots). Nothing is written, and no folder created, when a check fails."""
+    is the one drawn in the trajectory plots; with ``video``, also filmed: ``video/<policy>_ep<episode>.mp4``).
+    Nothing is written, and no folder created, when a check fails. ``backend``: an
+    :class:`agents.backends.BackendSpec` (default local); ``video`` needs the local backend."""
     if not specs:
         raise ValueError("--policies is empty")
     if len(set(specs)) != len(specs):
         raise ValueError(f"--policies lists a policy twice: {specs}")
     if isinstance(episode, bool) or not isinstance(episode, int) or not 0 <= episode < suite.episodes:
         raise ValueError(f"--plot-episode {episode} is outside the suite's {suite.episodes} episodes")
-    from agents.evaluate import make_policy, make_suite_env
+    from agents.evaluate import evaluate_policy, make_policy, make_suite_env
 
     out = prepare_out(out, overwrite)
     env = make_suite_env(suite)  # fail early on a bad name or a missing model, before any long run
@@ -209,7 +211,14 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
              "success_plot": out / "success.png", "image_plot": out / f"image_trajectories_ep{episode}.png",
              "camera_plot": out / f"camera_paths_ep{episode}.png"}
     check_no_results([*paths.values(), *(p for s in specs for p in result_paths(out, policy_label(s)))], overwrite)
-    results = [evaluate_policy(suite, spec, record=True) for spec in specs]
+    if video is not None and backend is not None and backend.name != "local":
+        raise ValueError("--video films in this process: use it with --backend local")
+    if video is not None:
+        results = [evaluate_policy(suite, spec, record=True, video=video, video_episode=episode) for spec in specs]
+    else:
+        from agents.backends import Cell, evaluate_cells
+
+        results = evaluate_cells([Cell(suite, spec, record=True) for spec in specs], backend)[0]
     for r in results:
         write_result(r, out, policy_label(r["policy"]))
     from agents.evaluate import _jsonable
@@ -224,4 +233,7 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
     plot_image_trajectories(results, episode, cam.width, cam.height, paths["image_plot"], suite.name)
     plot_camera_paths(results, episode, paths["camera_plot"], suite.name)
     atomic_write(paths["markdown"], leaderboard_markdown(suite, results))
+    for r in results:
+        if "video" in r:
+            paths[f"video:{r['policy']}"] = Path(r["video"])
     return paths
