@@ -158,19 +158,10 @@ def load_suite(path: str | Path) -> Suite:
 
 
 def _check_pose(p: Any, where: str) -> np.ndarray:
-    try:
-        a = np.array(p, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"{where}: not a 4x4 numeric matrix ({e})") from e
-    if a.shape != (4, 4) or not np.all(np.isfinite(a)):
-        raise ValueError(f"{where}: expected a finite 4x4 matrix, got shape {a.shape}")
-    R = a[:3, :3]
-    if not np.allclose(a[3], [0, 0, 0, 1], atol=1e-9) or not np.allclose(R.T @ R, np.eye(3), atol=1e-6) \
-            or np.linalg.det(R) < 0:
-        raise ValueError(f"{where}: not a rigid transform (rotation block must be orthonormal, det +1; "
-                         "last row 0 0 0 1)")
-    a.setflags(write=False)
-    return a
+    """A start's pose, checked like every user-given pose (:func:`vs_gym.geometry.as_rigid_pose`)."""
+    from vs_gym.geometry import as_rigid_pose
+
+    return as_rigid_pose(p, where)
 
 
 @functools.lru_cache(maxsize=32)

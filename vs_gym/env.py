@@ -18,7 +18,7 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from vs_gym.camera import MAX_IMAGE_SIDE, MIN_IMAGE_SIDE
-from vs_gym.geometry import GoalPoseError
+from vs_gym.geometry import GoalPoseError, as_rigid_pose
 from vs_gym.model import TaskModel
 from vs_gym.plants.base import Plant
 from vs_gym.scenarios import Scenario, load_scenario
@@ -44,20 +44,6 @@ def _choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
     if not isinstance(value, str) or value not in allowed:
         raise ValueError(f"{name}={value!r} is not allowed; choose one of {list(allowed)}")
     return value
-
-
-def _as_pose(value: Any, name: str) -> Array:
-    """Validate a 4x4 rigid transform given by a user."""
-    try:
-        T = np.array(value, dtype=float)
-    except (TypeError, ValueError) as e:
-        raise ValueError(f"{name} must be a 4x4 pose matrix, got {value!r}") from e
-    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
-        raise ValueError(f"{name} must be a finite 4x4 pose matrix, got shape {T.shape}")
-    R = T[:3, :3]
-    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0 or np.abs(T[3] - [0, 0, 0, 1]).max() > 1e-9:
-        raise ValueError(f"{name} is not a rigid transform (rotation block not orthonormal or last row not 0 0 0 1)")
-    return T
 
 
 class VisualServoEnv(gym.Env):
@@ -262,7 +248,7 @@ class VisualServoEnv(gym.Env):
         if extra:
             raise ValueError(f"unknown reset option(s) {sorted(extra)}; allowed: ['goal_pose', 'initial_pose']")
         if "goal_pose" in options:
-            goal = _as_pose(options["goal_pose"], "goal_pose")
+            goal = as_rigid_pose(options["goal_pose"], "goal_pose")
             model = self._make_model(goal)  # raises if the goal view is not visible
             if self.robot == "panda":
                 try:
@@ -275,7 +261,7 @@ class VisualServoEnv(gym.Env):
         self._custom_goal = "goal_pose" in options
         sc = self.scenario
         if "initial_pose" in options:
-            cTo = _as_pose(options["initial_pose"], "initial_pose")
+            cTo = as_rigid_pose(options["initial_pose"], "initial_pose")
             reason, margin, _ = check_visibility(self.features, cTo, sc.camera, sc.fov_margin_px, sc.obstacles)
             if reason is not None:
                 raise ValueError(f"initial_pose is not visible: {reason} (min feature margin {margin:.1f} px)")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -152,6 +153,23 @@ def make_pose(R: ArrayLike, t: ArrayLike) -> Array:
     T = np.eye(4)
     T[:3, :3] = np.asarray(R, dtype=float)
     T[:3, 3] = np.asarray(t, dtype=float)
+    return T
+
+
+def as_rigid_pose(value: Any, name: str) -> Array:
+    """``value`` as a 4x4 float rigid transform, or a ``ValueError`` naming ``name``: not numeric, not a finite 4x4
+    matrix, or not rigid (rotation block orthonormal with det +1 to 1e-6, last row ``0 0 0 1`` to 1e-9). The one
+    check of user-given poses (reset options, suites' starts files)."""
+    try:
+        T = np.array(value, dtype=float)
+    except (TypeError, ValueError) as e:
+        raise ValueError(f"{name}: not a 4x4 numeric matrix ({e})") from e
+    if T.shape != (4, 4) or not np.all(np.isfinite(T)):
+        raise ValueError(f"{name}: expected a finite 4x4 matrix, got shape {T.shape}")
+    R = T[:3, :3]
+    if np.abs(R.T @ R - np.eye(3)).max() > 1e-6 or np.linalg.det(R) < 0 or np.abs(T[3] - [0, 0, 0, 1]).max() > 1e-9:
+        raise ValueError(f"{name}: not a rigid transform (rotation block must be orthonormal with det +1, last row "
+                         "0 0 0 1)")
     return T
 
 
