@@ -27,7 +27,6 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import yaml
 
 #: suite YAMLs shipped with the package (agents/suites links to configs/suites in a checkout)
 SUITE_DIR = Path(__file__).resolve().parent / "suites"
@@ -89,20 +88,11 @@ def load_suite(path: str | Path) -> Suite:
     """Read and validate a suite YAML, or a shipped suite by name (:data:`SUITE_DIR`): FileNotFoundError (naming
     the shipped suites) when there is no such file or its starts file is missing, ValueError (ScenarioError for a
     bad scenario) with the file name and the key on any other problem."""
-    path = Path(path)
-    if not path.is_file() and path.suffix == "" and len(path.parts) == 1 and (SUITE_DIR / f"{path}.yaml").is_file():
-        path = SUITE_DIR / f"{path}.yaml"  # a shipped suite by name, e.g. "pointsface-free-easy"
-    if not path.is_file():
-        raise FileNotFoundError(f"suite file {path} does not exist (shipped suites: {available_suites()})")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise ValueError(f"suite {path}: not valid YAML ({e})") from e
-    if not isinstance(data, dict):
-        raise ValueError(f"suite {path}: expected a mapping with env_id, env_kwargs, seed, episodes")
-    extra = set(data) - set(SUITE_KEYS)
-    if extra:
-        raise ValueError(f"suite {path}: unknown key(s) {sorted(extra)}; allowed: {sorted(SUITE_KEYS)}")
+    from agents.configfile import read_mapping
+
+    # a shipped suite by name (e.g. "pointsface-free-easy") or a path
+    path, data = read_mapping(path, SUITE_DIR, "suite", "suite file", sorted(SUITE_KEYS), available_suites,
+                              "env_id, env_kwargs, seed, episodes")
     import vs_gym  # noqa: F401  (registers the ids)
 
     env_id = data.get("env_id")

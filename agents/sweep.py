@@ -93,23 +93,12 @@ def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep config (or a shipped sweep by name): every problem, unknown keys included, is a
     ValueError naming the file and key, raised before anything runs."""
     import vs_gym
+    from agents.configfile import read_mapping
     from agents.evaluate import check_name
     from agents.zoo import env_short
 
-    path = Path(path)
-    if not path.is_file() and path.suffix == "" and len(path.parts) == 1 and (SWEEP_DIR / f"{path}.yaml").is_file():
-        path = SWEEP_DIR / f"{path}.yaml"
-    if not path.is_file():
-        raise FileNotFoundError(f"sweep config {path} does not exist (shipped sweeps: {available_sweeps()})")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except yaml.YAMLError as e:
-        raise ValueError(f"sweep {path}: not valid YAML ({e})") from e
-    if not isinstance(data, dict):
-        raise ValueError(f"sweep {path}: expected a mapping with algo, env, seed, ...")
-    extra = set(data) - set(SWEEP_KEYS)
-    if extra:
-        raise ValueError(f"sweep {path}: unknown key(s) {sorted(extra)}; allowed: {list(SWEEP_KEYS)}")
+    path, data = read_mapping(path, SWEEP_DIR, "sweep", "sweep config", SWEEP_KEYS, available_sweeps,
+                              "algo, env, seed, ...")
     for key in ("algo", "env"):
         if key not in data:
             raise ValueError(f"sweep {path}: missing key {key!r}")

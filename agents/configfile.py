@@ -1,0 +1,33 @@
+"""Reading a config YAML of the agents side (suites, sweeps): a shipped one by name or a path, a mapping, only
+known keys. One reader, so every config kind gives the same errors."""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+
+def read_mapping(path: str | Path, shipped_dir: Path, kind: str, label: str, allowed: Iterable[str],
+                 shipped: Callable[[], list[str]], expect: str) -> tuple[Path, dict[str, Any]]:
+    """``(path, mapping)`` of ``path`` (or of ``shipped_dir/<name>.yaml`` for a bare name). ``FileNotFoundError``
+    naming the shipped ones; ``ValueError`` for invalid YAML, a non-mapping (``expect`` says what it should hold) or
+    unknown keys. ``kind`` ("suite") starts the messages, ``label`` ("suite file") the missing-file one."""
+    path = Path(path)
+    if not path.is_file() and path.suffix == "" and len(path.parts) == 1 and (shipped_dir / f"{path}.yaml").is_file():
+        path = shipped_dir / f"{path}.yaml"
+    if not path.is_file():
+        raise FileNotFoundError(f"{label} {path} does not exist (shipped {kind}s: {shipped()})")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except yaml.YAMLError as e:
+        raise ValueError(f"{kind} {path}: not valid YAML ({e})") from e
+    if not isinstance(data, dict):
+        raise ValueError(f"{kind} {path}: expected a mapping with {expect}")
+    allowed = list(allowed)
+    extra = set(data) - set(allowed)
+    if extra:
+        raise ValueError(f"{kind} {path}: unknown key(s) {sorted(extra)}; allowed: {allowed}")
+    return path, data
