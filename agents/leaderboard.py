@@ -331,8 +331,10 @@ def summary_markdown(board: Board) -> str:
     ``success % (median final pose error)``; every number is the per-suite tables'."""
     groups: dict[str, list[SuiteRun]] = {}
     for r in board.runs:
-        key = "rendered features, free camera" if r.suite.tier_name == "rendered" else f"{r.suite.robot} camera" \
-            if r.suite.robot == "free" else "Panda arm"
+        if r.suite.tier_name == "rendered":
+            key = "rendered features, free camera"
+        else:
+            key = "free camera" if r.suite.robot == "free" else "Panda arm"
         groups.setdefault(key, []).append(r)
     lines = ["Success % (median final pose error: camera-centre distance / rotation to the goal pose), "
              f"from `{board.command}` on {board.date}. A `-` is a policy that does not apply (or did not run)."]

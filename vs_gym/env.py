@@ -150,6 +150,7 @@ class VisualServoEnv(gym.Env):
         self._s_obs: Array = self._goal32.astype(np.float64)
         self._steps = 0
         self._hold = 0
+        self._failed_reset: str | None = None  # why the last reset raised (step refuses until a reset succeeds)
 
     # ------------------------------------------------------------------ construction helpers
     def _make_model(self, goal_pose: Array) -> TaskModel:
@@ -306,7 +307,7 @@ class VisualServoEnv(gym.Env):
 
     def step(self, action: Any) -> tuple[dict, float, bool, bool, dict]:
         if self._cTo is None:
-            if getattr(self, "_failed_reset", None):
+            if self._failed_reset:
                 raise RuntimeError(f"the last reset() failed ({self._failed_reset}); call reset() again before step()")
             raise RuntimeError("call reset() before step()")
         a = self._validate_action(action)
