@@ -96,9 +96,11 @@ def add_subcommands(subparsers: Any) -> None:
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V", help="env keyword arguments")
     p.add_argument("--config", default=None, help="hyperparameter YAML (or a run's saved config.yaml)")
     p.add_argument("--out", default=None, help="output directory (default runs/<env>-<algo>-s<seed>)")
-    p.add_argument("--n-envs", type=int, default=None, help="parallel envs (>1: subprocess vector env)")
-    p.add_argument("--vec", choices=("subproc", "native"), default=None,
-                   help="vector env: subprocesses (default) or native (one numpy batch, free camera)")
+    p.add_argument("--n-envs", type=int, default=None, help="parallel envs (default: the config's n_envs)")
+    p.add_argument("--vec", choices=("auto", "native", "subproc", "dummy"), default=None,
+                   help="vector env: native (one numpy batch: free camera, features), subproc (one process per env), "
+                        "dummy (the envs in turn, in this process), or auto (default: native where it applies, else "
+                        "subproc)")
     p.add_argument("--resume", action="store_true", help="continue an interrupted run from its last checkpoint")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (e.g. for logs)")

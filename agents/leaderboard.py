@@ -72,6 +72,7 @@ class Board:
     date: str
     machine: str
     episodes: int | None = None
+    curves: Path | None = None  # the learning-curve CSV (agents.curves), None: no such section
 
     @property
     def figures_dir(self) -> Path:
@@ -119,15 +120,12 @@ def applicability(spec: str, suite: Suite, target: Any, obs_mode: str) -> str | 
         from agents.zoo import read_run_config, zoo_path
 
         try:
-            path = zoo_path(suite.env_id, spec[4:])
+            path = zoo_path(suite.env_id, spec[4:], suite.robot)  # shipped by env and robot (agents/zoo/<env>/<robot>)
         except ValueError as e:
             return str(e)
         if not path.is_file():
-            return f"no shipped agent for {suite.env_id}"
+            return f"no shipped agent for {suite.env_id} with robot={suite.robot}"
         kw = read_run_config(path).get("env_kwargs") or {}
-        robot = str(kw.get("robot", "panda"))
-        if robot != suite.robot:
-            return f"trained for robot={robot}, the suite uses robot={suite.robot}"
         if str(kw.get("obs_mode", "features")) != obs_mode:
             return f"trained with obs_mode={kw.get('obs_mode', 'features')}, the suite uses {obs_mode}"
         return None
@@ -205,7 +203,8 @@ def machine_info() -> str:
 
 
 def canonical_command(suites: list[str] | None, policies: list[str] | None, episodes: int | None,
-                      out: Path, json_path: Path | None, readme: str | Path | None = None) -> str:
+                      out: Path, json_path: Path | None, readme: str | Path | None = None,
+                      curves: str | Path | None = None) -> str:
     parts = ["vs-gym", "leaderboard"]
     if suites:
         parts += ["--suites", *suites]
@@ -218,18 +217,21 @@ def canonical_command(suites: list[str] | None, policies: list[str] | None, epis
         parts += ["--json", str(json_path)]
     if readme is not None:
         parts += ["--readme", str(readme)]
+    if curves is not None and Path(curves) != DEFAULT_CURVES:
+        parts += ["--curves", str(curves)]
     return shlex.join(parts)
 
 
 def leaderboard(suites: list[str] | None = None, policies: list[str] | None = None, episodes: int | None = None,
                 out: str | Path = "docs", json_path: str | Path | None = None,
                 log: Callable[[str], None] = print, readme: str | Path | None = None,
-                backend: Any = None) -> tuple[str, dict[str, Path]]:
+                backend: Any = None, curves: str | Path | None = None) -> tuple[str, dict[str, Path]]:
     """Run and write the page (``out/leaderboard.md``, figures under ``out/figures/leaderboard/``, optionally the
     JSON of all results, and with ``readme`` the README's summary block); returns (Markdown, written paths). Checks
     every input before the first episode. ``backend`` (:class:`agents.backends.BackendSpec`, default local): with
     Ray every (suite, policy) cell's episodes run as parallel tasks, and a suite's wall clock is its applicability
-    check plus its tasks' seconds."""
+    check plus its tasks' seconds. ``curves``: the learning-curve CSV of the "Learning curves" section (default
+    ``benchmarks/results/learning_curves.csv`` where it exists; a given path must exist)."""
     import baselines
     from agents.backends import Cell, evaluate_cells
 
@@ -248,10 +250,17 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
         text = Path(readme).read_text() if Path(readme).is_file() else ""
         if README_START not in text or README_END not in text:
             raise ValueError(f"--readme {readme}: no {README_START} ... {README_END} block to rewrite")
+    if curves is not None and not Path(curves).is_file():
+        raise FileNotFoundError(f"--curves {curves}: no such file")
+    curves_path = Path(curves) if curves is not None else (DEFAULT_CURVES if DEFAULT_CURVES.is_file() else None)
+    if curves_path is not None:
+        from agents.curves import read_csv
+
+        read_csv(curves_path)  # a bad file fails before the first episode
     chosen = resolve_suites(suites)
     chosen = [with_episodes(s, min(episodes, s.episodes)) if episodes is not None else s for s in chosen]
     command = canonical_command(suites, policies, episodes, out, None if json_path is None else Path(json_path),
-                                readme)
+                                readme, curves_path)
     if backend is None or backend.name == "local":
         runs = [run_suite(s, specs, log) for s in chosen]
     else:
@@ -262,7 +271,7 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
             r.results.append(res)
             r.wall_s += sec
     board = Board(runs=runs, out=out, command=command, date=_dt.datetime.now(_dt.timezone.utc).strftime(
-        "%Y-%m-%d %H:%M UTC"), machine=machine_info(), episodes=episodes)
+        "%Y-%m-%d %H:%M UTC"), machine=machine_info(), episodes=episodes, curves=curves_path)
     if board.figures_dir.is_dir():  # this command owns the folder: no figure of an earlier run stays behind
         for stale in board.figures_dir.glob("*.png"):
             stale.unlink()
@@ -273,6 +282,9 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
         paths["readme"] = Path(readme)
         write_readme_block(paths["readme"], summary_markdown(board) + f"\n\nAll tables and figures: "
                            f"[{(Path(out) / PAGE).as_posix()}]({(Path(out) / PAGE).as_posix()}).")
+        curves_md = curves_markdown(board, readme_dir=Path(readme).parent)
+        if curves_md is not None and CURVES_START in paths["readme"].read_text():
+            write_readme_block(paths["readme"], curves_md, CURVES_START, CURVES_END)
     if json_path is not None:
         paths["json"] = Path(json_path)
         body = {"command": command, "date": board.date, "machine": board.machine,
@@ -357,13 +369,14 @@ def summary_markdown(board: Board) -> str:
     return "\n".join(lines)
 
 
-def write_readme_block(path: Path, text: str) -> None:
-    """Replace the README's block between :data:`README_START` and :data:`README_END` with ``text`` (atomic)."""
+def write_readme_block(path: Path, text: str, start: str = README_START, end: str = README_END) -> None:
+    """Replace the README's block between ``start`` and ``end`` (default the summary's markers) with ``text``
+    (atomic)."""
     page = path.read_text()
-    i, j = page.find(README_START), page.find(README_END)
+    i, j = page.find(start), page.find(end)
     if i < 0 or j < i:
-        raise ValueError(f"{path} has no {README_START} ... {README_END} block for the leaderboard summary")
-    atomic_write(path, page[:i + len(README_START)] + "\n" + text.rstrip("\n") + "\n" + page[j:])
+        raise ValueError(f"{path} has no {start} ... {end} block for the leaderboard")
+    atomic_write(path, page[:i + len(start)] + "\n" + text.rstrip("\n") + "\n" + page[j:])
 
 
 @register_section("summary", order=5)
@@ -399,6 +412,45 @@ def _headline(board: Board) -> str:
     return "\n".join(lines)
 
 
+#: the README block of the learning curves (rewritten by ``--readme`` when the README has it)
+CURVES_START, CURVES_END = "<!-- leaderboard:curves:start -->", "<!-- leaderboard:curves:end -->"
+#: the learning-curve CSV of a checkout (agents.curves)
+DEFAULT_CURVES = Path("benchmarks") / "results" / "learning_curves.csv"
+CURVES_FIGURE = "learning-curves.png"
+
+
+def curves_markdown(board: Board, readme_dir: Path | None = None) -> str | None:
+    """The learning curves of ``board.curves``: the figure (success vs env steps, mean and 95 % bootstrap band over
+    seeds) and the aggregate table (IQM of the final validation success over seeds, stratified-bootstrap 95 % CI,
+    rliable). Links relative to the page, or to ``readme_dir``. None without a CSV."""
+    if board.curves is None:
+        return None
+    from agents.curves import aggregate, aggregate_markdown, plot, read_csv
+
+    rows = read_csv(board.curves)
+    if not rows:
+        return None
+    fig = board.figures_dir / CURVES_FIGURE
+    if not fig.is_file():
+        plot(rows, fig)
+    link = board.figure_link(CURVES_FIGURE) if readme_dir is None else \
+        os.path.relpath(fig, readme_dir).replace(os.sep, "/")
+    lines = [f"Validation success (v1 test; the same {rows[0]['episodes']} validation starts at every evaluation, "
+             f"seeds of `agents/seeds.py`'s validation range, never a suite's) against environment steps, from "
+             f"`{board.curves.as_posix()}` (written by `python -m agents.curves collect RUN ...`; figure and table "
+             "also by `python3 benchmarks/plot_learning_curves.py`). Band: 95 % bootstrap interval over seeds.",
+             "", f"![learning curves]({link})", "",
+             "Final validation success over seeds: interquartile mean (IQM) with a stratified-bootstrap 95 % "
+             "confidence interval (rliable, 2000 resamples).", ""]
+    return "\n".join(lines + aggregate_markdown(aggregate(rows)))
+
+
+@register_section("learning-curves", order=50)
+def _learning_curves(board: Board) -> str | None:
+    text = curves_markdown(board)
+    return None if text is None else "## Learning curves\n\n" + text
+
+
 @register_section("wall-clock", order=90)
 def _wall_clock(board: Board) -> str:
     lines = ["## Wall clock", "", "| suite | policies | episodes | wall clock s |", "|---|---:|---:|---:|"]
@@ -427,7 +479,10 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
     p.add_argument("--out", default="docs", help="folder of leaderboard.md and figures/leaderboard/ (default docs)")
     p.add_argument("--json", default=None, metavar="PATH", help="also write every result (episodes included)")
     p.add_argument("--readme", default=None, metavar="PATH",
-                   help="also rewrite the summary block of this README (between leaderboard:summary markers)")
+                   help="also rewrite the summary block of this README (between leaderboard:summary markers) and "
+                        "its learning-curves block (leaderboard:curves markers) where it has one")
+    p.add_argument("--curves", default=None, metavar="CSV",
+                   help=f"learning-curve CSV of the 'Learning curves' section (default {DEFAULT_CURVES} if present)")
 
     from agents.backends import add_backend_arguments
 
@@ -443,7 +498,7 @@ def _main(a: argparse.Namespace) -> int:
     backend = backend_of(a)
     md, paths = leaderboard(_split(a.suites), _split(a.policies), a.episodes, Path(a.out),
                             None if a.json is None else Path(a.json), log=lambda m: print(m, file=sys.stderr),
-                            readme=a.readme, backend=backend)
+                            readme=a.readme, backend=backend, curves=a.curves)
     print(md)
     print("wrote " + ", ".join(str(p) for p in paths.values()), file=sys.stderr)
     return 0

@@ -38,6 +38,7 @@ import numpy as np
 import yaml
 
 from agents import ALGOS, algo_class, checkpoint_sidecar, checkpoint_steps
+from agents.seeds import VALIDATION
 from vs_gym.env import failure_mask
 
 #: hyperparameter YAMLs shipped with the package (agents/configs links to configs/agents in a checkout)
@@ -241,11 +242,32 @@ def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, wrappers: li
     return env
 
 
-def make_vec(env_id: str, env_kwargs: dict, n_envs: int, seed: int, wrappers: list | None = None) -> Any:
+#: the ``vec`` choices of :func:`train`
+VEC_KINDS = ("auto", "native", "subproc", "dummy")
+
+
+def resolve_vec(vec: str | None, env_kwargs: dict[str, Any], wrappers: list | None = None) -> str:
+    """``auto`` (or None) -> ``native`` where the native batch runs these env kwargs (free camera, features) and
+    every ``env_wrapper`` is a reward wrapper or an action map (what it applies), else ``subproc``; ``native``,
+    ``subproc`` and ``dummy`` as given."""
+    if vec in (None, "auto"):
+        from vs_gym.vector_env import unbatchable
+
+        batchable = all("compute_reward" in vars(c) or "transform" in vars(c) for c, _ in wrappers or [])
+        return "native" if batchable and unbatchable({"robot": "free", **env_kwargs}) is None else "subproc"
+    if vec not in ("native", "subproc", "dummy"):
+        raise ValueError(f"unknown vec {vec!r}; one of auto, native, subproc, dummy")
+    return vec
+
+
+def make_vec(env_id: str, env_kwargs: dict, n_envs: int, seed: int, wrappers: list | None = None,
+             kind: str = "subproc") -> Any:
+    """SB3's ``SubprocVecEnv`` (``kind="subproc"``, more than one env) or ``DummyVecEnv`` (``"dummy"``: the envs
+    stepped in turn in this process) of :func:`make_env` envs seeded ``seed + i``."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     fns = [functools.partial(make_env, env_id, env_kwargs, wrappers, seed + i) for i in range(n_envs)]
-    return SubprocVecEnv(fns) if n_envs > 1 else DummyVecEnv(fns)
+    return SubprocVecEnv(fns) if n_envs > 1 and kind == "subproc" else DummyVecEnv(fns)
 
 
 # ---------------------------------------------------------------------------------------------- checkpoints
@@ -297,7 +319,7 @@ def save_checkpoint(model: Any, out: Path, steps: int) -> Path:
 
 
 def _callbacks() -> dict[str, Any]:
-    from stable_baselines3.common.callbacks import BaseCallback
+    from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
     class Checkpointer(BaseCallback):
         """Atomic checkpoints every ``save_freq`` calls (the model's steps are ``n_envs`` times the calls)."""
@@ -335,7 +357,30 @@ def _callbacks() -> dict[str, Any]:
                 atomic_write(self.path, vn.save, binary_file=False)
             return True
 
-    return {"Checkpointer": Checkpointer, "StopOnSignal": StopOnSignal, "SaveBestNormalization": SaveBestNormalization}
+    class ValidationEval(EvalCallback):
+        """SB3's EvalCallback on the same validation starts every time (the eval env reseeded with
+        ``validation_seed`` before each evaluation, so a curve's points differ by the policy only); it also
+        keeps each episode's final feature error (``last_final_errors``, px) for
+        :class:`agents.curves.ValidationCurve`."""
+
+        def __init__(self, *args: Any, validation_seed: int, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            self.validation_seed = int(validation_seed)
+            self.last_final_errors: list[float] = []
+
+        def _on_step(self) -> bool:
+            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
+                self.eval_env.seed(self.validation_seed)
+                self.last_final_errors = []
+            return super()._on_step()
+
+        def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+            super()._log_success_callback(locals_, globals_)
+            if locals_["done"] and "feature_error_px" in locals_["info"]:
+                self.last_final_errors.append(float(locals_["info"]["feature_error_px"]))
+
+    return {"Checkpointer": Checkpointer, "StopOnSignal": StopOnSignal, "SaveBestNormalization": SaveBestNormalization,
+            "ValidationEval": ValidationEval}
 
 
 class TrainingInterrupted(Exception):
@@ -414,11 +459,12 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
     ``eval_freq`` / ``save_freq`` are in total env steps (over all ``n_envs``). SIGINT/SIGTERM: a checkpoint is
     saved and :class:`TrainingInterrupted` raised. ``resume``: continue from the newest readable checkpoint (an
     unreadable one is skipped with a warning); a ``config``, ``env_kwargs`` or ``n_envs`` differing from the run's
-    is refused (ValueError naming the difference); ``n_timesteps`` sets a new target. ``vec="native"``: the training
-    envs are one native batch (:func:`agents.vector.make_vec_env`, free camera) instead of subprocesses.
+    is refused (ValueError naming the difference); ``n_timesteps`` sets a new target. ``vec``: the training envs'
+    vector env (:func:`resolve_vec`): ``"auto"`` (default: the native batch, :func:`agents.vector.make_vec_env`,
+    where it applies, else subprocesses), ``"native"``, ``"subproc"`` or ``"dummy"``.
     """
-    if vec not in (None, "subproc", "native"):
-        raise ValueError(f"vec={vec!r}: choose 'subproc' or 'native'")
+    if vec not in (None, *VEC_KINDS):
+        raise ValueError(f"vec={vec!r}: choose one of {', '.join(VEC_KINDS)}")
     if algo not in ALGOS:
         raise ValueError(f"unknown algorithm {algo!r}; choose one of {list(ALGOS)}")
     import vs_gym
@@ -465,7 +511,7 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
             "env_kwargs": {"robot": "free", **hp.get("env_kwargs", {}), **(env_kwargs or {})},
             "seed": int(seed),
             "run": {"eval_freq": int(eval_freq or EVAL_FREQ), "eval_episodes": int(eval_episodes or EVAL_EPISODES),
-                    "save_freq": int(save_freq or SAVE_FREQ), "vec": vec or "subproc"},
+                    "save_freq": int(save_freq or SAVE_FREQ), "vec": vec or "auto"},
             "hyperparams": hp,  # the Zoo entry as run: n_timesteps / n_envs are the effective values
             "versions": _versions(),
         }
@@ -483,6 +529,32 @@ def _versions() -> dict[str, str]:
             "torch": str(torch.__version__), "python": platform.python_version()}
 
 
+class LinearSchedule:
+    """The Zoo's ``lin_<value>``: ``value * progress_remaining`` (1 at the start of training, 0 at its end)."""
+
+    def __init__(self, value: float) -> None:
+        self.value = float(value)
+
+    def __call__(self, progress_remaining: float) -> float:
+        return progress_remaining * self.value
+
+    def __repr__(self) -> str:
+        return f"lin_{self.value:g}"
+
+
+def schedule(value: Any, key: str) -> Any:
+    """A Zoo schedule string (``lin_0.0005``) -> :class:`LinearSchedule`; numbers as they are; anything else is a
+    ValueError naming ``key``."""
+    if isinstance(value, str):
+        if value.startswith("lin_"):
+            try:
+                return LinearSchedule(float(value[4:]))
+            except ValueError:
+                pass
+        raise ValueError(f"{key}: {value!r} is neither a number nor a Zoo schedule 'lin_<number>'")
+    return value
+
+
 def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env, n_actions: int) -> tuple[Any, dict[str, Any]]:
     """(policy, constructor kwargs) of a Zoo entry: the Python-expression strings evaluated, the dotted policy
     imported, noise built, and :class:`~agents.policies.ErrorFeatures` given the env's own ``scale``."""
@@ -493,6 +565,9 @@ def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env, n_actions:
             kwargs[key] = _expr(kwargs[key], ns)
     if isinstance(kwargs.get("replay_buffer_class"), str):
         kwargs["replay_buffer_class"] = import_dotted(kwargs["replay_buffer_class"])
+    for key in ("learning_rate", "clip_range"):
+        if key in kwargs:
+            kwargs[key] = schedule(kwargs[key], key)
     if isinstance(kwargs.get("train_freq"), list):
         kwargs["train_freq"] = tuple(kwargs["train_freq"])
     if "noise_type" in hp:
@@ -567,7 +642,7 @@ def _restore_history(eval_cb: Any, out: Path, steps: int) -> None:
 
 def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbose: int, n_threads: int) -> Path:
     import torch
-    from stable_baselines3.common.callbacks import CallbackList, EvalCallback
+    from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.vec_env import VecNormalize
 
     torch.set_num_threads(max(1, n_threads))
@@ -576,13 +651,18 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         n_envs, seed, total = int(hp["n_envs"]), run["seed"], int(hp["n_timesteps"])
         settings = run["run"]
         wrappers = env_wrappers(hp.get("env_wrapper"))
-        if settings.get("vec") == "native":
+        kind = resolve_vec(settings.get("vec"), run["env_kwargs"], wrappers)
+        if kind == "native":
             from agents.vector import make_vec_env
 
             venv = make_vec_env(env_id, n_envs, seed=seed, reward_wrappers=wrappers, **run["env_kwargs"])
         else:
-            venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, wrappers)
-        eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + 10_000)  # the env's own reward
+            venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, wrappers, kind=kind)
+        # the env's own reward, with the agent's action map (part of the policy, agents.wrappers)
+        from agents.wrappers import ACTION_MAPS
+
+        eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + VALIDATION.start,
+                            [(c, kw) for c, kw in wrappers if c in ACTION_MAPS.values()])
         norm_kw = normalize_kwargs(hp)
         if norm_kw is not None:
             norm_kw.setdefault("norm_obs_keys", [k for k in venv.observation_space.spaces if k != "pixels"])
@@ -606,10 +686,27 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
                         **kwargs)
         cb = _callbacks()
         ckpt_cb = cb["Checkpointer"](out, max(1, int(settings["save_freq"]) // n_envs))
-        eval_cb = EvalCallback(eval_env, n_eval_episodes=int(settings["eval_episodes"]),
-                               eval_freq=max(1, int(settings["eval_freq"]) // n_envs), log_path=str(out / "eval"),
-                               best_model_save_path=str(out), deterministic=True, verbose=verbose,
-                               callback_on_new_best=cb["SaveBestNormalization"](out / "best_model.vecnormalize.pkl"))
+        from agents.curves import ValidationCurve, truncate_curve
+
+        curve_path = out / "eval" / "curve.csv"
+        if resume:
+            truncate_curve(curve_path, done_steps)
+        else:
+            curve_path.unlink(missing_ok=True)
+        (out / "eval").mkdir(parents=True, exist_ok=True)
+        meta_path = out / "metadata.json"
+        wall_before = json.loads(meta_path.read_text()).get("wall_clock_s", 0.0) if resume and meta_path.is_file() \
+            else 0.0
+        curve_cb = ValidationCurve(curve_path, {
+            "env_id": env_id, "robot": run["env_kwargs"].get("robot", "free"), "algo": algo, "seed": seed,
+            "run": out.name}, wall_offset_s=wall_before)
+        # SB3 warns when the eval env is not the training env's class: here it never is (native batch vs one env)
+        warnings.filterwarnings("ignore", message="Training and eval env are not of the same type")
+        eval_cb = cb["ValidationEval"](
+            eval_env, n_eval_episodes=int(settings["eval_episodes"]), validation_seed=seed + VALIDATION.start,
+            eval_freq=max(1, int(settings["eval_freq"]) // n_envs), log_path=str(out / "eval"),
+            best_model_save_path=str(out), deterministic=True, verbose=verbose, callback_after_eval=curve_cb,
+            callback_on_new_best=cb["SaveBestNormalization"](out / "best_model.vecnormalize.pkl"))
         if resume:
             _restore_history(eval_cb, out, done_steps)
         t0 = time.time()

@@ -25,7 +25,8 @@ INFO_KEYS = ("is_success", "termination_reason", "feature_error_px", "min_fov_ma
 
 class NativeVecEnv(VecEnv):
     """SB3 ``VecEnv`` over the native batch (module docstring). ``get_attr`` / ``env_method`` reach the batch
-    itself (one object shared by every index): ``compute_reward`` and ``error_px`` are vectorised."""
+    itself (one object shared by every index): ``compute_reward`` and ``error_px`` are vectorised; with reward
+    wrappers, ``compute_reward`` is the last wrapper's, as through a stack of ``gym.Wrapper``."""
 
     def __init__(self, env_id: str, n_envs: int, seed: int | None = None,
                  reward_wrappers: Sequence[tuple[type, dict[str, Any]]] = (), **env_kwargs: Any) -> None:
@@ -34,13 +35,17 @@ class NativeVecEnv(VecEnv):
         self.venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs)
         self.batch = self.venv.unwrapped
         super().__init__(n_envs, self.batch.single_observation_space, self.batch.single_action_space)
-        self._reward_fns = []
+        self._reward_fns, self._action_maps = [], []
         for cls, kw in reward_wrappers:
-            if "compute_reward" not in vars(cls):
-                raise ValueError(f"env_wrapper {cls.__name__} has no vectorised compute_reward: the native batch "
-                                 "applies reward wrappers only; use vec='subproc'")
-            self._reward_fns.append(cls(_BatchView(self.batch), **kw).compute_reward)
+            if "transform" in vars(cls):  # an agent-side action map (agents.wrappers), vectorised
+                self._action_maps.append(cls(_BatchView(self.batch), **kw).transform)
+            elif "compute_reward" in vars(cls):
+                self._reward_fns.append(cls(_BatchView(self.batch), **kw).compute_reward)
+            else:
+                raise ValueError(f"env_wrapper {cls.__name__} has neither a vectorised compute_reward nor an action "
+                                 "transform: the native batch applies only those; use vec='subproc'")
         self._actions: np.ndarray | None = None
+        self._obs: dict[str, np.ndarray] | None = None
         self._first_seed = seed
         self._ep_ret = np.zeros(n_envs)
         self._ep_len = np.zeros(n_envs, dtype=np.int64)
@@ -57,10 +62,13 @@ class NativeVecEnv(VecEnv):
         self._ep_ret[:] = 0.0
         self._ep_len[:] = 0
         self.reset_infos = self._infos(info)
+        self._obs = obs
         return obs
 
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions)
+        for fn in self._action_maps:  # the map of the observation the policy acted on
+            self._actions = fn(self._actions, self._obs)
 
     def step_wait(self) -> VecEnvStepReturn:
         obs, rew, term, trunc, info = self.venv.step(self._actions)
@@ -82,20 +90,28 @@ class NativeVecEnv(VecEnv):
                 obs[k][rows] = new_obs[k]
             self._ep_ret[rows] = 0.0
             self._ep_len[rows] = 0
+        self._obs = obs
         return obs, rew.astype(np.float32), done, infos
 
     def close(self) -> None:
         self.venv.close()
 
+    def _lookup(self, name: str) -> Any:
+        """An attribute as the outermost env wrapper sees it: ``compute_reward`` is the last reward wrapper's
+        (what HER relabels with, as it would find through a wrapper stack), everything else the batch's."""
+        if name == "compute_reward" and self._reward_fns:
+            return self._reward_fns[-1]
+        return getattr(self.batch, name)
+
     def get_attr(self, attr_name: str, indices: VecEnvIndices = None) -> list[Any]:
-        return [getattr(self.batch, attr_name) for _ in self._get_indices(indices)]
+        return [self._lookup(attr_name) for _ in self._get_indices(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: VecEnvIndices = None) -> None:
         setattr(self.batch, attr_name, value)
 
     def env_method(self, method_name: str, *method_args: Any, indices: VecEnvIndices = None,
                    **method_kwargs: Any) -> list[Any]:
-        method = getattr(self.batch, method_name)
+        method = self._lookup(method_name)
         return [method(*method_args, **method_kwargs) for _ in self._get_indices(indices)]
 
     def env_is_wrapped(self, wrapper_class: type[gym.Wrapper], indices: VecEnvIndices = None) -> list[bool]:
@@ -114,8 +130,9 @@ class NativeVecEnv(VecEnv):
 
 
 class _BatchView(gym.Env):
-    """What a reward wrapper (e.g. :class:`agents.train.ShapedReward`) reads of its env, for the batch: the
-    single spaces, ``scenario`` and the vectorised ``error_px``."""
+    """What a reward wrapper (e.g. :class:`agents.train.ShapedReward`) or an action map
+    (:class:`agents.wrappers.ErrorScaledAction`) reads of its env, for the batch: the single spaces, ``scenario``
+    and the vectorised ``error_px``."""
 
     def __init__(self, batch: Any) -> None:
         self.observation_space = batch.single_observation_space

@@ -17,6 +17,7 @@ import numpy as np
 import yaml
 
 from agents import ALGOS, algo_class, checkpoint_sidecar, checkpoint_steps
+from vs_gym.env import ROBOTS
 
 ZOO_DIR = Path(__file__).resolve().parent / "zoo"
 
@@ -40,7 +41,8 @@ def zoo_path(env_id: str, algo: str, robot: str = "free") -> Path:
 def shipped_agents(env_id: str) -> list[str]:
     """``<robot>/<algo>`` of every agent shipped for ``env_id``."""
     base = ZOO_DIR / env_short(env_id)
-    return sorted(f"{p.parent.name}/{p.stem}" for p in base.glob("*/*.json")) if base.is_dir() else []
+    return sorted(f"{p.parent.name}/{p.stem}" for p in base.glob("*/*.json")
+                  if not p.name.endswith(".metadata.json")) if base.is_dir() else []
 
 
 def resolve_model_path(spec: str, env_id: str, robot: str = "free") -> Path:
@@ -84,10 +86,11 @@ def read_run_config(model_path: Path) -> dict[str, Any]:
 class AgentPolicy:
     """A saved SB3 agent with the common policy interface (``reset``, ``observe_info``, ``predict``)."""
 
-    def __init__(self, model: Any, obs_rms: Any = None, name: str = "agent") -> None:
+    def __init__(self, model: Any, obs_rms: Any = None, name: str = "agent", action_map: Any = None) -> None:
         self.model = model
         self.obs_rms = obs_rms
         self.name = name
+        self.action_map = action_map  # agents.wrappers: the agent's own action map (None: actions as they are)
 
     def reset(self) -> None:
         """Agents here are stateless (MLP policies)."""
@@ -109,7 +112,25 @@ class AgentPolicy:
                 deterministic: bool = True) -> tuple[np.ndarray, Any]:
         obs = {k: np.asarray(v) for k, v in observation.items()}
         action, state = self.model.predict(self._normalize(obs), state, episode_start, deterministic)
-        return np.clip(action, -1.0, 1.0), state
+        action = np.clip(action, -1.0, 1.0)
+        if self.action_map is not None:
+            action = self.action_map.transform(action, obs)
+        return action, state
+
+
+def _action_map(spec: dict[str, Any] | None, env: Any, env_id: str, robot: str) -> Any:
+    """The agent's action map around ``env`` (a fresh ``gym.make(env_id, robot=robot)`` when none is given)."""
+    if not spec:
+        return None
+    from agents.wrappers import build_action_map
+
+    if env is None:
+        import gymnasium as gym
+
+        import vs_gym  # noqa: F401
+
+        env = gym.make(env_id, robot=robot)
+    return build_action_map(spec, env)
 
 
 def load_agent(spec: str, env_id: str, env: Any = None, robot: str | None = None) -> AgentPolicy:
@@ -121,8 +142,9 @@ def load_agent(spec: str, env_id: str, env: Any = None, robot: str | None = None
     if path.suffix == ".json":
         from agents.safemodel import load_policy
 
-        policy, obs_rms, _ = load_policy(path)
-        return AgentPolicy(policy, obs_rms, name=spec)
+        policy, obs_rms, desc = load_policy(path)
+        return AgentPolicy(policy, obs_rms, name=spec, action_map=_action_map(desc.get("action_map"), env, env_id,
+                                                                              robot))
     cfg = read_run_config(path)
     algo = cfg.get("algo") or (spec[4:] if spec.startswith("zoo:") else _guess_algo(path))
     if algo not in ALGOS:
@@ -145,7 +167,15 @@ def load_agent(spec: str, env_id: str, env: Any = None, robot: str | None = None
         with open(norm, "rb") as f:
             vn = pickle.load(f)
         obs_rms = (vn.obs_rms, vn.clip_obs, vn.epsilon)
-    return AgentPolicy(model, obs_rms, name=spec)
+    return AgentPolicy(model, obs_rms, name=spec, action_map=_action_map(run_action_map(cfg), env, env_id, robot))
+
+
+def run_action_map(cfg: dict[str, Any]) -> dict[str, Any] | None:
+    """The action map (``{"class", "kwargs"}``) among a run config's ``env_wrapper`` classes, or None."""
+    from agents.train import env_wrappers
+    from agents.wrappers import action_map_of
+
+    return action_map_of(env_wrappers((cfg.get("hyperparams") or {}).get("env_wrapper")))
 
 
 def _guess_algo(path: Path) -> str:
@@ -168,19 +198,24 @@ def _robot_of(cfg: dict[str, Any]) -> str:
 
 
 def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra: dict[str, Any] | None = None,
-               zoo_dir: Path | None = None, fmt: str = "safe") -> Path:
+               zoo_dir: Path | None = None, fmt: str = "safe", robot: str | None = None) -> Path:
     """Put a run's model (or one of its checkpoints, with its VecNormalize stats) into the zoo as
     ``<zoo>/<env-short>/<robot>/<algo>.json`` + ``.safetensors`` (``fmt="safe"``; ``fmt="zip"``: the SB3 zip and
     ``.vecnormalize.pkl`` instead, for SB3/RL Zoo users; ``zoo:`` never loads those), with ``<algo>.config.yaml``
-    and ``<algo>.metadata.json`` beside it. Returns the model file written."""
+    and ``<algo>.metadata.json`` beside it. ``robot``: ship under another robot than the one trained on (a
+    transferred agent; its metadata says ``trained_on_robot``). Returns the model file written."""
     import shutil
 
     run_dir = Path(run_dir)
     cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
     algo, env_id = cfg["algo"], cfg["env_id"]
-    dest = (zoo_dir or ZOO_DIR) / env_short(env_id) / _robot_of(cfg)
+    trained_on = _robot_of(cfg)
+    if robot is not None and robot not in ROBOTS:
+        raise ValueError(f"unknown robot {robot!r}; one of {list(ROBOTS)}")
+    dest = (zoo_dir or ZOO_DIR) / env_short(env_id) / (robot or trained_on)
     dest.mkdir(parents=True, exist_ok=True)
     meta = read_metadata(run_dir / "model.zip")
+    meta["trained_on_robot"] = trained_on
     if checkpoint is None:
         src, norm = run_dir / "model.zip", run_dir / "vecnormalize.pkl"
     else:
@@ -193,7 +228,8 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
         # wall clock from the run's start (config.yaml written) to this checkpoint
         meta["wall_clock_to_checkpoint_s"] = round(src.stat().st_mtime - (run_dir / "config.yaml").stat().st_mtime, 1)
     if fmt == "safe":
-        out = convert_zip(src, dest / f"{algo}.json", algo, norm if norm.is_file() else None)
+        out = convert_zip(src, dest / f"{algo}.json", algo, norm if norm.is_file() else None,
+                          action_map=run_action_map(cfg))
     elif fmt == "zip":
         out = dest / f"{algo}.zip"
         shutil.copyfile(src, out)
@@ -207,9 +243,11 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
     return out
 
 
-def convert_zip(model_zip: str | Path, dest: str | Path, algo: str, vecnormalize: str | Path | None = None) -> Path:
-    """A trusted SB3 zip (+ its VecNormalize pickle) -> ``dest`` (``<algo>.json`` + ``<algo>.safetensors``).
-    This unpickles the inputs: run it only on your own models."""
+def convert_zip(model_zip: str | Path, dest: str | Path, algo: str, vecnormalize: str | Path | None = None,
+                action_map: dict[str, Any] | None = None) -> Path:
+    """A trusted SB3 zip (+ its VecNormalize pickle) -> ``dest`` (``<algo>.json`` + ``<algo>.safetensors``), with
+    the agent's ``action_map`` (:func:`run_action_map`) recorded. This unpickles the inputs: run it only on your
+    own models."""
     from agents.safemodel import export
 
     kw: dict[str, Any] = {"device": "cpu"}
@@ -221,7 +259,7 @@ def convert_zip(model_zip: str | Path, dest: str | Path, algo: str, vecnormalize
         with open(vecnormalize, "rb") as f:
             vn = pickle.load(f)
         obs_rms = (vn.obs_rms, vn.clip_obs, vn.epsilon)
-    return export(model, algo, dest, obs_rms)
+    return export(model, algo, dest, obs_rms, extra={"action_map": action_map} if action_map else None)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -235,6 +273,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("run_dir")
     p.add_argument("--checkpoint", default=None)
     p.add_argument("--format", choices=("safe", "zip"), default="safe")
+    p.add_argument("--robot", default=None, help="ship for this robot (a transferred agent; default: the run's)")
     p = sub.add_parser("convert", help="a trusted SB3 zip -> JSON description + safetensors")
     p.add_argument("model_zip")
     p.add_argument("--algo", required=True, choices=ALGOS)
@@ -242,7 +281,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--vecnormalize", default=None)
     a = parser.parse_args(argv)
     if a.command == "ship":
-        print(ship_agent(a.run_dir, a.checkpoint, fmt=a.format))
+        print(ship_agent(a.run_dir, a.checkpoint, fmt=a.format, robot=a.robot))
     else:
         print(convert_zip(a.model_zip, a.out, a.algo, a.vecnormalize))
     return 0

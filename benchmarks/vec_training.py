@@ -7,7 +7,8 @@ The shipped PPO entry (``configs/agents/ppo.yaml``: PPOErrorPolicy, ShapedReward
 for every setup (``n_steps = 4096 / n_envs``, ``batch_size`` 512, ``n_epochs`` 5), torch on one thread, seed 0.
 Per setup: raw env steps/s (random actions, no learning), then training for ``--budget`` seconds of wall-clock
 (evaluation time excluded) with the deterministic policy's success rate on ``--episodes`` validation starts
-(single env, seeds 1000...) every ``--eval-every`` seconds; a run stops early at ``--target`` success. One run each.
+(single env, validation seeds, with the agent's action map) every ``--eval-every`` seconds; a run stops early at
+``--target`` success. One run each.
 """
 
 from __future__ import annotations
@@ -52,12 +53,19 @@ def raw_rate(venv, seconds: float = 3.0) -> float:  # noqa: ANN001
     return steps / (time.perf_counter() - t0)
 
 
-def success_rate(model, episodes: int) -> float:  # noqa: ANN001
-    """Deterministic policy on ``episodes`` validation starts (seeds 1000...) of the single env."""
+def success_rate(model, episodes: int, wrappers: list) -> float:  # noqa: ANN001
+    """Deterministic policy (with the agent's action map) on the first ``episodes`` validation starts (the
+    validation seed range of ``agents/seeds.py``) of the single env."""
+    from agents.seeds import VALIDATION
+    from agents.wrappers import ACTION_MAPS
+
     env = gym.make(ENV, robot="free")
+    for cls, kw in wrappers:
+        if cls in ACTION_MAPS.values():
+            env = cls(env, **kw)
     wins = 0
     for k in range(episodes):
-        obs, _ = env.reset(seed=1000 + k)
+        obs, _ = env.reset(seed=VALIDATION.start + k)
         done = False
         while not done:
             obs, _, term, trunc, info = env.step(model.predict(obs, deterministic=True)[0])
@@ -94,7 +102,7 @@ def run(kind: str, n: int, a: argparse.Namespace) -> dict:
             self.t = now
             if self.train_s >= self.next_eval or self.train_s >= a.budget:
                 self.next_eval += a.eval_every
-                rate = success_rate(self.model, a.episodes)
+                rate = success_rate(self.model, a.episodes, wrappers)
                 log.append((self.train_s, self.num_timesteps, rate))
                 print(f"  {kind:8s} t={self.train_s:6.1f}s steps={self.num_timesteps:8d} success={rate:.2f}",
                       flush=True)

@@ -73,6 +73,13 @@ def test_reward_wrapper_applied_to_the_batch_equals_the_wrapped_single_env() -> 
         _, r2, d2, _ = dummy.step(a)
         np.testing.assert_allclose(r1, r2, atol=1e-4)
         assert (d1 == d2).all()
+    # HER relabels with the wrapper's reward, not the env's (as through DummyVecEnv's wrapper stack)
+    obs, r1, _, infos = native.step(np.zeros((n, 6), dtype=np.float32))
+    goal = obs["achieved_goal"][::-1].copy()
+    her = native.env_method("compute_reward", obs["achieved_goal"], goal, infos, indices=[0])[0]
+    ref = dummy.env_method("compute_reward", obs["achieved_goal"], goal, infos, indices=[0])[0]
+    np.testing.assert_allclose(her, ref, atol=1e-5)
+    assert native.get_attr("compute_reward")[0] is not native.batch.compute_reward
     with pytest.raises(ValueError, match="subproc"):
         make_vec_env(ENV, 2, reward_wrappers=[(gym.wrappers.ClipAction, {})])
 

@@ -20,7 +20,7 @@ ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
 CODE_DIRS = ("vs_gym", "baselines", "agents", "benchmarks")
 PAGES = ("README.md", "conventions.md", "features.md", "navigation-function.md", "planned-ibvs.md",
-         "deviations.md", "architecture.md")
+         "deviations.md", "architecture.md", "agents.md")
 
 _DASH = r"\s*[-\u2013\u2014]\s*"
 #: ``SPEC I.6``, ``SPEC part I``, ``SPEC II.2-II.3`` (both ends of a range are tags)

@@ -58,11 +58,12 @@ def test_leaderboard_writes_page_figures_json_and_prints_the_page(board_run, cap
     assert "wall clock" in page
     for title, _, _ in COLUMNS:
         assert title in page
-    # planned IBVS handles circles, not points; no shipped td3 agent: both listed as not run
+    # planned IBVS handles circles, not points; td3 is shipped for PointsFace only: both listed as not run
     assert re.search(r"Not run: .*`planned-ibvs` \(supports circle/spheres targets, not points\)", page)
-    assert "`zoo:td3` (no shipped agent" in page
+    assert "`zoo:td3` (no shipped agent for vs_gym/CirclePoint-v1 with robot=free)" in page
     rows = tables(page)
-    assert [r[-1] for r in rows] == ["ibvs", "planned-ibvs", "ibvs"]  # circlepoint first (sorted), then pointsface
+    # circlepoint first (sorted), then pointsface, where the shipped td3 agent runs
+    assert [r[-1] for r in rows] == ["ibvs", "planned-ibvs", "ibvs", "zoo:td3"]
     for s in SUITES:
         fig = tmp / "docs" / "figures" / "leaderboard" / f"{s}-success.png"
         assert fig.is_file() and f"figures/leaderboard/{s}-success.png" in page
@@ -122,4 +123,30 @@ def test_readme_block_is_rewritten_with_the_summary_and_nothing_else(tmp_path):
     bad.write_text("# nothing here\n")
     with pytest.raises(ValueError, match="leaderboard:summary"):
         leaderboard.leaderboard(["pointsface-free-easy"], ["ibvs"], 1, tmp_path / "d2", readme=bad, log=lambda m: None)
+    assert not (tmp_path / "d2").exists()
+
+
+def test_learning_curves_section_and_readme_block(tmp_path):
+    pytest.importorskip("rliable")
+    from agents import curves
+
+    csv = tmp_path / "lc.csv"
+    rows = [{"env_id": "vs_gym/PointsFace-v1", "robot": "free", "algo": "sac", "seed": s, "timesteps": t,
+             "success_rate": v, "episodes": 20, "mean_return": -1.0, "median_final_error_px": 1.5,
+             "wall_clock_s": 1.0, "run": f"r{s}"}
+            for s, vals in enumerate([[0.0, 0.9], [0.1, 1.0], [0.0, 0.8]]) for t, v in zip((1000, 2000), vals)]
+    curves.write_csv(rows, csv)
+    readme = tmp_path / "README.md"
+    readme.write_text("<!-- leaderboard:summary:start -->\n<!-- leaderboard:summary:end -->\n\n"
+                      "<!-- leaderboard:curves:start -->\nstale\n<!-- leaderboard:curves:end -->\n")
+    md, paths = leaderboard.leaderboard(["pointsface-free-easy"], ["ibvs"], 1, tmp_path / "docs", readme=readme,
+                                        curves=csv, log=lambda m: None)
+    assert "## Learning curves" in md and "| vs_gym/PointsFace-v1 | free | sac | 3 | 2,000 | 90, 100, 80 | 90 |" in md
+    assert "--curves" in md.split("\n")[4]  # the command that made the page names the CSV
+    assert (tmp_path / "docs" / "figures" / "leaderboard" / "learning-curves.png").is_file()
+    block = readme.read_text().split("<!-- leaderboard:curves:start -->")[1]
+    assert "stale" not in block and "](docs/figures/leaderboard/learning-curves.png)" in block
+    with pytest.raises(FileNotFoundError, match="--curves"):
+        leaderboard.leaderboard(["pointsface-free-easy"], ["ibvs"], 1, tmp_path / "d2", curves=tmp_path / "none.csv",
+                                log=lambda m: None)
     assert not (tmp_path / "d2").exists()

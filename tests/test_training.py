@@ -191,3 +191,31 @@ def test_rl_zoo_trains_from_the_shipped_config(tmp_path):
     assert type(m.policy).__name__ == "SACErrorPolicy"
     assert type(m.policy.actor.features_extractor).__name__ == "ErrorFeatures"
     assert m.num_timesteps >= 300
+
+
+def test_zoo_linear_schedules_are_read_and_bad_ones_named():
+    from agents.train import LinearSchedule, schedule
+
+    lr = schedule("lin_0.0005", "learning_rate")
+    assert isinstance(lr, LinearSchedule) and lr(1.0) == 0.0005 and lr(0.5) == 0.00025 and lr(0.0) == 0.0
+    assert schedule(3e-4, "learning_rate") == 3e-4
+    for bad in ("lin_fast", "exp_0.1", "0.001"):
+        with pytest.raises(ValueError, match=f"learning_rate: '{bad}'"):
+            schedule(bad, "learning_rate")
+
+
+def test_auto_vector_env_is_the_native_batch_where_it_applies():
+    import gymnasium as gym
+
+    from agents.train import ShapedReward, resolve_vec
+    from agents.wrappers import ErrorScaledAction
+
+    maps = [(ShapedReward, {}), (ErrorScaledAction, {})]
+    assert resolve_vec(None, {"robot": "free"}, maps) == "native"
+    assert resolve_vec("auto", {}, maps) == "native"  # vs-gym train's default robot is the free camera
+    assert resolve_vec("auto", {"robot": "panda"}, maps) == "subproc"
+    assert resolve_vec("auto", {"robot": "free", "obs_mode": "pixels"}) == "subproc"
+    assert resolve_vec("auto", {"robot": "free"}, [(gym.wrappers.ClipAction, {})]) == "subproc"
+    assert resolve_vec("dummy", {"robot": "free"}) == "dummy"
+    with pytest.raises(ValueError, match="unknown vec 'fast'"):
+        resolve_vec("fast", {})

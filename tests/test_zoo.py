@@ -30,9 +30,15 @@ TINY = {"normalize": "dict(norm_obs=True, norm_reward=False)", "gamma": 0.98, "l
         "batch_size": 32, "buffer_size": 2000, "policy_kwargs": "dict(net_arch=[16])"}
 
 
-def recorded(short: str) -> tuple[dict[str, np.ndarray], np.ndarray]:
-    d = np.load(DATA / f"zoo_{short}_free_sac.npz")
+def recorded(short: str, robot: str = "free", algo: str = "sac") -> tuple[dict[str, np.ndarray], np.ndarray]:
+    d = np.load(DATA / f"zoo_{short}_{robot}_{algo}.npz")
     return {k[4:]: d[k] for k in d.files if k.startswith("obs_")}, d["actions"]
+
+
+#: every shipped agent: (env id, robot, algo), from agents/zoo/<env>/<robot>/<algo>.json
+SHIPPED = sorted((env_id, j.parent.name, j.stem) for env_id in vs_gym.ENV_IDS
+                 for j in (zoo.ZOO_DIR / zoo.env_short(env_id)).glob("*/*.json")
+                 if not j.name.endswith(".metadata.json"))
 
 
 @pytest.fixture(scope="module")
@@ -45,26 +51,40 @@ def tiny_run(tmp_path_factory):
 
 
 # ---------------------------------------------------------------------------------------------- shipped agents
-@pytest.mark.parametrize("env_id", vs_gym.ENV_IDS)
-def test_shipped_agent_predicts_what_its_zip_predicted(env_id):
-    """The zip's actions on recorded observations (tests/data, recorded at conversion) are reproduced exactly."""
+def test_every_env_has_a_shipped_sac_agent_for_the_free_camera():
+    assert {e for e, r, a in SHIPPED if (r, a) == ("free", "sac")} == set(vs_gym.ENV_IDS)
+
+
+@pytest.mark.parametrize(("env_id", "robot", "algo"), SHIPPED)
+def test_shipped_agent_predicts_what_its_zip_predicted(env_id, robot, algo):
+    """The zip's actions on recorded observations (tests/data, recorded when shipped) are reproduced exactly."""
     short = zoo.env_short(env_id)
-    path = zoo.zoo_path(env_id, "sac", "free")
-    assert path == zoo.ZOO_DIR / short / "free" / "sac.json" and path.with_suffix(".safetensors").is_file()
+    path = zoo.zoo_path(env_id, algo, robot)
+    assert path == zoo.ZOO_DIR / short / robot / f"{algo}.json" and path.with_suffix(".safetensors").is_file()
     assert not list((zoo.ZOO_DIR / short).rglob("*.zip")) and not list((zoo.ZOO_DIR / short).rglob("*.pkl"))
-    obs, actions = recorded(short)
-    agent = zoo.load_agent("zoo:sac", env_id, robot="free")
+    obs, actions = recorded(short, robot, algo)
+    agent = zoo.load_agent(f"zoo:{algo}", env_id, robot=robot)
     got, _ = agent.model.predict(obs, deterministic=True)
     np.testing.assert_allclose(got, actions, rtol=0, atol=1e-6)
     desc = read_description(path)
-    assert desc["algo"] == "sac" and desc["policy_kwargs"]["features_extractor_class"] == "ErrorFeatures"
-    cfg = yaml.safe_load(path.with_name("sac.config.yaml").read_text())
-    assert cfg["env_id"] == env_id and "her" not in cfg["hyperparams"]
+    assert desc["algo"] == algo and desc["policy_kwargs"]["features_extractor_class"] == "ErrorFeatures"
+    cfg = yaml.safe_load(path.with_name(f"{algo}.config.yaml").read_text())
+    assert cfg["env_id"] == env_id and cfg["algo"] == algo
+    meta = json.loads(path.with_name(f"{algo}.metadata.json").read_text())
+    assert meta.get("trained_on_robot", "free") in ("free", robot)
 
 
-def test_zoo_resolves_by_robot_and_names_what_exists(monkeypatch):
-    env = gym.make(ENV)  # robot panda (the env's default): nothing shipped for it
-    with pytest.raises(FileNotFoundError, match=r"robot 'panda'.*shipped for this env: free/sac"):
+def test_zoo_resolves_by_robot_and_names_what_exists(monkeypatch, tmp_path):
+    import shutil
+
+    monkeypatch.setattr(zoo, "ZOO_DIR", tmp_path / "zoo")  # a zoo with one free-camera agent
+    src = Path(zoo.__file__).parent / "zoo"
+    dest = tmp_path / "zoo" / "pointsface" / "free"
+    dest.mkdir(parents=True)
+    for f in (src / "pointsface" / "free").glob("sac.*"):
+        shutil.copyfile(f, dest / f.name)
+    env = gym.make(ENV)  # robot panda (the env's default): nothing shipped for it here
+    with pytest.raises(FileNotFoundError, match=r"robot 'panda'.*shipped for this env: free/sac$"):
         zoo.load_agent("zoo:sac", ENV, env)
     env.close()
     suite = Suite(name="panda", env_id=ENV, env_kwargs={"robot": "panda"}, seed=0, episodes=1, max_steps=5)
@@ -72,6 +92,7 @@ def test_zoo_resolves_by_robot_and_names_what_exists(monkeypatch):
         evaluate_policy(suite, "zoo:sac")
     env = gym.make(ENV, robot="free")
     assert isinstance(zoo.load_agent("zoo:sac", ENV, env).model.predict(env.reset(seed=0)[0])[0], np.ndarray)
+    assert zoo.shipped_agents(ENV) == ["free/sac"]  # metadata files are not agents
 
 
 def test_export_of_a_trained_run_predicts_like_its_zip_with_normalisation(tiny_run, tmp_path, monkeypatch):

@@ -42,6 +42,17 @@ _UNBATCHABLE = {"robot": "free", "control": "twist", "obs_mode": "features", "fe
 _ALTERNATIVE = "use gym.make_vec(..., vectorization_mode='async') or 'sync' (one VisualServoEnv per sub-env)"
 
 
+def unbatchable(env_kwargs: dict[str, Any]) -> str | None:
+    """None if the native batch runs ``VisualServoEnv(**env_kwargs)``, else why not (naming the key and value)."""
+    kw = {"robot": "panda", **env_kwargs}  # VisualServoEnv's default robot
+    for key, need in _UNBATCHABLE.items():
+        value = kw.get(key, need)
+        if value != need:
+            return (f"the native batch (vectorization_mode='vector_entry_point') needs {key}={need!r}, "
+                    f"got {key}={value!r}")
+    return None
+
+
 class VisualServoVectorEnv(VectorEnv):
     """The native batch (module docstring). Keyword arguments are :class:`VisualServoEnv`'s plus ``num_envs`` and
     ``max_episode_steps`` (the id's TimeLimit, passed by ``gym.make_vec``)."""
@@ -52,11 +63,9 @@ class VisualServoVectorEnv(VectorEnv):
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs={num_envs!r} must be an integer >= 1")
         env_kwargs.setdefault("robot", "panda")  # VisualServoEnv's default, refused below with the alternative
-        for key, need in _UNBATCHABLE.items():
-            value = env_kwargs.get(key, need)
-            if value != need:
-                raise ValueError(f"the native batch (vectorization_mode='vector_entry_point') needs {key}={need!r}, "
-                                 f"got {key}={value!r}; {_ALTERNATIVE}")
+        why = unbatchable(env_kwargs)
+        if why is not None:
+            raise ValueError(f"{why}; {_ALTERNATIVE}")
         self._env = env = VisualServoEnv(**env_kwargs)  # validation, spaces, model, sampler: the template
         self.num_envs = int(num_envs)
         self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)

@@ -1,0 +1,303 @@
+"""Learning curves: periodic validation success of training runs, one CSV for all runs, and aggregate scores.
+
+* During training, :class:`ValidationCurve` (the ``callback_after_eval`` of ``agents/train.py``'s evaluation)
+  appends one row per evaluation to ``<run>/eval/curve.csv``; the evaluation resets on the same validation starts
+  every time (seeds ``VALIDATION_SEED + k``, :mod:`agents.seeds`), so two points of a curve differ by the policy only.
+* ``python -m agents.curves collect RUN_DIR ... --out benchmarks/results/learning_curves.csv`` merges the runs'
+  rows into one CSV (columns :data:`COLUMNS`; rows of a run already in the file are replaced, others kept).
+* :func:`aggregate` is the interquartile mean (IQM) of the final success rate over seeds with a stratified-bootstrap
+  95 % confidence interval (Agarwal et al., "Deep RL at the edge of the statistical precipice", NeurIPS 2021, via the
+  ``rliable`` library); :func:`curve_band` the mean success and a 95 % bootstrap interval across seeds at each
+  evaluation step. ``benchmarks/plot_learning_curves.py`` draws both; ``vs-gym leaderboard`` puts them on its page.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import io
+import math
+import sys
+import time
+import warnings
+from collections.abc import Iterable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: the CSV's columns, in order (``wall_clock_s``: training seconds up to the evaluation, over every session)
+COLUMNS = ("env_id", "robot", "algo", "seed", "timesteps", "success_rate", "episodes", "mean_return",
+           "median_final_error_px", "wall_clock_s", "run")
+#: the default CSV of a checkout
+DEFAULT_CSV = Path("benchmarks") / "results" / "learning_curves.csv"
+_INT = ("seed", "timesteps", "episodes")
+_FLOAT = ("success_rate", "mean_return", "median_final_error_px", "wall_clock_s")
+
+
+# ---------------------------------------------------------------------------------------------- rows
+def _typed(row: dict[str, str], source: Any) -> dict[str, Any]:
+    missing = [c for c in COLUMNS if c not in row]
+    if missing:
+        raise ValueError(f"{source}: missing column(s) {missing}; expected {list(COLUMNS)}")
+    out: dict[str, Any] = {c: row[c] for c in COLUMNS}
+    try:
+        for c in _INT:
+            out[c] = int(row[c])
+        for c in _FLOAT:
+            out[c] = float(row[c]) if row[c] not in ("", None) else math.nan
+    except ValueError as e:
+        raise ValueError(f"{source}: bad value in row {row!r}: {e}") from e
+    if not 0.0 <= out["success_rate"] <= 1.0:
+        raise ValueError(f"{source}: success_rate {out['success_rate']} outside [0, 1] in row {row!r}")
+    return out
+
+
+def read_csv(path: str | Path) -> list[dict[str, Any]]:
+    """The rows of a learning-curve CSV (typed); ValueError naming a missing column or a bad value."""
+    path = Path(path)
+    with open(path, newline="") as f:
+        return [_typed(r, path) for r in csv.DictReader(f)]
+
+
+def _format(v: Any) -> str:
+    if isinstance(v, float):
+        return "" if math.isnan(v) else f"{v:.6g}"
+    return str(v)
+
+
+def to_csv(rows: Iterable[dict[str, Any]]) -> str:
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(COLUMNS)
+    for r in rows:
+        w.writerow([_format(r[c]) for c in COLUMNS])
+    return buf.getvalue()
+
+
+def _key(r: dict[str, Any]) -> tuple:
+    return (r["env_id"], r["robot"], r["algo"], int(r["seed"]), r["run"])
+
+
+def write_csv(rows: Iterable[dict[str, Any]], path: str | Path) -> Path:
+    """Write ``rows`` (sorted by env, robot, algo, seed, timesteps) atomically."""
+    from agents.train import atomic_write
+
+    rows = sorted(rows, key=lambda r: (*_key(r), int(r["timesteps"])))
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return atomic_write(path, lambda f: f.write(to_csv(rows).encode()))
+
+
+def run_rows(run_dir: str | Path) -> list[dict[str, Any]]:
+    """The curve of one ``vs-gym train`` output directory: ``eval/curve.csv``, or (runs from before it existed)
+    ``eval/evaluations.npz`` without wall clock and final error. ValueError if the run has neither."""
+    import yaml
+
+    run_dir = Path(run_dir)
+    cfg_path = run_dir / "config.yaml"
+    if not cfg_path.is_file():
+        raise ValueError(f"{run_dir} is not a training run (no config.yaml)")
+    cfg = yaml.safe_load(cfg_path.read_text())
+    curve = run_dir / "eval" / "curve.csv"
+    if curve.is_file():
+        return read_csv(curve)
+    npz = run_dir / "eval" / "evaluations.npz"
+    if not npz.is_file():
+        raise ValueError(f"{run_dir} has no evaluations yet (no eval/curve.csv or eval/evaluations.npz)")
+    d = np.load(npz)
+    if "successes" not in d:
+        raise ValueError(f"{npz} records no successes")
+    base = {"env_id": cfg["env_id"], "robot": cfg["env_kwargs"].get("robot", "free"), "algo": cfg["algo"],
+            "seed": int(cfg["seed"]), "run": run_dir.name}
+    return [{**base, "timesteps": int(t), "success_rate": float(np.mean(s)), "episodes": len(s),
+             "mean_return": float(np.mean(r)), "median_final_error_px": math.nan, "wall_clock_s": math.nan}
+            for t, s, r in zip(d["timesteps"], d["successes"], d["results"])]
+
+
+def merge(old: Sequence[dict[str, Any]], new: Sequence[dict[str, Any]]) -> list[dict[str, Any]]:
+    """``old`` without the runs that ``new`` holds, plus ``new``."""
+    fresh = {_key(r) for r in new}
+    return [r for r in old if _key(r) not in fresh] + list(new)
+
+
+# ---------------------------------------------------------------------------------------------- the callback
+def _callback_class() -> type:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class ValidationCurve(BaseCallback):
+        """``callback_after_eval``: one row of ``curve.csv`` per evaluation (its parent is the EvalCallback).
+
+        ``run`` holds env id, robot, algo, seed and the run name; ``wall_offset_s`` the training seconds of earlier
+        sessions (a resumed run continues its clock). Rows are appended and flushed one by one, so an interrupted
+        run keeps the evaluations it made; on resume, rows after the checkpoint are dropped first.
+        """
+
+        def __init__(self, path: Path, run: dict[str, Any], wall_offset_s: float = 0.0) -> None:
+            super().__init__()
+            self.path, self.run, self.wall_offset_s = Path(path), dict(run), float(wall_offset_s)
+            self.t0 = time.time()
+            self.final_errors: list[float] = []
+
+        def _on_step(self) -> bool:
+            ev = self.parent
+            succ = ev.evaluations_successes[-1] if ev.evaluations_successes else []
+            errs = getattr(ev, "last_final_errors", [])
+            row = {**self.run, "timesteps": int(self.num_timesteps), "success_rate": float(np.mean(succ)) if succ
+                   else math.nan, "episodes": len(succ), "mean_return": float(ev.last_mean_reward),
+                   "median_final_error_px": float(np.median(errs)) if len(errs) else math.nan,
+                   "wall_clock_s": round(self.wall_offset_s + time.time() - self.t0, 2)}
+            new = not self.path.is_file()
+            with open(self.path, "a", newline="") as f:
+                if new:
+                    f.write(",".join(COLUMNS) + "\n")
+                f.write(",".join(_format(row[c]) for c in COLUMNS) + "\n")
+                f.flush()
+            return True
+
+    return ValidationCurve
+
+
+def __getattr__(name: str) -> Any:
+    if name == "ValidationCurve":  # built lazily: importing this module must not import SB3
+        return _callback_class()
+    raise AttributeError(name)
+
+
+def truncate_curve(path: str | Path, steps: int) -> None:
+    """Drop the rows of ``curve.csv`` after ``steps`` (a run resumed from the checkpoint at ``steps``)."""
+    path = Path(path)
+    if not path.is_file():
+        return
+    from agents.train import atomic_write
+
+    rows = [r for r in read_csv(path) if r["timesteps"] <= steps]
+    atomic_write(path, lambda f: f.write(to_csv(rows).encode()))
+
+
+# ---------------------------------------------------------------------------------------------- statistics
+def groups(rows: Iterable[dict[str, Any]]) -> dict[tuple[str, str, str], list[dict[str, Any]]]:
+    """(env_id, robot, algo) -> rows."""
+    out: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
+    for r in rows:
+        out.setdefault((r["env_id"], r["robot"], r["algo"]), []).append(r)
+    return out
+
+
+def final_success(rows: Sequence[dict[str, Any]]) -> dict[int, float]:
+    """seed -> the success rate of its last evaluation."""
+    last: dict[int, dict[str, Any]] = {}
+    for r in rows:
+        if r["seed"] not in last or r["timesteps"] > last[r["seed"]]["timesteps"]:
+            last[r["seed"]] = r
+    return {s: float(r["success_rate"]) for s, r in sorted(last.items())}
+
+
+def aggregate(rows: Iterable[dict[str, Any]], reps: int = 2000, seed: int = 0) -> list[dict[str, Any]]:
+    """Per (env, robot, algo): seeds, mean and IQM of the final success rate, with the stratified-bootstrap 95 %
+    interval of the IQM (``rliable.library.get_interval_estimates``; one task per group, so the bootstrap
+    resamples its seeds)."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    out = []
+    for (env_id, robot, algo), rs in sorted(groups(rows).items()):
+        fin = final_success(rs)
+        scores = np.array(list(fin.values()), dtype=float)[:, None]  # (runs, tasks=1)
+        with warnings.catch_warnings():  # arch 7 deprecates the RandomState that rliable 1.2 passes
+            warnings.simplefilter("ignore", FutureWarning)
+            point, ci = rly.get_interval_estimates(
+                {"x": scores}, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps,
+                random_state=np.random.RandomState(seed))
+        steps = max(r["timesteps"] for r in rs)
+        out.append({"env_id": env_id, "robot": robot, "algo": algo, "seeds": len(fin), "timesteps": steps,
+                    "mean": float(scores.mean()), "iqm": float(point["x"][0]), "ci_low": float(ci["x"][0][0]),
+                    "ci_high": float(ci["x"][1][0]), "final": fin})
+    return out
+
+
+def curve_band(rows: Sequence[dict[str, Any]], reps: int = 2000, seed: int = 0) -> dict[str, np.ndarray]:
+    """At each evaluation step that every seed reached: mean success across seeds and a percentile-bootstrap 95 %
+    interval over seeds (a single seed: the interval is the point)."""
+    by_seed: dict[int, dict[int, float]] = {}
+    for r in rows:
+        by_seed.setdefault(r["seed"], {})[r["timesteps"]] = r["success_rate"]
+    common = sorted(set.intersection(*(set(v) for v in by_seed.values()))) if by_seed else []
+    y = np.array([[by_seed[s][t] for t in common] for s in sorted(by_seed)], dtype=float)  # (seeds, steps)
+    if not common:
+        return {"timesteps": np.zeros(0), "mean": np.zeros(0), "low": np.zeros(0), "high": np.zeros(0)}
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, y.shape[0], size=(reps, y.shape[0]))
+    boot = y[idx].mean(axis=1)  # (reps, steps)
+    return {"timesteps": np.array(common), "mean": y.mean(axis=0), "low": np.percentile(boot, 2.5, axis=0),
+            "high": np.percentile(boot, 97.5, axis=0), "seeds": np.array(sorted(by_seed))}
+
+
+def aggregate_markdown(agg: Sequence[dict[str, Any]]) -> list[str]:
+    """The aggregate table (percent)."""
+    lines = ["| env | robot | algo | seeds | env steps | final success per seed % | mean % | IQM % [95 % CI] |",
+             "|---|---|---|---:|---:|---|---:|---|"]
+    for a in agg:
+        per = ", ".join(f"{100 * v:.0f}" for v in a["final"].values())
+        lines.append(f"| {a['env_id']} | {a['robot']} | {a['algo']} | {a['seeds']} | {a['timesteps']:,} | {per} | "
+                     f"{100 * a['mean']:.0f} | {100 * a['iqm']:.0f} [{100 * a['ci_low']:.0f}, "
+                     f"{100 * a['ci_high']:.0f}] |")
+    return lines
+
+
+def plot(rows: Sequence[dict[str, Any]], path: str | Path) -> Path:
+    """Success vs environment steps, one panel per (env, robot), one line per algorithm (mean over seeds, shaded
+    95 % bootstrap interval)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    panels: dict[tuple[str, str], dict[str, list[dict[str, Any]]]] = {}
+    for (env_id, robot, algo), rs in groups(rows).items():
+        panels.setdefault((env_id, robot), {})[algo] = rs
+    keys = sorted(panels)
+    fig, axes = plt.subplots(1, max(1, len(keys)), figsize=(4.2 * max(1, len(keys)), 3.4), squeeze=False)
+    for ax, key in zip(axes[0], keys):
+        for algo, rs in sorted(panels[key].items()):
+            band = curve_band(rs)
+            n = len(band.get("seeds", []))
+            line, = ax.plot(band["timesteps"], 100 * band["mean"], label=f"{algo} ({n} seed{'s' * (n != 1)})")
+            ax.fill_between(band["timesteps"], 100 * band["low"], 100 * band["high"], alpha=0.25,
+                            color=line.get_color())
+        ax.set_title(f"{key[0].split('/')[-1]} ({key[1]})")
+        ax.set_xlabel("environment steps")
+        ax.set_ylim(-3, 103)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="lower right")
+    axes[0][0].set_ylabel("validation success %")
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+# ---------------------------------------------------------------------------------------------- CLI
+def main(argv: Sequence[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="python -m agents.curves", description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="cmd", required=True)
+    c = sub.add_parser("collect", help="merge training runs' validation curves into one CSV")
+    c.add_argument("runs", nargs="+", help="vs-gym train output directories")
+    c.add_argument("--out", default=str(DEFAULT_CSV), help=f"CSV to update (default {DEFAULT_CSV})")
+    a = p.parse_args(argv)
+    try:
+        new = [r for d in a.runs for r in run_rows(d)]
+        old = read_csv(a.out) if Path(a.out).is_file() else []
+        rows = merge(old, new)
+        write_csv(rows, a.out)
+    except (ValueError, OSError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    print(f"wrote {a.out}: {len(rows)} rows, {len({_key(r) for r in rows})} runs")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,201 @@
+"""SAC on PointsFace (free camera): where a training step's time goes, and the old against the new settings::
+
+    OMP_NUM_THREADS=1 python3 benchmarks/training_speed.py --budget 600
+
+Settings compared in one run (torch on one thread, seed 0, the validation starts of ``agents/seeds.py``), both
+with the shipped learning design (ShapedReward, the agent's action map, SAC + HER 'future', ``lin_0.0005``):
+
+* ``old``: the speed settings of the entry shipped before this round: one env (DummyVecEnv), one gradient step per
+  env step, net [128, 128];
+* ``new``: ``configs/agents/sac.yaml`` as shipped: the native batch of 8 free cameras, 2 gradient steps per batch
+  step (one per 4 env steps), net [64, 64].
+
+(The pre-round entry itself, without the action map, does not learn the v1 task at all: docs/agents.md; comparing
+with it would measure the action map, not the speed.)
+
+Per setting: (1) a profile of ``--profile-steps`` steps after ``learning_starts``: seconds per 1000 env steps in
+collecting (env step + policy + buffer insert), replay sampling (HER relabelling included) and gradient updates;
+(2) training for ``--budget`` seconds of wall clock (evaluation excluded), with the deterministic policy's v1
+success rate on ``--episodes`` validation starts every ``--eval-every`` seconds, stopping at ``--target``. The two
+settings run side by side, one process (one core) each, unless ``--serial``: run it on an otherwise idle machine.
+"""
+
+from __future__ import annotations
+
+import argparse
+import copy
+import os
+import sys
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import gymnasium as gym  # noqa: E402
+
+ENV = "vs_gym/PointsFace-v1"
+#: the speed settings of the entry shipped before this round (one env, one gradient step per env step, [128, 128])
+OLD_SPEED = {"n_envs": 1, "gradient_steps": 1, "net_arch": "[128, 128]"}
+
+
+def settings() -> dict[str, tuple[dict, str]]:
+    """``old``: the shipped learning design (reward, action map, HER, learning rate) with the pre-round speed
+    settings; ``new``: ``configs/agents/sac.yaml`` as shipped."""
+    from agents.train import load_hyperparams
+
+    new = load_hyperparams("sac", ENV)
+    old = copy.deepcopy(new)
+    old.update(n_envs=OLD_SPEED["n_envs"], gradient_steps=OLD_SPEED["gradient_steps"])
+    old["policy_kwargs"] = old["policy_kwargs"].replace("[64, 64]", OLD_SPEED["net_arch"])
+    assert OLD_SPEED["net_arch"] in old["policy_kwargs"], "the shipped net_arch changed: update OLD_SPEED"
+    return {"old": (old, "subproc"), "new": (new, "native")}
+
+
+def build(hp: dict, vec: str, seed: int = 0):  # noqa: ANN201 - an SB3 model
+    import torch
+    from stable_baselines3 import SAC
+
+    from agents.train import build_model_kwargs, env_wrappers, make_env, make_vec
+    from agents.vector import make_vec_env
+
+    torch.set_num_threads(1)
+    wrappers = env_wrappers(hp.get("env_wrapper"))
+    n = int(hp.get("n_envs", 1))
+    venv = make_vec_env(ENV, n, seed=seed, reward_wrappers=wrappers) if vec == "native" else \
+        make_vec(ENV, {"robot": "free"}, n, seed, wrappers)
+    policy, kwargs = build_model_kwargs("sac", hp, make_env(ENV, {"robot": "free"}), 6)
+    return SAC(policy, venv, seed=seed, device="cpu", **kwargs), wrappers
+
+
+def profile(model, steps: int) -> dict[str, float]:  # noqa: ANN001
+    """Seconds per 1000 env steps in collecting, replay sampling and gradient updates (``steps`` after the
+    learning starts)."""
+    model.learn(int(model.learning_starts) + model.n_envs, progress_bar=False)
+    spent = {"sample": 0.0, "train": 0.0}
+    rb, train = model.replay_buffer, model.train
+    sample = rb.sample
+
+    def timed_sample(*a, **k):  # noqa: ANN002, ANN003, ANN202
+        t = time.perf_counter()
+        out = sample(*a, **k)
+        spent["sample"] += time.perf_counter() - t
+        return out
+
+    def timed_train(*a, **k):  # noqa: ANN002, ANN003, ANN202
+        t = time.perf_counter()
+        out = train(*a, **k)
+        spent["train"] += time.perf_counter() - t
+        return out
+
+    rb.sample, model.train = timed_sample, timed_train
+    t0, n0 = time.perf_counter(), model.num_timesteps
+    model.learn(steps, reset_num_timesteps=False, progress_bar=False)
+    total = time.perf_counter() - t0
+    done = model.num_timesteps - n0
+    rb.sample, model.train = sample, train
+    k = 1000.0 / done
+    grad = spent["train"] - spent["sample"]
+    return {"steps_per_s": done / total, "collect": (total - spent["train"]) * k, "sample": spent["sample"] * k,
+            "gradient": grad * k, "total": total * k}
+
+
+def success_rate(model, wrappers: list, episodes: int) -> float:  # noqa: ANN001
+    """The deterministic policy (with its action map) on the first ``episodes`` validation starts."""
+    from agents.seeds import VALIDATION
+    from agents.wrappers import ACTION_MAPS
+
+    env = gym.make(ENV, robot="free")
+    for cls, kw in wrappers:
+        if cls in ACTION_MAPS.values():
+            env = cls(env, **kw)
+    wins = 0
+    for k in range(episodes):
+        obs, _ = env.reset(seed=VALIDATION.start + k)
+        done = False
+        while not done:
+            obs, _, term, trunc, info = env.step(model.predict(obs, deterministic=True)[0])
+            done = term or trunc
+        wins += bool(info["is_success"])
+    return wins / episodes
+
+
+def to_target(name: str, hp: dict, vec: str, a: argparse.Namespace) -> dict:
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    model, wrappers = build(hp, vec)
+    log: list[tuple[float, int, float]] = []
+
+    class Clock(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.train_s, self.t, self.next_eval = 0.0, time.perf_counter(), a.eval_every
+
+        def _on_step(self) -> bool:
+            now = time.perf_counter()
+            self.train_s += now - self.t
+            self.t = now
+            if self.train_s >= self.next_eval or self.train_s >= a.budget:
+                self.next_eval += a.eval_every
+                rate = success_rate(self.model, wrappers, a.episodes)
+                log.append((self.train_s, self.num_timesteps, rate))
+                print(f"  {name}: t={self.train_s:6.1f}s steps={self.num_timesteps:7d} success={rate:.2f}", flush=True)
+                self.t = time.perf_counter()  # evaluation time excluded
+                return rate < a.target and self.train_s < a.budget
+            return True
+
+    model.learn(total_timesteps=10**9, callback=Clock(), progress_bar=False)
+    reached = next((x for x in log if x[2] >= a.target), None)
+    return {"log": log, "reached": reached}
+
+
+def measure(name: str, a: argparse.Namespace) -> tuple[dict[str, float], dict | None]:
+    """(profile, run to target or None) of one setting, in this process."""
+    hp, vec = settings()[name]
+    model, _ = build(hp, vec)
+    prof = profile(model, a.profile_steps)
+    model.get_env().close()
+    print(f"{name}: {prof}", flush=True)
+    return prof, (to_target(name, hp, vec, a) if a.budget > 0 else None)
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--profile-steps", type=int, default=4000)
+    p.add_argument("--budget", type=float, default=600.0, help="training wall clock per setting (s); 0: profile only")
+    p.add_argument("--eval-every", type=float, default=60.0)
+    p.add_argument("--episodes", type=int, default=20)
+    p.add_argument("--target", type=float, default=0.9, help="validation success rate to reach")
+    p.add_argument("--serial", action="store_true", help="one setting after the other (default: one process per "
+                   "setting, side by side, one core each; needs >= 2 idle cores)")
+    a = p.parse_args(argv)
+    names = list(settings())
+    if a.serial:
+        results = [measure(n, a) for n in names]
+    else:
+        import multiprocessing as mp
+
+        with mp.get_context("spawn").Pool(len(names)) as pool:
+            results = pool.starmap(measure, [(n, a) for n in names])
+    prof = {n: r[0] for n, r in zip(names, results)}
+    runs = {n: r[1] for n, r in zip(names, results) if r[1] is not None}
+    print("\n| setting | env steps/s | s per 1000 steps: collect | replay sampling | gradient | total |")
+    print("|---|---:|---:|---:|---:|---:|")
+    for name, r in prof.items():
+        print(f"| {name} | {r['steps_per_s']:.0f} | {r['collect']:.2f} | {r['sample']:.2f} | {r['gradient']:.2f} | "
+              f"{r['total']:.2f} |")
+    print(f"\nspeed ratio new/old: {prof['new']['steps_per_s'] / prof['old']['steps_per_s']:.2f}x")
+    if runs:
+        print(f"\n| setting | time to {a.target:.0%} validation success ({a.episodes} starts) | env steps to it | "
+              "last evaluation |")
+        print("|---|---:|---:|---|")
+        for name, r in runs.items():
+            t, s, rate = r["log"][-1]
+            reach = f"{r['reached'][0]:.0f} s | {r['reached'][1]:,}" if r["reached"] else \
+                f"not reached in {a.budget:.0f} s | -"
+            print(f"| {name} | {reach} | {rate:.0%} at {s:,} steps, {t:.0f} s |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
