@@ -246,9 +246,10 @@ def aggregate_markdown(agg: Sequence[dict[str, Any]]) -> list[str]:
 
 
 def plot(rows: Sequence[dict[str, Any]], path: str | Path) -> Path:
-    """Success vs environment steps, one panel per (env, robot), one line per algorithm (mean over seeds, shaded
-    95 % bootstrap interval)."""
+    """Success vs environment steps, one panel per (env, robot) (a row per robot), one line per algorithm (mean
+    over seeds, shaded 95 % bootstrap interval)."""
     import matplotlib
+    import matplotlib.ticker
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -256,21 +257,30 @@ def plot(rows: Sequence[dict[str, Any]], path: str | Path) -> Path:
     panels: dict[tuple[str, str], dict[str, list[dict[str, Any]]]] = {}
     for (env_id, robot, algo), rs in groups(rows).items():
         panels.setdefault((env_id, robot), {})[algo] = rs
-    keys = sorted(panels)
-    fig, axes = plt.subplots(1, max(1, len(keys)), figsize=(4.2 * max(1, len(keys)), 3.4), squeeze=False)
-    for ax, key in zip(axes[0], keys):
-        for algo, rs in sorted(panels[key].items()):
-            band = curve_band(rs)
-            n = len(band.get("seeds", []))
-            line, = ax.plot(band["timesteps"], 100 * band["mean"], label=f"{algo} ({n} seed{'s' * (n != 1)})")
-            ax.fill_between(band["timesteps"], 100 * band["low"], 100 * band["high"], alpha=0.25,
-                            color=line.get_color())
-        ax.set_title(f"{key[0].split('/')[-1]} ({key[1]})")
-        ax.set_xlabel("environment steps")
-        ax.set_ylim(-3, 103)
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=8, loc="lower right")
-    axes[0][0].set_ylabel("validation success %")
+    envs = sorted({e for e, _ in panels})
+    robots = sorted({r for _, r in panels}, key=lambda r: (r != "free", r))  # one row per robot, free first
+    fig, axes = plt.subplots(len(robots), len(envs), figsize=(4.4 * len(envs), 3.3 * len(robots)), squeeze=False)
+    for i, robot in enumerate(robots):
+        for j, env_id in enumerate(envs):
+            ax = axes[i][j]
+            if (env_id, robot) not in panels:
+                ax.set_axis_off()
+                continue
+            for algo, rs in sorted(panels[(env_id, robot)].items()):
+                band = curve_band(rs)
+                n = len(band.get("seeds", []))
+                line, = ax.plot(band["timesteps"], 100 * band["mean"], label=f"{algo} ({n} seed{'s' * (n != 1)})")
+                ax.fill_between(band["timesteps"], 100 * band["low"], 100 * band["high"], alpha=0.25,
+                                color=line.get_color())
+            ax.set_title(f"{env_id.split('/')[-1]} ({robot})")
+            ax.set_xlabel("environment steps")
+            ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(
+                lambda x, _: f"{x / 1e6:g}M" if x >= 1e6 else f"{x / 1e3:g}k"))
+            ax.set_ylim(-3, 103)
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize=8, loc="lower right")
+            if j == 0:
+                ax.set_ylabel("validation success %")
     fig.tight_layout()
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

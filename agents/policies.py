@@ -92,6 +92,30 @@ class ErrorFeatures(BaseFeaturesExtractor):
         return torch.cat(parts, dim=1)
 
 
+class PixelGoalFeatures(BaseFeaturesExtractor):
+    """What a pixel agent sees: ``[CNN(pixels), 3 s*]`` -- the camera image (SB3's NatureCNN, ``cnn_dim`` outputs)
+    and the goal's features, never the current features (``achieved_goal`` stays in the observation only for the
+    reward and HER). For ``obs_mode="pixels"``."""
+
+    def __init__(self, observation_space: Any, cnn_dim: int = 256) -> None:
+        if "pixels" not in observation_space.spaces:
+            raise ValueError("PixelGoalFeatures needs obs_mode='pixels' (an observation with 'pixels')")
+        dim = observation_space["desired_goal"].shape[0]
+        super().__init__(observation_space, features_dim=cnn_dim + dim)
+        self.cnn = NatureCNN(observation_space["pixels"], features_dim=cnn_dim)
+
+    def forward(self, obs: dict[str, Any]) -> Any:
+        return torch.cat([self.cnn(obs["pixels"]), 3.0 * obs["desired_goal"]], dim=1)
+
+
+class PPOPixelPolicy(_PPOMultiInput):
+    """PPO's ``MultiInputPolicy`` with :class:`PixelGoalFeatures` (image + goal, no current features)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("features_extractor_class", PixelGoalFeatures)
+        super().__init__(*args, **kwargs)
+
+
 def _with_error_features(kwargs: dict[str, Any]) -> dict[str, Any]:
     kwargs.setdefault("features_extractor_class", ErrorFeatures)
     return kwargs

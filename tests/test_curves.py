@@ -169,3 +169,20 @@ def test_shipped_agent_records_and_applies_its_action_map(tmp_path):
     plain, _ = raw.model.predict(obs, deterministic=True)
     np.testing.assert_allclose(a_safe, a_raw, atol=1e-6)
     np.testing.assert_allclose(a_raw, np.clip(plain, -1, 1) * g, rtol=1e-5)
+
+
+def test_pixel_policy_sees_the_image_and_the_goal_not_the_current_features():
+    from stable_baselines3 import PPO
+
+    from agents.policies import PixelGoalFeatures, PPOPixelPolicy
+
+    env = gym.make(ENV, robot="free", obs_mode="pixels", image_size=(48, 48))
+    model = PPO(PPOPixelPolicy, env, n_steps=8, batch_size=8, seed=0, device="cpu")
+    obs, _ = env.reset(seed=1)
+    a, _ = model.predict(obs, deterministic=True)
+    moved = {**obs, "achieved_goal": obs["achieved_goal"] + 0.5}
+    np.testing.assert_array_equal(model.predict(moved, deterministic=True)[0], a)  # current features unused
+    other = {**obs, "pixels": np.zeros_like(obs["pixels"])}
+    assert not np.array_equal(model.predict(other, deterministic=True)[0], a)  # the image is used
+    with pytest.raises(ValueError, match="obs_mode='pixels'"):
+        PixelGoalFeatures(gym.make(ENV, robot="free").observation_space)

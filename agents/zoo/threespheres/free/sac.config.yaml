@@ -2,28 +2,29 @@ algo: sac
 env_id: vs_gym/ThreeSpheres-v1
 env_kwargs:
   robot: free
-seed: 0
+seed: 1
 run:
   eval_freq: 10000
   eval_episodes: 20
-  save_freq: 10000
+  save_freq: 20000
+  vec: auto
 hyperparams:
   policy: agents.policies.SACErrorPolicy
-  n_timesteps: 60000
-  n_envs: 1
+  n_timesteps: 150000
+  n_envs: 8
   normalize: false
   replay_buffer_class: HerReplayBuffer
   replay_buffer_kwargs: dict(n_sampled_goal=4, goal_selection_strategy='future')
   gamma: 0.98
-  learning_rate: 0.001
+  learning_rate: lin_0.0005
   buffer_size: 300000
   batch_size: 256
   learning_starts: 2000
-  tau: 0.01
+  tau: 0.005
   train_freq: 1
-  gradient_steps: 1
+  gradient_steps: 2
   ent_coef: auto
-  policy_kwargs: dict(net_arch=[128, 128], features_extractor_kwargs=dict(env_id='vs_gym/ThreeSpheres-v1'))
+  policy_kwargs: dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/ThreeSpheres-v1'))
   env_wrapper:
   - agents.train.ShapedReward:
       scale_px: 100.0
@@ -33,10 +34,11 @@ hyperparams:
       log_cap_px: 300.0
       bonus: 10.0
       penalty: 100.0
+  - agents.wrappers.ErrorScaledAction:
+      ref_px: 50.0
+      floor: 0.05
 versions:
   vs_gym: 0.1.0
   stable_baselines3: 2.9.2
   torch: 2.13.0+cpu
   python: 3.11.7
-note: 'trained on vs_gym/ThreeSpheres-v0 with the pre-Zoo config format (her, reward_shaping,
-  features_extractor: error); these are the same hyperparameters in the RL Zoo format'
