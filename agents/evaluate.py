@@ -228,11 +228,20 @@ def make_suite(env_id: str, episodes: int = 50, seed: int = 0, env_kwargs: dict[
                  episodes=episodes)
 
 
-def make_suite_env(suite: Suite) -> gym.Env:
+def make_suite_env(suite: Suite, observation: dict[str, Any] | None = None) -> gym.Env:
+    """The suite's env; ``observation``: what a policy observes through (:func:`agents.zoo.observation_kwargs`,
+    e.g. pixels), over the suite's kwargs (the task stays the suite's)."""
     import vs_gym  # noqa: F401
 
     kw = {} if suite.max_steps is None else {"max_episode_steps": suite.max_steps}
-    return gym.make(suite.env_id, **suite.env_kwargs, **kw)
+    return gym.make(suite.env_id, **{**suite.env_kwargs, **(observation or {})}, **kw)
+
+
+def policy_observation(spec: str, suite: Suite) -> dict[str, Any]:
+    """The env keyword arguments the policy ``spec`` observes through (``{}`` for most)."""
+    from agents.zoo import observation_kwargs
+
+    return observation_kwargs(spec, suite.env_id, suite.robot)
 
 
 def suite_starts(suite: Suite) -> list[np.ndarray]:
@@ -293,8 +302,8 @@ def keypoints_px(env: Any, cTo: np.ndarray) -> np.ndarray:
 
 # ---------------------------------------------------------------------------------------------- policies
 def policy_label(spec: str) -> str:
-    """A file-name-safe label of a policy spec (``runs/x/model.zip`` -> ``runs_x_model``)."""
-    s = spec[:-4] if spec.endswith(".zip") else spec
+    """A file-name-safe label of a policy spec (``runs/x/model.zip`` -> ``runs_x_model``; ``.json`` alike)."""
+    s = re.sub(r"\.(zip|json)$", "", spec)
     s = re.sub(r"[^A-Za-z0-9_.-]+", "_", s)
     return re.sub(r"\.{2,}", "_", s).strip("._") or "policy"
 
@@ -418,7 +427,7 @@ def run_episodes(suite: Suite, spec: str, indices: Any, record: bool = False,
     Every episode resets with its own seed and start, so any split of the indices gives the same records. With
     ``video``, episode ``video_episode`` (if among ``indices``) is filmed; its path is appended to ``films``."""
     starts, goals = suite_starts(suite), suite_goals(suite)
-    env = make_suite_env(suite)
+    env = make_suite_env(suite, policy_observation(spec, suite))
     film = None
     try:
         policy = make_policy(spec, env, suite.env_id, policy_kwargs)

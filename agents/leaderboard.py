@@ -109,15 +109,15 @@ def register_section(name: str, order: int = 100) -> Callable[[Callable[[Board],
 # ---------------------------------------------------------------------------------------------- policies
 def default_policies() -> list[str]:
     import baselines
-    from agents import ALGOS
+    from agents.zoo import ZOO_NAMES
 
-    return [*baselines.POLICIES, *(f"zoo:{a}" for a in ALGOS)]
+    return [*baselines.POLICIES, *(f"zoo:{a}" for a in ZOO_NAMES)]
 
 
 def applicability(spec: str, suite: Suite, target: Any, obs_mode: str) -> str | None:
     """None if ``spec`` applies to ``suite``, else the reason it does not."""
     if spec.startswith("zoo:"):
-        from agents.zoo import read_run_config, zoo_path
+        from agents.zoo import observation_kwargs, read_run_config, zoo_path
 
         try:
             path = zoo_path(suite.env_id, spec[4:], suite.robot)  # shipped by env and robot (agents/zoo/<env>/<robot>)
@@ -125,6 +125,8 @@ def applicability(spec: str, suite: Suite, target: Any, obs_mode: str) -> str | 
             return str(e)
         if not path.is_file():
             return f"no shipped agent for {suite.env_id} with robot={suite.robot}"
+        if observation_kwargs(spec, suite.env_id, suite.robot):
+            return None  # the agent brings its own observation (e.g. pixels) to the suite's task
         kw = read_run_config(path).get("env_kwargs") or {}
         if str(kw.get("obs_mode", "features")) != obs_mode:
             return f"trained with obs_mode={kw.get('obs_mode', 'features')}, the suite uses {obs_mode}"

@@ -108,6 +108,62 @@ class PixelGoalFeatures(BaseFeaturesExtractor):
         return torch.cat([self.cnn(obs["pixels"]), 3.0 * obs["desired_goal"]], dim=1)
 
 
+class KeypointGoalFeatures(BaseFeaturesExtractor):
+    """The pixel agent's eyes: ``[k_1 .. k_K, 3 s*]`` -- K image key points found by a spatial soft-argmax
+    (Finn et al., "Deep spatial autoencoders", ICRA 2016; docs/agents.md, "A pixel agent") and the goal's
+    features, never the current features.
+
+    Full-resolution convolutions (a ``kernel`` x ``kernel`` layer, then 1x1 layers: colour (and edge) filters, no
+    down-sampling, so a marker of a few pixels keeps its position) give K heat maps ``h_k``; each key point is the
+    expectation of the pixel-centre grid under ``softmax(h_k)``::
+
+        k = sum_ij softmax(h_k)_ij (x_j, y_i),   x_j = (2 j + 1) / W - 1,  y_i = (2 i + 1) / H - 1
+
+    in ``[-1, 1]`` (x right, y down, as the image axes), followed by the heat map's log-sum-exp (how sure it is)."""
+
+    def __init__(self, observation_space: Any, keypoints: int = 8, channels: int = 16, kernel: int = 3) -> None:
+        if "pixels" not in observation_space.spaces:
+            raise ValueError("KeypointGoalFeatures needs obs_mode='pixels' (an observation with 'pixels')")
+        if int(keypoints) < 1 or int(channels) < 1 or int(kernel) not in (1, 3, 5):
+            raise ValueError(f"KeypointGoalFeatures: keypoints and channels must be >= 1 and kernel 1, 3 or 5, got "
+                             f"{keypoints}, {channels}, {kernel}")
+        c, h, w = observation_space["pixels"].shape
+        dim = observation_space["desired_goal"].shape[0]
+        self.keypoints = int(keypoints)
+        super().__init__(observation_space, features_dim=3 * self.keypoints + dim)
+        ch = int(channels)
+        k = int(kernel)
+        self.heat = torch.nn.Sequential(torch.nn.Conv2d(c, ch, k, padding=k // 2), torch.nn.ReLU(),
+                                        torch.nn.Conv2d(ch, ch, 1), torch.nn.ReLU(),
+                                        torch.nn.Conv2d(ch, self.keypoints, 1))
+        xs = (2.0 * torch.arange(w, dtype=torch.float32) + 1.0) / w - 1.0
+        ys = (2.0 * torch.arange(h, dtype=torch.float32) + 1.0) / h - 1.0
+        self.register_buffer("grid_x", xs.repeat(h))            # pixel (i, j) at flat index i * w + j
+        self.register_buffer("grid_y", ys.repeat_interleave(w))
+
+    def soft_argmax(self, heat: Any) -> tuple[Any, Any]:
+        """``(B, K, H, W)`` heat maps -> key points ``(B, K, 2)`` and log-sum-exp ``(B, K)``."""
+        flat = heat.flatten(2)
+        p = torch.softmax(flat, dim=2)
+        kp = torch.stack([(p * self.grid_x).sum(2), (p * self.grid_y).sum(2)], dim=2)
+        return kp, torch.logsumexp(flat, dim=2)
+
+    def forward(self, obs: dict[str, Any]) -> Any:
+        kp, lse = self.soft_argmax(self.heat(obs["pixels"].contiguous(memory_format=torch.channels_last)))
+        conf = torch.tanh(lse / 10.0)
+        return torch.cat([kp.flatten(1), conf, 3.0 * obs["desired_goal"]], dim=1)
+
+
+class PixelKeypointPolicy(_PPOMultiInput):
+    """An actor-critic ``MultiInputPolicy`` with :class:`KeypointGoalFeatures` (image + goal): the pixel agent
+    distilled by :mod:`agents.distill` (its deterministic action is the mean, 7-D with
+    :class:`agents.wrappers.LearnedGainAction`)."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        kwargs.setdefault("features_extractor_class", KeypointGoalFeatures)
+        super().__init__(*args, **kwargs)
+
+
 class PPOPixelPolicy(_PPOMultiInput):
     """PPO's ``MultiInputPolicy`` with :class:`PixelGoalFeatures` (image + goal, no current features)."""
 

@@ -35,9 +35,13 @@ POLICY_CLASSES = {
             "MultiInputActorCriticPolicy": ("stable_baselines3.common.policies", "MultiInputActorCriticPolicy"),
             "MlpPolicy": ("stable_baselines3.common.policies", "ActorCriticPolicy"),
             "ActorCriticPolicy": ("stable_baselines3.common.policies", "ActorCriticPolicy"),
-            "PPOErrorPolicy": ("agents.policies", "PPOErrorPolicy")},
+            "PPOErrorPolicy": ("agents.policies", "PPOErrorPolicy"),
+            "PPOPixelPolicy": ("agents.policies", "PPOPixelPolicy"),
+            "PixelKeypointPolicy": ("agents.policies", "PixelKeypointPolicy")},
 }
 EXTRACTORS = {"ErrorFeatures": ("agents.policies", "ErrorFeatures"),
+              "PixelGoalFeatures": ("agents.policies", "PixelGoalFeatures"),
+              "KeypointGoalFeatures": ("agents.policies", "KeypointGoalFeatures"),
               "CombinedExtractor": ("stable_baselines3.common.torch_layers", "CombinedExtractor"),
               "FlattenExtractor": ("stable_baselines3.common.torch_layers", "FlattenExtractor"),
               "NatureCNN": ("stable_baselines3.common.torch_layers", "NatureCNN")}

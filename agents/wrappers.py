@@ -9,6 +9,11 @@ error (docs/agents.md, "Why the agents scale their actions")::
     v = a * g(e),  g(e) = clip(e / ref_px, floor, 1),  e = max key-point distance to the goal (px)
 
 so the same action resolution means centimetres far from the goal and sub-millimetre steps inside the 2 px set.
+
+:class:`LearnedGainAction` -- for agents that must not read the current features (the pixel agent): the policy
+outputs the gain itself as a seventh action component (docs/agents.md, "A pixel agent")::
+
+    v = a[:6] * floor ** ((1 - a[6]) / 2)     (a[6] = 1: full speed; a[6] = -1: the floor)
 """
 
 from __future__ import annotations
@@ -63,8 +68,43 @@ class ErrorScaledAction(gym.Wrapper):
         return obs, reward, term, trunc, info
 
 
+class LearnedGainAction(gym.Wrapper):
+    """A 7-D action ``[a_1..a_6, c]`` -> the env's 6-D ``v = a[:6] * floor ** ((1 - c) / 2)``: the agent chooses its
+    own gain (log-uniform between ``floor`` and 1), so the map reads nothing from the observation.
+    :meth:`transform` is vectorised over leading axes; :meth:`gain_code` is its inverse on the gain."""
+
+    def __init__(self, env: gym.Env, floor: float = 0.05) -> None:
+        super().__init__(env)
+        self.floor = float(floor)
+        if not (0 < self.floor < 1):
+            raise ValueError(f"LearnedGainAction: floor must lie in (0, 1), got {floor!r}")
+        n = int(np.prod(env.action_space.shape))
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(n + 1,), dtype=np.float32)
+
+    def gain(self, code: Any) -> np.ndarray:
+        """``floor ** ((1 - c) / 2)`` of the gain component ``c`` (clipped to [-1, 1])."""
+        c = np.clip(np.asarray(code, dtype=float), -1.0, 1.0)
+        return self.floor ** ((1.0 - c) / 2.0)
+
+    def gain_code(self, gain: Any) -> np.ndarray:
+        """The component ``c`` whose :meth:`gain` is ``gain`` (clipped to [floor, 1])."""
+        g = np.clip(np.asarray(gain, dtype=float), self.floor, 1.0)
+        return 1.0 - 2.0 * np.log(g) / np.log(self.floor)
+
+    def transform(self, action: Any, obs: Any = None) -> np.ndarray:
+        """The 6-D velocity command of a 7-D ``action`` (``obs`` is not read; leading axes allowed)."""
+        a = np.clip(np.asarray(action, dtype=np.float32), -1.0, 1.0)
+        if a.shape[-1] != self.action_space.shape[0]:
+            raise ValueError(f"LearnedGainAction: expected actions of {self.action_space.shape[0]} components, "
+                             f"got shape {a.shape}")
+        return (a[..., :-1] * self.gain(a[..., -1]).astype(np.float32)[..., None]).astype(np.float32)
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        return self.env.step(self.transform(action))
+
+
 #: action maps a shipped agent may name (``action_map`` in its ``.json``): class name -> class
-ACTION_MAPS: dict[str, type] = {"ErrorScaledAction": ErrorScaledAction}
+ACTION_MAPS: dict[str, type] = {"ErrorScaledAction": ErrorScaledAction, "LearnedGainAction": LearnedGainAction}
 
 
 def action_map_of(wrappers: list[tuple[type, dict[str, Any]]]) -> dict[str, Any] | None:
@@ -79,7 +119,7 @@ def action_map_of(wrappers: list[tuple[type, dict[str, Any]]]) -> dict[str, Any]
     return {"class": cls.__name__, "kwargs": {k: float(v) for k, v in kw.items()}}
 
 
-def build_action_map(spec: dict[str, Any] | None, env: gym.Env) -> ErrorScaledAction | None:
+def build_action_map(spec: dict[str, Any] | None, env: gym.Env) -> gym.Wrapper | None:
     """The wrapper object of an ``action_map`` record around ``env`` (only :data:`ACTION_MAPS` classes)."""
     if not spec:
         return None

@@ -20,6 +20,11 @@ from agents import ALGOS, algo_class, checkpoint_sidecar, checkpoint_steps
 from vs_gym.env import ROBOTS
 
 ZOO_DIR = Path(__file__).resolve().parent / "zoo"
+#: what ``zoo:NAME`` may name: the agent of an SB3 algorithm, or the pixel agent distilled by :mod:`agents.distill`
+ZOO_NAMES = (*ALGOS, "pixels")
+#: env keyword arguments an agent description may set for what it observes (``observation_kwargs``): they change
+#: the observation only, never the task (starts, dynamics, features, success test)
+OBSERVATION_KWARGS = ("obs_mode", "image_size")
 
 
 def env_short(env_id: str) -> str:
@@ -32,9 +37,10 @@ def env_short(env_id: str) -> str:
 
 
 def zoo_path(env_id: str, algo: str, robot: str = "free") -> Path:
-    """Path of the shipped ``algo`` agent description for ``env_id`` and ``robot``."""
-    if algo not in ALGOS:
-        raise ValueError(f"unknown algorithm {algo!r} in zoo:{algo}; choose one of {list(ALGOS)}")
+    """Path of the shipped ``algo`` agent description for ``env_id`` and ``robot`` (``algo``: one of
+    :data:`ZOO_NAMES`)."""
+    if algo not in ZOO_NAMES:
+        raise ValueError(f"unknown algorithm {algo!r} in zoo:{algo}; choose one of {list(ZOO_NAMES)}")
     return ZOO_DIR / env_short(env_id) / robot / f"{algo}.json"
 
 
@@ -59,6 +65,21 @@ def resolve_model_path(spec: str, env_id: str, robot: str = "free") -> Path:
     if not path.is_file():
         raise FileNotFoundError(f"model file {spec!r} does not exist")
     return path
+
+
+def observation_kwargs(spec: str, env_id: str, robot: str = "free") -> dict[str, Any]:
+    """The env keyword arguments the agent ``spec`` observes through (its description's ``observation_kwargs``,
+    e.g. the pixel agent's ``obs_mode="pixels"`` and ``image_size``); ``{}`` for analytic policies, ``.zip``
+    models and agents without. ValueError for a key outside :data:`OBSERVATION_KWARGS`."""
+    if not (spec.startswith("zoo:") or spec.endswith(".json")):
+        return {}
+    path = resolve_model_path(spec, env_id, robot)
+    from agents.safemodel import read_description
+
+    kw = read_description(path).get("observation_kwargs") or {}
+    if not isinstance(kw, dict) or set(kw) - set(OBSERVATION_KWARGS):
+        raise ValueError(f"{path}: observation_kwargs may set only {list(OBSERVATION_KWARGS)}, got {kw!r}")
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in kw.items()}
 
 
 def sidecar(model_path: Path, name: str) -> Path:

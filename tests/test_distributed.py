@@ -60,8 +60,8 @@ def test_compare_and_leaderboard_ray_match_local(tmp_path, capsys):
     for name in ("leaderboard.json", "ibvs.json", "pbvs.json"):
         a, b = (json.loads((tmp_path / d / name).read_text()) for d in ("c-local", "c-ray"))
         assert untimed(a) == untimed(b), name
-    lb = ["leaderboard", "--suites", "pointsface-free-easy,circlepoint-free-easy", "--policies", "ibvs,zoo:sac,zoo:td3",
-          "--episodes", "2"]
+    lb = ["leaderboard", "--suites", "circlepoint-free-easy,threespheres-free-easy", "--policies",
+          "ibvs,zoo:sac,zoo:td3", "--episodes", "2"]
     assert cli.main([*lb, "--out", str(tmp_path / "l-local"), "--json", str(tmp_path / "l-local.json")]) == 0
     assert cli.main([*lb, "--out", str(tmp_path / "l-ray"), "--json", str(tmp_path / "l-ray.json"), *RAY]) == 0
     a, b = (json.loads((tmp_path / f).read_text()) for f in ("l-local.json", "l-ray.json"))

@@ -35,10 +35,11 @@ def recorded(short: str, robot: str = "free", algo: str = "sac") -> tuple[dict[s
     return {k[4:]: d[k] for k in d.files if k.startswith("obs_")}, d["actions"]
 
 
-#: every shipped agent: (env id, robot, algo), from agents/zoo/<env>/<robot>/<algo>.json
+#: every shipped SB3-trained agent: (env id, robot, algo), from agents/zoo/<env>/<robot>/<algo>.json (the pixel
+#: agent, ``pixels.json``, is distilled, not trained by an SB3 algorithm: tests/test_pixel_agent.py)
 SHIPPED = sorted((env_id, j.parent.name, j.stem) for env_id in vs_gym.ENV_IDS
                  for j in (zoo.ZOO_DIR / zoo.env_short(env_id)).glob("*/*.json")
-                 if not j.name.endswith(".metadata.json"))
+                 if not j.name.endswith(".metadata.json") and j.stem != "pixels")
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,438 @@
+"""A pixel agent distilled from a feature agent with DAgger (docs/agents.md, "A pixel agent").
+
+The student (:class:`agents.policies.PixelKeypointPolicy`) sees the eye-in-hand image and the goal's features,
+never the current features; the teacher is a shipped feature agent (``zoo:sac`` with its
+:class:`agents.wrappers.ErrorScaledAction`), which sees the features. The teacher's command at a state is
+``v_T = a_T g(e)``; its label for the student is ``[a_T, c_T]`` with ``c_T`` the
+:class:`agents.wrappers.LearnedGainAction` code of ``g(e)``, so that the student's own action map gives back
+``v_T``. DAgger (Ross, Gordon and Bagnell, AISTATS 2011): iteration ``k`` runs episodes in which each step is the
+teacher's with probability ``beta_k = beta ** k`` (iteration 0: the teacher's own states) and the student's
+otherwise, labels every visited state with the teacher, adds them to the data of all earlier iterations, fits the
+student to all of it (mean-squared error of its deterministic action), and scores it on fixed validation starts
+with the v1 success test (``eval/curve.csv``, the columns of :mod:`agents.curves`).
+
+    python -m agents.distill --env vs_gym/PointsFace-v1 --teacher zoo:sac --image-size 84 84 --out runs/pixels-pf
+
+Every iteration's data (``data/iter_K.npz``) and student (``iter_K/student.json`` + safetensors) are written
+atomically; running the same command again skips finished iterations (a larger ``--iterations`` continues),
+and a different setting is refused naming it. ``python -m agents.distill ship OUT`` puts the student with the best
+validation success into ``agents/zoo/<env>/<robot>/pixels.json`` (``zoo:pixels``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import shutil
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+from agents.seeds import VALIDATION, check_seed_range
+
+#: settings that define a distillation run (a rerun must repeat them; ``iterations`` may grow)
+SETTINGS = ("env_id", "robot", "teacher", "image_size", "episodes", "beta", "epochs", "batch_size", "lr",
+            "keypoints", "channels", "kernel", "net_arch", "validation_episodes", "seed", "max_steps")
+#: env keyword arguments an agent may set for what it observes (they leave the task unchanged)
+OBSERVATION_KWARGS = ("obs_mode", "image_size")
+
+
+# ---------------------------------------------------------------------------------------------- pieces
+def make_env(cfg: dict[str, Any]) -> Any:
+    """The student's env: the task of ``env_id`` on ``robot`` with pixel observations at ``image_size``."""
+    import gymnasium as gym
+
+    import vs_gym  # noqa: F401
+
+    return gym.make(cfg["env_id"], robot=cfg["robot"], obs_mode="pixels", image_size=tuple(cfg["image_size"]),
+                    max_episode_steps=cfg["max_steps"])
+
+
+def teacher_observation(obs: dict[str, Any], teacher: Any) -> dict[str, np.ndarray]:
+    """The feature observation the teacher was trained on, from a pixel-mode observation (``observation`` = ``s``
+    for camera-twist control, README "Observation")."""
+    keys = teacher.model.observation_space.spaces
+    out = {"achieved_goal": obs["achieved_goal"], "desired_goal": obs["desired_goal"]}
+    if "observation" in keys:
+        out["observation"] = obs["achieved_goal"]
+    return {k: np.asarray(out[k]) for k in keys}
+
+
+def teacher_label(obs: dict[str, Any], teacher: Any, gain_map: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(the teacher's 7-D label ``[a_T, c_T]``, its 6-D velocity command ``a_T g(e)``) at ``obs``."""
+    from agents.wrappers import ErrorScaledAction
+
+    amap = teacher.action_map
+    if not isinstance(amap, ErrorScaledAction):
+        raise ValueError(f"the teacher must act through ErrorScaledAction, {teacher.name} has {type(amap).__name__}")
+    tobs = teacher_observation(obs, teacher)
+    a, _ = teacher.model.predict(teacher._normalize(tobs), deterministic=True)
+    a = np.clip(np.asarray(a, dtype=np.float32), -1.0, 1.0)
+    e = amap.env.unwrapped.error_px(obs["achieved_goal"], obs["desired_goal"])
+    g = float(ErrorScaledAction.gain(e, amap.ref_px, amap.floor))
+    label = np.append(a, np.float32(gain_map.gain_code(g))).astype(np.float32)
+    return label, (a * np.float32(g)).astype(np.float32)
+
+
+def build_student(env: Any, cfg: dict[str, Any]) -> Any:
+    """A fresh :class:`agents.policies.PixelKeypointPolicy` for ``env`` (pixels channel-first, as SB3 stores
+    images; 7-D actions of :class:`agents.wrappers.LearnedGainAction`)."""
+    import torch
+    from gymnasium import spaces
+
+    from agents.policies import PixelKeypointPolicy
+
+    space = env.observation_space
+    h, w, c = space["pixels"].shape
+    obs_space = spaces.Dict({**space.spaces, "pixels": spaces.Box(0, 255, (c, h, w), dtype=np.uint8)})
+    n = int(np.prod(env.action_space.shape)) + 1
+    act_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
+    torch.manual_seed(int(cfg["seed"]))
+    return PixelKeypointPolicy(obs_space, act_space, lambda _: float(cfg["lr"]),
+                               net_arch={"pi": list(cfg["net_arch"]), "vf": [16]},
+                               features_extractor_kwargs={"keypoints": int(cfg["keypoints"]),
+                                                          "channels": int(cfg["channels"]),
+                                                          "kernel": int(cfg["kernel"])})
+
+
+def student_mean(policy: Any, pixels: Any, goal: Any) -> Any:
+    """The student's deterministic action for a batch (``pixels`` uint8 ``(B, C, H, W)`` tensors)."""
+    feats = policy.features_extractor({"pixels": pixels.float() / 255.0, "desired_goal": goal})
+    return policy.action_net(policy.mlp_extractor.forward_actor(feats))
+
+
+def student_action(policy: Any, obs: dict[str, Any]) -> np.ndarray:
+    """The student's 7-D action at one observation (HWC pixels, as the env returns them)."""
+    a, _ = policy.predict({k: np.asarray(v) for k, v in obs.items()}, deterministic=True)
+    return np.clip(np.asarray(a, dtype=np.float32), -1.0, 1.0)
+
+
+def fit(policy: Any, data: dict[str, np.ndarray], cfg: dict[str, Any], seed: int) -> list[float]:
+    """Fit the student to all ``data`` (Adam, mean-squared error, ``epochs`` passes); the mean loss per epoch."""
+    import torch
+
+    torch.manual_seed(seed)
+    rng = np.random.default_rng(seed)
+    opt = torch.optim.Adam(policy.parameters(), lr=float(cfg["lr"]))
+    pix, goal, target = (torch.from_numpy(data[k]) for k in ("pixels", "goal", "target"))
+    n, bs = len(target), int(cfg["batch_size"])
+    losses = []
+    policy.set_training_mode(True)
+    for _ in range(int(cfg["epochs"])):
+        order = torch.from_numpy(rng.permutation(n))
+        total = 0.0
+        for i in range(0, n, bs):
+            idx = order[i:i + bs]
+            loss = ((student_mean(policy, pix[idx], goal[idx]) - target[idx]) ** 2).mean()
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total += float(loss.detach()) * len(idx)
+        losses.append(total / n)
+    policy.set_training_mode(False)
+    return losses
+
+
+def collect(env: Any, teacher: Any, policy: Any, gain_map: Any, beta: float, seeds: Sequence[int],
+            rng: np.random.Generator) -> tuple[dict[str, np.ndarray], int]:
+    """Episodes from ``reset(seed=s)`` for ``s`` in ``seeds``, each step the teacher's with probability ``beta``
+    else the student's; every state with the teacher's label. (data, env steps)."""
+    pix, goal, target = [], [], []
+    for s in seeds:
+        obs, _ = env.reset(seed=int(s))
+        done = False
+        while not done:
+            label, v_teacher = teacher_label(obs, teacher, gain_map)
+            pix.append(np.transpose(obs["pixels"], (2, 0, 1)))
+            goal.append(np.asarray(obs["desired_goal"], dtype=np.float32))
+            target.append(label)
+            v = v_teacher if rng.random() < beta else gain_map.transform(student_action(policy, obs))
+            obs, _, term, trunc, _ = env.step(v)
+            done = term or trunc
+    data = {"pixels": np.stack(pix).astype(np.uint8), "goal": np.stack(goal), "target": np.stack(target)}
+    return data, len(target)
+
+
+def validate(env: Any, policy: Any, gain_map: Any, seeds: Sequence[int]) -> dict[str, float]:
+    """The student alone on ``reset(seed=s)``: v1 success rate, mean return, median final error (px)."""
+    succ, rets, errs = [], [], []
+    for s in seeds:
+        obs, _ = env.reset(seed=int(s))
+        done, ret, info = False, 0.0, {}
+        while not done:
+            obs, r, term, trunc, info = env.step(gain_map.transform(student_action(policy, obs)))
+            ret += float(r)
+            done = term or trunc
+        succ.append(bool(info.get("is_success", False)))
+        rets.append(ret)
+        errs.append(float(info["feature_error_px"]))
+    return {"success_rate": float(np.mean(succ)), "mean_return": float(np.mean(rets)),
+            "median_final_error_px": float(np.median(errs))}
+
+
+# ---------------------------------------------------------------------------------------------- files
+def _save_npz(path: Path, data: dict[str, np.ndarray]) -> None:
+    import io
+
+    from agents.train import atomic_write
+
+    buf = io.BytesIO()
+    np.savez(buf, **data)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    atomic_write(path, lambda f: f.write(buf.getvalue()))
+
+
+def export_student(policy: Any, dest: Path, cfg: dict[str, Any], extra: dict[str, Any] | None = None) -> Path:
+    """``dest`` (``.json`` + ``.safetensors``, :mod:`agents.safemodel`) with the agent's action map and the
+    observation it needs (``observation_kwargs``); the JSON is written last, so its presence means complete."""
+    from agents.safemodel import export
+
+    tmp = dest.with_name(f".{dest.stem}.partial.json")
+    export(SimpleNamespace(policy=policy), "ppo", tmp,
+           extra={"action_map": {"class": "LearnedGainAction", "kwargs": {"floor": float(cfg["floor"])}},
+                  "observation_kwargs": {"obs_mode": "pixels", "image_size": list(cfg["image_size"])},
+                  **(extra or {})})
+    desc = json.loads(tmp.read_text())
+    weights = dest.with_suffix(".safetensors")
+    tmp.with_suffix(".safetensors").replace(weights)
+    desc["weights"] = weights.name
+    from agents.train import atomic_write
+
+    atomic_write(dest, lambda f: f.write(json.dumps(desc, indent=1).encode()))
+    tmp.unlink()
+    return dest
+
+
+def load_student(path: Path) -> Any:
+    from agents.safemodel import load_policy
+
+    return load_policy(path)[0]
+
+
+def _config(args: argparse.Namespace, floor: float) -> dict[str, Any]:
+    return {"env_id": args.env, "robot": args.robot, "teacher": args.teacher, "image_size": list(args.image_size),
+            "episodes": args.episodes, "beta": args.beta, "epochs": args.epochs, "batch_size": args.batch_size,
+            "lr": args.lr, "keypoints": args.keypoints, "channels": args.channels,
+            "kernel": args.kernel, "net_arch": list(args.net_arch),
+            "validation_episodes": args.validation_episodes, "seed": args.seed, "max_steps": args.max_steps,
+            "iterations": args.iterations, "floor": floor}
+
+
+def _check_config(out: Path, cfg: dict[str, Any]) -> None:
+    import yaml
+
+    path = out / "config.yaml"
+    if path.is_file():
+        old = yaml.safe_load(path.read_text()) or {}
+        diff = [f"{k}: {old.get(k)!r} there, {cfg.get(k)!r} now" for k in SETTINGS if old.get(k) != cfg.get(k)]
+        if diff:
+            raise ValueError(f"{out} was distilled with other settings ({'; '.join(diff)}); use another --out")
+    elif out.exists() and any(out.iterdir()):
+        raise ValueError(f"{out} exists and is not a distillation run (no config.yaml); use another --out")
+
+
+# ---------------------------------------------------------------------------------------------- the loop
+def distill(cfg: dict[str, Any], out: Path, log: Any = print) -> list[dict[str, Any]]:
+    """Run (or continue) the distillation of ``cfg`` into ``out``; the validation rows of every iteration."""
+    import yaml
+
+    from agents.curves import COLUMNS, write_csv
+    from agents.train import atomic_write
+    from agents.wrappers import LearnedGainAction
+    from agents.zoo import load_agent
+
+    iterations, episodes = int(cfg["iterations"]), int(cfg["episodes"])
+    check_seed_range(int(cfg["seed"]), iterations * episodes, "training")
+    val_seed = VALIDATION.start + int(cfg["seed"])
+    check_seed_range(val_seed, int(cfg["validation_episodes"]), "validation")
+    _check_config(out, cfg)
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write(out / "config.yaml", lambda f: f.write(yaml.safe_dump(cfg, sort_keys=False).encode()))
+    env = make_env(cfg)
+    try:
+        teacher = load_agent(cfg["teacher"], cfg["env_id"], robot=cfg["robot"])
+        gain_map = LearnedGainAction(env, floor=teacher.action_map.floor)
+        policy = build_student(env, cfg)
+        rows: list[dict[str, Any]] = []
+        data: dict[str, list[np.ndarray]] = {"pixels": [], "goal": [], "target": []}
+        steps, clock = 0, 0.0
+        for k in range(iterations):
+            done_json = out / f"iter_{k}" / "student.json"
+            data_path = out / "data" / f"iter_{k}.npz"
+            if done_json.is_file() and data_path.is_file():
+                with np.load(data_path) as d:
+                    for key in data:
+                        data[key].append(d[key])
+                meta = json.loads((out / f"iter_{k}" / "iteration.json").read_text())
+                policy = load_student(done_json)
+                steps, clock = meta["timesteps"], meta["wall_clock_s"]
+                rows.append(meta["row"])
+                log(f"iteration {k}: done before ({meta['row']['success_rate']:.0%} validation success)")
+                continue
+            t0 = time.perf_counter()
+            rng = np.random.default_rng([int(cfg["seed"]), k])
+            if data_path.is_file():
+                with np.load(data_path) as d:
+                    new = {key: d[key] for key in data}
+                n_new = len(new["target"])
+            else:
+                seeds = range(int(cfg["seed"]) + k * episodes, int(cfg["seed"]) + (k + 1) * episodes)
+                new, n_new = collect(env, teacher, policy, gain_map, float(cfg["beta"]) ** k, seeds, rng)
+                _save_npz(data_path, new)
+            for key in data:
+                data[key].append(new[key])
+            t1 = time.perf_counter()
+            losses = fit(policy, {key: np.concatenate(v) for key, v in data.items()}, cfg,
+                         seed=int(cfg["seed"]) * 1000 + k)
+            t2 = time.perf_counter()
+            val = validate(env, policy, gain_map, range(val_seed, val_seed + int(cfg["validation_episodes"])))
+            steps += n_new
+            clock += time.perf_counter() - t0
+            row = {"env_id": cfg["env_id"], "robot": cfg["robot"], "algo": "dagger-pixels", "seed": int(cfg["seed"]),
+                   "timesteps": steps, "episodes": int(cfg["validation_episodes"]), "wall_clock_s": round(clock, 1),
+                   "run": out.name, **val}
+            rows.append({c: row[c] for c in COLUMNS})
+            meta = {"iteration": k, "beta": float(cfg["beta"]) ** k, "new_samples": n_new,
+                    "samples": int(sum(len(t) for t in data["target"])), "losses": losses,
+                    "collect_s": round(t1 - t0, 1), "fit_s": round(t2 - t1, 1), "timesteps": steps,
+                    "wall_clock_s": round(clock, 1), "row": rows[-1]}
+            (out / f"iter_{k}").mkdir(exist_ok=True)
+            blob = json.dumps(meta, indent=1).encode()
+            atomic_write(out / f"iter_{k}" / "iteration.json", lambda f, b=blob: f.write(b))
+            export_student(policy, done_json, cfg, extra={"iteration": k})
+            write_csv(rows, out / "eval" / "curve.csv")
+            log(f"iteration {k}: beta {meta['beta']:.2f}, {n_new} new samples ({meta['samples']} in all), loss "
+                f"{losses[0]:.4f} -> {losses[-1]:.4f}, validation success {val['success_rate']:.0%}, median final "
+                f"error {val['median_final_error_px']:.2f} px ({meta['collect_s']} s collect, {meta['fit_s']} s fit)")
+        write_csv(rows, out / "eval" / "curve.csv")
+        return rows
+    finally:
+        env.close()
+
+
+def best_iteration(out: Path) -> int:
+    """The iteration whose student has the best validation success (then the lower final error; then later)."""
+    rows = []
+    for meta_path in sorted(Path(out).glob("iter_*/iteration.json")):
+        meta = json.loads(meta_path.read_text())
+        if (meta_path.parent / "student.json").is_file():
+            r = meta["row"]
+            err = r["median_final_error_px"]
+            rows.append((r["success_rate"], -(err if math.isfinite(err) else math.inf), meta["iteration"]))
+    if not rows:
+        raise ValueError(f"{out} has no finished iteration")
+    return max(rows)[2]
+
+
+def ship(out: Path, zoo_dir: Path | None = None) -> Path:
+    """Copy the best-validation student of ``out`` to ``<zoo>/<env>/<robot>/pixels.json`` (+ safetensors,
+    ``pixels.config.yaml``, ``pixels.metadata.json``)."""
+    import yaml
+
+    from agents.zoo import ZOO_DIR, env_short
+
+    out = Path(out)
+    cfg = yaml.safe_load((out / "config.yaml").read_text())
+    k = best_iteration(out)
+    src = out / f"iter_{k}" / "student.json"
+    dest = (zoo_dir or ZOO_DIR) / env_short(cfg["env_id"]) / cfg["robot"]
+    dest.mkdir(parents=True, exist_ok=True)
+    desc = json.loads(src.read_text())
+    shutil.copyfile(src.with_name(desc["weights"]), dest / "pixels.safetensors")
+    desc["weights"] = "pixels.safetensors"
+    (dest / "pixels.json").write_text(json.dumps(desc, indent=1))
+    meta = json.loads((out / f"iter_{k}" / "iteration.json").read_text())
+    (dest / "pixels.metadata.json").write_text(json.dumps(
+        {"method": "DAgger distillation (agents/distill.py)", "teacher": cfg["teacher"], "iteration": k,
+         "samples": meta["samples"], "timesteps": meta["timesteps"], "wall_clock_s": meta["wall_clock_s"],
+         "validation": meta["row"], "trained_on_robot": cfg["robot"], "run": out.name}, indent=2))
+    (dest / "pixels.config.yaml").write_text(yaml.safe_dump(
+        {"algo": "dagger-pixels", "env_id": cfg["env_id"], "env_kwargs": {"robot": cfg["robot"]},
+         "distill": cfg}, sort_keys=False))
+    return dest / "pixels.json"
+
+
+def record(agent_json: Path, dest: Path, env_id: str, robot: str = "free", n: int = 6) -> Path:
+    """Observations of ``n`` validation starts and the shipped agent's raw actions on them (``tests/data``: the
+    test that the shipped files still predict what they predicted when shipped)."""
+    import gymnasium as gym
+
+    import vs_gym  # noqa: F401
+    from agents.zoo import load_agent, observation_kwargs
+
+    env = gym.make(env_id, robot=robot, **observation_kwargs(str(agent_json), env_id, robot))
+    try:
+        obs = [env.reset(seed=VALIDATION.start + 900 + i)[0] for i in range(n)]
+    finally:
+        env.close()
+    batch = {k: np.stack([o[k] for o in obs]) for k in obs[0]}
+    agent = load_agent(str(agent_json), env_id, robot=robot)
+    actions, _ = agent.model.predict(batch, deterministic=True)
+    dest.parent.mkdir(parents=True, exist_ok=True)
+    np.savez_compressed(dest, actions=np.asarray(actions), **{f"obs_{k}": v for k, v in batch.items()})
+    return dest
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m agents.distill", description=__doc__.split("\n\n")[0])
+    sub = parser.add_subparsers(dest="command")
+    p = sub.add_parser("run", help="distil (or continue distilling) a pixel agent")
+    p.add_argument("--env", default="vs_gym/PointsFace-v1")
+    p.add_argument("--robot", default="free")
+    p.add_argument("--teacher", default="zoo:sac", help="a feature agent acting through ErrorScaledAction")
+    p.add_argument("--image-size", type=int, nargs=2, default=[84, 84], metavar=("W", "H"))
+    p.add_argument("--iterations", type=int, default=6)
+    p.add_argument("--episodes", type=int, default=100, help="episodes collected per iteration")
+    p.add_argument("--beta", type=float, default=0.5, help="teacher probability beta ** iteration")
+    p.add_argument("--epochs", type=int, default=4, help="passes over all data per iteration")
+    p.add_argument("--batch-size", type=int, default=64)
+    p.add_argument("--lr", type=float, default=1e-3)
+    p.add_argument("--keypoints", type=int, default=4, help="key points of the extractor (PointsFace: 4 markers)")
+    p.add_argument("--channels", type=int, default=8)
+    p.add_argument("--kernel", type=int, default=1, choices=(1, 3, 5), help="first convolution's size")
+    p.add_argument("--net-arch", type=int, nargs="+", default=[256, 256])
+    p.add_argument("--validation-episodes", type=int, default=20)
+    p.add_argument("--max-steps", type=int, default=200)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+    p.add_argument("--out", required=True)
+    p = sub.add_parser("ship", help="copy the best-validation student into agents/zoo/<env>/<robot>/pixels.json")
+    p.add_argument("out")
+    p.add_argument("--record", default=None, metavar="NPZ",
+                   help="also record observations and the shipped agent's actions (tests/data/...)")
+    a = parser.parse_args(argv)
+    if a.command == "ship":
+        path = ship(Path(a.out))
+        print(path)
+        if a.record:
+            import yaml
+
+            cfg = yaml.safe_load((Path(a.out) / "config.yaml").read_text())
+            print(record(path, Path(a.record), cfg["env_id"], cfg["robot"]))
+        return 0
+    if a.command != "run":
+        parser.error("choose a command: run or ship")
+    for name in ("iterations", "episodes", "epochs", "batch_size", "keypoints", "channels", "validation_episodes",
+                 "max_steps"):
+        if getattr(a, name) < 1:
+            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(a, name)}")
+    if not 0.0 <= a.beta <= 1.0:
+        parser.error(f"--beta must lie in [0, 1], got {a.beta}")
+    if min(a.image_size) < 16:
+        parser.error(f"--image-size sides must be >= 16, got {a.image_size}")
+    from agents import set_torch_threads
+    from agents.zoo import load_agent
+
+    set_torch_threads(a.threads)
+    floor = load_agent(a.teacher, a.env, robot=a.robot).action_map.floor
+    distill(_config(a, float(floor)), Path(a.out))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
