@@ -1,17 +1,18 @@
-"""A pixel agent distilled from a feature agent with DAgger (docs/agents.md, "A pixel agent").
+"""A pixel agent distilled from a teacher that sees the features, with DAgger (docs/agents.md, "A pixel agent").
 
 The student (:class:`agents.policies.PixelKeypointPolicy`) sees the eye-in-hand image and the goal's features,
-never the current features; the teacher is a shipped feature agent (``zoo:sac`` with its
-:class:`agents.wrappers.ErrorScaledAction`), which sees the features. The teacher's command at a state is
-``v_T = a_T g(e)``; its label for the student is ``[a_T, c_T]`` with ``c_T`` the
-:class:`agents.wrappers.LearnedGainAction` code of ``g(e)``, so that the student's own action map gives back
-``v_T``. DAgger (Ross, Gordon and Bagnell, AISTATS 2011): iteration ``k`` runs episodes in which each step is the
-teacher's with probability ``beta_k = beta ** k`` (iteration 0: the teacher's own states) and the student's
-otherwise, labels every visited state with the teacher, adds them to the data of all earlier iterations, fits the
-student to all of it (mean-squared error of its deterministic action), and scores it on fixed validation starts
+never the current features. The teacher sees the features: a shipped feature agent (``--teacher zoo:sac``,
+:class:`AgentTeacher`, acting through :class:`agents.wrappers.ErrorScaledAction`) or a reference controller
+(``--teacher ibvs``, :class:`AnalyticTeacher`). Its command ``v`` at a state becomes the student's 7-D label
+``[direction, gain code]`` of :class:`agents.wrappers.LearnedGainAction`, so that the student's own action map
+gives back ``v``. DAgger (Ross, Gordon and Bagnell, AISTATS 2011): iteration ``k`` runs episodes in which each
+step is the teacher's with probability ``beta_k = beta ** k`` (iteration 0: the teacher's own states) and the
+student's otherwise, labels every visited state with the teacher, adds them to the data of all earlier
+iterations, fits the student to all of it (mean-squared error of its deterministic action, plus a training-only
+read-out of its key points to the current features, ``--aux-weight``), and scores it on fixed validation starts
 with the v1 success test (``eval/curve.csv``, the columns of :mod:`agents.curves`).
 
-    python -m agents.distill --env vs_gym/PointsFace-v1 --teacher zoo:sac --image-size 84 84 --out runs/pixels-pf
+    python -m agents.distill run --teacher ibvs --image-size 84 84 --out runs/pixels-pf
 
 Every iteration's data (``data/iter_K.npz``) and student (``iter_K/student.json`` + safetensors) are written
 atomically; running the same command again skips finished iterations (a larger ``--iterations`` continues),
@@ -37,7 +38,8 @@ from agents.seeds import VALIDATION, check_seed_range
 
 #: settings that define a distillation run (a rerun must repeat them; ``iterations`` may grow)
 SETTINGS = ("env_id", "robot", "teacher", "image_size", "episodes", "beta", "epochs", "batch_size", "lr",
-            "keypoints", "channels", "kernel", "net_arch", "validation_episodes", "seed", "max_steps")
+            "keypoints", "channels", "kernel", "net_arch", "validation_episodes", "seed", "max_steps",
+            "aux_weight")
 #: env keyword arguments an agent may set for what it observes (they leave the task unchanged)
 OBSERVATION_KWARGS = ("obs_mode", "image_size")
 
@@ -53,30 +55,77 @@ def make_env(cfg: dict[str, Any]) -> Any:
                     max_episode_steps=cfg["max_steps"])
 
 
-def teacher_observation(obs: dict[str, Any], teacher: Any) -> dict[str, np.ndarray]:
-    """The feature observation the teacher was trained on, from a pixel-mode observation (``observation`` = ``s``
-    for camera-twist control, README "Observation")."""
-    keys = teacher.model.observation_space.spaces
+def teacher_observation(obs: dict[str, Any], model: Any) -> dict[str, np.ndarray]:
+    """The feature observation an agent ``model`` was trained on, from a pixel-mode observation (``observation``
+    = ``s`` for camera-twist control, README "Observation")."""
+    keys = model.observation_space.spaces
     out = {"achieved_goal": obs["achieved_goal"], "desired_goal": obs["desired_goal"]}
     if "observation" in keys:
         out["observation"] = obs["achieved_goal"]
     return {k: np.asarray(out[k]) for k in keys}
 
 
-def teacher_label(obs: dict[str, Any], teacher: Any, gain_map: Any) -> tuple[np.ndarray, np.ndarray]:
-    """(the teacher's 7-D label ``[a_T, c_T]``, its 6-D velocity command ``a_T g(e)``) at ``obs``."""
-    from agents.wrappers import ErrorScaledAction
+class AgentTeacher:
+    """A shipped feature agent acting through :class:`agents.wrappers.ErrorScaledAction` (``zoo:sac``): its command
+    is ``a_T g(e)``, its label ``[a_T, code(g(e))]`` (the map's own ``floor``)."""
 
-    amap = teacher.action_map
-    if not isinstance(amap, ErrorScaledAction):
-        raise ValueError(f"the teacher must act through ErrorScaledAction, {teacher.name} has {type(amap).__name__}")
-    tobs = teacher_observation(obs, teacher)
-    a, _ = teacher.model.predict(teacher._normalize(tobs), deterministic=True)
-    a = np.clip(np.asarray(a, dtype=np.float32), -1.0, 1.0)
-    e = amap.env.unwrapped.error_px(obs["achieved_goal"], obs["desired_goal"])
-    g = float(ErrorScaledAction.gain(e, amap.ref_px, amap.floor))
-    label = np.append(a, np.float32(gain_map.gain_code(g))).astype(np.float32)
-    return label, (a * np.float32(g)).astype(np.float32)
+    def __init__(self, spec: str, env_id: str, robot: str) -> None:
+        from agents.wrappers import ErrorScaledAction
+        from agents.zoo import load_agent
+
+        self.agent = load_agent(spec, env_id, robot=robot)
+        if not isinstance(self.agent.action_map, ErrorScaledAction):
+            raise ValueError(f"teacher {spec}: an agent teacher must act through ErrorScaledAction, it has "
+                             f"{type(self.agent.action_map).__name__}")
+        self.floor = float(self.agent.action_map.floor)
+
+    def reset(self) -> None:
+        """Stateless."""
+
+    def label(self, obs: dict[str, Any], gain_map: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(the 7-D label, the 6-D velocity command) at ``obs``."""
+        from agents.wrappers import ErrorScaledAction
+
+        amap, agent = self.agent.action_map, self.agent
+        a, _ = agent.model.predict(agent._normalize(teacher_observation(obs, agent.model)), deterministic=True)
+        a = np.clip(np.asarray(a, dtype=np.float32), -1.0, 1.0)
+        e = amap.env.unwrapped.error_px(obs["achieved_goal"], obs["desired_goal"])
+        g = float(ErrorScaledAction.gain(e, amap.ref_px, amap.floor))
+        label = np.append(a, np.float32(gain_map.gain_code(g))).astype(np.float32)
+        return label, (a * np.float32(g)).astype(np.float32)
+
+
+class AnalyticTeacher:
+    """A reference controller (``ibvs``, ... with the tuned gains of ``configs/baselines/``) on the env's features:
+    its command ``v`` (clipped to the action box) is labelled ``[v / g, code(g)]`` with ``g = clip(max |v|, floor,
+    1)``, so the label's direction part stays O(1) down to ``floor`` times the speed limits."""
+
+    floor = 0.01
+
+    def __init__(self, spec: str, env: Any, env_id: str) -> None:
+        from agents.evaluate import make_policy
+
+        self.policy = make_policy(spec, env, env_id)
+
+    def reset(self) -> None:
+        if hasattr(self.policy, "reset"):
+            self.policy.reset()
+
+    def label(self, obs: dict[str, Any], gain_map: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(the 7-D label, the 6-D velocity command) at ``obs``."""
+        v, _ = self.policy.predict(obs, deterministic=True)
+        v = np.clip(np.asarray(v, dtype=np.float64).reshape(-1), -1.0, 1.0)
+        g = float(np.clip(np.max(np.abs(v)), self.floor, 1.0))
+        label = np.append(v / g, gain_map.gain_code(g)).astype(np.float32)
+        return label, v.astype(np.float32)
+
+
+def make_teacher(spec: str, env: Any, cfg: dict[str, Any]) -> AgentTeacher | AnalyticTeacher:
+    """``zoo:ALGO`` / ``PATH.json`` / ``PATH.zip``: an :class:`AgentTeacher`; a baseline name: an
+    :class:`AnalyticTeacher`."""
+    if spec.startswith("zoo:") or spec.endswith((".json", ".zip")):
+        return AgentTeacher(spec, cfg["env_id"], cfg["robot"])
+    return AnalyticTeacher(spec, env, cfg["env_id"])
 
 
 def build_student(env: Any, cfg: dict[str, Any]) -> Any:
@@ -100,10 +149,16 @@ def build_student(env: Any, cfg: dict[str, Any]) -> Any:
                                                           "kernel": int(cfg["kernel"])})
 
 
-def student_mean(policy: Any, pixels: Any, goal: Any) -> Any:
-    """The student's deterministic action for a batch (``pixels`` uint8 ``(B, C, H, W)`` tensors)."""
+def student_forward(policy: Any, pixels: Any, goal: Any) -> tuple[Any, Any]:
+    """(the student's deterministic actions, its extractor's features) for a batch (``pixels`` uint8
+    ``(B, C, H, W)`` tensors)."""
     feats = policy.features_extractor({"pixels": pixels.float() / 255.0, "desired_goal": goal})
-    return policy.action_net(policy.mlp_extractor.forward_actor(feats))
+    return policy.action_net(policy.mlp_extractor.forward_actor(feats)), feats
+
+
+def student_mean(policy: Any, pixels: Any, goal: Any) -> Any:
+    """The student's deterministic actions for a batch."""
+    return student_forward(policy, pixels, goal)[0]
 
 
 def student_action(policy: Any, obs: dict[str, Any]) -> np.ndarray:
@@ -113,12 +168,23 @@ def student_action(policy: Any, obs: dict[str, Any]) -> np.ndarray:
 
 
 def fit(policy: Any, data: dict[str, np.ndarray], cfg: dict[str, Any], seed: int) -> list[float]:
-    """Fit the student to all ``data`` (Adam, mean-squared error, ``epochs`` passes); the mean loss per epoch."""
+    """Fit the student to all ``data`` (Adam, ``epochs`` passes); the mean loss per epoch. The loss is the
+    mean-squared error of the student's action to the teacher's label, plus (``aux_weight`` > 0, training only)
+    that of a linear read-out of its key points to the current features ``s``: privileged information that
+    teaches the extractor where the markers are (the shipped student never sees ``s``)."""
     import torch
 
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
-    opt = torch.optim.Adam(policy.parameters(), lr=float(cfg["lr"]))
+    aux_w = float(cfg.get("aux_weight", 0.0))
+    params = list(policy.parameters())
+    head = None
+    if aux_w > 0:
+        k = 2 * int(cfg["keypoints"])
+        head = torch.nn.Linear(k, data["achieved"].shape[1])
+        params += list(head.parameters())
+        achieved = torch.from_numpy(data["achieved"])
+    opt = torch.optim.Adam(params, lr=float(cfg["lr"]))
     pix, goal, target = (torch.from_numpy(data[k]) for k in ("pixels", "goal", "target"))
     n, bs = len(target), int(cfg["batch_size"])
     losses = []
@@ -128,7 +194,11 @@ def fit(policy: Any, data: dict[str, np.ndarray], cfg: dict[str, Any], seed: int
         total = 0.0
         for i in range(0, n, bs):
             idx = order[i:i + bs]
-            loss = ((student_mean(policy, pix[idx], goal[idx]) - target[idx]) ** 2).mean()
+            mean, feats = student_forward(policy, pix[idx], goal[idx])
+            loss = ((mean - target[idx]) ** 2).mean()
+            if head is not None:
+                kp = feats[:, :head.in_features]
+                loss = loss + aux_w * ((head(kp) - 3.0 * achieved[idx]) ** 2).mean()
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -142,19 +212,22 @@ def collect(env: Any, teacher: Any, policy: Any, gain_map: Any, beta: float, see
             rng: np.random.Generator) -> tuple[dict[str, np.ndarray], int]:
     """Episodes from ``reset(seed=s)`` for ``s`` in ``seeds``, each step the teacher's with probability ``beta``
     else the student's; every state with the teacher's label. (data, env steps)."""
-    pix, goal, target = [], [], []
+    pix, goal, target, achieved = [], [], [], []
     for s in seeds:
         obs, _ = env.reset(seed=int(s))
+        teacher.reset()
         done = False
         while not done:
-            label, v_teacher = teacher_label(obs, teacher, gain_map)
+            label, v_teacher = teacher.label(obs, gain_map)
             pix.append(np.transpose(obs["pixels"], (2, 0, 1)))
             goal.append(np.asarray(obs["desired_goal"], dtype=np.float32))
+            achieved.append(np.asarray(obs["achieved_goal"], dtype=np.float32))
             target.append(label)
             v = v_teacher if rng.random() < beta else gain_map.transform(student_action(policy, obs))
             obs, _, term, trunc, _ = env.step(v)
             done = term or trunc
-    data = {"pixels": np.stack(pix).astype(np.uint8), "goal": np.stack(goal), "target": np.stack(target)}
+    data = {"pixels": np.stack(pix).astype(np.uint8), "goal": np.stack(goal), "target": np.stack(target),
+            "achieved": np.stack(achieved)}
     return data, len(target)
 
 
@@ -218,7 +291,7 @@ def _config(args: argparse.Namespace, floor: float) -> dict[str, Any]:
     return {"env_id": args.env, "robot": args.robot, "teacher": args.teacher, "image_size": list(args.image_size),
             "episodes": args.episodes, "beta": args.beta, "epochs": args.epochs, "batch_size": args.batch_size,
             "lr": args.lr, "keypoints": args.keypoints, "channels": args.channels,
-            "kernel": args.kernel, "net_arch": list(args.net_arch),
+            "kernel": args.kernel, "aux_weight": args.aux_weight, "net_arch": list(args.net_arch),
             "validation_episodes": args.validation_episodes, "seed": args.seed, "max_steps": args.max_steps,
             "iterations": args.iterations, "floor": floor}
 
@@ -244,7 +317,6 @@ def distill(cfg: dict[str, Any], out: Path, log: Any = print) -> list[dict[str, 
     from agents.curves import COLUMNS, write_csv
     from agents.train import atomic_write
     from agents.wrappers import LearnedGainAction
-    from agents.zoo import load_agent
 
     iterations, episodes = int(cfg["iterations"]), int(cfg["episodes"])
     check_seed_range(int(cfg["seed"]), iterations * episodes, "training")
@@ -255,11 +327,11 @@ def distill(cfg: dict[str, Any], out: Path, log: Any = print) -> list[dict[str, 
     atomic_write(out / "config.yaml", lambda f: f.write(yaml.safe_dump(cfg, sort_keys=False).encode()))
     env = make_env(cfg)
     try:
-        teacher = load_agent(cfg["teacher"], cfg["env_id"], robot=cfg["robot"])
-        gain_map = LearnedGainAction(env, floor=teacher.action_map.floor)
+        teacher = make_teacher(cfg["teacher"], env, cfg)
+        gain_map = LearnedGainAction(env, floor=teacher.floor)
         policy = build_student(env, cfg)
         rows: list[dict[str, Any]] = []
-        data: dict[str, list[np.ndarray]] = {"pixels": [], "goal": [], "target": []}
+        data: dict[str, list[np.ndarray]] = {"pixels": [], "goal": [], "target": [], "achieved": []}
         steps, clock = 0, 0.0
         for k in range(iterations):
             done_json = out / f"iter_{k}" / "student.json"
@@ -384,7 +456,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = sub.add_parser("run", help="distil (or continue distilling) a pixel agent")
     p.add_argument("--env", default="vs_gym/PointsFace-v1")
     p.add_argument("--robot", default="free")
-    p.add_argument("--teacher", default="zoo:sac", help="a feature agent acting through ErrorScaledAction")
+    p.add_argument("--teacher", default="zoo:sac",
+                   help="zoo:ALGO (a feature agent acting through ErrorScaledAction) or a baseline name (ibvs, ...)")
     p.add_argument("--image-size", type=int, nargs=2, default=[84, 84], metavar=("W", "H"))
     p.add_argument("--iterations", type=int, default=6)
     p.add_argument("--episodes", type=int, default=100, help="episodes collected per iteration")
@@ -396,6 +469,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--channels", type=int, default=8)
     p.add_argument("--kernel", type=int, default=1, choices=(1, 3, 5), help="first convolution's size")
     p.add_argument("--net-arch", type=int, nargs="+", default=[256, 256])
+    p.add_argument("--aux-weight", type=float, default=1.0,
+                   help="weight of the training-only key-point read-out loss (0: actions only)")
     p.add_argument("--validation-episodes", type=int, default=20)
     p.add_argument("--max-steps", type=int, default=200)
     p.add_argument("--seed", type=int, default=0)
@@ -421,15 +496,20 @@ def main(argv: Sequence[str] | None = None) -> int:
                  "max_steps"):
         if getattr(a, name) < 1:
             parser.error(f"--{name.replace('_', '-')} must be >= 1, got {getattr(a, name)}")
+    if not a.aux_weight >= 0.0:
+        parser.error(f"--aux-weight must be >= 0, got {a.aux_weight}")
     if not 0.0 <= a.beta <= 1.0:
         parser.error(f"--beta must lie in [0, 1], got {a.beta}")
     if min(a.image_size) < 16:
         parser.error(f"--image-size sides must be >= 16, got {a.image_size}")
     from agents import set_torch_threads
-    from agents.zoo import load_agent
 
     set_torch_threads(a.threads)
-    floor = load_agent(a.teacher, a.env, robot=a.robot).action_map.floor
+    probe = make_env({"env_id": a.env, "robot": a.robot, "image_size": a.image_size, "max_steps": a.max_steps})
+    try:
+        floor = make_teacher(a.teacher, probe, {"env_id": a.env, "robot": a.robot}).floor
+    finally:
+        probe.close()
     distill(_config(a, float(floor)), Path(a.out))
     return 0
 

@@ -238,10 +238,18 @@ def make_suite_env(suite: Suite, observation: dict[str, Any] | None = None) -> g
 
 
 def policy_observation(spec: str, suite: Suite) -> dict[str, Any]:
-    """The env keyword arguments the policy ``spec`` observes through (``{}`` for most)."""
+    """The env keyword arguments the policy ``spec`` observes through (``{}`` for most). ValueError where they
+    would change the suite's task: an ``image_size`` on a suite that measures its features in the rendered image."""
     from agents.zoo import observation_kwargs
 
-    return observation_kwargs(spec, suite.env_id, suite.robot)
+    kw = observation_kwargs(spec, suite.env_id, suite.robot)
+    size = kw.get("image_size")
+    if size is not None and suite.env_kwargs.get("feature_source") == "rendered" \
+            and tuple(suite.env_kwargs.get("image_size") or ()) != tuple(size):
+        raise ValueError(f"{spec} observes {size[0]}x{size[1]} images, but suite {suite.name!r} measures its "
+                         "features in the rendered image (feature_source='rendered'): another image size would "
+                         "change the task")
+    return kw
 
 
 def suite_starts(suite: Suite) -> list[np.ndarray]:

@@ -43,6 +43,7 @@ from agents.evaluate import (
     make_policy,
     make_suite_env,
     policy_label,
+    policy_observation,
     with_episodes,
 )
 
@@ -126,6 +127,10 @@ def applicability(spec: str, suite: Suite, target: Any, obs_mode: str) -> str | 
         if not path.is_file():
             return f"no shipped agent for {suite.env_id} with robot={suite.robot}"
         if observation_kwargs(spec, suite.env_id, suite.robot):
+            try:
+                policy_observation(spec, suite)
+            except ValueError as e:
+                return str(e)
             return None  # the agent brings its own observation (e.g. pixels) to the suite's task
         kw = read_run_config(path).get("env_kwargs") or {}
         if str(kw.get("obs_mode", "features")) != obs_mode:

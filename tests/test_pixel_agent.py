@@ -26,7 +26,7 @@ def tiny_cfg(**kw):
     cfg = {"env_id": ENV, "robot": "free", "teacher": "zoo:sac", "image_size": [32, 32], "episodes": 2,
            "beta": 0.5, "epochs": 6, "batch_size": 32, "lr": 1e-3, "keypoints": 4, "channels": 8, "kernel": 3,
            "net_arch": [32, 32], "validation_episodes": 2, "seed": 0, "max_steps": 15, "iterations": 2,
-           "floor": 0.05}
+           "floor": 0.05, "aux_weight": 1.0}
     cfg.update(kw)
     return cfg
 
@@ -87,17 +87,22 @@ def test_learned_gain_action_maps_seven_components_to_the_env_command():
     env.close()
 
 
-def test_teacher_labels_give_back_the_teachers_command():
+@pytest.mark.parametrize("spec", ["zoo:sac", "ibvs"])
+def test_teacher_labels_give_back_the_teachers_command(spec):
     cfg = tiny_cfg()
     env = distill.make_env(cfg)
     try:
-        teacher = load_agent("zoo:sac", ENV, robot="free")
-        amap = LearnedGainAction(env, floor=teacher.action_map.floor)
+        teacher = distill.make_teacher(spec, env, cfg)
+        amap = LearnedGainAction(env, floor=teacher.floor)
         obs, _ = env.reset(seed=4)
+        teacher.reset()
+        reference = load_agent(spec, ENV, robot="free") if spec.startswith("zoo:") else None
         for _ in range(10):
-            label, v = distill.teacher_label(obs, teacher, amap)
-            expect, _ = teacher.predict(distill.teacher_observation(obs, teacher))
-            assert np.allclose(v, expect, atol=1e-6)
+            label, v = teacher.label(obs, amap)
+            if reference is not None:
+                expect, _ = reference.predict(distill.teacher_observation(obs, reference.model))
+                assert np.allclose(v, expect, atol=1e-6)
+            assert np.all(np.abs(label) <= 1.0 + 1e-6)
             assert np.allclose(amap.transform(label), v, atol=1e-5)
             obs, *_ = env.step(v)
     finally:
@@ -134,6 +139,10 @@ def test_distillation_fits_resumes_refuses_other_settings_and_ships(tmp_path):
     res = evaluate_policy(make_suite(ENV, episodes=1, seed=1000), str(shipped))
     assert res["summary"]["episodes"] == 1
     assert observation_kwargs("zoo:sac", ENV) == {} and observation_kwargs("ibvs", ENV) == {}
+    # a suite whose features are measured in the rendered image: the agent's image size would change the task
+    with pytest.raises(ValueError, match="feature_source='rendered'"):
+        evaluate_policy(make_suite(ENV, episodes=1, seed=1000, env_kwargs={"feature_source": "rendered"}),
+                        str(shipped))
 
 
 def test_observation_kwargs_may_not_change_the_task(tmp_path):
