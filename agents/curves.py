@@ -164,6 +164,24 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(name)
 
 
+def validate(env: Any, act: Any, seeds: Iterable[int]) -> dict[str, float]:
+    """``act(obs) -> action`` alone on ``env.reset(seed=s)`` for each ``s``: the v1 success rate, the mean return
+    and the median final feature error (px) -- one point of a validation curve."""
+    succ, rets, errs = [], [], []
+    for s in seeds:
+        obs, _ = env.reset(seed=int(s))
+        done, ret, info = False, 0.0, {}
+        while not done:
+            obs, r, term, trunc, info = env.step(act(obs))
+            ret += float(r)
+            done = term or trunc
+        succ.append(bool(info.get("is_success", False)))
+        rets.append(ret)
+        errs.append(float(info["feature_error_px"]))
+    return {"success_rate": float(np.mean(succ)), "mean_return": float(np.mean(rets)),
+            "median_final_error_px": float(np.median(errs))}
+
+
 def truncate_curve(path: str | Path, steps: int) -> None:
     """Drop the rows of ``curve.csv`` after ``steps`` (a run resumed from the checkpoint at ``steps``)."""
     path = Path(path)

@@ -40,8 +40,6 @@ from agents.seeds import VALIDATION, check_seed_range
 SETTINGS = ("env_id", "robot", "teacher", "image_size", "episodes", "beta", "epochs", "batch_size", "lr",
             "keypoints", "channels", "kernel", "net_arch", "validation_episodes", "seed", "max_steps",
             "aux_weight")
-#: env keyword arguments an agent may set for what it observes (they leave the task unchanged)
-OBSERVATION_KWARGS = ("obs_mode", "image_size")
 
 
 # ---------------------------------------------------------------------------------------------- pieces
@@ -156,11 +154,6 @@ def student_forward(policy: Any, pixels: Any, goal: Any) -> tuple[Any, Any]:
     return policy.action_net(policy.mlp_extractor.forward_actor(feats)), feats
 
 
-def student_mean(policy: Any, pixels: Any, goal: Any) -> Any:
-    """The student's deterministic actions for a batch."""
-    return student_forward(policy, pixels, goal)[0]
-
-
 def student_action(policy: Any, obs: dict[str, Any]) -> np.ndarray:
     """The student's 7-D action at one observation (HWC pixels, as the env returns them)."""
     a, _ = policy.predict({k: np.asarray(v) for k, v in obs.items()}, deterministic=True)
@@ -231,23 +224,6 @@ def collect(env: Any, teacher: Any, policy: Any, gain_map: Any, beta: float, see
     return data, len(target)
 
 
-def validate(env: Any, policy: Any, gain_map: Any, seeds: Sequence[int]) -> dict[str, float]:
-    """The student alone on ``reset(seed=s)``: v1 success rate, mean return, median final error (px)."""
-    succ, rets, errs = [], [], []
-    for s in seeds:
-        obs, _ = env.reset(seed=int(s))
-        done, ret, info = False, 0.0, {}
-        while not done:
-            obs, r, term, trunc, info = env.step(gain_map.transform(student_action(policy, obs)))
-            ret += float(r)
-            done = term or trunc
-        succ.append(bool(info.get("is_success", False)))
-        rets.append(ret)
-        errs.append(float(info["feature_error_px"]))
-    return {"success_rate": float(np.mean(succ)), "mean_return": float(np.mean(rets)),
-            "median_final_error_px": float(np.median(errs))}
-
-
 # ---------------------------------------------------------------------------------------------- files
 def _save_npz(path: Path, data: dict[str, np.ndarray]) -> None:
     import io
@@ -314,7 +290,7 @@ def distill(cfg: dict[str, Any], out: Path, log: Any = print) -> list[dict[str, 
     """Run (or continue) the distillation of ``cfg`` into ``out``; the validation rows of every iteration."""
     import yaml
 
-    from agents.curves import COLUMNS, write_csv
+    from agents.curves import COLUMNS, validate, write_csv
     from agents.train import atomic_write
     from agents.wrappers import LearnedGainAction
 
@@ -362,7 +338,8 @@ def distill(cfg: dict[str, Any], out: Path, log: Any = print) -> list[dict[str, 
             losses = fit(policy, {key: np.concatenate(v) for key, v in data.items()}, cfg,
                          seed=int(cfg["seed"]) * 1000 + k)
             t2 = time.perf_counter()
-            val = validate(env, policy, gain_map, range(val_seed, val_seed + int(cfg["validation_episodes"])))
+            val = validate(env, lambda o, p=policy: gain_map.transform(student_action(p, o)),
+                           range(val_seed, val_seed + int(cfg["validation_episodes"])))
             steps += n_new
             clock += time.perf_counter() - t0
             row = {"env_id": cfg["env_id"], "robot": cfg["robot"], "algo": "dagger-pixels", "seed": int(cfg["seed"]),

@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.compare import COLUMN_NOTE, plot_success, table_rows
+from agents.curves import DEFAULT_CSV
 from agents.evaluate import (
     SUITE_DIR,
     TIERS,
@@ -118,7 +119,7 @@ def default_policies() -> list[str]:
 def applicability(spec: str, suite: Suite, target: Any, obs_mode: str) -> str | None:
     """None if ``spec`` applies to ``suite``, else the reason it does not."""
     if spec.startswith("zoo:"):
-        from agents.zoo import observation_kwargs, read_run_config, zoo_path
+        from agents.zoo import read_run_config, zoo_path
 
         try:
             path = zoo_path(suite.env_id, spec[4:], suite.robot)  # shipped by env and robot (agents/zoo/<env>/<robot>)
@@ -126,12 +127,11 @@ def applicability(spec: str, suite: Suite, target: Any, obs_mode: str) -> str | 
             return str(e)
         if not path.is_file():
             return f"no shipped agent for {suite.env_id} with robot={suite.robot}"
-        if observation_kwargs(spec, suite.env_id, suite.robot):
-            try:
-                policy_observation(spec, suite)
-            except ValueError as e:
-                return str(e)
-            return None  # the agent brings its own observation (e.g. pixels) to the suite's task
+        try:
+            if policy_observation(spec, suite):
+                return None  # the agent brings its own observation (e.g. pixels) to the suite's task
+        except ValueError as e:
+            return str(e)
         kw = read_run_config(path).get("env_kwargs") or {}
         if str(kw.get("obs_mode", "features")) != obs_mode:
             return f"trained with obs_mode={kw.get('obs_mode', 'features')}, the suite uses {obs_mode}"
@@ -224,7 +224,7 @@ def canonical_command(suites: list[str] | None, policies: list[str] | None, epis
         parts += ["--json", str(json_path)]
     if readme is not None:
         parts += ["--readme", str(readme)]
-    if curves is not None and Path(curves) != DEFAULT_CURVES:
+    if curves is not None and Path(curves) != DEFAULT_CSV:
         parts += ["--curves", str(curves)]
     return shlex.join(parts)
 
@@ -259,7 +259,7 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
             raise ValueError(f"--readme {readme}: no {README_START} ... {README_END} block to rewrite")
     if curves is not None and not Path(curves).is_file():
         raise FileNotFoundError(f"--curves {curves}: no such file")
-    curves_path = Path(curves) if curves is not None else (DEFAULT_CURVES if DEFAULT_CURVES.is_file() else None)
+    curves_path = Path(curves) if curves is not None else (DEFAULT_CSV if DEFAULT_CSV.is_file() else None)
     if curves_path is not None:
         from agents.curves import read_csv
 
@@ -421,8 +421,6 @@ def _headline(board: Board) -> str:
 
 #: the README block of the learning curves (rewritten by ``--readme`` when the README has it)
 CURVES_START, CURVES_END = "<!-- leaderboard:curves:start -->", "<!-- leaderboard:curves:end -->"
-#: the learning-curve CSV of a checkout (agents.curves)
-DEFAULT_CURVES = Path("benchmarks") / "results" / "learning_curves.csv"
 CURVES_FIGURE = "learning-curves.png"
 
 
@@ -489,7 +487,7 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
                    help="also rewrite the summary block of this README (between leaderboard:summary markers) and "
                         "its learning-curves block (leaderboard:curves markers) where it has one")
     p.add_argument("--curves", default=None, metavar="CSV",
-                   help=f"learning-curve CSV of the 'Learning curves' section (default {DEFAULT_CURVES} if present)")
+                   help=f"learning-curve CSV of the 'Learning curves' section (default {DEFAULT_CSV} if present)")
 
     from agents.backends import add_backend_arguments
 

@@ -659,10 +659,9 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         else:
             venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, wrappers, kind=kind)
         # the env's own reward, with the agent's action map (part of the policy, agents.wrappers)
-        from agents.wrappers import ACTION_MAPS
+        from agents.wrappers import action_maps
 
-        eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + VALIDATION.start,
-                            [(c, kw) for c, kw in wrappers if c in ACTION_MAPS.values()])
+        eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + VALIDATION.start, action_maps(wrappers))
         norm_kw = normalize_kwargs(hp)
         if norm_kw is not None:
             norm_kw.setdefault("norm_obs_keys", [k for k in venv.observation_space.spaces if k != "pixels"])

@@ -107,10 +107,22 @@ class LearnedGainAction(gym.Wrapper):
 ACTION_MAPS: dict[str, type] = {"ErrorScaledAction": ErrorScaledAction, "LearnedGainAction": LearnedGainAction}
 
 
+def action_maps(wrappers: list[tuple[type, dict[str, Any]]]) -> list[tuple[type, dict[str, Any]]]:
+    """The action maps (:data:`ACTION_MAPS` classes) among a config's ``env_wrapper`` entries, in order."""
+    return [(cls, kw) for cls, kw in wrappers if cls in ACTION_MAPS.values()]
+
+
+def with_action_maps(env: gym.Env, wrappers: list[tuple[type, dict[str, Any]]]) -> gym.Env:
+    """``env`` inside the action maps among ``wrappers`` (how an agent is scored on the env's own reward)."""
+    for cls, kw in action_maps(wrappers):
+        env = cls(env, **kw)
+    return env
+
+
 def action_map_of(wrappers: list[tuple[type, dict[str, Any]]]) -> dict[str, Any] | None:
     """The one action map among a config's ``env_wrapper`` classes, as ``{"class": name, "kwargs": {...}}``
     (None if there is none; ValueError for two)."""
-    found = [(cls, kw) for cls, kw in wrappers if cls in ACTION_MAPS.values()]
+    found = action_maps(wrappers)
     if len(found) > 1:
         raise ValueError(f"at most one action map per agent, got {[c.__name__ for c, _ in found]}")
     if not found:

@@ -101,23 +101,15 @@ def profile(model, steps: int) -> dict[str, float]:  # noqa: ANN001
 
 
 def success_rate(model, wrappers: list, episodes: int) -> float:  # noqa: ANN001
-    """The deterministic policy (with its action map) on the first ``episodes`` validation starts."""
+    """The deterministic policy (with its action map) on the first ``episodes`` validation starts of the single env
+    (:func:`agents.curves.validate`)."""
+    from agents.curves import validate
     from agents.seeds import VALIDATION
-    from agents.wrappers import ACTION_MAPS
+    from agents.wrappers import with_action_maps
 
-    env = gym.make(ENV, robot="free")
-    for cls, kw in wrappers:
-        if cls in ACTION_MAPS.values():
-            env = cls(env, **kw)
-    wins = 0
-    for k in range(episodes):
-        obs, _ = env.reset(seed=VALIDATION.start + k)
-        done = False
-        while not done:
-            obs, _, term, trunc, info = env.step(model.predict(obs, deterministic=True)[0])
-            done = term or trunc
-        wins += bool(info["is_success"])
-    return wins / episodes
+    env = with_action_maps(gym.make(ENV, robot="free"), wrappers)
+    seeds = range(VALIDATION.start, VALIDATION.start + episodes)
+    return validate(env, lambda o: model.predict(o, deterministic=True)[0], seeds)["success_rate"]
 
 
 def to_target(name: str, hp: dict, vec: str, a: argparse.Namespace) -> dict:

@@ -54,24 +54,15 @@ def raw_rate(venv, seconds: float = 3.0) -> float:  # noqa: ANN001
 
 
 def success_rate(model, episodes: int, wrappers: list) -> float:  # noqa: ANN001
-    """Deterministic policy (with the agent's action map) on the first ``episodes`` validation starts (the
-    validation seed range of ``agents/seeds.py``) of the single env."""
+    """The deterministic policy (with its action map) on the first ``episodes`` validation starts of the single env
+    (:func:`agents.curves.validate`)."""
+    from agents.curves import validate
     from agents.seeds import VALIDATION
-    from agents.wrappers import ACTION_MAPS
+    from agents.wrappers import with_action_maps
 
-    env = gym.make(ENV, robot="free")
-    for cls, kw in wrappers:
-        if cls in ACTION_MAPS.values():
-            env = cls(env, **kw)
-    wins = 0
-    for k in range(episodes):
-        obs, _ = env.reset(seed=VALIDATION.start + k)
-        done = False
-        while not done:
-            obs, _, term, trunc, info = env.step(model.predict(obs, deterministic=True)[0])
-            done = term or trunc
-        wins += bool(info["is_success"])
-    return wins / episodes
+    env = with_action_maps(gym.make(ENV, robot="free"), wrappers)
+    seeds = range(VALIDATION.start, VALIDATION.start + episodes)
+    return validate(env, lambda o: model.predict(o, deterministic=True)[0], seeds)["success_rate"]
 
 
 def run(kind: str, n: int, a: argparse.Namespace) -> dict:
