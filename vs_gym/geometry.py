@@ -201,11 +201,11 @@ def rpy_to_matrix(rpy: ArrayLike) -> Array:
         a = np.asarray(rpy, dtype=float)
         cr, sr, cp, sp = np.cos(a[..., 0]), np.sin(a[..., 0]), np.cos(a[..., 1]), np.sin(a[..., 1])
         cy, sy = np.cos(a[..., 2]), np.sin(a[..., 2])
-        return np.stack([
-            np.stack([cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr], -1),
-            np.stack([sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr], -1),
-            np.stack([-sp, cp * sr, cp * cr], -1),
-        ], -2)
+        out = np.empty(a.shape[:-1] + (3, 3))
+        out[..., 0, 0], out[..., 0, 1], out[..., 0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+        out[..., 1, 0], out[..., 1, 1], out[..., 1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+        out[..., 2, 0], out[..., 2, 1], out[..., 2, 2] = -sp, cp * sr, cp * cr
+        return out
     r, p, y = np.asarray(rpy, dtype=float).reshape(3).tolist()
     cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
     return np.array(

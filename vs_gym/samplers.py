@@ -39,19 +39,35 @@ class StartSampler(ABC):
     def candidates(self, rng: np.random.Generator, goal_pose: Array, camera: Camera) -> Array:
         """A small batch ``(n, 4, 4)`` of candidate relative poses ``cTo``."""
 
+    @property
+    @abstractmethod
+    def uniforms_per_call(self) -> int:
+        """How many uniform doubles one :meth:`candidates` call draws from its generator (in one stream)."""
+
+    @abstractmethod
+    def split_uniforms(self, u: Array) -> Array:
+        """The draws ``(..., uniforms_per_call)`` of :meth:`candidates` calls, regrouped per candidate
+        ``(..., batch, d)`` (the input of :meth:`poses_from`)."""
+
+    @abstractmethod
+    def poses_from(self, c: Array, goal_pose: Array, camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
+        """Candidate poses ``(..., 4, 4)`` and their validity ``(...)`` from per-candidate uniforms ``(..., d)``
+        (:meth:`split_uniforms`): the math of :meth:`candidates`, over leading axes."""
+
+    def draw_batch(self, rngs: list[np.random.Generator]) -> Array:
+        """One :meth:`candidates` call's uniforms per generator, ``(M, batch, d)`` (:meth:`split_uniforms`): each
+        generator is consumed exactly as by :meth:`candidates` (doubles are drawn one 64-bit word each, so one
+        ``random(out=...)`` call equals the call's several draws)."""
+        u = np.empty((len(rngs), self.uniforms_per_call))
+        for r, row in zip(rngs, u):
+            r.random(out=row)
+        return self.split_uniforms(u)
+
     def candidates_batch(self, rngs: list[np.random.Generator], goal_pose: Array,
                          camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
-        """One :meth:`candidates` call per generator (each consumes its generator as that call does), as
-        ``(poses (M, n, 4, 4), valid (M, n))``; row ``m``'s valid poses are ``candidates(rngs[m], ...)``. This
-        default loops; subclasses draw per generator and evaluate the math as one batch."""
-        cands = [self.candidates(r, goal_pose, camera) for r in rngs]
-        n = max([len(c) for c in cands] + [1])
-        out = np.tile(np.eye(4), (len(rngs), n, 1, 1))
-        valid = np.zeros((len(rngs), n), dtype=bool)
-        for m, c in enumerate(cands):
-            out[m, :len(c)] = c
-            valid[m, :len(c)] = True
-        return out, valid
+        """One :meth:`candidates` call per generator, as ``(poses (M, n, 4, 4), valid (M, n))``: row ``m``'s valid
+        poses are ``candidates(rngs[m], ...)`` (to a few ulp: the math runs batched)."""
+        return self.poses_from(self.draw_batch(rngs), goal_pose, camera)
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,15 +93,22 @@ class GoalOffsetSampler(StartSampler):
             out[k, 3] = (0.0, 0.0, 0.0, 1.0)
         return out
 
-    def candidates_batch(self, rngs: list[np.random.Generator], goal_pose: Array,
-                         camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
+    @property
+    def uniforms_per_call(self) -> int:
+        return 6 * self.batch
+
+    def split_uniforms(self, u: Array) -> Array:
+        return u.reshape(u.shape[:-1] + (self.batch, 6))
+
+    def poses_from(self, c: Array, goal_pose: Array, camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
         lo = np.concatenate([self.translation[:, 0], self.rpy[:, 0]])
         span = np.concatenate([self.translation[:, 1], self.rpy[:, 1]]) - lo
-        p = lo + np.stack([r.random((self.batch, 6)) for r in rngs]) * span  # (M, n, 6), the same draws
-        Rt = np.swapaxes(rpy_to_matrix(p[..., 3:]), -1, -2)
+        p = lo + c * span
+        R = rpy_to_matrix(p[..., 3:])
         out = np.zeros(p.shape[:-1] + (4, 4))
-        out[..., :3, :3] = Rt @ goal_pose[:3, :3]
-        out[..., :3, 3] = (Rt @ (goal_pose[:3, 3] - p[..., :3])[..., None])[..., 0]
+        out[..., :3, :3] = (np.swapaxes(R, -1, -2).reshape(-1, 3) @ goal_pose[:3, :3]).reshape(R.shape)  # one GEMM
+        d = goal_pose[:3, 3] - p[..., :3]
+        out[..., :3, 3] = R[..., 0, :] * d[..., 0:1] + R[..., 1, :] * d[..., 1:2] + R[..., 2, :] * d[..., 2:3]
         out[..., 3, 3] = 1.0
         return out, np.ones(p.shape[:-1], dtype=bool)
 
@@ -125,11 +148,22 @@ class VisibleSetSampler(StartSampler):
         out, valid = self._from_draws(rng.random((n, 2)), rng.random(n), rng.random((3, n)), goal_pose, camera)
         return out if self.max_rotation >= math.pi else out[valid]
 
-    def candidates_batch(self, rngs: list[np.random.Generator], goal_pose: Array,
-                         camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
-        n = self.batch
-        uv, z, u = zip(*[(r.random((n, 2)), r.random(n), r.random((3, n))) for r in rngs])
-        return self._from_draws(np.stack(uv), np.stack(z), np.moveaxis(np.stack(u), 1, 0), goal_pose, camera)
+    @property
+    def uniforms_per_call(self) -> int:
+        return 6 * self.batch
+
+    def split_uniforms(self, u: Array) -> Array:
+        """``candidates`` draws ``uv (n, 2)``, ``z (n)``, ``u (3, n)`` in this order: per candidate
+        ``(u, v, z, u1, u2, u3)``."""
+        n, lead = self.batch, u.shape[:-1]
+        out = np.empty(lead + (n, 6))
+        out[..., :2] = u[..., :2 * n].reshape(lead + (n, 2))
+        out[..., 2] = u[..., 2 * n:3 * n]
+        out[..., 3:] = np.swapaxes(u[..., 3 * n:].reshape(lead + (3, n)), -1, -2)
+        return out
+
+    def poses_from(self, c: Array, goal_pose: Array, camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
+        return self._from_draws(c[..., :2], c[..., 2], np.moveaxis(c[..., 3:], -1, 0), goal_pose, camera)
 
     def _from_draws(self, uv: Array, zu: Array, u: Array, goal_pose: Array,
                     camera: Camera) -> tuple[Array, NDArray[np.bool_]]:

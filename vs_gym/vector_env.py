@@ -3,9 +3,10 @@
 ``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point", robot="free", ...)`` builds it (issue #11).
 The step has no Python loop over the N envs: the camera update (SPEC I.8, :func:`vs_gym.plants.free.move_batch`),
 the features and visibility checks (:func:`vs_gym.visibility.observe_view_batch`, the target classes' batched
-methods), the v1 success test, the reward and the time limit are array operations. Resets loop over the envs being
-reset only to draw each one's candidate starts from its own ``np_random`` (the single env's sampler, so that starts
-equal ``SyncVectorEnv``'s on the same seeds); the candidates are checked as one batch.
+methods), the v1 success test, the reward and the time limit are array operations. Starts come from a
+:class:`~vs_gym.start_queue.StartQueue`, sampled ahead for many sub-envs at once; sampling loops over the sub-envs
+only to draw each one's candidates from its own ``np_random`` (the single env's sampler, so that starts equal
+``SyncVectorEnv``'s on the same seeds); the candidates are checked as one batch.
 
 Semantics are those of N single envs (``gym.make``, TimeLimit) in a ``SyncVectorEnv`` with the default autoreset
 (``NEXT_STEP``): observations, rewards, terminations, truncations and the info keys (Gymnasium's vector format,
@@ -27,6 +28,7 @@ from vs_gym.env import OBS_BOUND, TERMINATION_REASONS, VisualServoEnv
 from vs_gym.features.batch import amax
 from vs_gym.geometry import camera_pose_error
 from vs_gym.plants.free import in_collision_batch, move_batch
+from vs_gym.start_queue import StartQueue
 from vs_gym.visibility import admissible_cone, in_admissible_set_batch, observe_view_batch
 
 Array = NDArray[np.float64]
@@ -84,6 +86,7 @@ class VisualServoVectorEnv(VectorEnv):
         self._noisy = env._noisy
         self._noise_rng = np.random.default_rng()
         self._rngs: list[np.random.Generator | None] = [None] * n
+        self._starts = StartQueue(n, self._sample_starts)
         self._cTo = np.tile(np.eye(4), (n, 1, 1))
         self._s_obs = np.tile(self._goal32.astype(np.float64), (n, 1))
         self._hold = np.zeros(n, dtype=np.int64)
@@ -108,12 +111,13 @@ class VisualServoVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"reset(seed=list) needs {n} seeds, got {len(seeds)}")
-        for i, s in enumerate(seeds):
-            if s is not None or self._rngs[i] is None:
-                self._rngs[i] = gym.utils.seeding.np_random(s)[0]
+        reseeded = [i for i, s in enumerate(seeds) if s is not None or self._rngs[i] is None]
+        for i in reseeded:
+            self._rngs[i] = gym.utils.seeding.np_random(seeds[i])[0]
+        self._starts.clear(np.array(reseeded, dtype=np.int64))
         if seeds[0] is not None:
             self._noise_rng = np.random.default_rng([int(seeds[0]), 11])
-        self._cTo = self._sample_starts(self._all)
+        self._cTo = self._starts.take(self._all)
         self._hold[:] = 0
         self._steps[:] = 0
         initial = np.ones(n, dtype=bool)
@@ -133,7 +137,7 @@ class VisualServoVectorEnv(VectorEnv):
         self._steps += 1
         if any_reset:
             idx = np.flatnonzero(ar)
-            self._cTo[idx] = self._sample_starts(idx)
+            self._cTo[idx] = self._starts.take(idx)
             self._steps[idx] = 0
             self._hold[idx] = 0
         obs, reward, terminated, info = self._evaluate(ar)
@@ -150,7 +154,7 @@ class VisualServoVectorEnv(VectorEnv):
         """Reset the sub-envs ``rows`` now (for same-step autoreset, e.g. Stable-Baselines3's ``VecEnv``): their
         observations and reset infos (arrays over ``rows``); they are not reset again at the next :meth:`step`."""
         rows = np.asarray(rows, dtype=np.int64)
-        self._cTo[rows] = self._sample_starts(rows)
+        self._cTo[rows] = self._starts.take(rows)
         self._steps[rows] = 0
         self._hold[rows] = 0
         obs, _, _, info = self._evaluate(np.ones(len(rows), dtype=bool), rows)
@@ -196,28 +200,46 @@ class VisualServoVectorEnv(VectorEnv):
     def _sample_starts(self, idx: NDArray[np.int64], max_tries: int = 5000) -> Array:
         """Starts of the sub-envs ``idx``: each draws candidate batches from its own generator with the scenario's
         sampler (as :meth:`VisualServoEnv._sample_initial_pose`) and keeps the first that is visible with the
-        sampler's margin, inside V' if asked, and collision-free; the candidates are checked as one batch."""
-        sc, sampler, goal = self.scenario, self.scenario.sampler, self.model.goal_pose
+        sampler's margin, inside V' if asked, and collision-free. The candidates are checked as one batch per
+        stage of columns (the first candidate of every row, then the next 2, then the rest), so rows whose first
+        candidate is accepted cost no more checks; the first acceptable candidate of each row is the same."""
+        sampler, goal, camera = self.scenario.sampler, self.model.goal_pose, self.scenario.camera
         out = np.empty((len(idx), 4, 4))
         pending = np.arange(len(idx))
         tries = np.zeros(len(idx), dtype=np.int64)
+        first = True  # the first candidates of every row are checked in stages; later rounds (few rows) in one
         while pending.size:
-            C, valid = sampler.candidates_batch([self._rngs[idx[j]] for j in pending], goal, sc.camera)
-            m, k = valid.shape
-            flat = C.reshape(m * k, 4, 4)
-            ok = observe_view_batch(self.features, flat, sc.camera, sampler.min_margin_px, sc.obstacles).code == 0
-            if self._cone is not None:
-                ok &= in_admissible_set_batch(flat, *self._cone)
-            ok &= ~in_collision_batch(flat, sc.obstacles, sc.camera_radius)
-            ok = ok.reshape(m, k) & valid
-            found = ok.any(axis=1)
-            first = ok.argmax(axis=1)
-            out[pending[found]] = C[found, first[found]]
-            tries[pending] += valid.sum(axis=1)
-            pending = pending[~found]
+            rngs = self._rngs
+            draws = sampler.draw_batch([rngs[i] for i in idx[pending].tolist()])  # (m, k, d)
+            rows = np.arange(len(pending))  # rows of draws still without a start
+            k = draws.shape[1]
+            for lo, hi in ((0, 1), (1, 3), (3, k)) if first and k > 3 else ((0, k),):
+                C, valid = sampler.poses_from(draws[rows, lo:hi], goal, camera)  # (r, g, 4, 4)
+                g = hi - lo
+                ok = self._acceptable(C.reshape(-1, 4, 4)).reshape(len(rows), g) & valid
+                found = ok.any(axis=1)
+                if found.any():
+                    hit = rows[found]
+                    out[pending[hit]] = C[found, ok[found].argmax(axis=1)]
+                tries[pending[rows]] += valid.sum(axis=1)
+                rows = rows[~found]
+                if not rows.size:
+                    break
+            pending, first = pending[rows], False
             if pending.size and tries[pending].max() >= max_tries:
                 raise RuntimeError(f"could not sample a valid initial pose in {max_tries} tries")
         return out
+
+    def _acceptable(self, cTo: Array) -> NDArray[np.bool_]:
+        """Start candidates ``(M, 4, 4)`` that are visible with the sampler's margin, inside V' if asked, and
+        collision-free (the single env's acceptance test)."""
+        sc = self.scenario
+        ok = observe_view_batch(self.features, cTo, sc.camera, sc.sampler.min_margin_px, sc.obstacles).code == 0
+        if self._cone is not None:
+            ok &= in_admissible_set_batch(cTo, *self._cone)
+        if sc.obstacles:
+            ok &= ~in_collision_batch(cTo, sc.obstacles, sc.camera_radius)
+        return ok
 
     def _keypoint_error(self, kp: Array) -> Array:
         """``VisualServoEnv._error_to_goal_px`` per row: largest key-point distance to the goal (pixels)."""

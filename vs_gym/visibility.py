@@ -164,9 +164,9 @@ def observe_view_batch(
 ) -> ViewBatch:
     """:func:`observe_view` over poses ``(N, 4, 4)`` with the features' batched methods: the same checks in the same
     order of precedence (in front, inside the image, facing, mutual occlusion, obstacles), no loop over poses."""
-    front = features.min_depth(cTo) > camera.near
     with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        s = features.project(cTo)
+        s, depth = features.project_depth_batch(cTo)
+        front = depth > camera.near
         if quantize:
             s = s.astype(np.float32).astype(np.float64)
         kp = features.keypoints(s)
@@ -175,7 +175,9 @@ def observe_view_batch(
         occluded = features.mutual_occlusion(cTo)
         if obstacles:
             occluded = occluded | occluded_by_obstacles_batch(cTo, features.occlusion_samples(cTo), obstacles)
-        code = np.select([fov, ~features.facing(cTo), occluded], [1, 2, 3], 0).astype(np.int8)
+        code = np.where(occluded, np.int8(3), np.int8(0))  # the first failed check wins: fov, facing, occlusion
+        code[~features.facing(cTo)] = 2
+        code[fov] = 1
     return ViewBatch(code, margin, s, kp, front)
 
 

@@ -43,6 +43,11 @@ class FeatureSet(ABC):
     def min_depth(self, cTo: ArrayLike) -> float | Array:
         """Smallest depth (m) of any part of the target that is imaged (``(...)`` for poses ``(..., 4, 4)``)."""
 
+    def project_depth_batch(self, cTo: Array) -> tuple[Array, Array]:
+        """``(project(cTo), min_depth(cTo))`` for poses ``(..., 4, 4)``; kinds override it to share the camera-frame
+        transform of both (the native batch calls it on every step)."""
+        return self.project(cTo), np.asarray(self.min_depth(cTo))
+
     def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
         """``(s, min_depth)``; ``s`` is None when part of the target is closer than ``near`` (or behind)."""
         d = self.min_depth(cTo)

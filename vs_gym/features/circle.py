@@ -47,6 +47,12 @@ class CircleFeature(FeatureSet):
         c, n, m = self._camera_frame(cTo)
         return _circle_features(c, n, self.radius, m)
 
+    def project_depth_batch(self, cTo: Array) -> tuple[Array, Array]:
+        c, n, m = self._camera_frame_b(cTo)
+        mom = batch.conic_moments(batch.circle_conic(c, n, self.radius)[0])
+        depth = c[..., 2] - self.radius * np.sqrt(np.maximum(0.0, 1.0 - n[..., 2] * n[..., 2]))
+        return np.concatenate([mom, m[..., :2] / m[..., 2:3]], axis=-1), depth
+
     def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
         c, n, m = self._camera_frame(cTo)
         d = float(c[2] - self.radius * np.sqrt(max(0.0, 1.0 - n[2] * n[2])))

@@ -28,6 +28,10 @@ class PointsFeature(FeatureSet):
         pc = transform_points(cTo, self.points)
         return (pc[:, :2] / pc[:, 2:3]).reshape(-1)
 
+    def project_depth_batch(self, cTo: Array) -> tuple[Array, Array]:
+        pc = batch.transform(cTo, self.points)
+        return (pc[..., :2] / pc[..., 2:3]).reshape(cTo.shape[:-2] + (-1,)), batch.amin(pc[..., 2])
+
     def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
         cTo = np.asarray(cTo, dtype=float)
         pc = self.points @ cTo[:3, :3].T + cTo[:3, 3]

@@ -64,6 +64,10 @@ class SpheresFeature(FeatureSet):
             return self._closed_form_b(batch.transform(cTo, self.centers))
         return self._closed_form(self._centers_cam(cTo))
 
+    def project_depth_batch(self, cTo: Array) -> tuple[Array, Array]:
+        cc = batch.transform(cTo, self.centers)
+        return self._closed_form_b(cc), batch.amin(cc[..., 2] - self.radii)
+
     def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
         cTo = np.asarray(cTo, dtype=float)
         cc = self._centers_cam(cTo)

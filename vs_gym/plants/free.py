@@ -48,7 +48,7 @@ class FreeCameraPlant(Plant):
 def move_batch(cTo: Array, xi: Array, dt: float) -> Array:
     """:meth:`FreeCameraPlant.apply_twist` for poses ``(N, 4, 4)`` and twists ``(N, 6)``:
     ``cTo <- exp(-xi^ dt) @ cTo`` (SPEC I.8)."""
-    return exp_se3_batch(-xi * dt) @ cTo
+    return exp_se3_batch(-xi * dt) @ cTo  # numpy matmul, as the single env (entry-wise sums round differently)
 
 
 def in_collision_batch(cTo: Array, obstacles: tuple[Obstacle, ...], radius: float) -> Any:
