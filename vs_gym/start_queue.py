@@ -23,8 +23,12 @@ class StartQueue:
     must draw each row's next start from that row's generator.
 
     :meth:`take` returns each row's next start. It refills first when a row asked for has none left, or when at
-    least ``threshold`` sub-envs hold fewer than ``depth``: every sub-env is then topped up to ``depth``, one
-    sampling call per missing level (so a sub-env's starts are sampled in order)."""
+    least ``threshold`` sub-envs hold fewer than ``depth``: one sampling call then adds the next start of every
+    sub-env below ``depth`` (so each sub-env's starts are sampled in order, and every call is a large batch).
+
+    If a sampling call fails, the sub-envs it was for keep the starts they hold and raise that error when they
+    need one more (as the single env raises at the reset whose sampling fails), until :meth:`clear` (re-seeding).
+    """
 
     def __init__(self, num_envs: int, sample: Callable[[NDArray[np.int64]], Array], depth: int = 2,
                  threshold: int | None = None) -> None:
@@ -34,20 +38,26 @@ class StartQueue:
         self.threshold = max(1, self.num_envs // 4) if threshold is None else int(threshold)
         self._q = np.empty((self.num_envs, self.depth, 4, 4))
         self._count = np.zeros(self.num_envs, dtype=np.int64)
+        self._failed = np.zeros(self.num_envs, dtype=bool)
+        self._error: Exception | None = None
 
     def clear(self, rows: NDArray[np.int64] | None = None) -> None:
-        """Forget the sampled-ahead starts of ``rows`` (all if None): their generators were re-seeded."""
-        if rows is None:
-            self._count[:] = 0
-        else:
-            self._count[rows] = 0
+        """Forget the sampled-ahead starts (and failures) of ``rows`` (all if None): their generators were
+        re-seeded."""
+        sel = slice(None) if rows is None else rows
+        self._count[sel] = 0
+        self._failed[sel] = False
 
     def take(self, rows: NDArray[np.int64]) -> Array:
-        """The next start of each of ``rows`` (distinct indices), ``(len(rows), 4, 4)``."""
+        """The next start of each of ``rows`` (distinct indices), ``(len(rows), 4, 4)``. Nothing is taken if one
+        of them cannot be sampled (the error is raised)."""
         rows = np.asarray(rows, dtype=np.int64)
         count = self._count
         if (count[rows] == 0).any() or int(np.count_nonzero(count < self.depth)) >= self.threshold:
             self._refill()
+        empty = rows[count[rows] == 0]
+        if empty.size:
+            raise RuntimeError(f"sub-envs {empty.tolist()} cannot be reset: {self._error}") from self._error
         out = self._q[rows, 0]
         if self.depth > 1:
             self._q[rows, :-1] = self._q[rows, 1:]
@@ -55,11 +65,14 @@ class StartQueue:
         return out
 
     def _refill(self) -> None:
-        """Top every sub-env up to ``depth`` starts, level by level (the next start of each is sampled first)."""
-        count = self._count
-        while True:
-            rows = np.flatnonzero(count < self.depth)
-            if not rows.size:
-                return
-            self._q[rows, count[rows]] = self._sample(rows)
-            count[rows] += 1
+        """Sample the next start of every sub-env below ``depth`` (one call)."""
+        rows = np.flatnonzero((self._count < self.depth) & ~self._failed)
+        if not rows.size:
+            return
+        try:
+            starts = self._sample(rows)
+        except Exception as e:  # noqa: BLE001 - re-raised by take() for the sub-envs that need a start
+            self._failed[rows], self._error = True, e
+            return
+        self._q[rows, self._count[rows]] = starts
+        self._count[rows] += 1

@@ -133,11 +133,13 @@ class VisualServoVectorEnv(VectorEnv):
         ar = self._autoreset
         any_reset = bool(ar.any())
         a = self._validate(actions, ar if any_reset else None)
+        if any_reset:  # first: a start that cannot be sampled raises before anything changed
+            idx = np.flatnonzero(ar)
+            starts = self._starts.take(idx)
         self._cTo = move_batch(self._cTo, a * self._limits, self.model.dt)
         self._steps += 1
         if any_reset:
-            idx = np.flatnonzero(ar)
-            self._cTo[idx] = self._starts.take(idx)
+            self._cTo[idx] = starts
             self._steps[idx] = 0
             self._hold[idx] = 0
         obs, reward, terminated, info = self._evaluate(ar)
