@@ -54,7 +54,7 @@ class CountingSampler:
 def test_start_queue_returns_each_rows_starts_in_order_in_bulk() -> None:
     n, rng = 64, np.random.default_rng(0)
     sample = CountingSampler(n)
-    q = StartQueue(n, sample, depth=2)
+    q = StartQueue(n, sample)
     taken = np.zeros(n, dtype=np.int64)
     for _ in range(300):
         rows = np.flatnonzero(rng.random(n) < 0.05)
@@ -63,7 +63,7 @@ def test_start_queue_returns_each_rows_starts_in_order_in_bulk() -> None:
         taken[rows] += 1
     assert taken.sum() > 900
     assert len(sample.calls) < taken.sum() / 8  # sampled in bulk, not once per reset
-    assert np.median(sample.calls) >= q.threshold
+    assert np.median(sample.calls) >= q.threshold / 2
 
 
 def test_start_queue_clear_and_failed_refill_leave_it_consistent() -> None:

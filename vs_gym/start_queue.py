@@ -30,12 +30,12 @@ class StartQueue:
     need one more (as the single env raises at the reset whose sampling fails), until :meth:`clear` (re-seeding).
     """
 
-    def __init__(self, num_envs: int, sample: Callable[[NDArray[np.int64]], Array], depth: int = 2,
+    def __init__(self, num_envs: int, sample: Callable[[NDArray[np.int64]], Array], depth: int = 4,
                  threshold: int | None = None) -> None:
         if depth < 1:
             raise ValueError(f"depth={depth!r} must be >= 1")
         self.num_envs, self.depth, self._sample = int(num_envs), int(depth), sample
-        self.threshold = max(1, self.num_envs // 4) if threshold is None else int(threshold)
+        self.threshold = max(1, self.num_envs // 2) if threshold is None else int(threshold)
         self._q = np.empty((self.num_envs, self.depth, 4, 4))
         self._count = np.zeros(self.num_envs, dtype=np.int64)
         self._failed = np.zeros(self.num_envs, dtype=bool)
