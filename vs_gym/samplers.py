@@ -3,7 +3,9 @@
 A sampler proposes candidate relative poses ``cTo`` in small batches from ``env.np_random``; the env keeps the
 first candidate that is visible with ``min_margin_px``, inside seed 000's ``V'`` when ``admissible`` is set, and
 reachable without collision by the plant (docs/benchmark.md, 'Start distributions'). One class per kind of
-distribution; :func:`make_sampler` is the one factory (``initial.sampler``).
+distribution; :func:`make_sampler` is the one factory (``initial.sampler``). The native batch draws the same
+uniforms with :meth:`StartSampler.draw_batch` (one call per generator) and maps any batch of them to poses with
+:meth:`StartSampler.poses_from`, so it can check a few candidates of many sub-envs at once.
 
 * ``goal_offset`` (:class:`GoalOffsetSampler`, the default): the camera offset ``(t, rpy)`` from the goal camera,
   uniform in per-axis ranges (the easy tiers).
