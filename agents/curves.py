@@ -182,6 +182,37 @@ def validate(env: Any, act: Any, seeds: Iterable[int]) -> dict[str, float]:
             "median_final_error_px": float(np.median(errs))}
 
 
+def train_to_target(model: Any, evaluate: Any, budget_s: float, every_s: float, target: float,
+                    label: str = "") -> list[tuple[float, int, float]]:
+    """Train ``model`` (SB3) until ``evaluate() -> success rate`` reaches ``target`` or ``budget_s`` seconds of
+    training wall clock have passed, evaluating every ``every_s`` seconds of it (evaluation time excluded, as the
+    training benchmarks report it): the log ``(training seconds, env steps, success)``, one row per evaluation."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    log: list[tuple[float, int, float]] = []
+
+    class Clock(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.train_s, self.t, self.next_eval = 0.0, time.perf_counter(), every_s
+
+        def _on_step(self) -> bool:
+            now = time.perf_counter()
+            self.train_s += now - self.t
+            self.t = now
+            if self.train_s >= self.next_eval or self.train_s >= budget_s:
+                self.next_eval += every_s
+                rate = float(evaluate())
+                log.append((self.train_s, self.num_timesteps, rate))
+                print(f"  {label} t={self.train_s:6.1f}s steps={self.num_timesteps:8d} success={rate:.2f}", flush=True)
+                self.t = time.perf_counter()  # evaluation time excluded
+                return rate < target and self.train_s < budget_s
+            return True
+
+    model.learn(total_timesteps=10**9, callback=Clock(), progress_bar=False)
+    return log
+
+
 def truncate_curve(path: str | Path, steps: int) -> None:
     """Drop the rows of ``curve.csv`` after ``steps`` (a run resumed from the checkpoint at ``steps``)."""
     path = Path(path)

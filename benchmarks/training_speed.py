@@ -113,30 +113,11 @@ def success_rate(model, wrappers: list, episodes: int) -> float:  # noqa: ANN001
 
 
 def to_target(name: str, hp: dict, vec: str, a: argparse.Namespace) -> dict:
-    from stable_baselines3.common.callbacks import BaseCallback
+    from agents.curves import train_to_target
 
     model, wrappers = build(hp, vec)
-    log: list[tuple[float, int, float]] = []
-
-    class Clock(BaseCallback):
-        def __init__(self) -> None:
-            super().__init__()
-            self.train_s, self.t, self.next_eval = 0.0, time.perf_counter(), a.eval_every
-
-        def _on_step(self) -> bool:
-            now = time.perf_counter()
-            self.train_s += now - self.t
-            self.t = now
-            if self.train_s >= self.next_eval or self.train_s >= a.budget:
-                self.next_eval += a.eval_every
-                rate = success_rate(self.model, wrappers, a.episodes)
-                log.append((self.train_s, self.num_timesteps, rate))
-                print(f"  {name}: t={self.train_s:6.1f}s steps={self.num_timesteps:7d} success={rate:.2f}", flush=True)
-                self.t = time.perf_counter()  # evaluation time excluded
-                return rate < a.target and self.train_s < a.budget
-            return True
-
-    model.learn(total_timesteps=10**9, callback=Clock(), progress_bar=False)
+    log = train_to_target(model, lambda: success_rate(model, wrappers, a.episodes), a.budget, a.eval_every,
+                          a.target, f"{name}:")
     reached = next((x for x in log if x[2] >= a.target), None)
     return {"log": log, "reached": reached}
 

@@ -68,8 +68,8 @@ def success_rate(model, episodes: int, wrappers: list) -> float:  # noqa: ANN001
 def run(kind: str, n: int, a: argparse.Namespace) -> dict:
     import torch
     from stable_baselines3 import PPO
-    from stable_baselines3.common.callbacks import BaseCallback
 
+    from agents.curves import train_to_target
     from agents.train import build_model_kwargs, env_wrappers, load_hyperparams
 
     torch.set_num_threads(1)
@@ -80,29 +80,8 @@ def run(kind: str, n: int, a: argparse.Namespace) -> dict:
     raw = raw_rate(venv)
     policy, kwargs = build_model_kwargs("ppo", hp, gym.make(ENV, robot="free"), 6)
     model = PPO(policy, venv, seed=0, device="cpu", **kwargs)
-    log: list[tuple[float, int, float]] = []
-
-    class Clock(BaseCallback):
-        def __init__(self) -> None:
-            super().__init__()
-            self.train_s, self.t, self.next_eval = 0.0, time.perf_counter(), a.eval_every
-
-        def _on_step(self) -> bool:
-            now = time.perf_counter()
-            self.train_s += now - self.t
-            self.t = now
-            if self.train_s >= self.next_eval or self.train_s >= a.budget:
-                self.next_eval += a.eval_every
-                rate = success_rate(self.model, a.episodes, wrappers)
-                log.append((self.train_s, self.num_timesteps, rate))
-                print(f"  {kind:8s} t={self.train_s:6.1f}s steps={self.num_timesteps:8d} success={rate:.2f}",
-                      flush=True)
-                self.t = time.perf_counter()  # evaluation time excluded
-                return rate < a.target and self.train_s < a.budget
-            return True
-
-    clock = Clock()
-    model.learn(total_timesteps=10**9, callback=clock)
+    log = train_to_target(model, lambda: success_rate(model, a.episodes, wrappers), a.budget, a.eval_every,
+                          a.target, f"{kind:8s}")
     venv.close()
     t, steps, rate = log[-1]
     reached = next((x for x in log if x[2] >= a.target), None)

@@ -186,3 +186,24 @@ def test_pixel_policy_sees_the_image_and_the_goal_not_the_current_features():
     assert not np.array_equal(model.predict(other, deterministic=True)[0], a)  # the image is used
     with pytest.raises(ValueError, match="obs_mode='pixels'"):
         PixelGoalFeatures(gym.make(ENV, robot="free").observation_space)
+
+
+def test_train_to_target_stops_at_the_target_and_excludes_evaluation_time():
+    """The training benchmarks' clock: evaluations every ``every_s`` of training time, stop at the target."""
+    import time
+
+    from stable_baselines3 import PPO
+
+    model = PPO("MultiInputPolicy", gym.make("vs_gym/PointsFace-v1", robot="free"), n_steps=16, batch_size=16,
+                n_epochs=1, device="cpu", seed=0)
+    rates = iter([0.0, 0.5, 0.9, 1.0])
+
+    def evaluate() -> float:
+        time.sleep(0.3)  # evaluation time, not training time
+        return next(rates)
+
+    log = curves.train_to_target(model, evaluate, budget_s=60.0, every_s=0.01, target=0.9, label="test")
+    assert [r for _, _, r in log] == [0.0, 0.5, 0.9]  # stopped at the first evaluation at the target
+    times = [t for t, _, _ in log]
+    assert times == sorted(times) and times[-1] < 0.6  # the 0.9 s of evaluation sleeps are not counted
+    assert [s for _, s, _ in log] == sorted(s for _, s, _ in log) and log[-1][1] >= log[0][1]
