@@ -8,9 +8,9 @@ from typing import Any
 
 import numpy as np
 
+from agents.atomic import atomic_write
 from agents.evaluate import (
     Suite,
-    atomic_write,
     check_no_results,
     policy_label,
     prepare_out,

@@ -81,12 +81,12 @@ def _key(r: dict[str, Any]) -> tuple:
 
 def write_csv(rows: Iterable[dict[str, Any]], path: str | Path) -> Path:
     """Write ``rows`` (sorted by env, robot, algo, seed, timesteps) atomically."""
-    from agents.train import atomic_write
+    from agents.atomic import atomic_write
 
     rows = sorted(rows, key=lambda r: (*_key(r), int(r["timesteps"])))
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    return atomic_write(path, lambda f: f.write(to_csv(rows).encode()))
+    return atomic_write(path, to_csv(rows))
 
 
 def run_rows(run_dir: str | Path) -> list[dict[str, Any]]:
@@ -218,10 +218,10 @@ def truncate_curve(path: str | Path, steps: int) -> None:
     path = Path(path)
     if not path.is_file():
         return
-    from agents.train import atomic_write
+    from agents.atomic import atomic_write
 
     rows = [r for r in read_csv(path) if r["timesteps"] <= steps]
-    atomic_write(path, lambda f: f.write(to_csv(rows).encode()))
+    atomic_write(path, to_csv(rows))
 
 
 # ---------------------------------------------------------------------------------------------- statistics

@@ -228,12 +228,12 @@ def collect(env: Any, teacher: Any, policy: Any, gain_map: Any, beta: float, see
 def _save_npz(path: Path, data: dict[str, np.ndarray]) -> None:
     import io
 
-    from agents.train import atomic_write
+    from agents.atomic import atomic_write
 
     buf = io.BytesIO()
     np.savez(buf, **data)
     path.parent.mkdir(parents=True, exist_ok=True)
-    atomic_write(path, lambda f: f.write(buf.getvalue()))
+    atomic_write(path, buf.getvalue())
 
 
 def export_student(policy: Any, dest: Path, cfg: dict[str, Any], extra: dict[str, Any] | None = None) -> Path:
@@ -241,20 +241,10 @@ def export_student(policy: Any, dest: Path, cfg: dict[str, Any], extra: dict[str
     observation it needs (``observation_kwargs``); the JSON is written last, so its presence means complete."""
     from agents.safemodel import export
 
-    tmp = dest.with_name(f".{dest.stem}.partial.json")
-    export(SimpleNamespace(policy=policy), "ppo", tmp,
-           extra={"action_map": {"class": "LearnedGainAction", "kwargs": {"floor": float(cfg["floor"])}},
-                  "observation_kwargs": {"obs_mode": "pixels", "image_size": list(cfg["image_size"])},
-                  **(extra or {})})
-    desc = json.loads(tmp.read_text())
-    weights = dest.with_suffix(".safetensors")
-    tmp.with_suffix(".safetensors").replace(weights)
-    desc["weights"] = weights.name
-    from agents.train import atomic_write
-
-    atomic_write(dest, lambda f: f.write(json.dumps(desc, indent=1).encode()))
-    tmp.unlink()
-    return dest
+    return export(SimpleNamespace(policy=policy), "ppo", dest,
+                  extra={"action_map": {"class": "LearnedGainAction", "kwargs": {"floor": float(cfg["floor"])}},
+                         "observation_kwargs": {"obs_mode": "pixels", "image_size": list(cfg["image_size"])},
+                         **(extra or {})})
 
 
 def load_student(path: Path) -> Any:
@@ -290,8 +280,8 @@ def distill(cfg: dict[str, Any], out: Path, log: Any = print) -> list[dict[str, 
     """Run (or continue) the distillation of ``cfg`` into ``out``; the validation rows of every iteration."""
     import yaml
 
+    from agents.atomic import atomic_write
     from agents.curves import COLUMNS, validate, write_csv
-    from agents.train import atomic_write
     from agents.wrappers import LearnedGainAction
 
     iterations, episodes = int(cfg["iterations"]), int(cfg["episodes"])
@@ -300,7 +290,7 @@ def distill(cfg: dict[str, Any], out: Path, log: Any = print) -> list[dict[str, 
     check_seed_range(val_seed, int(cfg["validation_episodes"]), "validation")
     _check_config(out, cfg)
     out.mkdir(parents=True, exist_ok=True)
-    atomic_write(out / "config.yaml", lambda f: f.write(yaml.safe_dump(cfg, sort_keys=False).encode()))
+    atomic_write(out / "config.yaml", yaml.safe_dump(cfg, sort_keys=False))
     env = make_env(cfg)
     try:
         teacher = make_teacher(cfg["teacher"], env, cfg)
@@ -352,7 +342,7 @@ def distill(cfg: dict[str, Any], out: Path, log: Any = print) -> list[dict[str, 
                     "wall_clock_s": round(clock, 1), "row": rows[-1]}
             (out / f"iter_{k}").mkdir(exist_ok=True)
             blob = json.dumps(meta, indent=1).encode()
-            atomic_write(out / f"iter_{k}" / "iteration.json", lambda f, b=blob: f.write(b))
+            atomic_write(out / f"iter_{k}" / "iteration.json", blob)
             export_student(policy, done_json, cfg, extra={"iteration": k})
             write_csv(rows, out / "eval" / "curve.csv")
             log(f"iteration {k}: beta {meta['beta']:.2f}, {n_new} new samples ({meta['samples']} in all), loss "

@@ -16,9 +16,7 @@ import functools
 import io
 import json
 import math
-import os
 import re
-import tempfile
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field, replace
@@ -27,6 +25,8 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+
+from agents.atomic import atomic_write
 
 #: suite YAMLs shipped with the package (agents/suites links to configs/suites in a checkout)
 SUITE_DIR = Path(__file__).resolve().parent / "suites"
@@ -513,21 +513,6 @@ def _jsonable(x: Any) -> Any:
     if isinstance(x, np.generic):
         return _jsonable(x.item())
     return x
-
-
-def atomic_write(path: Path, data: str | bytes) -> None:
-    """Write ``path`` through a temporary file in the same folder and a rename: readers never see a partial file,
-    and a failure leaves no file behind. Creates the parent folder."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data.encode() if isinstance(data, str) else data)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
 
 
 def result_paths(out: Path, label: str) -> tuple[Path, Path]:

@@ -30,6 +30,7 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+from agents.atomic import atomic_write
 from agents.compare import COLUMN_NOTE, plot_success, table_rows
 from agents.curves import DEFAULT_CSV
 from agents.evaluate import (
@@ -37,7 +38,6 @@ from agents.evaluate import (
     TIERS,
     Suite,
     _jsonable,
-    atomic_write,
     available_suites,
     evaluate_policy,
     load_suite,

@@ -152,18 +152,22 @@ def describe(model: Any, algo: str, obs_rms: Any = None) -> dict[str, Any]:
 
 
 def export(model: Any, algo: str, dest: str | Path, obs_rms: Any = None, extra: dict[str, Any] | None = None) -> Path:
-    """Write ``dest`` (``<name>.json``) and its ``<name>.safetensors``; return the JSON path."""
+    """Write ``dest`` (``<name>.json``) and its ``<name>.safetensors``; return the JSON path. Both are written
+    through temporary files and renamed, the JSON last: where the JSON is, the agent is complete (a JSON whose
+    weights were replaced later fails :func:`load_policy`'s checksum)."""
     from safetensors.torch import save_model
 
+    from agents.atomic import atomic_write
+
     dest = Path(dest)
-    dest.parent.mkdir(parents=True, exist_ok=True)
     desc = describe(model, algo, obs_rms)
     weights = dest.with_suffix(".safetensors")
-    save_model(model.policy, str(weights), metadata={"format": FORMAT, "algo": algo})
+    atomic_write(weights, lambda tmp: save_model(model.policy, tmp, metadata={"format": FORMAT, "algo": algo}),
+                 binary_file=False)
     desc["weights"] = weights.name
     desc["weights_sha256"] = hashlib.sha256(weights.read_bytes()).hexdigest()
     desc.update(extra or {})
-    dest.write_text(json.dumps(desc, indent=1))
+    atomic_write(dest, json.dumps(desc, indent=1))
     return dest
 
 

@@ -187,7 +187,7 @@ def _read_meta(out: Path) -> dict[str, Any]:
 def run_trial(trial: Trial, root: str) -> dict[str, Any]:
     """Train one trial into ``root/<name>`` (resume or skip as its state says); a row of the summary, never
     raises (a failure is ``status: failed`` with the error, also written to ``<name>/error.txt``)."""
-    from agents.evaluate import atomic_write
+    from agents.atomic import atomic_write
     from agents.train import TrainingInterrupted, load_hyperparams, train
 
     out = Path(root) / trial.name
@@ -242,8 +242,8 @@ def sweep(config: str | Path, out: str | Path | None = None, backend: Any = None
           log: Any = print) -> tuple[list[dict[str, Any]], dict[str, Path]]:
     """Run every trial of the sweep ``config`` (local: one after another; Ray: one task per trial, ``n_envs`` CPUs
     each); write ``OUT/summary.{md,json}`` (default ``OUT``: ``runs/sweeps/<name>``). Returns (rows, paths)."""
+    from agents.atomic import atomic_write
     from agents.backends import run_tasks
-    from agents.evaluate import atomic_write
 
     sw = load_sweep(config)
     out = Path(out) if out else Path("runs") / "sweeps" / sw.name

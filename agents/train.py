@@ -23,7 +23,6 @@ import copy
 import functools
 import importlib
 import json
-import os
 import platform
 import shutil
 import signal
@@ -38,6 +37,7 @@ import numpy as np
 import yaml
 
 from agents import ALGOS, algo_class, checkpoint_sidecar, checkpoint_steps
+from agents.atomic import atomic_write
 from agents.seeds import VALIDATION
 from vs_gym.env import failure_mask
 
@@ -284,27 +284,6 @@ def latest_checkpoint(out: Path) -> tuple[Path, int] | None:
     return found[0] if found else None
 
 
-def atomic_write(path: Path, write: Any, binary_file: bool = True) -> Path:
-    """Write ``path`` through a temporary file in the same folder, then ``os.replace`` (a reader, or a resume after
-    a kill, never sees a half-written file). ``write`` gets an open binary file, or the temporary path when
-    ``binary_file`` is false."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        if binary_file:
-            with open(tmp, "wb") as f:
-                write(f)
-                f.flush()
-                os.fsync(f.fileno())
-        else:
-            write(str(tmp))
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
-
-
 def save_checkpoint(model: Any, out: Path, steps: int) -> Path:
     """``checkpoints/ckpt_<steps>_steps.zip`` with its replay buffer and VecNormalize sidecars, each written
     atomically; the model zip last, so its presence means the checkpoint is complete."""
@@ -515,7 +494,7 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
             "hyperparams": hp,  # the Zoo entry as run: n_timesteps / n_envs are the effective values
             "versions": _versions(),
         }
-    atomic_write(out / "config.yaml", lambda f: f.write(yaml.safe_dump(run, sort_keys=False).encode()))
+    atomic_write(out / "config.yaml", yaml.safe_dump(run, sort_keys=False))
     return _run(run, out, resume, progress_bar, verbose, n_threads)
 
 
@@ -755,4 +734,4 @@ def _write_metadata(out: Path, run: dict[str, Any], steps: int, wall: float, res
         if "successes" in d and len(d["successes"]):
             meta["eval_success_rate_last"] = float(np.mean(d["successes"][-1]))
             meta["eval_success_rate_best"] = float(np.max(np.mean(d["successes"], axis=1)))
-    atomic_write(meta_path, lambda f: f.write(json.dumps(meta, indent=2).encode()))
+    atomic_write(meta_path, json.dumps(meta, indent=2))

@@ -30,7 +30,8 @@ from typing import Any
 
 import yaml
 
-from agents.evaluate import Suite, atomic_write, evaluate_policy
+from agents.atomic import atomic_write
+from agents.evaluate import Suite, evaluate_policy
 from agents.seeds import TUNING, check_seed_range
 
 #: ``lambda`` in a grid -> the policy's keyword argument

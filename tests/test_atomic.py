@@ -1,0 +1,41 @@
+"""``agents.atomic.atomic_write``: the one way files are written (results, checkpoints, agents, curves)."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+
+from agents.atomic import atomic_write
+
+
+def test_writes_text_bytes_and_writers_creating_the_folder(tmp_path):
+    d = tmp_path / "a" / "b"
+    assert atomic_write(d / "t.txt", "héllo").read_text(encoding="utf-8") == "héllo"
+    assert atomic_write(d / "b.bin", b"\x00\x01").read_bytes() == b"\x00\x01"
+    assert atomic_write(d / "f.bin", lambda f: f.write(b"file")).read_bytes() == b"file"
+
+    def by_path(p: str) -> None:
+        with open(p, "w") as f:
+            f.write("path")
+
+    assert atomic_write(d / "p.txt", by_path, binary_file=False).read_text() == "path"
+    assert sorted(os.listdir(d)) == ["b.bin", "f.bin", "p.txt", "t.txt"]  # no temporary left
+
+
+@pytest.mark.parametrize("binary_file", [True, False])
+def test_a_writer_that_fails_leaves_the_old_file_and_no_temporary(tmp_path, binary_file):
+    path = tmp_path / "keep.json"
+    path.write_text("old")
+
+    def dies(target):
+        if binary_file:
+            target.write(b"partial")
+        else:
+            with open(target, "w") as f:
+                f.write("partial")
+        raise OSError("disk full")
+
+    with pytest.raises(OSError, match="disk full"):
+        atomic_write(path, dies, binary_file=binary_file)
+    assert path.read_text() == "old" and os.listdir(tmp_path) == ["keep.json"]
