@@ -220,11 +220,13 @@ def _robot_of(cfg: dict[str, Any]) -> str:
 
 def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra: dict[str, Any] | None = None,
                zoo_dir: Path | None = None, fmt: str = "safe", robot: str | None = None) -> Path:
-    """Put a run's model (or one of its checkpoints, with its VecNormalize stats) into the zoo as
-    ``<zoo>/<env-short>/<robot>/<algo>.json`` + ``.safetensors`` (``fmt="safe"``; ``fmt="zip"``: the SB3 zip and
-    ``.vecnormalize.pkl`` instead, for SB3/RL Zoo users; ``zoo:`` never loads those), with ``<algo>.config.yaml``
-    and ``<algo>.metadata.json`` beside it. ``robot``: ship under another robot than the one trained on (a
-    transferred agent; its metadata says ``trained_on_robot``). Returns the model file written."""
+    """Put a run's model into the zoo as ``<zoo>/<env-short>/<robot>/<algo>.json`` + ``.safetensors``
+    (``fmt="safe"``; ``fmt="zip"``: the SB3 zip and ``.vecnormalize.pkl`` instead, for SB3/RL Zoo users; ``zoo:``
+    never loads those), with ``<algo>.config.yaml`` and ``<algo>.metadata.json`` beside it. ``checkpoint``: None
+    for the final ``model.zip``, ``"best"`` for the run's ``best_model.zip`` (the evaluation with the best mean
+    return on the validation starts), or a ``checkpoints/ckpt_<N>_steps.zip``; each with its own VecNormalize
+    statistics. ``robot``: ship under another robot than the one trained on (a transferred agent; its metadata says
+    ``trained_on_robot``). Returns the model file written."""
     import shutil
 
     run_dir = Path(run_dir)
@@ -239,6 +241,11 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
     meta["trained_on_robot"] = trained_on
     if checkpoint is None:
         src, norm = run_dir / "model.zip", run_dir / "vecnormalize.pkl"
+    elif str(checkpoint) == "best" or Path(checkpoint) == run_dir / "best_model.zip":
+        src, norm = run_dir / "best_model.zip", run_dir / "best_model.vecnormalize.pkl"
+        if not src.is_file():
+            raise FileNotFoundError(f"{src} does not exist (the run made no evaluation?)")
+        meta["shipped_checkpoint"] = src.name
     else:
         src = Path(checkpoint)
         steps = checkpoint_steps(src)

@@ -15,9 +15,7 @@ it was trained on (a transferred agent; its metadata says so).
 from __future__ import annotations
 
 import argparse
-import shutil
 import sys
-import tempfile
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
@@ -87,16 +85,9 @@ def main(argv: list[str] | None = None) -> int:
         success, ret, run = max(cands, key=lambda c: (c[0], c[1]))
         robot = a.robot or trained_robot
         src = run / ("best_model.zip" if a.checkpoint == "best" else "model.zip")
-        with tempfile.TemporaryDirectory() as tmp:  # ship_agent reads <run>/model.zip: stage the chosen file
-            stage = Path(tmp) / run.name
-            stage.mkdir()
-            for name in ("config.yaml", "metadata.json"):
-                if (run / name).is_file():
-                    shutil.copyfile(run / name, stage / name)
-            shutil.copyfile(src, stage / "model.zip")
-            extra = {"shipped_from": f"{run.name}/{src.name}", "validation_success_shipped": success,
-                     "runs_considered": sorted(c[2].name for c in cands)}
-            out = ship_agent(stage, extra=extra, robot=robot)
+        extra = {"shipped_from": f"{run.name}/{src.name}", "validation_success_shipped": success,
+                 "runs_considered": sorted(c[2].name for c in cands)}
+        out = ship_agent(run, checkpoint="best" if a.checkpoint == "best" else None, extra=extra, robot=robot)
         rec = record(src, env_id, robot, algo, DATA / f"zoo_{env_short(env_id)}_{robot}_{algo}.npz")
         print(f"{env_id} {robot} {algo}: shipped {run.name}/{src.name} (validation success {success:.0%}) "
               f"-> {out}; recorded {rec.relative_to(ROOT)}")

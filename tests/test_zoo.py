@@ -117,6 +117,31 @@ def test_export_of_a_trained_run_predicts_like_its_zip_with_normalisation(tiny_r
     assert z.suffix == ".zip" and z.with_name("sac.vecnormalize.pkl").is_file()
 
 
+def test_ship_the_best_model_with_its_own_normalisation(tmp_path, monkeypatch):
+    """``ship_agent(run, "best")`` ships ``best_model.zip`` with ``best_model.vecnormalize.pkl`` (not the final
+    model's statistics): the shipped agent acts as the best model does."""
+    cfg = tmp_path / "sac.yaml"
+    cfg.write_text(yaml.safe_dump({ENV: TINY}))
+    run = train("sac", ENV, n_timesteps=300, config=cfg, out=tmp_path / "run", progress_bar=False, eval_freq=100,
+                eval_episodes=1, save_freq=10_000).parent
+    best = run / "best_model.zip"
+    assert best.is_file() and (run / "best_model.vecnormalize.pkl").is_file()
+    monkeypatch.setattr(zoo, "ZOO_DIR", tmp_path / "zoo")
+    shipped = zoo.ship_agent(run, "best")
+    meta = json.loads(shipped.with_name("sac.metadata.json").read_text())
+    assert meta["shipped_checkpoint"] == "best_model.zip"
+    env = gym.make(ENV, robot="free")
+    safe, unsafe = zoo.load_agent("zoo:sac", ENV, env), zoo.load_agent(str(best), ENV, env)
+    obs, _ = env.reset(seed=4)
+    for _ in range(5):
+        a, _ = safe.predict(obs)
+        np.testing.assert_allclose(a, unsafe.predict(obs)[0], rtol=0, atol=1e-6)
+        obs = env.step(a)[0]
+    best.unlink()
+    with pytest.raises(FileNotFoundError, match="best_model.zip"):
+        zoo.ship_agent(run, "best", zoo_dir=tmp_path / "z2")
+
+
 # ---------------------------------------------------------------------------------------------- security
 class _Payload:
     def __init__(self, marker: Path) -> None:
