@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import shutil
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -373,6 +372,7 @@ def ship(out: Path, zoo_dir: Path | None = None) -> Path:
     ``pixels.config.yaml``, ``pixels.metadata.json``)."""
     import yaml
 
+    from agents.atomic import atomic_write
     from agents.zoo import ZOO_DIR, env_short
 
     out = Path(out)
@@ -380,19 +380,19 @@ def ship(out: Path, zoo_dir: Path | None = None) -> Path:
     k = best_iteration(out)
     src = out / f"iter_{k}" / "student.json"
     dest = (zoo_dir or ZOO_DIR) / env_short(cfg["env_id"]) / cfg["robot"]
-    dest.mkdir(parents=True, exist_ok=True)
     desc = json.loads(src.read_text())
-    shutil.copyfile(src.with_name(desc["weights"]), dest / "pixels.safetensors")
-    desc["weights"] = "pixels.safetensors"
-    (dest / "pixels.json").write_text(json.dumps(desc, indent=1))
     meta = json.loads((out / f"iter_{k}" / "iteration.json").read_text())
-    (dest / "pixels.metadata.json").write_text(json.dumps(
+    # each file atomic, the agent's JSON last: where it is, the agent is complete
+    atomic_write(dest / "pixels.metadata.json", json.dumps(
         {"method": "DAgger distillation (agents/distill.py)", "teacher": cfg["teacher"], "iteration": k,
          "samples": meta["samples"], "timesteps": meta["timesteps"], "wall_clock_s": meta["wall_clock_s"],
          "validation": meta["row"], "trained_on_robot": cfg["robot"], "run": out.name}, indent=2))
-    (dest / "pixels.config.yaml").write_text(yaml.safe_dump(
+    atomic_write(dest / "pixels.config.yaml", yaml.safe_dump(
         {"algo": "dagger-pixels", "env_id": cfg["env_id"], "env_kwargs": {"robot": cfg["robot"]},
          "distill": cfg}, sort_keys=False))
+    atomic_write(dest / "pixels.safetensors", src.with_name(desc["weights"]).read_bytes())
+    desc["weights"] = "pixels.safetensors"
+    atomic_write(dest / "pixels.json", json.dumps(desc, indent=1))
     return dest / "pixels.json"
 
 

@@ -227,7 +227,8 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
     return on the validation starts), or a ``checkpoints/ckpt_<N>_steps.zip``; each with its own VecNormalize
     statistics. ``robot``: ship under another robot than the one trained on (a transferred agent; its metadata says
     ``trained_on_robot``). Returns the model file written."""
-    import shutil
+    from agents import curves
+    from agents.atomic import atomic_write
 
     run_dir = Path(run_dir)
     cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
@@ -241,11 +242,15 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
     meta["trained_on_robot"] = trained_on
     if checkpoint is None:
         src, norm = run_dir / "model.zip", run_dir / "vecnormalize.pkl"
-    elif str(checkpoint) == "best" or Path(checkpoint) == run_dir / "best_model.zip":
-        src, norm = run_dir / "best_model.zip", run_dir / "best_model.vecnormalize.pkl"
+    elif str(checkpoint) == "best" or Path(checkpoint).name == "best_model.zip":
+        src = run_dir / "best_model.zip" if str(checkpoint) == "best" else Path(checkpoint)
+        norm = src.with_name("best_model.vecnormalize.pkl")
         if not src.is_file():
             raise FileNotFoundError(f"{src} does not exist (the run made no evaluation?)")
         meta["shipped_checkpoint"] = src.name
+        rows = curves.run_rows(run_dir) if (run_dir / "eval" / "curve.csv").is_file() else []
+        if rows:  # best_model.zip is saved at the first evaluation with the best mean return
+            meta["timesteps_shipped"] = int(max(rows, key=lambda r: r["mean_return"])["timesteps"])
     else:
         src = Path(checkpoint)
         steps = checkpoint_steps(src)
@@ -255,20 +260,18 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
         meta["timesteps_shipped"] = steps
         # wall clock from the run's start (config.yaml written) to this checkpoint
         meta["wall_clock_to_checkpoint_s"] = round(src.stat().st_mtime - (run_dir / "config.yaml").stat().st_mtime, 1)
-    if fmt == "safe":
-        out = convert_zip(src, dest / f"{algo}.json", algo, norm if norm.is_file() else None,
-                          action_map=run_action_map(cfg))
-    elif fmt == "zip":
-        out = dest / f"{algo}.zip"
-        shutil.copyfile(src, out)
-        if norm.is_file():
-            shutil.copyfile(norm, dest / f"{algo}.vecnormalize.pkl")
-    else:
+    if fmt not in ("safe", "zip"):
         raise ValueError(f"unknown format {fmt!r}; 'safe' or 'zip'")
-    shutil.copyfile(run_dir / "config.yaml", dest / f"{algo}.config.yaml")
     meta.update(extra or {})
-    (dest / f"{algo}.metadata.json").write_text(json.dumps(meta, indent=2))
-    return out
+    # sidecars first, the model last (each file atomic): where the model is, the agent is complete
+    atomic_write(dest / f"{algo}.config.yaml", (run_dir / "config.yaml").read_bytes())
+    atomic_write(dest / f"{algo}.metadata.json", json.dumps(meta, indent=2))
+    if fmt == "safe":
+        return convert_zip(src, dest / f"{algo}.json", algo, norm if norm.is_file() else None,
+                           action_map=run_action_map(cfg))
+    if norm.is_file():
+        atomic_write(dest / f"{algo}.vecnormalize.pkl", norm.read_bytes())
+    return atomic_write(dest / f"{algo}.zip", src.read_bytes())
 
 
 def convert_zip(model_zip: str | Path, dest: str | Path, algo: str, vecnormalize: str | Path | None = None,
@@ -291,7 +294,7 @@ def convert_zip(model_zip: str | Path, dest: str | Path, algo: str, vecnormalize
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m agents.zoo ship RUN_DIR [--checkpoint CKPT] [--format safe|zip]`` or
+    """``python -m agents.zoo ship RUN_DIR [--checkpoint best|CKPT] [--format safe|zip]`` or
     ``python -m agents.zoo convert MODEL.zip --algo sac --out DIR/sac.json [--vecnormalize PKL]``."""
     import argparse
 
@@ -299,7 +302,8 @@ def main(argv: list[str] | None = None) -> int:
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("ship", help="put a run's model into agents/zoo/<env>/<robot>/")
     p.add_argument("run_dir")
-    p.add_argument("--checkpoint", default=None)
+    p.add_argument("--checkpoint", default=None,
+                   help="'best' (the run's best_model.zip) or checkpoints/ckpt_<N>_steps.zip (default: model.zip)")
     p.add_argument("--format", choices=("safe", "zip"), default="safe")
     p.add_argument("--robot", default=None, help="ship for this robot (a transferred agent; default: the run's)")
     p = sub.add_parser("convert", help="a trusted SB3 zip -> JSON description + safetensors")

@@ -39,3 +39,17 @@ def test_a_writer_that_fails_leaves_the_old_file_and_no_temporary(tmp_path, bina
     with pytest.raises(OSError, match="disk full"):
         atomic_write(path, dies, binary_file=binary_file)
     assert path.read_text() == "old" and os.listdir(tmp_path) == ["keep.json"]
+
+
+def test_permissions_follow_the_umask_and_bad_data_is_refused(tmp_path):
+    old = os.umask(0o022)
+    try:
+        for i, data in enumerate(["t", b"b", bytearray(b"ba"), memoryview(b"mv"), lambda f: f.write(b"w")]):
+            p = atomic_write(tmp_path / f"f{i}", data)
+            assert p.stat().st_mode & 0o777 == 0o644, data
+        assert (tmp_path / "f3").read_bytes() == b"mv"
+    finally:
+        os.umask(old)
+    with pytest.raises(TypeError, match="int"):
+        atomic_write(tmp_path / "x", 3)
+    assert not (tmp_path / "x").exists()

@@ -199,11 +199,11 @@ def test_train_to_target_stops_at_the_target_and_excludes_evaluation_time():
     rates = iter([0.0, 0.5, 0.9, 1.0])
 
     def evaluate() -> float:
-        time.sleep(0.3)  # evaluation time, not training time
+        time.sleep(1.0)  # evaluation time, not training time
         return next(rates)
 
     log = curves.train_to_target(model, evaluate, budget_s=60.0, every_s=0.01, target=0.9, label="test")
     assert [r for _, _, r in log] == [0.0, 0.5, 0.9]  # stopped at the first evaluation at the target
     times = [t for t, _, _ in log]
-    assert times == sorted(times) and times[-1] < 0.6  # the 0.9 s of evaluation sleeps are not counted
+    assert times == sorted(times) and times[-1] < 2.0  # not the 2 s of sleeps before it
     assert [s for _, s, _ in log] == sorted(s for _, s, _ in log) and log[-1][1] >= log[0][1]

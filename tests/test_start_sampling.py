@@ -4,6 +4,8 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -33,22 +35,21 @@ def test_batched_draws_consume_and_map_as_candidates(scenario: str) -> None:
 
 
 class CountingSampler:
-    """A deterministic stand-in for a batch's start sampler: row ``i``'s ``k``-th start holds ``(i, k)``."""
+    """A deterministic stand-in for a batch's start sampler: row ``i``'s ``k``-th start holds ``(i, k)``; the
+    ``(row, k)`` pairs in ``fail`` cannot be sampled."""
 
-    def __init__(self, n: int, fail_at: int | None = None) -> None:
+    def __init__(self, n: int, fail: set[tuple[int, int]] = frozenset()) -> None:
         self.next = np.zeros(n, dtype=np.int64)
         self.calls: list[int] = []
-        self.fail_at = fail_at
+        self.fail = set(fail)
 
-    def __call__(self, rows: np.ndarray) -> np.ndarray:
-        if self.fail_at is not None and len(self.calls) == self.fail_at:
-            self.calls.append(-1)
-            raise RuntimeError("could not sample")
+    def __call__(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         self.calls.append(len(rows))
         out = np.zeros((len(rows), 4, 4))
         out[:, 0, 0], out[:, 0, 1] = rows, self.next[rows]
+        ok = np.array([(int(r), int(k)) not in self.fail for r, k in zip(rows, self.next[rows])], dtype=bool)
         self.next[rows] += 1
-        return out
+        return out, ok
 
 
 def test_start_queue_returns_each_rows_starts_in_order_in_bulk() -> None:
@@ -66,24 +67,20 @@ def test_start_queue_returns_each_rows_starts_in_order_in_bulk() -> None:
     assert np.median(sample.calls) >= q.threshold / 2
 
 
-def test_start_queue_clear_and_failed_refill_leave_it_consistent() -> None:
-    sample = CountingSampler(4, fail_at=2)
-    q = StartQueue(4, sample, depth=2, threshold=1)
-    assert q.take(np.arange(4))[:, 0, 1].tolist() == [0] * 4  # call 0
-    assert q.take(np.array([0]))[:, 0, 1].tolist() == [1]  # call 1 gave every row its second start
-    assert q.take(np.array([1]))[:, 0, 1].tolist() == [1]  # call 2 fails; row 1 still held a start
-    with pytest.raises(RuntimeError, match=r"sub-envs \[0\] cannot be reset: could not sample"):
-        q.take(np.array([0]))
+def test_a_start_that_cannot_be_sampled_fails_its_row_only() -> None:
+    """Only the rows whose next start failed raise; they use it up (their next call goes on, as a single env's
+    reset after a failed one does); the other rows keep theirs; re-seeding (clear) starts a row again."""
+    sample = CountingSampler(4, fail={(1, 1), (3, 0)})
+    q = StartQueue(4, sample, depth=2, threshold=1, failure="could not sample")
+    with pytest.raises(RuntimeError, match=r"sub-envs \[3\] cannot be reset: could not sample"):
+        q.take(np.arange(4))
+    assert q.take(np.arange(4))[:, 0, 1].tolist() == [0, 0, 0, 1]  # rows 0-2 kept their first start
     with pytest.raises(RuntimeError, match=r"sub-envs \[1\] cannot be reset"):
-        q.take(np.array([2, 1]))  # nothing is taken: row 2 keeps its start
-    assert q.take(np.array([2]))[:, 0, 1].tolist() == [1]
-    sample.fail_at = None
-    q.clear(np.array([0, 2]))  # re-seeded: they sample again, from the start of their sequences
-    sample.next[[0, 2]] = 0
-    assert q.take(np.array([2, 0]))[:, 0, 1].tolist() == [0, 0]
-    assert q.take(np.array([3]))[:, 0, 1].tolist() == [1]
-    with pytest.raises(RuntimeError, match="cannot be reset"):
-        q.take(np.array([3]))
+        q.take(np.array([0, 1, 2]))
+    assert q.take(np.array([2, 1, 0]))[:, 0, 1].tolist() == [1, 2, 1]
+    q.clear(np.array([2]))
+    sample.next[2] = 0  # re-seeded: its sequence starts again
+    assert q.take(np.array([2, 3]))[:, 0, 1].tolist() == [0, 2]
     with pytest.raises(ValueError, match="depth"):
         StartQueue(4, sample, depth=0)
 
@@ -125,3 +122,42 @@ def test_unsamplable_starts_raise_and_change_nothing() -> None:
         vec.reset(seed=0)
     with pytest.raises(RuntimeError, match="call reset"):
         vec.step(np.zeros((2, 6)))
+
+
+def test_failed_starts_match_single_envs_row_by_row() -> None:
+    """With 8 candidates allowed per start and a strict margin, some resets fail. Sub-env by sub-env, the batch's
+    resets fail where the single env's do, for that sub-env only, and its next reset goes on as the single env's."""
+    sc = load_scenario("pointsface")
+    sc = dataclasses.replace(sc, sampler=dataclasses.replace(sc.sampler, min_margin_px=80.0))
+    n = 8
+    vec = gym.make_vec("vs_gym/PointsFace-v1", num_envs=n, vectorization_mode="vector_entry_point", robot="free",
+                       scenario=sc).unwrapped
+    vec._starts._sample = functools.partial(vec._sample_starts, max_tries=8)
+    singles = [gym.make("vs_gym/PointsFace-v1", robot="free", scenario=sc).unwrapped for _ in range(n)]
+    for s in singles:
+        s._sample_initial_pose = functools.partial(s._sample_initial_pose, max_tries=8)
+
+    def start(reset: Any) -> np.ndarray | None:
+        try:
+            return np.asarray(reset()[1]["target_pose_cam"])
+        except RuntimeError:
+            return None
+
+    def all_start(base: int) -> list[np.ndarray] | None:
+        firsts = [start(lambda s=s, i=i: s.reset(seed=base + i)) for i, s in enumerate(singles)]
+        return None if any(f is None for f in firsts) else firsts
+
+    base, firsts = next((b, f) for b in range(300, 600, n) if (f := all_start(b)) is not None)
+    _, info = vec.reset(seed=base)
+    np.testing.assert_allclose(info["target_pose_cam"], np.stack(firsts), atol=1e-12)
+    outcomes = []
+    for _ in range(10):
+        for i in range(n):
+            a, b = start(lambda i=i: vec.reset_envs(np.array([i]))), start(singles[i].reset)
+            assert (a is None) == (b is None), i
+            if a is not None:
+                np.testing.assert_allclose(a[0], b, atol=1e-12)
+            outcomes.append(a is None)
+    assert 0 < sum(outcomes) < len(outcomes)  # both kinds happened
+    with pytest.raises(ValueError, match="distinct"):
+        vec.reset_envs(np.array([1, 1]))

@@ -129,7 +129,7 @@ def test_ship_the_best_model_with_its_own_normalisation(tmp_path, monkeypatch):
     monkeypatch.setattr(zoo, "ZOO_DIR", tmp_path / "zoo")
     shipped = zoo.ship_agent(run, "best")
     meta = json.loads(shipped.with_name("sac.metadata.json").read_text())
-    assert meta["shipped_checkpoint"] == "best_model.zip"
+    assert meta["shipped_checkpoint"] == "best_model.zip" and meta["timesteps_shipped"] in (100, 200, 300)
     env = gym.make(ENV, robot="free")
     safe, unsafe = zoo.load_agent("zoo:sac", ENV, env), zoo.load_agent(str(best), ENV, env)
     obs, _ = env.reset(seed=4)

@@ -46,6 +46,10 @@ def _choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
     return value
 
 
+#: candidate starts a reset draws before it fails
+MAX_START_TRIES = 5000
+
+
 class VisualServoEnv(gym.Env):
     """Bring the image of a target to a goal image without losing sight of it.
 
@@ -280,7 +284,7 @@ class VisualServoEnv(gym.Env):
             self.render()
         return obs, info
 
-    def _sample_initial_pose(self, max_tries: int = 5000) -> None:
+    def _sample_initial_pose(self, max_tries: int = MAX_START_TRIES) -> None:
         """Rejection-sample a start from the scenario's sampler (:mod:`vs_gym.samplers`) until every feature is
         inside the image with its ``min_margin_px`` (and, if asked, inside V'), and the plant reaches it without
         collision."""

@@ -65,12 +65,6 @@ class StartSampler(ABC):
             r.random(out=row)
         return self.split_uniforms(u)
 
-    def candidates_batch(self, rngs: list[np.random.Generator], goal_pose: Array,
-                         camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
-        """One :meth:`candidates` call per generator, as ``(poses (M, n, 4, 4), valid (M, n))``: row ``m``'s valid
-        poses are ``candidates(rngs[m], ...)`` (to a few ulp: the math runs batched)."""
-        return self.poses_from(self.draw_batch(rngs), goal_pose, camera)
-
 
 @dataclass(frozen=True, eq=False)
 class GoalOffsetSampler(StartSampler):

@@ -24,7 +24,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from vs_gym.env import OBS_BOUND, TERMINATION_REASONS, VisualServoEnv
+from vs_gym.env import MAX_START_TRIES, OBS_BOUND, TERMINATION_REASONS, VisualServoEnv
 from vs_gym.features.batch import amax
 from vs_gym.geometry import camera_pose_error
 from vs_gym.plants.free import in_collision_batch, move_batch
@@ -86,7 +86,8 @@ class VisualServoVectorEnv(VectorEnv):
         self._noisy = env._noisy
         self._noise_rng = np.random.default_rng()
         self._rngs: list[np.random.Generator | None] = [None] * n
-        self._starts = StartQueue(n, self._sample_starts)
+        self._starts = StartQueue(n, self._sample_starts,
+                                  failure=f"could not sample a valid initial pose in {MAX_START_TRIES} tries")
         self._cTo = np.tile(np.eye(4), (n, 1, 1))
         self._s_obs = np.tile(self._goal32.astype(np.float64), (n, 1))
         self._hold = np.zeros(n, dtype=np.int64)
@@ -103,6 +104,7 @@ class VisualServoVectorEnv(VectorEnv):
         if options:
             raise ValueError(f"reset options {sorted(options)} are not supported by the native batch; {_ALTERNATIVE}")
         n = self.num_envs
+        self._needs_reset = True  # until this reset succeeds (a start that cannot be sampled raises below)
         if seed is None:
             seeds: list[int | None] = [None] * n
         elif isinstance(seed, (int, np.integer)):
@@ -156,6 +158,8 @@ class VisualServoVectorEnv(VectorEnv):
         """Reset the sub-envs ``rows`` now (for same-step autoreset, e.g. Stable-Baselines3's ``VecEnv``): their
         observations and reset infos (arrays over ``rows``); they are not reset again at the next :meth:`step`."""
         rows = np.asarray(rows, dtype=np.int64)
+        if len(np.unique(rows)) != len(rows):
+            raise ValueError(f"reset_envs needs distinct rows, got {rows.tolist()}")
         self._cTo[rows] = self._starts.take(rows)
         self._steps[rows] = 0
         self._hold[rows] = 0
@@ -199,38 +203,41 @@ class VisualServoVectorEnv(VectorEnv):
             a = np.clip(a, -1.0, 1.0)
         return a
 
-    def _sample_starts(self, idx: NDArray[np.int64], max_tries: int = 5000) -> Array:
-        """Starts of the sub-envs ``idx``: each draws candidate batches from its own generator with the scenario's
-        sampler (as :meth:`VisualServoEnv._sample_initial_pose`) and keeps the first that is visible with the
-        sampler's margin, inside V' if asked, and collision-free. The candidates are checked as one batch per
-        stage of columns (the first candidate of every row, then the next 2, then the rest), so rows whose first
-        candidate is accepted cost no more checks; the first acceptable candidate of each row is the same."""
+    def _sample_starts(self, idx: NDArray[np.int64],
+                       max_tries: int = MAX_START_TRIES) -> tuple[Array, NDArray[np.bool_]]:
+        """The next start of each sub-env in ``idx`` and whether it was found: each draws candidate batches from
+        its own generator with the scenario's sampler (as :meth:`VisualServoEnv._sample_initial_pose`) and keeps the
+        first that is visible with the sampler's margin, inside V' if asked, and collision-free; a sub-env that has
+        drawn ``max_tries`` candidates without one fails (False), as the single env's reset raises then. The
+        candidates are checked as one batch per stage of columns (every row's first candidate, then the next 2,
+        then the rest), so rows whose first candidate is accepted cost no more checks; the first acceptable
+        candidate of each row is the same."""
         sampler, goal, camera = self.scenario.sampler, self.model.goal_pose, self.scenario.camera
-        out = np.empty((len(idx), 4, 4))
-        pending = np.arange(len(idx))
+        out = np.tile(np.eye(4), (len(idx), 1, 1))
+        found_any = np.zeros(len(idx), dtype=bool)
+        pending = np.arange(len(idx))  # positions in idx still without a start
         tries = np.zeros(len(idx), dtype=np.int64)
         first = True  # the first candidates of every row are checked in stages; later rounds (few rows) in one
         while pending.size:
             rngs = self._rngs
             draws = sampler.draw_batch([rngs[i] for i in idx[pending].tolist()])  # (m, k, d)
-            rows = np.arange(len(pending))  # rows of draws still without a start
+            rows = np.arange(len(pending))  # rows of draws (positions in pending) still without a start
             k = draws.shape[1]
             for lo, hi in ((0, 1), (1, 3), (3, k)) if first and k > 3 else ((0, k),):
                 C, valid = sampler.poses_from(draws[rows, lo:hi], goal, camera)  # (r, g, 4, 4)
-                g = hi - lo
-                ok = self._acceptable(C.reshape(-1, 4, 4)).reshape(len(rows), g) & valid
+                ok = self._acceptable(C.reshape(-1, 4, 4)).reshape(len(rows), hi - lo) & valid
                 found = ok.any(axis=1)
                 if found.any():
-                    hit = rows[found]
-                    out[pending[hit]] = C[found, ok[found].argmax(axis=1)]
+                    hit = pending[rows[found]]
+                    out[hit] = C[found, ok[found].argmax(axis=1)]
+                    found_any[hit] = True
                 tries[pending[rows]] += valid.sum(axis=1)
                 rows = rows[~found]
                 if not rows.size:
                     break
             pending, first = pending[rows], False
-            if pending.size and tries[pending].max() >= max_tries:
-                raise RuntimeError(f"could not sample a valid initial pose in {max_tries} tries")
-        return out
+            pending = pending[tries[pending] < max_tries]  # the rest failed after max_tries candidates
+        return out, found_any
 
     def _acceptable(self, cTo: Array) -> NDArray[np.bool_]:
         """Start candidates ``(M, 4, 4)`` that are visible with the sampler's margin, inside V' if asked, and
