@@ -84,8 +84,6 @@ def write_csv(rows: Iterable[dict[str, Any]], path: str | Path) -> Path:
     from agents.atomic import atomic_write
 
     rows = sorted(rows, key=lambda r: (*_key(r), int(r["timesteps"])))
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     return atomic_write(path, to_csv(rows))
 
 

@@ -75,19 +75,18 @@ class AgentTeacher:
             raise ValueError(f"teacher {spec}: an agent teacher must act through ErrorScaledAction, it has "
                              f"{type(self.agent.action_map).__name__}")
         self.floor = float(self.agent.action_map.floor)
+        self._gain = ErrorScaledAction.gain
 
     def reset(self) -> None:
         """Stateless."""
 
     def label(self, obs: dict[str, Any], gain_map: Any) -> tuple[np.ndarray, np.ndarray]:
         """(the 7-D label, the 6-D velocity command) at ``obs``."""
-        from agents.wrappers import ErrorScaledAction
-
         amap, agent = self.agent.action_map, self.agent
         a, _ = agent.model.predict(agent._normalize(teacher_observation(obs, agent.model)), deterministic=True)
         a = np.clip(np.asarray(a, dtype=np.float32), -1.0, 1.0)
         e = amap.env.unwrapped.error_px(obs["achieved_goal"], obs["desired_goal"])
-        g = float(ErrorScaledAction.gain(e, amap.ref_px, amap.floor))
+        g = float(self._gain(e, amap.ref_px, amap.floor))
         label = np.append(a, np.float32(gain_map.gain_code(g))).astype(np.float32)
         return label, (a * np.float32(g)).astype(np.float32)
 
@@ -231,7 +230,6 @@ def _save_npz(path: Path, data: dict[str, np.ndarray]) -> None:
 
     buf = io.BytesIO()
     np.savez(buf, **data)
-    path.parent.mkdir(parents=True, exist_ok=True)
     atomic_write(path, buf.getvalue())
 
 
@@ -339,9 +337,7 @@ def distill(cfg: dict[str, Any], out: Path, log: Any = print) -> list[dict[str, 
                     "samples": int(sum(len(t) for t in data["target"])), "losses": losses,
                     "collect_s": round(t1 - t0, 1), "fit_s": round(t2 - t1, 1), "timesteps": steps,
                     "wall_clock_s": round(clock, 1), "row": rows[-1]}
-            (out / f"iter_{k}").mkdir(exist_ok=True)
-            blob = json.dumps(meta, indent=1).encode()
-            atomic_write(out / f"iter_{k}" / "iteration.json", blob)
+            atomic_write(out / f"iter_{k}" / "iteration.json", json.dumps(meta, indent=1))
             export_student(policy, done_json, cfg, extra={"iteration": k})
             write_csv(rows, out / "eval" / "curve.csv")
             log(f"iteration {k}: beta {meta['beta']:.2f}, {n_new} new samples ({meta['samples']} in all), loss "

@@ -7,7 +7,8 @@ Run on one core, BLAS single-threaded::
 Random actions (drawn before timing), resets counted (NEXT_STEP autoreset in the batch, ``reset()`` after each
 episode for the single env), ``robot="free"``; each number is the median of ``--repeats`` timed runs of at least
 ``--seconds`` each. Rates use the process's CPU time (one thread: compute time, robust to other load on a
-shared machine). Prints a Markdown table (the README's 'Native batch' table).
+shared machine). Prints a Markdown table (the README's 'Native batch' table); ``--profile`` adds where a step's
+time goes at N = 4096 and what one start-sampling call costs against its size.
 """
 
 from __future__ import annotations
@@ -64,12 +65,53 @@ def batch_rate(env_id: str, n: int, seconds: float, seed: int = 0) -> float:
             return calls * n / (time.process_time() - t0)
 
 
+def where_the_time_goes(env_id: str, n: int = 4096, steps: int = 64) -> None:
+    """``--profile``: what one step of ``n`` envs spends on the pose update, the start queue and the batched
+    evaluation (cProfile, cumulative CPU time over ``steps`` random-action steps), resets per step, and the cost
+    of one start-sampling call against its size (the fixed cost the start queue amortises)."""
+    import cProfile
+    import pstats
+
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", robot="free")
+    venv.reset(seed=0)
+    acts = np.random.default_rng(0).uniform(-1, 1, (steps, n, 6)).astype(np.float32)
+    for a in acts[:4]:
+        venv.step(a)
+    prof, resets = cProfile.Profile(), 0
+    prof.enable()
+    for a in acts:
+        resets += int(venv.unwrapped._autoreset.sum())
+        venv.step(a)
+    prof.disable()
+    stats = pstats.Stats(prof).stats  # (file, line, name) -> (calls, primitive calls, tottime, cumtime, callers)
+    cum = {}
+    for (_, _, name), (_, _, _, ct, _) in stats.items():
+        cum[name] = max(cum.get(name, 0.0), ct)
+    total = cum["step"]
+    parts = {"pose update (move_batch)": cum["move_batch"], "starts (StartQueue.take)": cum["take"],
+             "features, visibility, reward, info (_evaluate)": cum["_evaluate"]}
+    print(f"\n{env_id}, N = {n}: {resets / steps:.0f} resets per step; {1e3 * total / steps:.2f} ms per step "
+          "under cProfile:")
+    for name, t in parts.items():
+        print(f"  {name}: {100 * t / total:.0f} %")
+    env = venv.unwrapped
+    for m in (16, 256, 4096):
+        rows = np.arange(m)
+        t0 = time.process_time()
+        for _ in range(10):
+            env._sample_starts(rows)
+        t = (time.process_time() - t0) / 10
+        print(f"  one start-sampling call for {m:5d} sub-envs: {1e3 * t:6.2f} ms ({1e6 * t / m:.1f} us per start)")
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--ids", nargs="*", default=list(vs_gym.ENV_IDS))
     p.add_argument("--sizes", nargs="*", type=int, default=list(SIZES))
     p.add_argument("--repeats", type=int, default=3)
     p.add_argument("--seconds", type=float, default=1.0)
+    p.add_argument("--profile", action="store_true",
+                   help="after the table: where a step's time goes at N = 4096, and the start-sampling cost")
     a = p.parse_args(argv)
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
     print(f"# {cores} core(s) allowed, OMP/OPENBLAS/MKL threads = {os.environ['OMP_NUM_THREADS']}, numpy "
@@ -83,6 +125,9 @@ def main(argv: list[str] | None = None) -> int:
             rate = statistics.median(batch_rate(env_id, n, a.seconds) for _ in range(a.repeats))
             cells.append(f"{rate:,.0f} ({rate / single:.0f}x)")
         print(f"| {env_id} | {single:,.0f} | " + " | ".join(cells) + " |", flush=True)
+    if a.profile:
+        for env_id in a.ids:
+            where_the_time_goes(env_id)
     return 0
 
 

@@ -17,7 +17,7 @@ from agents import distill  # noqa: E402
 from agents.evaluate import evaluate_policy, make_suite  # noqa: E402
 from agents.policies import KeypointGoalFeatures  # noqa: E402
 from agents.wrappers import LearnedGainAction  # noqa: E402
-from agents.zoo import load_agent, observation_kwargs  # noqa: E402
+from agents.zoo import ZOO_DIR, env_short, load_agent, observation_kwargs  # noqa: E402
 
 ENV = "vs_gym/PointsFace-v1"
 
@@ -164,7 +164,12 @@ def test_distillation_refuses_a_folder_that_is_not_a_run(tmp_path):
 
 
 # ------------------------------------------------------------------------------------------------ shipped
-PIXELS = sorted(p for p in __import__("agents.zoo", fromlist=["ZOO_DIR"]).ZOO_DIR.glob("*/*/pixels.json"))
+PIXELS = sorted(ZOO_DIR.glob("*/*/pixels.json"))
+
+
+def test_the_pixel_agent_is_shipped():
+    """What the README's leaderboard scores as ``zoo:pixels`` (the test below runs once per shipped file)."""
+    assert ZOO_DIR / "pointsface" / "free" / "pixels.json" in PIXELS
 
 
 @pytest.mark.parametrize("path", PIXELS, ids=lambda p: f"{p.parent.parent.name}-{p.parent.name}")
@@ -176,7 +181,7 @@ def test_shipped_pixel_agent_predicts_what_it_predicted_when_shipped(path):
     short, robot = path.parent.parent.name, path.parent.name
     d = np.load(Path(__file__).resolve().parent / "data" / f"zoo_{short}_{robot}_pixels.npz")
     obs = {k[4:]: d[k] for k in d.files if k.startswith("obs_")}
-    env_id = next(e for e in vs_gym.ENV_IDS if e.split("/")[1].split("-")[0].lower() == short)
+    env_id = next(e for e in vs_gym.ENV_IDS if env_short(e) == short)
     agent = load_agent("zoo:pixels", env_id, robot=robot)
     got, _ = agent.model.predict(obs, deterministic=True)
     np.testing.assert_allclose(got, d["actions"], rtol=0, atol=1e-5)

@@ -77,9 +77,13 @@ class GoalOffsetSampler(StartSampler):
     admissible: bool = False
     batch: int = 8
 
-    def candidates(self, rng: np.random.Generator, goal_pose: Array, camera: Camera) -> Array:
+    def _box(self) -> tuple[Array, Array]:
+        """``(low, high - low)`` of the offset ``(t, rpy)``."""
         lo = np.concatenate([self.translation[:, 0], self.rpy[:, 0]])
-        span = np.concatenate([self.translation[:, 1], self.rpy[:, 1]]) - lo
+        return lo, np.concatenate([self.translation[:, 1], self.rpy[:, 1]]) - lo
+
+    def candidates(self, rng: np.random.Generator, goal_pose: Array, camera: Camera) -> Array:
+        lo, span = self._box()
         gR, gt = goal_pose[:3, :3], goal_pose[:3, 3]
         out = np.empty((self.batch, 4, 4))
         for k, p in enumerate(lo + rng.random((self.batch, 6)) * span):  # fewer RNG calls in small batches
@@ -97,8 +101,7 @@ class GoalOffsetSampler(StartSampler):
         return u.reshape(u.shape[:-1] + (self.batch, 6))
 
     def poses_from(self, c: Array, goal_pose: Array, camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
-        lo = np.concatenate([self.translation[:, 0], self.rpy[:, 0]])
-        span = np.concatenate([self.translation[:, 1], self.rpy[:, 1]]) - lo
+        lo, span = self._box()
         p = lo + c * span
         R = rpy_to_matrix(p[..., 3:])
         out = np.zeros(p.shape[:-1] + (4, 4))
@@ -109,13 +112,8 @@ class GoalOffsetSampler(StartSampler):
         return out, np.ones(p.shape[:-1], dtype=bool)
 
 
-def random_rotations(rng: np.random.Generator, n: int) -> Array:
-    """``n`` rotations uniform on SO(3) (Shoemake's unit quaternions), ``(n, 3, 3)``."""
-    return rotations_from_uniforms(*rng.random((3, n)))
-
-
 def rotations_from_uniforms(u1: Array, u2: Array, u3: Array) -> Array:
-    """Shoemake's map from three uniforms ``(...)`` to rotations ``(..., 3, 3)`` (:func:`random_rotations`)."""
+    """Shoemake's map from three uniforms ``(...)`` to rotations ``(..., 3, 3)``, uniform on SO(3)."""
     a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
     w, x, y, z = a * np.sin(2 * np.pi * u2), a * np.cos(2 * np.pi * u2), b * np.sin(2 * np.pi * u3), b * np.cos(
         2 * np.pi * u3)
@@ -140,8 +138,7 @@ class VisibleSetSampler(StartSampler):
     batch: int = 32
 
     def candidates(self, rng: np.random.Generator, goal_pose: Array, camera: Camera) -> Array:
-        n = self.batch
-        out, valid = self._from_draws(rng.random((n, 2)), rng.random(n), rng.random((3, n)), goal_pose, camera)
+        out, valid = self.poses_from(self.split_uniforms(rng.random(self.uniforms_per_call)), goal_pose, camera)
         return out if self.max_rotation >= math.pi else out[valid]
 
     @property
@@ -149,8 +146,8 @@ class VisibleSetSampler(StartSampler):
         return 6 * self.batch
 
     def split_uniforms(self, u: Array) -> Array:
-        """``candidates`` draws ``uv (n, 2)``, ``z (n)``, ``u (3, n)`` in this order: per candidate
-        ``(u, v, z, u1, u2, u3)``."""
+        """A call's ``6 n`` draws are ``uv (n, 2)``, ``z (n)``, ``u (3, n)`` in this order (the layout of the
+        sampler's first version, which fixed the starts of its suites): per candidate ``(u, v, z, u1, u2, u3)``."""
         n, lead = self.batch, u.shape[:-1]
         out = np.empty(lead + (n, 6))
         out[..., :2] = u[..., :2 * n].reshape(lead + (n, 2))
@@ -159,12 +156,7 @@ class VisibleSetSampler(StartSampler):
         return out
 
     def poses_from(self, c: Array, goal_pose: Array, camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
-        return self._from_draws(c[..., :2], c[..., 2], np.moveaxis(c[..., 3:], -1, 0), goal_pose, camera)
-
-    def _from_draws(self, uv: Array, zu: Array, u: Array, goal_pose: Array,
-                    camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
-        """Poses ``(..., n, 4, 4)`` and the rotation bound's mask from the uniforms ``uv (..., n, 2)``,
-        ``zu (..., n)``, ``u (3, ..., n)``."""
+        uv, zu, u = c[..., :2], c[..., 2], np.moveaxis(c[..., 3:], -1, 0)
         u_px = self.border_px + uv[..., 0] * (camera.width - 2 * self.border_px) - 0.5
         v_px = self.border_px + uv[..., 1] * (camera.height - 2 * self.border_px) - 0.5
         z = self.depth[0] + zu * (self.depth[1] - self.depth[0])

@@ -44,8 +44,9 @@ class FeatureSet(ABC):
         """Smallest depth (m) of any part of the target that is imaged (``(...)`` for poses ``(..., 4, 4)``)."""
 
     def project_depth_batch(self, cTo: Array) -> tuple[Array, Array]:
-        """``(project(cTo), min_depth(cTo))`` for poses ``(..., 4, 4)``; kinds override it to share the camera-frame
-        transform of both (the native batch calls it on every step)."""
+        """``(project(cTo), min_depth(cTo))`` for poses ``(..., 4, 4)``. The built-in kinds override it as their one
+        batched projection (sharing the camera-frame transform; the native batch calls it on every step), and their
+        batched ``project`` / ``min_depth`` call it; a kind that keeps this default must batch those two itself."""
         return self.project(cTo), np.asarray(self.min_depth(cTo))
 
     def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:

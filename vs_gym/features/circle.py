@@ -41,9 +41,7 @@ class CircleFeature(FeatureSet):
     def project(self, cTo: ArrayLike) -> Array:
         cTo = np.asarray(cTo, dtype=float)
         if batch.is_batch(cTo):
-            c, n, m = self._camera_frame_b(cTo)
-            mom = batch.conic_moments(batch.circle_conic(c, n, self.radius)[0])
-            return np.concatenate([mom, m[..., :2] / m[..., 2:3]], axis=-1)
+            return self.project_depth_batch(cTo)[0]
         c, n, m = self._camera_frame(cTo)
         return _circle_features(c, n, self.radius, m)
 
@@ -82,8 +80,7 @@ class CircleFeature(FeatureSet):
     def min_depth(self, cTo: ArrayLike) -> float | Array:
         cTo = np.asarray(cTo, dtype=float)
         if batch.is_batch(cTo):
-            c, n, _ = self._camera_frame_b(cTo)
-            return c[..., 2] - self.radius * np.sqrt(np.maximum(0.0, 1.0 - n[..., 2] * n[..., 2]))
+            return self.project_depth_batch(cTo)[1]
         c, n, _ = self._camera_frame(cTo)
         return float(c[2] - self.radius * np.sqrt(max(0.0, 1.0 - n[2] * n[2])))
 

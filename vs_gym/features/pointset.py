@@ -23,8 +23,7 @@ class PointsFeature(FeatureSet):
     def project(self, cTo: ArrayLike) -> Array:
         cTo = np.asarray(cTo, dtype=float)
         if batch.is_batch(cTo):
-            pc = batch.transform(cTo, self.points)
-            return (pc[..., :2] / pc[..., 2:3]).reshape(cTo.shape[:-2] + (-1,))
+            return self.project_depth_batch(cTo)[0]
         pc = transform_points(cTo, self.points)
         return (pc[:, :2] / pc[:, 2:3]).reshape(-1)
 
@@ -54,7 +53,7 @@ class PointsFeature(FeatureSet):
     def min_depth(self, cTo: ArrayLike) -> float | Array:
         cTo = np.asarray(cTo, dtype=float)
         if batch.is_batch(cTo):
-            return batch.amin(batch.transform(cTo, self.points)[..., 2])
+            return self.project_depth_batch(cTo)[1]
         return float(np.min(transform_points(cTo, self.points)[:, 2]))
 
     def occlusion_samples(self, cTo: ArrayLike) -> Array:

@@ -61,7 +61,7 @@ class SpheresFeature(FeatureSet):
     def project(self, cTo: ArrayLike) -> Array:
         cTo = np.asarray(cTo, dtype=float)
         if batch.is_batch(cTo):
-            return self._closed_form_b(batch.transform(cTo, self.centers))
+            return self.project_depth_batch(cTo)[0]
         return self._closed_form(self._centers_cam(cTo))
 
     def project_depth_batch(self, cTo: Array) -> tuple[Array, Array]:
@@ -112,7 +112,7 @@ class SpheresFeature(FeatureSet):
     def min_depth(self, cTo: ArrayLike) -> float | Array:
         cTo = np.asarray(cTo, dtype=float)
         if batch.is_batch(cTo):
-            return batch.amin(batch.transform(cTo, self.centers)[..., 2] - self.radii)
+            return self.project_depth_batch(cTo)[1]
         cc = transform_points(cTo, self.centers)
         return float(np.min(cc[:, 2] - self.radii))
 
