@@ -18,11 +18,13 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from vs_gym.camera import MAX_IMAGE_SIDE, MIN_IMAGE_SIDE
-from vs_gym.geometry import GoalPoseError, as_rigid_pose
+from vs_gym.core.reasons import CODE, COLLISION, FAILURES, NONE, REASONS, TERMINATION_REASONS  # noqa: F401 (re-exported)
+from vs_gym.core.task import TaskCore, View
+from vs_gym.geometry import as_rigid_pose
 from vs_gym.model import TaskModel
 from vs_gym.plants.base import Plant
 from vs_gym.scenarios import Scenario, load_scenario
-from vs_gym.visibility import admissible_cone, check_visibility, in_admissible_set, observe_view
+from vs_gym.visibility import admissible_cone, check_visibility
 
 Array = NDArray[np.float64]
 
@@ -31,7 +33,6 @@ CONTROLS = ("twist", "joints")
 REWARD_TYPES = ("dense", "sparse")
 OBS_MODES = ("features", "pixels", "features+pixels")
 FEATURE_SOURCES = ("analytic", "rendered")
-TERMINATION_REASONS = ("success", "fov", "self_occlusion", "occlusion", "collision")
 ENV_KWARGS = (
     "scenario", "robot", "control", "reward_type", "feature_noise_px", "obs_mode", "feature_source",
     "image_size", "render_mode",
@@ -45,6 +46,9 @@ def _choice(name: str, value: Any, allowed: tuple[str, ...]) -> str:
         raise ValueError(f"{name}={value!r} is not allowed; choose one of {list(allowed)}")
     return value
 
+
+#: the ``initial`` flags of the core's one row (never written)
+_INITIAL, _STEPPED = np.ones(1, dtype=bool), np.zeros(1, dtype=bool)
 
 #: candidate starts a reset draws before it fails
 MAX_START_TRIES = 5000
@@ -150,10 +154,13 @@ class VisualServoEnv(gym.Env):
         self._noise_std = self.features.pixel_noise_std(self.camera, self.feature_noise_px)
         self._custom_goal = False
         self._noisy = bool(self._noise_std.any())
+        self._cone = admissible_cone(self.camera, self.scenario.target.extent) if self.scenario.sampler.admissible \
+            else None
         self._cTo: Array | None = None
         self._s_obs: Array = self._goal32.astype(np.float64)
+        self._err_px = float("nan")
         self._steps = 0
-        self._hold = 0
+        self._hold = np.zeros(1, dtype=np.int64)
         self._failed_reset: str | None = None  # why the last reset raised (step refuses until a reset succeeds)
 
     # ------------------------------------------------------------------ construction helpers
@@ -179,7 +186,8 @@ class VisualServoEnv(gym.Env):
         self.model = self._make_model(goal_pose) if model is None else model
         self._goal32 = self.model.desired_features.astype(np.float32)
         self._goal_kp = self.features.keypoints(self._goal32.astype(np.float64))
-        self._pose_error = GoalPoseError(self.model.goal_pose)
+        self.core = TaskCore(self.features, self.camera, self.scenario, self.model.goal_pose, self._goal_kp,
+                             self.reward_type, collide=self.robot == "free", obs_bound=OBS_BOUND)
 
     def _make_plant(self) -> Plant:
         if self.robot == "free":
@@ -222,12 +230,12 @@ class VisualServoEnv(gym.Env):
             raise ValueError(f"action must be {n} numbers, got {action!r}") from e
         if a.shape != (n,):
             raise ValueError(f"action must have shape ({n},), got shape {a.shape}: {action!r}")
-        peak = float(np.abs(a).max())
-        if not peak <= 1.0:  # False for NaN too
-            if not math.isfinite(peak) or not np.all(np.isfinite(a)):
-                raise ValueError(f"action contains NaN or inf: {a.tolist()}")
-            if peak > 1.0 + 1e-6:
-                raise ValueError(f"action components must lie in [-1, 1], got {a.tolist()}")
+        values = a.tolist()
+        if not (max(values) <= 1.0 and min(values) >= -1.0) or sum(values) * 0.0 != 0.0:  # nan/inf: the slow path
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"action contains NaN or inf: {values}")
+            if max(values) > 1.0 + 1e-6 or min(values) < -1.0 - 1e-6:
+                raise ValueError(f"action components must lie in [-1, 1], got {values}")
             a = np.clip(a, -1.0, 1.0)
         return a
 
@@ -277,7 +285,7 @@ class VisualServoEnv(gym.Env):
         else:
             self._sample_initial_pose()
         self._steps = 0
-        self._hold = 0
+        self._hold = np.zeros(1, dtype=np.int64)
         self._cTo = self.plant.cTo
         obs, _, _, info = self._evaluate(initial=True)
         if self.render_mode == "human":
@@ -285,21 +293,21 @@ class VisualServoEnv(gym.Env):
         return obs, info
 
     def _sample_initial_pose(self, max_tries: int = MAX_START_TRIES) -> None:
-        """Rejection-sample a start from the scenario's sampler (:mod:`vs_gym.samplers`) until every feature is
-        inside the image with its ``min_margin_px`` (and, if asked, inside V'), and the plant reaches it without
-        collision."""
+        """Rejection-sample a start from the scenario's sampler (:mod:`vs_gym.samplers`): the first candidate
+        that the task core accepts (every feature inside the image with ``min_margin_px``, inside V' if
+        asked, the free camera's ball collision-free; :meth:`vs_gym.core.task.TaskCore.accept`) and that the plant
+        reaches without collision."""
         sc, rng, sampler = self.scenario, self.np_random, self.scenario.sampler
         last_err = "no candidate was visible"
-        cone = admissible_cone(sc.camera, sc.target.extent) if sampler.admissible else None
         tries = 0
         while tries < max_tries:
-            for cTo in sampler.candidates(rng, self.model.goal_pose, sc.camera):
-                tries += 1
-                reason, _, _ = check_visibility(self.features, cTo, sc.camera, sampler.min_margin_px, sc.obstacles)
-                if reason is not None or (cone is not None and not in_admissible_set(cTo, *cone)):
-                    continue
+            # one call's uniforms, mapped as the native batch maps them (the same starts, bit for bit)
+            cand, valid = sampler.poses_from(sampler.draw_batch([rng])[0], self.model.goal_pose, sc.camera)
+            ok = self.core.accept(cand, sampler.min_margin_px, self._cone) & valid
+            tries += int(valid.sum())
+            for k in np.flatnonzero(ok):
                 try:
-                    self.plant.reset(cTo)
+                    self.plant.reset(cand[k])
                 except ValueError as e:
                     last_err = str(e)
                     continue
@@ -327,67 +335,68 @@ class VisualServoEnv(gym.Env):
         return obs, reward, terminated, False, info
 
     def _evaluate(self, initial: bool = False) -> tuple[dict, float, bool, dict]:
-        sc, cTo = self.scenario, self._cTo
-        reason = "collision" if (not initial and self.plant.in_collision()) else None
-        # features rounded to float32 (the observation's precision): reward == compute_reward(obs, ...) exactly
-        view = observe_view(self.features, cTo, sc.camera, sc.fov_margin_px, sc.obstacles, quantize=True)
-        reason, margin, s_true, kp_true = reason or view.reason, view.margin_px, view.s, view.keypoints
-        if s_true is None:  # target at or behind the camera plane: keep the last observation
-            s_true = self._s_obs
-            kp_true = self.features.keypoints(s_true)
-        s_obs, altered = s_true, False
-        if self._noisy:
-            s_obs = (s_true + self.np_random.normal(size=s_true.shape) * self._noise_std).astype(np.float32)
-            altered = True
+        """Features, visibility, success hold, reward and info of the current pose, from the task core (``N = 1``);
+        the plant adds its own collision test (the arm), the sensor its measured features (rendered)."""
+        cTo = np.ascontiguousarray(self._cTo, dtype=float)
+        C = cTo.reshape(1, 4, 4)
+        init = _INITIAL if initial else _STEPPED
+        ext = None
+        if self.robot != "free" and not initial and self.plant.in_collision():
+            ext = np.array([COLLISION], dtype=np.int64)
+        delta = None
+        if self._noisy:  # drawn from the env's generator, as every step
+            delta = (self.np_random.normal(size=self.features.dim) * self._noise_std).reshape(1, -1)
+        view = self.core.view(C, self._s_obs.reshape(1, -1), init, ext, delta)
         pixels = None
         if self._sensor is not None:
-            s_meas, pixels, sensor_reason = self._sensor.observe(cTo, s_true, reason)
-            if self.feature_source == "rendered":
-                if s_meas is None:
-                    reason = reason or sensor_reason or "occlusion"
-                else:
-                    s_obs, altered = np.asarray(s_meas, dtype=np.float32), True
-        obs = self._observation(s_obs, pixels, clip=reason is not None)
-        if altered or reason is not None:
-            s_obs = obs["achieved_goal"].astype(np.float64)  # exactly what the agent sees
-            altered = not np.array_equal(s_obs, s_true)
-        self._s_obs = s_obs
-        # success is judged on the true features, the reward on the observed ones (the same without noise)
-        err_true = self._error_to_goal_px(kp_true)
+            view, pixels = self._sense(cTo, view)
+        hold = self._hold
+        out = self.core.outcome(C, view, init, hold)
+        s32 = view.s32[0]
+        obs = self._observation(s32, pixels)
+        self._s_obs = view.s_obs[0]
+        err_true = float(out.err_px[0])
         self._err_px = err_true
-        err_obs = self._error_to_goal_px(self.features.keypoints(s_obs)) if altered else err_true
-        px_true = s_true * self._feat_scale + self._feat_offset
-        px_obs = s_obs * self._feat_scale + self._feat_offset if altered else px_true.copy()
-        # success test v1: inside the threshold for success_hold_steps consecutive steps (docs/conventions.md)
-        inside = reason is None and err_true < sc.success_threshold_px
-        self._hold = self._hold + 1 if (inside and not initial) else 0
-        success = self._hold >= sc.success_hold_steps
-        if success:
-            reason = "success"
-        terminated = reason is not None and not initial
-        pose_m, pose_rad = self._pose_error(cTo)
+        code = int(out.code[0])
+        terminated = bool(out.terminated[0])
         info = {
-            "is_success": bool(success),
-            "termination_reason": reason if terminated else None,
-            "features_px": px_obs,
-            "features_px_true": px_true,
+            "is_success": bool(out.success[0]),
+            "termination_reason": REASONS[code] if terminated else None,
+            "features_px": out.px_obs[0],
+            "features_px_true": out.px_true[0],
             "feature_error_px": err_true,
             "target_pose_cam": cTo.copy(),
-            "min_fov_margin_px": margin,
-            "hold_steps": self._hold,
-            "pose_error_m": pose_m,
-            "pose_error_rad": pose_rad,
+            "min_fov_margin_px": float(view.margin_px[0]),
+            "hold_steps": int(hold[0]),
+            "pose_error_m": float(out.pose_m[0]),
+            "pose_error_rad": float(out.pose_rad[0]),
             "steps": self._steps,
         }
-        reward = 0.0 if initial else self._reward(err_obs, info["termination_reason"])
-        return obs, reward, terminated, info
+        return obs, float(out.reward[0]), terminated, info
 
-    def _observation(self, s: Array, pixels: NDArray[np.uint8] | None, clip: bool = False) -> dict[str, Any]:
-        """The observation Dict; ``clip`` keeps a terminal state's features inside the space (a visible target's
-        features always are: they lie inside the image)."""
-        s32 = s.astype(np.float32)
-        if (clip or self._noisy) and not float(np.abs(s32).max()) < OBS_BOUND:
-            s32 = np.clip(np.nan_to_num(s32, nan=0.0), -OBS_BOUND, OBS_BOUND)
+    def _sense(self, cTo: Array, view: View) -> tuple[View, NDArray[np.uint8] | None]:
+        """The rendered sensor's part of a view: its image, and with ``feature_source="rendered"`` the measured
+        features in place of the exact ones (a lost measurement is a termination, the sensor saying why)."""
+        code = int(view.code[0])
+        reason = REASONS[code]
+        s_true = view.s_true[0]
+        s_meas, pixels, sensor_reason = self._sensor.observe(cTo, s_true, reason)
+        if self.feature_source != "rendered":
+            return view, pixels
+        if s_meas is None:
+            if code == NONE:
+                code = CODE[sensor_reason or "occlusion"]
+            s_raw = view.s_obs
+        else:
+            s_raw = np.asarray(s_meas)
+        s32, s_obs, kp, altered = self.core.observe_measured(view.s_true, s_raw, clip=code != NONE or self._noisy)
+        if s_meas is not None:
+            altered = np.ones(1, dtype=bool)  # measured: the reward reads its own key points
+        return view._replace(s32=s32, s_obs=s_obs, kp_obs=kp, altered=altered,
+                             code=np.array([code], dtype=np.int64)), pixels
+
+    def _observation(self, s32: NDArray[np.float32], pixels: NDArray[np.uint8] | None) -> dict[str, Any]:
+        """The observation Dict of the observed features ``s32`` (rounded and clipped by the core)."""
         obs: dict[str, Any] = {}
         if self.obs_mode != "pixels":
             if self.control == "joints":
@@ -400,6 +409,47 @@ class VisualServoEnv(gym.Env):
             obs["pixels"] = pixels
         return obs
 
+    # ------------------------------------------------------------------ state a viewer or a batch may read
+    @property
+    def pose(self) -> Array | None:
+        """The current ``cTo`` (None before the first reset)."""
+        return self._cTo
+
+    @property
+    def observed_features(self) -> Array:
+        """The features of the last observation (float64; the goal's before the first reset)."""
+        return self._s_obs
+
+    @property
+    def goal_keypoints(self) -> Array:
+        """Key points ``(k, 2)`` of the goal features (normalised), as the error to the goal uses them."""
+        return self._goal_kp
+
+    @property
+    def goal_observation(self) -> NDArray[np.float32]:
+        """The goal features ``s*`` as the observation holds them (float32)."""
+        return self._goal32
+
+    @property
+    def steps(self) -> int:
+        """Steps taken in the current episode."""
+        return self._steps
+
+    @property
+    def feature_error_px(self) -> float:
+        """``info["feature_error_px"]`` of the last reset or step (nan before the first)."""
+        return self._err_px
+
+    @property
+    def noise_std(self) -> Array:
+        """Per-component standard deviation of the feature noise (units of ``s``; zeros without noise)."""
+        return self._noise_std
+
+    @property
+    def start_cone(self) -> tuple[float, float, float] | None:
+        """Seed 000's admissible set ``(alpha, beta, d)`` where the sampler asks for starts inside it, else None."""
+        return self._cone
+
     # ------------------------------------------------------------------ reward (vectorised, HER-compatible)
     def error_px(self, achieved: Any, desired: Any) -> Array:
         """Largest pixel distance between corresponding key points (conventions, 'Key points'); vectorised over
@@ -409,20 +459,6 @@ class VisualServoEnv(gym.Env):
         d = (ka - kd) * self._px_scale
         d *= d
         return np.sqrt(np.max(d[..., 0] + d[..., 1], axis=-1))  # same operations as _error_to_goal_px
-
-    def _reward(self, err_px: float, reason: str | None) -> float:
-        """Scalar form of :meth:`compute_reward` (same formula, for the step loop)."""
-        sc = self.scenario
-        if self.reward_type == "dense":
-            r = -min(err_px / sc.reward_scale_px, 1.0)
-        else:
-            r = -float(err_px >= sc.success_threshold_px)
-        return r - (sc.failure_penalty if reason not in (None, "success") else 0.0)
-
-    def _error_to_goal_px(self, keypoints: Array) -> float:
-        d = (keypoints - self._goal_kp) * self._px_scale
-        d *= d
-        return math.sqrt(float((d[:, 0] + d[:, 1]).max()))
 
     def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
         """Dense: ``-min(err_px / reward_scale_px, 1)``; sparse: ``-1`` until success. Minus ``failure_penalty``
@@ -434,6 +470,7 @@ class VisualServoEnv(gym.Env):
         else:
             r = -(err >= sc.success_threshold_px).astype(float)
         return r - sc.failure_penalty * failure_mask(info, np.shape(err))
+
 
     # ------------------------------------------------------------------ rendering, pickling, closing
     def render(self) -> NDArray[np.uint8] | None:
@@ -482,7 +519,7 @@ def failure_mask(info: Any, shape: tuple[int, ...]) -> Array:
     """1.0 where ``info`` reports a failure termination (dict, or a sequence/array of dicts)."""
     def one(d: Any) -> float:
         reason = d.get("termination_reason") if isinstance(d, dict) else None
-        return float(reason is not None and reason != "success")
+        return float(reason in FAILURES)
 
     if isinstance(info, dict) or info is None:
         return np.full(shape, one(info) if info else 0.0)

@@ -25,6 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vs_gym.camera import Camera
+from vs_gym.core import starts
 from vs_gym.geometry import rpy_to_matrix
 
 Array = NDArray[np.float64]
@@ -102,14 +103,10 @@ class GoalOffsetSampler(StartSampler):
 
     def poses_from(self, c: Array, goal_pose: Array, camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
         lo, span = self._box()
-        p = lo + c * span
-        R = rpy_to_matrix(p[..., 3:])
-        out = np.zeros(p.shape[:-1] + (4, 4))
-        out[..., :3, :3] = (np.swapaxes(R, -1, -2).reshape(-1, 3) @ goal_pose[:3, :3]).reshape(R.shape)  # one GEMM
-        d = goal_pose[:3, 3] - p[..., :3]
-        out[..., :3, 3] = R[..., 0, :] * d[..., 0:1] + R[..., 1, :] * d[..., 1:2] + R[..., 2, :] * d[..., 2:3]
-        out[..., 3, 3] = 1.0
-        return out, np.ones(p.shape[:-1], dtype=bool)
+        flat = np.ascontiguousarray(c, dtype=float).reshape(-1, 6)
+        out = np.empty((flat.shape[0], 4, 4))
+        starts.goal_offset_poses(flat, lo, span, np.ascontiguousarray(goal_pose, dtype=float), out)  # compiled
+        return out.reshape(c.shape[:-1] + (4, 4)), np.ones(c.shape[:-1], dtype=bool)
 
 
 def rotations_from_uniforms(u1: Array, u2: Array, u3: Array) -> Array:

@@ -12,6 +12,7 @@ import yaml
 
 from vs_gym.camera import Camera
 from vs_gym.geometry import make_pose, rpy_to_matrix
+from vs_gym.obstacles import Obstacle
 from vs_gym.samplers import StartSampler, make_sampler
 from vs_gym.targets import CircleTarget, PointsTarget, SpheresTarget, Target
 
@@ -54,31 +55,6 @@ def make_target(spec: dict[str, Any], body: dict[str, Any] | None = None) -> Tar
     if cls is None:
         raise ValueError(f"target kind must be one of {tuple(TARGET_KINDS)}, got {kind!r}")
     return cls.from_spec(spec, body)
-
-
-@dataclass(frozen=True, eq=False)
-class Obstacle:
-    """An occluding body, given in the target frame: a ``box`` (``size`` full extents) or a ``sphere``."""
-
-    shape: str
-    position: np.ndarray
-    size: np.ndarray | None = None
-    radius: float | None = None
-    rgba: tuple[float, float, float, float] = (0.5, 0.5, 0.5, 1.0)
-
-    def distance(self, p_o: np.ndarray) -> Any:
-        """Distance (m) from the target-frame point ``p_o`` to the body (0 inside): a float, or ``(...)`` for points
-        ``(..., 3)``."""
-        if np.ndim(p_o) > 1:
-            p = np.asarray(p_o, dtype=float)
-            if self.shape == "box":
-                q = np.maximum(np.abs(p - self.position) - 0.5 * self.size, 0.0)
-                return np.sqrt(np.sum(q * q, axis=-1))
-            return np.maximum(0.0, np.sqrt(np.sum((p - self.position) ** 2, axis=-1)) - float(self.radius))
-        if self.shape == "box":
-            q = np.maximum(np.abs(np.asarray(p_o) - self.position) - 0.5 * self.size, 0.0)
-            return float(np.sqrt(q @ q))
-        return max(0.0, float(np.linalg.norm(np.asarray(p_o) - self.position)) - float(self.radius))
 
 
 @dataclass(frozen=True, eq=False)

@@ -24,20 +24,13 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from vs_gym.env import MAX_START_TRIES, OBS_BOUND, TERMINATION_REASONS, VisualServoEnv
-from vs_gym.features.batch import amax
-from vs_gym.geometry import camera_pose_error
-from vs_gym.plants.free import in_collision_batch, move_batch
+from vs_gym.core.reasons import REASON_OBJECTS, REASONS
+from vs_gym.env import MAX_START_TRIES, VisualServoEnv
 from vs_gym.start_queue import StartQueue
-from vs_gym.visibility import admissible_cone, in_admissible_set_batch, observe_view_batch
 
 Array = NDArray[np.float64]
 
-#: reason codes of the batch: index -> ``info["termination_reason"]``
-REASONS: tuple[str | None, ...] = (None, *TERMINATION_REASONS)
-_CODE = {r: i for i, r in enumerate(REASONS)}
-_VIEW_TO_CODE = np.array([0, _CODE["fov"], _CODE["self_occlusion"], _CODE["occlusion"]], dtype=np.int8)
-_REASON_OBJ = np.array(REASONS, dtype=object)
+__all__ = ["REASONS", "VisualServoVectorEnv", "unbatchable"]
 #: what the batch cannot do, and the value it needs
 _UNBATCHABLE = {"robot": "free", "control": "twist", "obs_mode": "features", "feature_source": "analytic",
                 "render_mode": None}
@@ -77,13 +70,12 @@ class VisualServoVectorEnv(VectorEnv):
         self.action_space = batch_space(env.action_space, self.num_envs)
         self.render_mode = None
         self.scenario, self.model, self.features = env.scenario, env.model, env.features
-        sc, n = env.scenario, self.num_envs
-        self._cone = admissible_cone(sc.camera, sc.target.extent) if sc.sampler.admissible else None
-        self._limits = np.asarray(env._limits, dtype=float)
-        self._goal32 = env._goal32
-        self._goal_kp = env._goal_kp
-        self._noise_std = env._noise_std
-        self._noisy = env._noisy
+        self.core = env.core  # the task, written once (vs_gym.core.task.TaskCore)
+        n = self.num_envs
+        self._cone = env.start_cone
+        self._goal32 = env.goal_observation
+        self._noise_std = env.noise_std
+        self._noisy = bool(self._noise_std.any())
         self._noise_rng = np.random.default_rng()
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._starts = StartQueue(n, self._sample_starts,
@@ -138,7 +130,7 @@ class VisualServoVectorEnv(VectorEnv):
         if any_reset:  # first: a start that cannot be sampled raises before anything changed
             idx = np.flatnonzero(ar)
             starts = self._starts.take(idx)
-        self._cTo = move_batch(self._cTo, a * self._limits, self.model.dt)
+        self.core.move(self._cTo, a)
         self._steps += 1
         if any_reset:
             self._cTo[idx] = starts
@@ -240,96 +232,45 @@ class VisualServoVectorEnv(VectorEnv):
         return out, found_any
 
     def _acceptable(self, cTo: Array) -> NDArray[np.bool_]:
-        """Start candidates ``(M, 4, 4)`` that are visible with the sampler's margin, inside V' if asked, and
-        collision-free (the single env's acceptance test)."""
-        sc = self.scenario
-        ok = observe_view_batch(self.features, cTo, sc.camera, sc.sampler.min_margin_px, sc.obstacles).code == 0
-        if self._cone is not None:
-            ok &= in_admissible_set_batch(cTo, *self._cone)
-        if sc.obstacles:
-            ok &= ~in_collision_batch(cTo, sc.obstacles, sc.camera_radius)
-        return ok
-
-    def _keypoint_error(self, kp: Array) -> Array:
-        """``VisualServoEnv._error_to_goal_px`` per row: largest key-point distance to the goal (pixels)."""
-        d = (kp - self._goal_kp) * self._env._px_scale
-        d *= d
-        return np.sqrt(amax(d[..., 0] + d[..., 1]))
+        """Start candidates ``(M, 4, 4)`` that the single env accepts (:meth:`vs_gym.core.task.TaskCore.accept`)."""
+        return self.core.accept(cTo, self.scenario.sampler.min_margin_px, self._cone)
 
     def _evaluate(self, initial: NDArray[np.bool_],
                   rows: NDArray[np.int64] | None = None) -> tuple[dict[str, Any], Array, NDArray[np.bool_], dict]:
-        """``VisualServoEnv._evaluate`` for every sub-env at once, or for the sub-envs ``rows`` only (``initial``:
-        rows just reset)."""
-        sc, env = self.scenario, self._env
+        """The single env's evaluation (the task core's view and outcome) for every sub-env at once, or for the
+        sub-envs ``rows`` only (``initial``: rows just reset)."""
         cTo = self._cTo if rows is None else self._cTo[rows]
         s_prev = self._s_obs if rows is None else self._s_obs[rows]
         hold = self._hold if rows is None else self._hold[rows]
         steps = self._steps if rows is None else self._steps[rows]
         n = len(cTo)
-        view = observe_view_batch(self.features, cTo, sc.camera, sc.fov_margin_px, sc.obstacles, quantize=True)
-        code = _VIEW_TO_CODE[view.code]
-        if sc.obstacles:
-            code = np.where(in_collision_batch(cTo, sc.obstacles, sc.camera_radius) & ~initial, _CODE["collision"],
-                            code)
-        front = view.front
-        all_front = bool(front.all())
-        s_true = view.s if all_front else np.where(front[:, None], view.s, s_prev)
-        kp_true = view.keypoints if all_front else self.features.keypoints(s_true)
+        delta = None
         if self._noisy:
-            s32 = (s_true + self._noise_rng.normal(size=s_true.shape) * self._noise_std).astype(np.float32)
-            check = np.ones(n, dtype=bool)
-        else:
-            s32 = s_true.astype(np.float32)
-            check = code != 0
-        if check.any():
-            with np.errstate(invalid="ignore"):
-                bad = check & ~(amax(np.abs(s32)) < OBS_BOUND)
-            if bad.any():
-                s32[bad] = np.clip(np.nan_to_num(s32[bad], nan=0.0), -OBS_BOUND, OBS_BOUND)
-        s_obs = s32.astype(np.float64)
-        err_true = self._keypoint_error(kp_true)
-        px_true = s_true * env._feat_scale + env._feat_offset
-        altered = amax(s_obs != s_true)
-        if altered.any():
-            err_obs = np.where(altered, self._keypoint_error(self.features.keypoints(s_obs)), err_true)
-            px_obs = s_obs * env._feat_scale + env._feat_offset
-        else:
-            err_obs, px_obs = err_true, px_true.copy()
-        # success test v1: inside the threshold for success_hold_steps consecutive steps (docs/conventions.md)
-        inside = (code == 0) & (err_true < sc.success_threshold_px) & ~initial
-        hold = np.where(inside, hold + 1, 0)
+            delta = self._noise_rng.normal(size=s_prev.shape) * self._noise_std
+        view = self.core.view(cTo, s_prev, initial, None, delta)
+        out = self.core.outcome(cTo, view, initial, hold)
         if rows is None:
-            self._s_obs, self._hold = s_obs, hold
+            self._s_obs = view.s_obs
         else:
-            self._s_obs[rows], self._hold[rows] = s_obs, hold
-        success = hold >= sc.success_hold_steps
-        code = np.where(success, _CODE["success"], code)
-        terminated = (code != 0) & ~initial
-        pose_m, pose_rad = camera_pose_error(cTo, env._pose_error.center, env.model.goal_pose[:3, :3])
-        if env.reward_type == "dense":
-            reward = -np.minimum(err_obs / sc.reward_scale_px, 1.0)
-        else:
-            reward = -(err_obs >= sc.success_threshold_px).astype(float)
-        failed = terminated & (code != _CODE["success"])
-        reward = np.where(failed, reward - sc.failure_penalty, reward)
-        reward[initial] = 0.0
+            self._s_obs[rows], self._hold[rows] = view.s_obs, hold
+        s32 = view.s32
         goal = np.broadcast_to(self._goal32, s32.shape).copy()
         obs = {"observation": s32.copy(), "achieved_goal": s32, "desired_goal": goal}
         values = {
-            "is_success": success,
-            "termination_reason": _REASON_OBJ[np.where(terminated, code, 0)],
-            "features_px": px_obs,
-            "features_px_true": px_true,
-            "feature_error_px": err_true,
+            "is_success": out.success,
+            "termination_reason": REASON_OBJECTS[np.where(out.terminated, out.code, 0)],
+            "features_px": out.px_obs,
+            "features_px_true": out.px_true,
+            "feature_error_px": out.err_px,
             "target_pose_cam": cTo.copy(),
             "min_fov_margin_px": view.margin_px,
             "hold_steps": hold.copy(),
-            "pose_error_m": pose_m,
-            "pose_error_rad": pose_rad,
+            "pose_error_m": out.pose_m,
+            "pose_error_rad": out.pose_rad,
             "steps": steps.copy(),
         }
         info: dict[str, Any] = {}
         for k, v in values.items():
             info[k] = v
             info["_" + k] = np.ones(n, dtype=bool)
-        return obs, reward, terminated, info
+        return obs, out.reward, out.terminated, info

@@ -1,4 +1,5 @@
-"""What is seen: features inside the image, facing, mutual occlusion, occlusion by obstacles (ray tests)."""
+"""What is seen: features inside the image, facing, mutual occlusion, occlusion by obstacles (ray tests), from the
+task core's kernels (:mod:`vs_gym.core.view` and each kind's); seed 000's admissible set ``V'``."""
 
 from __future__ import annotations
 
@@ -8,100 +9,30 @@ import numpy as np
 from numpy.typing import NDArray
 
 from vs_gym.camera import Camera
+from vs_gym.core import view as core_view
+from vs_gym.core.reasons import CODE, REASONS
 from vs_gym.features.base import FeatureSet
-from vs_gym.scenarios import Obstacle
+from vs_gym.obstacles import Obstacle, obstacle_arrays
 
 Array = NDArray[np.float64]
 
 
-def segment_hits_box(p0: Array, p1: Array, center: Array, half: Array) -> bool:
-    """True if the open segment ``p0 -> p1`` meets the axis-aligned box ``center +- half`` (slab test)."""
-    d = p1 - p0
-    lo, hi = center - half - p0, center + half - p0
-    t0, t1 = 1e-9, 1.0 - 1e-9
-    for k in range(3):
-        if abs(d[k]) < 1e-15:
-            if lo[k] > 0.0 or hi[k] < 0.0:
-                return False
-            continue
-        a, b = lo[k] / d[k], hi[k] / d[k]
-        if a > b:
-            a, b = b, a
-        t0, t1 = max(t0, a), min(t1, b)
-        if t0 > t1:
-            return False
-    return True
-
-
-def segment_hits_sphere(p0: Array, p1: Array, center: Array, radius: float) -> bool:
-    """True if the open segment ``p0 -> p1`` meets the ball ``|p - center| < radius``."""
-    d = p1 - p0
-    dd = d @ d
-    t = np.clip((center - p0) @ d / dd, 0.0, 1.0)
-    q = p0 + t * d - center
-    return bool(q @ q < radius * radius)
-
-
 def occluded_by_obstacles(cTo: Array, samples_o: Array, obstacles: tuple[Obstacle, ...]) -> bool:
-    """True if an obstacle lies between the pinhole and any target sample point (all in the target frame)."""
+    """True if an obstacle lies between the pinhole and any target sample point (all in the target frame; the task
+    core's segment tests, :func:`vs_gym.core.view.occluded_row`)."""
     if not obstacles:
         return False
-    R, t = cTo[:3, :3], cTo[:3, 3]
-    eye = -R.T @ t
-    for ob in obstacles:
-        for p in samples_o:
-            if ob.shape == "box":
-                hit = segment_hits_box(eye, p, ob.position, 0.5 * ob.size)
-            else:
-                hit = segment_hits_sphere(eye, p, ob.position, float(ob.radius))
-            if hit:
-                return True
-    return False
-
-
-def segments_hit_box(p0: Array, p1: Array, center: Array, half: Array) -> NDArray[np.bool_]:
-    """:func:`segment_hits_box` over leading axes: segments ``p0 -> p1`` ``(..., 3)`` (broadcast) -> ``(...)``."""
-    d = p1 - p0
-    lo, hi = center - half - p0, center + half - p0
-    flat = np.abs(d) < 1e-15
-    with np.errstate(divide="ignore", invalid="ignore"):
-        a, b = lo / d, hi / d
-    a, b = np.minimum(a, b), np.maximum(a, b)
-    a = np.where(flat, -np.inf, a)
-    b = np.where(flat, np.inf, b)
-    t0 = np.maximum(1e-9, a.max(axis=-1))
-    t1 = np.minimum(1.0 - 1e-9, b.min(axis=-1))
-    miss_flat = (flat & ((lo > 0.0) | (hi < 0.0))).any(axis=-1)
-    return (t0 <= t1) & ~miss_flat
-
-
-def segments_hit_sphere(p0: Array, p1: Array, center: Array, radius: float) -> NDArray[np.bool_]:
-    """:func:`segment_hits_sphere` over leading axes (broadcast ``(..., 3)``) -> ``(...)``."""
-    d = p1 - p0
-    dd = np.sum(d * d, axis=-1)
-    t = np.clip(np.sum((center - p0) * d, axis=-1) / dd, 0.0, 1.0)
-    q = p0 + t[..., None] * d - center
-    return np.sum(q * q, axis=-1) < radius * radius
-
-
-def occluded_by_obstacles_batch(cTo: Array, samples_o: Array, obstacles: tuple[Obstacle, ...]) -> NDArray[np.bool_]:
-    """:func:`occluded_by_obstacles` for poses ``(..., 4, 4)``, samples ``(k, 3)`` or ``(..., k, 3)`` -> ``(...)``."""
-    out = np.zeros(cTo.shape[:-2], dtype=bool)
-    if not obstacles:
-        return out
-    R, t = cTo[..., :3, :3], cTo[..., :3, 3]
-    eye = -np.einsum("...ji,...j->...i", R, t)[..., None, :]  # (..., 1, 3)
-    for ob in obstacles:
-        if ob.shape == "box":
-            hit = segments_hit_box(eye, samples_o, ob.position, 0.5 * ob.size)
-        else:
-            hit = segments_hit_sphere(eye, samples_o, ob.position, float(ob.radius))
-        out |= hit.any(axis=-1)
-    return out
+    boxes, balls = obstacle_arrays(obstacles)
+    eye = np.empty(3)
+    core_view.eye_row(np.ascontiguousarray(cTo, dtype=float), eye)
+    return bool(core_view.occluded_row(eye, np.ascontiguousarray(samples_o, dtype=float), boxes, balls))
 
 
 #: reason codes of :func:`observe_view_batch` (index -> :attr:`View.reason`)
 VIEW_REASONS: tuple[str | None, ...] = (None, "fov", "self_occlusion", "occlusion")
+_VIEW_CODE = np.zeros(len(REASONS), dtype=np.int8)  # core reason code -> VIEW_REASONS index
+for _i, _r in enumerate(VIEW_REASONS):
+    _VIEW_CODE[CODE[_r]] = _i
 
 
 class View(NamedTuple):
@@ -111,35 +42,6 @@ class View(NamedTuple):
     margin_px: float  # smallest distance of a key point to the image border (negative outside)
     s: Array | None  # exact features (None when the target reaches the camera plane: "fov")
     keypoints: Array | None
-
-
-def observe_view(
-    features: FeatureSet,
-    cTo: Array,
-    camera: Camera,
-    margin_px: float,
-    obstacles: tuple[Obstacle, ...] = (),
-    quantize: bool = False,
-) -> View:
-    """Project and check, in order: in front of the camera, inside the image (with ``margin_px``), facing,
-    mutual occlusion, obstacles. ``quantize`` rounds ``s`` to float32 first (the observation's precision), so that
-    everything computed from it equals what a consumer of the observation computes."""
-    s, _ = features.project_checked(cTo, camera.near)
-    if s is None:
-        return View("fov", -np.inf, None, None)
-    if quantize:
-        s = s.astype(np.float32).astype(np.float64)
-    kp = features.keypoints(s)
-    margin = camera.min_margin_px(kp)
-    if margin < margin_px:
-        return View("fov", margin, s, kp)
-    if not features.facing(cTo):
-        return View("self_occlusion", margin, s, kp)
-    if features.mutual_occlusion(cTo) or (
-        obstacles and occluded_by_obstacles(cTo, features.occlusion_samples(cTo), obstacles)
-    ):
-        return View("occlusion", margin, s, kp)
-    return View(None, margin, s, kp)
 
 
 class ViewBatch(NamedTuple):
@@ -162,23 +64,38 @@ def observe_view_batch(
     obstacles: tuple[Obstacle, ...] = (),
     quantize: bool = False,
 ) -> ViewBatch:
-    """:func:`observe_view` over poses ``(N, 4, 4)`` with the features' batched methods: the same checks in the same
-    order of precedence (in front, inside the image, facing, mutual occlusion, obstacles), no loop over poses."""
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        s, depth = features.project_depth_batch(cTo)
-        front = depth > camera.near
-        if quantize:
-            s = s.astype(np.float32).astype(np.float64)
-        kp = features.keypoints(s)
-        margin = np.where(front, camera.min_margin_px(kp), -np.inf)
-        fov = ~front | (margin < margin_px)
-        occluded = features.mutual_occlusion(cTo)
-        if obstacles:
-            occluded = occluded | occluded_by_obstacles_batch(cTo, features.occlusion_samples(cTo), obstacles)
-        code = np.where(occluded, np.int8(3), np.int8(0))  # the first failed check wins: fov, facing, occlusion
-        code[~features.facing(cTo)] = 2
-        code[fov] = 1
-    return ViewBatch(code, margin, s, kp, front)
+    """Project and check poses ``(N, 4, 4)`` with the target kind's kernel (:meth:`FeatureSet.core_view`), in
+    order: in front of the camera, inside the image (with ``margin_px``), facing, mutual occlusion, obstacles.
+    ``quantize`` rounds the features to float32 first (the observation's precision)."""
+    C = np.ascontiguousarray(np.asarray(cTo, dtype=float).reshape(-1, 4, 4))
+    n, d = C.shape[0], features.dim
+    boxes, balls = obstacle_arrays(obstacles)
+    xmin, xmax, ymin, ymax = camera.normalized_bounds
+    cfg = np.array([xmin, xmax, ymin, ymax, camera.fx, camera.fy, camera.near, float(margin_px), 0.0, np.inf])
+    s = np.full((n, d), np.nan)
+    k = features.keypoints(np.zeros(d)).shape[0]
+    kp, kp_obs = np.empty((n, k, 2)), np.empty((n, k, 2))
+    code, margin = np.empty(n, dtype=np.int64), np.empty(n)
+    features.core_view(C, s.copy(), s, False, quantize, cfg, boxes, balls, False, np.ones(n, dtype=bool),
+                       np.zeros(n, dtype=np.int64), s, kp, np.empty((n, d), dtype=np.float32), np.empty((n, d)),
+                       kp_obs, code, margin, np.empty(n, dtype=bool))
+    front = margin > -np.inf
+    return ViewBatch(_VIEW_CODE[code], margin, s, kp, front)
+
+
+def observe_view(
+    features: FeatureSet,
+    cTo: Array,
+    camera: Camera,
+    margin_px: float,
+    obstacles: tuple[Obstacle, ...] = (),
+    quantize: bool = False,
+) -> View:
+    """:func:`observe_view_batch` for one pose ``(4, 4)``."""
+    v = observe_view_batch(features, cTo, camera, margin_px, obstacles, quantize)
+    if not v.front[0]:
+        return View("fov", -np.inf, None, None)
+    return View(VIEW_REASONS[v.code[0]], float(v.margin_px[0]), v.s[0], v.keypoints[0])
 
 
 def check_visibility(
@@ -192,22 +109,6 @@ def check_visibility(
     ``"occlusion"``; ``s`` is None when the target reaches the camera plane (which counts as ``"fov"``)."""
     v = observe_view(features, cTo, camera, margin_px, obstacles)
     return v.reason, v.margin_px, v.s
-
-
-def in_admissible_set_batch(cTo: Array, alpha: float, beta: float, d: float) -> NDArray[np.bool_]:
-    """:func:`in_admissible_set` over poses ``(..., 4, 4)`` (SPEC I.5) -> ``(...)``."""
-    T, r3 = cTo[..., :3, 3], cTo[..., :3, 2]
-    w = T - np.array([0.0, 0.0, d])
-    n = np.sqrt(np.sum(w * w, axis=-1))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        u = w / n[..., None]
-        return (
-            (n > 0.0)
-            & (np.abs(np.arctan2(u[..., 0], u[..., 2])) < alpha)
-            & (np.abs(np.arcsin(np.clip(u[..., 1], -1.0, 1.0))) < beta)
-            & (np.sum(u * r3, axis=-1) > 0.0)
-            & (np.sum(T * r3, axis=-1) > 0.0)
-        )
 
 
 def admissible_cone(camera: Camera, rho: float, margin_px: float = 0.5) -> tuple[float, float, float]:
@@ -233,15 +134,4 @@ def in_admissible_set(cTo: Array, alpha: float, beta: float, d: float) -> bool:
     """True when ``cTo`` lies in the domain of seed 000's chart (SPEC I.5, Table 1 with ``gamma = beta``) and faces
     the camera: with ``u = (T - d e3) / |T - d e3|``, ``|atan2(u_x, u_z)| < alpha``, ``|asin(u_y)| < beta``,
     ``u . r3 > 0`` (``|q4|, |q5| < pi/2``) and ``T . r3 > 0`` (``F``)."""
-    T, r3 = cTo[:3, 3], cTo[:3, 2]
-    w = T - np.array([0.0, 0.0, d])
-    n = float(np.linalg.norm(w))
-    if not n > 0.0:
-        return False
-    u = w / n
-    return bool(
-        abs(np.arctan2(u[0], u[2])) < alpha
-        and abs(np.arcsin(np.clip(u[1], -1.0, 1.0))) < beta
-        and u @ r3 > 0.0
-        and T @ r3 > 0.0
-    )
+    return bool(core_view.admissible_row(np.ascontiguousarray(cTo, dtype=float), alpha, beta, d))

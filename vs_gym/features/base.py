@@ -72,6 +72,23 @@ class FeatureSet(ABC):
             return False
         return np.zeros(np.shape(cTo)[:-2], dtype=bool)
 
+    # --------------------------------------------------------------- the task core's kernels
+    def core_view(self, cTo: Array, s_prev: Array, delta: Array, noisy: bool, quantize: bool, cfg: Array,
+                  boxes: Array, balls: Array, collide: bool, initial: Any, ext_code: Any, *out: Any,
+                  parallel: bool = False) -> None:
+        """Run this kind's view kernel (:meth:`vs_gym.core.task.TaskCore.view`; ``out``: the fields of
+        :class:`vs_gym.core.task.View`). A new kind implements it with its own kernel module."""
+        raise NotImplementedError(f"{type(self).__name__} has no task-core kernels")
+
+    def core_accept(self, cTo: Array, cfg: Array, boxes: Array, balls: Array, collide: bool, cone: Array,
+                    ok: Any) -> None:
+        """Run this kind's start-acceptance kernel (:meth:`vs_gym.core.task.TaskCore.accept`)."""
+        raise NotImplementedError(f"{type(self).__name__} has no task-core kernels")
+
+    def core_keypoints(self, s: Array, kp: Array) -> None:
+        """Key points ``kp (N, k, 2)`` of features ``s (N, dim)`` with this kind's kernel."""
+        kp[...] = self.keypoints(s)
+
     # --------------------------------------------------------------- pixel units
     def pixel_affine(self, camera: Camera) -> tuple[Array, Array]:
         """``(scale, offset)`` with ``s_px = scale * s + offset`` (conventions, 'pixel versions')."""

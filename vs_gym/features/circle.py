@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from vs_gym.core import circle as kernels
 from vs_gym.features import batch
 from vs_gym.features.base import Array, FeatureSet
 from vs_gym.features.ellipse import circle_conic, conic_moments, ellipse_interaction, ellipse_keypoints
@@ -25,6 +28,7 @@ class CircleFeature(FeatureSet):
         e1 = (self.marker - self.center) / self.radius
         e2 = np.cross(self.normal, e1)
         ang = np.linspace(0.0, 2.0 * np.pi, 8, endpoint=False)
+        self._core_G = np.concatenate([self.center, self.normal, self.marker, [self.radius]])
         self._samples = np.vstack([self.center + self.radius * (np.outer(np.cos(ang), e1) + np.outer(np.sin(ang), e2))])
 
     def _camera_frame(self, cTo: ArrayLike) -> tuple[Array, Array, Array]:
@@ -96,6 +100,22 @@ class CircleFeature(FeatureSet):
             return np.einsum("...i,...i->...", c, n) > 0.0
         c, n, _ = self._camera_frame(cTo)
         return bool(c @ n > 0.0)
+
+    # --------------------------------------------------------------- the task core's kernels (vs_gym.core.circle)
+    def core_view(self, cTo: Array, s_prev: Array, delta: Array, noisy: bool, quantize: bool, cfg: Array,
+                  boxes: Array, balls: Array, collide: bool, initial: Any, ext_code: Any, *out: Any,
+                  parallel: bool = False) -> None:
+        fn = kernels.view_parallel if parallel else kernels.view
+        fn(cTo, s_prev, delta, noisy, quantize, self._core_G, self._samples, cfg, boxes, balls, collide, initial,
+           ext_code, *out)
+
+    def core_accept(self, cTo: Array, cfg: Array, boxes: Array, balls: Array, collide: bool, cone: Array,
+                    ok: Any) -> None:
+        kernels.accept(cTo, self._core_G, self._samples, cfg, boxes, balls, collide, cone, ok)
+
+    def core_keypoints(self, s: Array, kp: Array) -> None:
+        kernels.keypoints(s, kp)
+
 
 
 def _circle_features(c: Array, n: Array, r: float, m: Array) -> Array:

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from vs_gym.core import points as kernels
 from vs_gym.features import batch
 from vs_gym.features.base import Array, FeatureSet
 from vs_gym.features.points import point_interaction, transform_points
@@ -69,3 +72,19 @@ class PointsFeature(FeatureSet):
         if not self._planar:
             return True
         return bool(cTo[:3, 3] @ cTo[:3, 2] > 0.0)
+
+
+    # --------------------------------------------------------------- the task core's kernels (vs_gym.core.points)
+    def core_view(self, cTo: Array, s_prev: Array, delta: Array, noisy: bool, quantize: bool, cfg: Array,
+                  boxes: Array, balls: Array, collide: bool, initial: Any, ext_code: Any, *out: Any,
+                  parallel: bool = False) -> None:
+        fn = kernels.view_parallel if parallel else kernels.view
+        fn(cTo, s_prev, delta, noisy, quantize, self.points, self._planar, cfg, boxes, balls, collide, initial,
+           ext_code, *out)
+
+    def core_accept(self, cTo: Array, cfg: Array, boxes: Array, balls: Array, collide: bool, cone: Array,
+                    ok: Any) -> None:
+        kernels.accept(cTo, self.points, self._planar, cfg, boxes, balls, collide, cone, ok)
+
+    def core_keypoints(self, s: Array, kp: Array) -> None:
+        kernels.keypoints(s, kp)

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from vs_gym.core import spheres as kernels
 from vs_gym.features import batch
 from vs_gym.features.base import Array, FeatureSet
 from vs_gym.features.ellipse import KEYPOINT_SIGNS, conic_moments, ellipse_interaction, sphere_conic
@@ -20,6 +22,7 @@ class SpheresFeature(FeatureSet):
         self.centers = np.array(centers, dtype=float)
         self.radii = np.array(radii, dtype=float)
         k = self.centers.shape[0]
+        self._core_B = np.ascontiguousarray(np.column_stack([self.centers, self.radii]))
         self._pairs = [(i, j) for i in range(k) for j in range(i + 1, k)]
         self._radii_list = self.radii.tolist()
         self._r2_list = (self.radii**2).tolist()
@@ -166,3 +169,18 @@ class SpheresFeature(FeatureSet):
         hit = cs[..., i] * cs[..., j] - sn[..., i] * sn[..., j] < cos_ang
         hit |= (cs[..., i] == 0.0) & (cs[..., j] == 0.0)
         return hit.any(axis=-1)
+
+
+    # --------------------------------------------------------------- the task core's kernels (vs_gym.core.spheres)
+    def core_view(self, cTo: Array, s_prev: Array, delta: Array, noisy: bool, quantize: bool, cfg: Array,
+                  boxes: Array, balls: Array, collide: bool, initial: Any, ext_code: Any, *out: Any,
+                  parallel: bool = False) -> None:
+        fn = kernels.view_parallel if parallel else kernels.view
+        fn(cTo, s_prev, delta, noisy, quantize, self._core_B, cfg, boxes, balls, collide, initial, ext_code, *out)
+
+    def core_accept(self, cTo: Array, cfg: Array, boxes: Array, balls: Array, collide: bool, cone: Array,
+                    ok: Any) -> None:
+        kernels.accept(cTo, self._core_B, cfg, boxes, balls, collide, cone, ok)
+
+    def core_keypoints(self, s: Array, kp: Array) -> None:
+        kernels.keypoints(s, kp)

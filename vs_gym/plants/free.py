@@ -6,9 +6,9 @@ from typing import Any
 
 import numpy as np
 
-from vs_gym.geometry import exp_se3, exp_se3_batch
+from vs_gym.core import se3
+from vs_gym.obstacles import Obstacle
 from vs_gym.plants.base import Array, Plant
-from vs_gym.scenarios import Obstacle
 
 
 class FreeCameraPlant(Plant):
@@ -29,7 +29,7 @@ class FreeCameraPlant(Plant):
         self._cTo = np.array(cTo, dtype=float)
 
     def apply_twist(self, xi: Array, dt: float) -> None:
-        self._cTo = exp_se3(-np.asarray(xi, dtype=float) * dt) @ self._cTo
+        self._cTo = se3.moved(self._cTo, np.asarray(xi, dtype=float), float(dt))  # the task core's (SPEC I.8)
 
     def in_collision(self) -> bool:
         """The camera ball touches an obstacle (exact distances to boxes and balls)."""
@@ -48,7 +48,9 @@ class FreeCameraPlant(Plant):
 def move_batch(cTo: Array, xi: Array, dt: float) -> Array:
     """:meth:`FreeCameraPlant.apply_twist` for poses ``(N, 4, 4)`` and twists ``(N, 6)``:
     ``cTo <- exp(-xi^ dt) @ cTo`` (SPEC I.8)."""
-    return exp_se3_batch(-xi * dt) @ cTo  # numpy matmul, as the single env (entry-wise sums round differently)
+    out = np.array(cTo, dtype=float)
+    se3.move(out, np.ascontiguousarray(xi, dtype=float), float(dt))
+    return out
 
 
 def in_collision_batch(cTo: Array, obstacles: tuple[Obstacle, ...], radius: float) -> Any:

@@ -1,0 +1,201 @@
+"""The task core (vs_gym.core) as mathematics: its kernels against independent computations on many random poses,
+and the properties the single env and the batch rely on (same results whatever the thread count)."""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+import pytest
+import scipy.linalg
+
+import vs_gym  # noqa: F401 (registers the ids)
+from vs_gym.core import se3, starts
+from vs_gym.core import view as core_view
+from vs_gym.core.reasons import CODE, REASONS, TERMINATION_REASONS
+from vs_gym.core.task import TaskCore
+from vs_gym.env import OBS_BOUND, VisualServoEnv
+from vs_gym.geometry import exp_se3, pose_distance, skew
+from vs_gym.obstacles import obstacle_arrays
+
+SCENARIOS = ("pointsface", "circlepoint", "threespheres", "pointsface-occluded", "circlepoint-occluded",
+             "threespheres-occluded", "pointsface-hard")
+
+
+def _poses_near_goal(env: VisualServoEnv, n: int, rng: np.random.Generator, scale: float = 0.08) -> np.ndarray:
+    """Random poses around the goal (rotations and translations of a few cm / degrees, some far off)."""
+    G = env.model.goal_pose
+    xi = rng.normal(size=(n, 6)) * scale * rng.uniform(0.2, 3.0, size=(n, 1))
+    return np.ascontiguousarray(np.stack([exp_se3(x) @ G for x in xi]))
+
+
+def _core(env: VisualServoEnv) -> TaskCore:
+    return env.core
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_features_and_keypoints_equal_the_numpy_projection(name: str) -> None:
+    env = VisualServoEnv(scenario=name, robot="free")
+    rng = np.random.default_rng(1)
+    cTo = _poses_near_goal(env, 1500, rng)
+    v = env.core.view(cTo, np.zeros((len(cTo), env.features.dim)), np.ones(len(cTo), dtype=bool), quantize=False)
+    front = v.margin_px > -np.inf
+    ref = env.features.project(cTo)  # numpy (features/batch.py), written independently of the kernels
+    assert front.mean() > 0.5
+    np.testing.assert_allclose(v.s_true[front], ref[front], rtol=1e-11, atol=1e-13)
+    np.testing.assert_allclose(v.kp_true[front], env.features.keypoints(v.s_true[front]), rtol=1e-12, atol=1e-14)
+    depth_ok = np.asarray(env.features.min_depth(cTo)) > env.camera.near
+    assert np.array_equal(front, depth_ok)
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_codes_follow_their_definitions(name: str) -> None:
+    """Each code against its own definition, computed here without the kernels: FOV margin from the pixel
+    key points, facing, mutual occlusion (spheres: overlapping discs sampled), obstacles sampled along each line of
+    sight, the camera ball's distance to each obstacle."""
+    env = VisualServoEnv(scenario=name, robot="free")
+    sc, cam, feats = env.scenario, env.camera, env.features
+    rng = np.random.default_rng(2)
+    cTo = _poses_near_goal(env, 600, rng, 0.12)
+    v = env.core.view(cTo, np.zeros((len(cTo), feats.dim)), np.zeros(len(cTo), dtype=bool), quantize=False)
+    t = np.linspace(1e-6, 1.0 - 1e-6, 4001)
+    checked = 0
+    for i, C in enumerate(cTo):
+        code = int(v.code[i])
+        eye = -C[:3, :3].T @ C[:3, 3]
+        collide = any(ob.distance(eye) < sc.camera_radius for ob in sc.obstacles)
+        if collide:
+            assert REASONS[code] == "collision"
+            continue
+        if not v.margin_px[i] > -np.inf:
+            assert REASONS[code] == "fov"
+            continue
+        uv = cam.to_pixels(feats.keypoints(v.s_true[i]))
+        margin = float(np.min(np.minimum(
+            np.minimum(uv[:, 0] - (-0.5), cam.width - 0.5 - uv[:, 0]),
+            np.minimum(uv[:, 1] - (-0.5), cam.height - 0.5 - uv[:, 1]))))
+        assert v.margin_px[i] == pytest.approx(margin, abs=1e-6)
+        if margin < sc.fov_margin_px - 1e-6:
+            assert REASONS[code] == "fov"
+            continue
+        if margin < sc.fov_margin_px + 1e-6 or not feats.facing(C):
+            continue
+        hidden = bool(feats.mutual_occlusion(C))
+        for p in feats.occlusion_samples(C):
+            seg = eye + t[:, None] * (p - eye)
+            hidden |= any(bool(np.any(ob.distance(seg) <= 0.0)) for ob in sc.obstacles)
+        assert (REASONS[code] == "occlusion") == hidden, (i, code)
+        checked += 1
+    assert checked > 50
+
+
+def test_segment_tests_against_sampled_segments() -> None:
+    rng = np.random.default_rng(3)
+    t = np.linspace(0.0, 1.0, 20001)[1:-1]
+    disagreements = 0
+    for _ in range(400):
+        p0, p1 = rng.uniform(-1, 1, 3), rng.uniform(-1, 1, 3)
+        box = np.concatenate([rng.uniform(-0.5, 0.5, 3), rng.uniform(0.05, 0.4, 3)])
+        ball = np.concatenate([rng.uniform(-0.5, 0.5, 3), rng.uniform(0.05, 0.4, 1)])
+        seg = p0 + t[:, None] * (p1 - p0)
+        in_box = np.all(np.abs(seg - box[:3]) < box[3:], axis=1).any()
+        in_ball = (np.linalg.norm(seg - ball[:3], axis=1) < ball[3]).any()
+        disagreements += core_view.segment_hits_box(p0, p1, box) != in_box
+        disagreements += core_view.segment_hits_ball(p0, p1, ball) != in_ball
+    assert disagreements <= 2  # only grazing segments, thinner than the sampling step
+
+
+def test_pose_update_is_the_matrix_exponential() -> None:
+    rng = np.random.default_rng(4)
+    C = np.ascontiguousarray(np.stack([exp_se3(x) for x in rng.normal(size=(200, 6))]))
+    xi = rng.normal(size=(200, 6)) * rng.choice([1e-7, 1e-3, 1.0], size=(200, 1))
+    moved = C.copy()
+    se3.move(moved, xi, 0.05)
+    for k in range(200):
+        X = np.zeros((4, 4))
+        X[:3, :3], X[:3, 3] = skew(-xi[k, 3:] * 0.05), -xi[k, :3] * 0.05
+        np.testing.assert_allclose(moved[k], scipy.linalg.expm(X) @ C[k], atol=1e-12)
+
+
+def test_pose_error_is_the_distance_between_the_cameras() -> None:
+    rng = np.random.default_rng(5)
+    G = exp_se3(rng.normal(size=6))
+    core_center, core_R = -(G[:3, :3].T @ G[:3, 3]), np.ascontiguousarray(G[:3, :3])
+    for x in rng.normal(size=(100, 6)):
+        C = np.ascontiguousarray(exp_se3(x) @ G)
+        m, rad = se3.pose_error_row(C, core_center, core_R)
+        inv = np.linalg.inv
+        d, a = pose_distance(inv(C), inv(G))  # camera poses in the target frame
+        assert m == pytest.approx(d, abs=1e-12)
+        assert rad == pytest.approx(a, abs=1e-7)
+
+
+@pytest.mark.parametrize("name", ["pointsface", "threespheres-occluded", "circlepoint-occluded"])
+def test_results_do_not_depend_on_the_thread_count(name: str) -> None:
+    env = VisualServoEnv(scenario=name, robot="free")
+    rng = np.random.default_rng(6)
+    cTo = _poses_near_goal(env, 3000, rng)
+    a = rng.uniform(-1, 1, (3000, 6))
+    runs = []
+    for threads in (1, numba.config.NUMBA_NUM_THREADS):
+        numba.set_num_threads(threads)
+        C = cTo.copy()
+        env.core.move(C, a)
+        v = env.core.view(C, np.zeros((3000, env.features.dim)), np.zeros(3000, dtype=bool))
+        runs.append((C, v))
+    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    serial = cTo[:100].copy()
+    env.core.move(serial, a[:100])  # below the parallel threshold: the serial kernel
+    assert np.array_equal(runs[0][0], runs[1][0]) and np.array_equal(runs[0][0][:100], serial)
+    for x, y in zip(runs[0][1], runs[1][1]):
+        assert np.array_equal(x, y, equal_nan=True)
+
+
+def test_goal_offset_starts_equal_the_scalar_map() -> None:
+    """The compiled map from uniforms to candidates gives the scalar loop's poses, bit for bit."""
+    env = VisualServoEnv(scenario="pointsface", robot="free")
+    sm, G = env.scenario.sampler, env.model.goal_pose
+    lo, span = sm._box()
+    for seed in range(20):
+        u = np.random.default_rng(seed).random((sm.batch, 6))
+        out = np.empty((sm.batch, 4, 4))
+        starts.goal_offset_poses(u, lo, span, G, out)
+        assert np.array_equal(out, sm.candidates(np.random.default_rng(seed), G, env.camera))
+
+
+@pytest.mark.parametrize("reward_type", ["dense", "sparse"])
+def test_reward_and_hold_follow_compute_reward(reward_type: str) -> None:
+    env = VisualServoEnv(scenario="circlepoint", robot="free", reward_type=reward_type)
+    obs, _ = env.reset(seed=0)
+    hold = 0
+    for _ in range(60):
+        obs, r, term, _, info = env.step(np.clip(np.random.default_rng(7).normal(size=6) * 0.02, -1, 1))
+        expect = float(env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
+        assert r == expect
+        inside = info["termination_reason"] in (None, "success") and info["feature_error_px"] < 2.0
+        hold = hold + 1 if inside else 0
+        assert info["hold_steps"] == hold
+        if term:
+            break
+
+
+def test_reasons_are_spelled_once() -> None:
+    import vs_gym.env
+    import vs_gym.vector_env
+
+    assert vs_gym.env.TERMINATION_REASONS is TERMINATION_REASONS
+    assert vs_gym.vector_env.REASONS is REASONS
+    assert [CODE[r] for r in REASONS] == list(range(len(REASONS)))
+
+
+def test_observation_clipped_at_a_terminal_view() -> None:
+    s32, s_obs = np.empty(3, dtype=np.float32), np.empty(3)
+    s = np.array([0.1, 50.0, np.nan])
+    assert core_view.observe_row(s, s, False, CODE["fov"], OBS_BOUND, s32, s_obs)
+    assert s32.tolist() == [np.float32(0.1), OBS_BOUND, 0.0]
+    assert not core_view.observe_row(s[:1], s[:1], False, 0, OBS_BOUND, s32[:1], s_obs[:1]) or s[0] != s_obs[0]
+
+
+def test_obstacle_arrays_layout() -> None:
+    env = VisualServoEnv(scenario="pointsface-occluded", robot="free")
+    boxes, balls = obstacle_arrays(env.scenario.obstacles)
+    assert boxes.shape[1] == 6 and balls.shape[1] == 4 and len(boxes) + len(balls) == len(env.scenario.obstacles)

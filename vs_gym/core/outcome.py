@@ -1,0 +1,84 @@
+"""What a view means for the task: error to the goal, the success hold, reward, termination and the pose error,
+for every row (docs/conventions.md, 'Success test', 'Reward').
+
+``ocfg`` layout (:data:`OCFG_FIELDS`): focal lengths, the success threshold (px), the hold length (steps), dense
+(1) or sparse (0) reward, the dense reward's scale (px) and the failure penalty.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vs_gym.core.jit import kernel
+from vs_gym.core.reasons import NONE, SUCCESS
+from vs_gym.core.se3 import pose_error_row
+
+#: the entries of ``ocfg``, in order
+OCFG_FIELDS = ("fx", "fy", "success_threshold_px", "success_hold_steps", "dense", "reward_scale_px",
+               "failure_penalty")
+
+
+@kernel
+def error_row(kp: np.ndarray, goal_kp: np.ndarray, fx: float, fy: float) -> float:
+    """Largest pixel distance between corresponding key points (conventions, 'Key points')."""
+    worst = 0.0
+    for j in range(kp.shape[0]):
+        dx = (kp[j, 0] - goal_kp[j, 0]) * fx
+        dy = (kp[j, 1] - goal_kp[j, 1]) * fy
+        d = dx * dx + dy * dy
+        if d > worst or d != d:
+            worst = d
+            if d != d:
+                break
+    return math.sqrt(worst)
+
+
+@kernel
+def reward_of(err_px: float, failed: bool, ocfg: np.ndarray) -> float:
+    """Dense ``-min(err / scale, 1)`` or sparse ``-1`` until inside the threshold, minus the failure penalty
+    (:meth:`vs_gym.env.VisualServoEnv.compute_reward`)."""
+    if ocfg[4] > 0.0:
+        r = -min(err_px / ocfg[5], 1.0)
+    else:
+        r = -1.0 if err_px >= ocfg[2] else -0.0
+    return r - ocfg[6] if failed else r
+
+
+@kernel
+def outcome(cTo: np.ndarray, s_true: np.ndarray, s_obs: np.ndarray, kp_true: np.ndarray, kp_obs: np.ndarray,
+            altered: np.ndarray, code: np.ndarray, initial: np.ndarray, hold: np.ndarray, goal_kp: np.ndarray,
+            ocfg: np.ndarray, g_center: np.ndarray, g_R: np.ndarray, feat_scale: np.ndarray,
+            feat_offset: np.ndarray, err_true: np.ndarray, px_true: np.ndarray, px_obs: np.ndarray,
+            reward: np.ndarray, terminated: np.ndarray, success: np.ndarray, pose_m: np.ndarray,
+            pose_rad: np.ndarray) -> None:
+    """Per row: ``err_true`` on the true features' key points; the hold grows while the view is clean and
+    ``err_true < threshold`` (not at a reset), success when it reaches ``success_hold_steps`` (code SUCCESS);
+    ``terminated`` for any code but at a reset; the reward on the observed features (0 at a reset); the
+    features in pixels (``s_px = scale s + offset``); the pose error. ``code`` and ``hold`` are updated in place."""
+    fx, fy, thr, hold_steps = ocfg[0], ocfg[1], ocfg[2], ocfg[3]
+    for i in range(cTo.shape[0]):
+        e = error_row(kp_true[i], goal_kp, fx, fy)
+        err_true[i] = e
+        for j in range(s_true.shape[1]):
+            px_true[i, j] = s_true[i, j] * feat_scale[j] + feat_offset[j]
+            px_obs[i, j] = s_obs[i, j] * feat_scale[j] + feat_offset[j] if altered[i] else px_true[i, j]
+        c = code[i]
+        if c == NONE and e < thr and not initial[i]:
+            hold[i] += 1
+        else:
+            hold[i] = 0
+        ok = hold[i] >= hold_steps
+        if ok:
+            c = SUCCESS
+        success[i] = ok
+        code[i] = c
+        term = c != NONE and not initial[i]
+        terminated[i] = term
+        if initial[i]:
+            reward[i] = 0.0
+        else:
+            e_obs = error_row(kp_obs[i], goal_kp, fx, fy) if altered[i] else e
+            reward[i] = reward_of(e_obs, term and c != SUCCESS, ocfg)
+        pose_m[i], pose_rad[i] = pose_error_row(cTo[i], g_center, g_R)

@@ -1,0 +1,108 @@
+"""Point targets as kernels: ``s = (x1, y1, ..., xN, yN)``, ``x = X / Z``, ``y = Y / Z`` (SPEC I.1); planar faces
+are facing when ``T . r3 > 0`` (SPEC I.2). Used by :class:`vs_gym.features.pointset.PointsFeature`."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from vs_gym.core.jit import kernel, parallel_kernel, prange
+from vs_gym.core.view import admissible_row, observe_row, quantize_row, view_row
+
+
+@kernel
+def project_row(C: np.ndarray, P: np.ndarray, s: np.ndarray) -> float:
+    """Write the features of the points ``P (k, 3)`` (target frame) at the pose ``C`` into ``s``; return the
+    smallest depth."""
+    depth = np.inf
+    for j in range(P.shape[0]):
+        x, y, z = P[j, 0], P[j, 1], P[j, 2]
+        X = C[0, 0] * x + C[0, 1] * y + C[0, 2] * z + C[0, 3]
+        Y = C[1, 0] * x + C[1, 1] * y + C[1, 2] * z + C[1, 3]
+        Z = C[2, 0] * x + C[2, 1] * y + C[2, 2] * z + C[2, 3]
+        s[2 * j] = X / Z
+        s[2 * j + 1] = Y / Z
+        if not Z >= depth:
+            depth = Z
+    return depth
+
+
+@kernel
+def keypoints_row(s: np.ndarray, kp: np.ndarray) -> None:
+    """The key points of points are the points (conventions, 'Key points')."""
+    for j in range(kp.shape[0]):
+        kp[j, 0] = s[2 * j]
+        kp[j, 1] = s[2 * j + 1]
+
+
+@kernel
+def facing_row(C: np.ndarray, planar: bool) -> bool:
+    """A planar face is seen from its front when ``T . r3 > 0`` (SPEC I.2); other point sets always are."""
+    return (not planar) or C[0, 3] * C[0, 2] + C[1, 3] * C[1, 2] + C[2, 3] * C[2, 2] > 0.0
+
+
+@kernel
+def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noisy: bool, quantize: bool,
+             P: np.ndarray, planar: bool, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
+             initial: np.ndarray, ext_code: np.ndarray, s_true: np.ndarray, kp_true: np.ndarray, s32: np.ndarray,
+             s_obs: np.ndarray, kp_obs: np.ndarray, code: np.ndarray, margin: np.ndarray,
+             altered: np.ndarray) -> None:
+    """Row ``i`` of :func:`view` (the arguments are :meth:`vs_gym.core.task.TaskCore.view`'s)."""
+    C = cTo[i]
+    front = project_row(C, P, s_true[i]) > cfg[6]
+    if not front:  # the target reaches the camera plane: the last observation stands
+        s_true[i] = s_prev[i]
+    elif quantize:
+        quantize_row(s_true[i])
+    keypoints_row(s_true[i], kp_true[i])
+    c, m = view_row(C, kp_true[i], front, facing_row(C, planar), False, P, cfg, boxes, balls, collide,
+                    initial[i], ext_code[i])
+    code[i], margin[i] = c, m
+    altered[i] = observe_row(s_true[i], delta[i], noisy, c, cfg[9], s32[i], s_obs[i])
+    keypoints_row(s_obs[i], kp_obs[i])
+
+
+@kernel
+def view(cTo, s_prev, delta, noisy, quantize, P, planar, cfg, boxes, balls, collide, initial, ext_code,
+         s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
+    """The view of every row (:meth:`vs_gym.core.task.TaskCore.view`)."""
+    for i in range(cTo.shape[0]):
+        view_one(i, cTo, s_prev, delta, noisy, quantize, P, planar, cfg, boxes, balls, collide, initial, ext_code,
+                 s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered)
+
+
+@parallel_kernel
+def view_parallel(cTo, s_prev, delta, noisy, quantize, P, planar, cfg, boxes, balls, collide, initial,
+                  ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
+    """:func:`view` on numba's threads (rows are independent: the same results)."""
+    for i in prange(cTo.shape[0]):
+        view_one(i, cTo, s_prev, delta, noisy, quantize, P, planar, cfg, boxes, balls, collide, initial, ext_code,
+                 s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered)
+
+
+@kernel
+def accept(cTo: np.ndarray, P: np.ndarray, planar: bool, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray,
+           collide: bool, cone: np.ndarray, ok: np.ndarray) -> None:
+    """Start candidates that are visible with ``cfg``'s margin, collision-free (``collide``) and, when
+    ``cone[3] > 0``, inside seed 000's admissible set ``(alpha, beta, d) = cone[:3]``."""
+    s = np.empty(2 * P.shape[0])
+    kp = np.empty((P.shape[0], 2))
+    for i in range(cTo.shape[0]):
+        C = cTo[i]
+        front = project_row(C, P, s) > cfg[6]
+        keypoints_row(s, kp)
+        c, _ = view_row(C, kp, front, facing_row(C, planar), False, P, cfg, boxes, balls, collide, False, 0)
+        ok[i] = c == 0 and (cone[3] == 0.0 or admissible_row(C, cone[0], cone[1], cone[2]))
+
+
+@kernel
+def project(cTo: np.ndarray, P: np.ndarray, s: np.ndarray, depth: np.ndarray) -> None:
+    """Features ``s (N, 2k)`` and smallest depths ``(N,)`` of poses ``(N, 4, 4)``."""
+    for i in range(cTo.shape[0]):
+        depth[i] = project_row(cTo[i], P, s[i])
+
+
+@kernel
+def keypoints(s: np.ndarray, kp: np.ndarray) -> None:
+    """Key points ``(N, k, 2)`` of features ``(N, 2k)``."""
+    for i in range(s.shape[0]):
+        keypoints_row(s[i], kp[i])

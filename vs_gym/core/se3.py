@@ -1,0 +1,95 @@
+"""The free camera's pose update and the pose error to the goal, as kernels over rows.
+
+* :func:`move`: ``cTo <- exp(-xi^ dt) cTo`` for camera twists ``xi`` (SPEC I.8; the closed form of
+  :func:`vs_gym.geometry.exp_se3`, docs/conventions.md 'Twists').
+* :func:`pose_error_row`: distance of the camera centres and angle of the relative rotation to the goal camera
+  (docs/conventions.md, 'Pose error'; :func:`vs_gym.geometry.camera_pose_error`).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vs_gym.core.jit import kernel, parallel_kernel, prange
+
+
+@kernel
+def exp_row(vx: float, vy: float, vz: float, wx: float, wy: float, wz: float, E: np.ndarray) -> None:
+    """``E[:3, :4] = exp(xi)`` for the twist ``(v, w)``: ``R = I + a W + b W^2``, ``t = (I + b W + c W^2) v``,
+    ``a = sin th / th``, ``b = (1 - cos th) / th^2``, ``c = (th - sin th) / th^3`` (SPEC I.8; Taylor series below
+    ``th^2 = 1e-10``)."""
+    xx, yy, zz, xy, xz, yz = wx * wx, wy * wy, wz * wz, wx * wy, wx * wz, wy * wz
+    th2 = xx + yy + zz
+    if th2 < 1e-10:
+        a, b, c = 1.0 - th2 / 6.0, 0.5 - th2 / 24.0, 1.0 / 6.0 - th2 / 120.0
+    else:
+        th = math.sqrt(th2)
+        st, ct = math.sin(th), math.cos(th)
+        a, b, c = st / th, (1.0 - ct) / th2, (th - st) / (th2 * th)
+    E[0, 0], E[0, 1], E[0, 2] = 1.0 + b * (xx - th2), -a * wz + b * xy, a * wy + b * xz
+    E[1, 0], E[1, 1], E[1, 2] = a * wz + b * xy, 1.0 + b * (yy - th2), -a * wx + b * yz
+    E[2, 0], E[2, 1], E[2, 2] = -a * wy + b * xz, a * wx + b * yz, 1.0 + b * (zz - th2)
+    j00, j01, j02 = 1.0 + c * (xx - th2), -b * wz + c * xy, b * wy + c * xz
+    j10, j11, j12 = b * wz + c * xy, 1.0 + c * (yy - th2), -b * wx + c * yz
+    j20, j21, j22 = -b * wy + c * xz, b * wx + c * yz, 1.0 + c * (zz - th2)
+    E[0, 3] = j00 * vx + j01 * vy + j02 * vz
+    E[1, 3] = j10 * vx + j11 * vy + j12 * vz
+    E[2, 3] = j20 * vx + j21 * vy + j22 * vz
+
+
+@kernel
+def move_row(C: np.ndarray, xi: np.ndarray, dt: float, out: np.ndarray) -> None:
+    """``out = exp(-xi^ dt) C`` for one pose ``C (4, 4)`` and camera twist ``xi = (v, w)`` (``out`` may not alias
+    ``C``; SPEC I.8)."""
+    E = np.empty((3, 4))
+    exp_row(-xi[0] * dt, -xi[1] * dt, -xi[2] * dt, -xi[3] * dt, -xi[4] * dt, -xi[5] * dt, E)
+    for r in range(3):
+        for c in range(4):
+            out[r, c] = E[r, 0] * C[0, c] + E[r, 1] * C[1, c] + E[r, 2] * C[2, c]
+        out[r, 3] += E[r, 3]
+    out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
+
+
+@kernel
+def move(cTo: np.ndarray, xi: np.ndarray, dt: float) -> None:
+    """Move every pose ``cTo (N, 4, 4)`` in place by its camera twist ``xi (N, 6)`` for ``dt`` seconds (SPEC I.8)."""
+    out = np.empty((4, 4))
+    for i in range(cTo.shape[0]):
+        move_row(cTo[i], xi[i], dt, out)
+        cTo[i] = out
+
+
+@kernel
+def moved(C: np.ndarray, xi: np.ndarray, dt: float) -> np.ndarray:
+    """``exp(-xi^ dt) C`` as a new pose (one pose ``C (4, 4)``, one twist ``xi (6,)``; SPEC I.8)."""
+    out = np.empty((4, 4))
+    move_row(C, xi, dt, out)
+    return out
+
+
+@parallel_kernel
+def move_parallel(cTo: np.ndarray, xi: np.ndarray, dt: float) -> None:
+    """:func:`move` on numba's threads (each row independent: the same results)."""
+    for i in prange(cTo.shape[0]):
+        out = np.empty((4, 4))
+        move_row(cTo[i], xi[i], dt, out)
+        cTo[i] = out
+
+
+@kernel
+def pose_error_row(C: np.ndarray, g_center: np.ndarray, g_R: np.ndarray) -> tuple[float, float]:
+    """``(|c - c*|, angle(R R*^T))``: camera centres ``c = -R^T t`` (target frame) and the relative rotation's angle
+    ``acos((tr(R R*^T) - 1) / 2)`` (docs/conventions.md, 'Pose error')."""
+    tx, ty, tz = C[0, 3], C[1, 3], C[2, 3]
+    dx = -(C[0, 0] * tx + C[1, 0] * ty + C[2, 0] * tz) - g_center[0]
+    dy = -(C[0, 1] * tx + C[1, 1] * ty + C[2, 1] * tz) - g_center[1]
+    dz = -(C[0, 2] * tx + C[1, 2] * ty + C[2, 2] * tz) - g_center[2]
+    tr = 0.0
+    for r in range(3):
+        for c in range(3):
+            tr += C[r, c] * g_R[r, c]
+    cos = 0.5 * (tr - 1.0)
+    cos = min(1.0, max(-1.0, cos))
+    return math.sqrt(dx * dx + dy * dy + dz * dz), math.acos(cos)

@@ -1,0 +1,173 @@
+"""Balls as kernels: per ball ``(xg, yg, a)``, ``a = (n20 + n02) / 2`` (seed 001 eq. (9), AMB-001-5), from the
+closed forms of SPEC II.4; mutual occlusion when two image discs overlap (exact cone test); each ball's occlusion
+sample is its surface point nearest to the camera. Used by :class:`vs_gym.features.spheres.SpheresFeature`.
+
+``B`` packs the balls (target frame): one row ``(x, y, z, r)`` each.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vs_gym.core.jit import kernel, parallel_kernel, prange
+from vs_gym.core.view import admissible_row, eye_row, observe_row, quantize_row, view_row
+
+
+@kernel
+def centres_row(C: np.ndarray, B: np.ndarray, cc: np.ndarray) -> None:
+    """Camera-frame centres ``cc (k, 3)``."""
+    for j in range(B.shape[0]):
+        x, y, z = B[j, 0], B[j, 1], B[j, 2]
+        for r in range(3):
+            cc[j, r] = C[r, 0] * x + C[r, 1] * y + C[r, 2] * z + C[r, 3]
+
+
+@kernel
+def features_row(cc: np.ndarray, B: np.ndarray, s: np.ndarray) -> float:
+    """``(xg, yg, a)`` per ball (SPEC II.4 closed forms, ``mu = 4 n``): ``xg = x0 z0 / (z0^2 - r^2)``, ``yg = y0 z0
+    / (z0^2 - r^2)``, ``a = r^2 (x0^2 + y0^2 + 2 (z0^2 - r^2)) / (8 (z0^2 - r^2)^2)``; returns the smallest depth
+    ``min(z0 - r)``."""
+    depth = np.inf
+    for j in range(B.shape[0]):
+        x0, y0, z0 = cc[j, 0], cc[j, 1], cc[j, 2]
+        r2 = B[j, 3] * B[j, 3]
+        den = z0 * z0 - r2
+        s[3 * j] = x0 * z0 / den
+        s[3 * j + 1] = y0 * z0 / den
+        s[3 * j + 2] = r2 * (x0 * x0 + y0 * y0 + 2.0 * (z0 * z0 - r2)) / (8.0 * den * den)
+        d = z0 - B[j, 3]
+        if not d >= depth:
+            depth = d
+    return depth
+
+
+@kernel
+def keypoints_row(s: np.ndarray, kp: np.ndarray) -> None:
+    """Centre and the four extreme points of each image disc (``n20 = n02 = a``, ``n11 = 0``: radius
+    ``2 sqrt(a)``; conventions, 'Key points')."""
+    for j in range(s.shape[0] // 3):
+        x, y, a = s[3 * j], s[3 * j + 1], s[3 * j + 2]
+        h = 2.0 * math.sqrt(a) if a > 0.0 else 0.0
+        k = 5 * j
+        kp[k, 0], kp[k, 1] = x, y
+        kp[k + 1, 0], kp[k + 1, 1] = x + h, y
+        kp[k + 2, 0], kp[k + 2, 1] = x - h, y
+        kp[k + 3, 0], kp[k + 3, 1] = x, y + h
+        kp[k + 4, 0], kp[k + 4, 1] = x, y - h
+
+
+@kernel
+def mutual_row(cc: np.ndarray, B: np.ndarray) -> bool:
+    """Two image discs overlap: the angle between the centres' rays is below the sum of the angular radii
+    ``asin(r / d)``, ``cos(angle) > sqrt(1 - s_i^2) sqrt(1 - s_j^2) - s_i s_j`` with ``s = r / d`` (a camera inside
+    both balls counts too)."""
+    k = B.shape[0]
+    for i in range(k):
+        di = math.sqrt(cc[i, 0] * cc[i, 0] + cc[i, 1] * cc[i, 1] + cc[i, 2] * cc[i, 2])
+        si = min(B[i, 3] / di, 1.0)
+        ci = math.sqrt(1.0 - si * si)
+        for j in range(i + 1, k):
+            dj = math.sqrt(cc[j, 0] * cc[j, 0] + cc[j, 1] * cc[j, 1] + cc[j, 2] * cc[j, 2])
+            sj = min(B[j, 3] / dj, 1.0)
+            cj = math.sqrt(1.0 - sj * sj)
+            cos_ang = (cc[i, 0] * cc[j, 0] + cc[i, 1] * cc[j, 1] + cc[i, 2] * cc[j, 2]) / (di * dj)
+            if ci * cj - si * sj < cos_ang or (ci == 0.0 and cj == 0.0):
+                return True
+    return False
+
+
+@kernel
+def samples_row(C: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
+    """Each ball's surface point nearest to the camera (target frame), ``out (k, 3)``."""
+    eye = np.empty(3)
+    eye_row(C, eye)
+    for j in range(B.shape[0]):
+        d0, d1, d2 = eye[0] - B[j, 0], eye[1] - B[j, 1], eye[2] - B[j, 2]
+        n = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        r = B[j, 3]
+        out[j, 0], out[j, 1], out[j, 2] = B[j, 0] + r * d0 / n, B[j, 1] + r * d1 / n, B[j, 2] + r * d2 / n
+
+
+@kernel
+def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noisy: bool, quantize: bool,
+             B: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
+             initial: np.ndarray, ext_code: np.ndarray, s_true: np.ndarray, kp_true: np.ndarray, s32: np.ndarray,
+             s_obs: np.ndarray, kp_obs: np.ndarray, code: np.ndarray, margin: np.ndarray,
+             altered: np.ndarray) -> None:
+    """Row ``i`` of :func:`view`."""
+    C = cTo[i]
+    k = B.shape[0]
+    cc = np.empty((k, 3))
+    centres_row(C, B, cc)
+    front = features_row(cc, B, s_true[i]) > cfg[6]
+    if not front:
+        s_true[i] = s_prev[i]
+    elif quantize:
+        quantize_row(s_true[i])
+    keypoints_row(s_true[i], kp_true[i])
+    samples = np.empty((k, 3))
+    if boxes.shape[0] + balls.shape[0] > 0:
+        samples_row(C, B, samples)
+    c, m = view_row(C, kp_true[i], front, True, mutual_row(cc, B), samples, cfg, boxes, balls, collide,
+                    initial[i], ext_code[i])
+    code[i], margin[i] = c, m
+    altered[i] = observe_row(s_true[i], delta[i], noisy, c, cfg[9], s32[i], s_obs[i])
+    keypoints_row(s_obs[i], kp_obs[i])
+
+
+@kernel
+def view(cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial, ext_code,
+         s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
+    """The view of every row (:meth:`vs_gym.core.task.TaskCore.view`)."""
+    for i in range(cTo.shape[0]):
+        view_one(i, cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial, ext_code,
+                 s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered)
+
+
+@parallel_kernel
+def view_parallel(cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial,
+                  ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
+    """:func:`view` on numba's threads (rows are independent: the same results)."""
+    for i in prange(cTo.shape[0]):
+        view_one(i, cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial, ext_code,
+                 s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered)
+
+
+@kernel
+def accept(cTo: np.ndarray, B: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
+           cone: np.ndarray, ok: np.ndarray) -> None:
+    """Start candidates that are visible with ``cfg``'s margin, collision-free and, when ``cone[3] > 0``, inside
+    seed 000's admissible set."""
+    k = B.shape[0]
+    s = np.empty(3 * k)
+    kp = np.empty((5 * k, 2))
+    cc = np.empty((k, 3))
+    samples = np.empty((k, 3))
+    for i in range(cTo.shape[0]):
+        C = cTo[i]
+        centres_row(C, B, cc)
+        front = features_row(cc, B, s) > cfg[6]
+        keypoints_row(s, kp)
+        if boxes.shape[0] + balls.shape[0] > 0:
+            samples_row(C, B, samples)
+        c, _ = view_row(C, kp, front, True, mutual_row(cc, B), samples, cfg, boxes, balls, collide, False, 0)
+        ok[i] = c == 0 and (cone[3] == 0.0 or admissible_row(C, cone[0], cone[1], cone[2]))
+
+
+@kernel
+def project(cTo: np.ndarray, B: np.ndarray, s: np.ndarray, depth: np.ndarray, mutual: np.ndarray) -> None:
+    """Features ``(N, 3k)``, smallest depths and mutual occlusion of poses ``(N, 4, 4)``."""
+    cc = np.empty((B.shape[0], 3))
+    for i in range(cTo.shape[0]):
+        centres_row(cTo[i], B, cc)
+        depth[i] = features_row(cc, B, s[i])
+        mutual[i] = mutual_row(cc, B)
+
+
+@kernel
+def keypoints(s: np.ndarray, kp: np.ndarray) -> None:
+    """Key points ``(N, 5k, 2)`` of features ``(N, 3k)``."""
+    for i in range(s.shape[0]):
+        keypoints_row(s[i], kp[i])

@@ -1,0 +1,146 @@
+"""``TaskCore``: one task's constants, and the calls that make a step of it from poses (docs/architecture.md).
+
+The single env calls it with ``N = 1``, the native batch with its ``N`` sub-envs; only the plant differs (the
+free camera's pose update is :meth:`TaskCore.move`; the Panda feeds its poses and its collision flag). A step is
+two kernel calls: :meth:`TaskCore.view` (the target kind's kernel: features, key points, visibility code, the
+observation's rounding) and :meth:`TaskCore.outcome` (error, success hold, reward, termination, pose error).
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from vs_gym.core import outcome as _outcome
+from vs_gym.core import se3
+
+Array = NDArray[np.float64]
+#: batches at least this large run on numba's thread pool (smaller ones: one thread, no start-up cost)
+PARALLEL_MIN_ROWS = 512
+
+
+class View(NamedTuple):
+    """What the camera sees at each of ``N`` poses (all arrays over rows)."""
+
+    s_true: Array  # (N, dim) exact features rounded to float32 (the last observation where not in front)
+    kp_true: Array  # (N, k, 2) their key points
+    s32: NDArray[np.float32]  # (N, dim) the observation's features
+    s_obs: Array  # (N, dim) the same as float64
+    kp_obs: Array  # (N, k, 2) their key points
+    code: NDArray[np.int64]  # (N,) reason code (vs_gym.core.reasons), before the success test
+    margin_px: Array  # (N,) smallest key-point distance to the image border (-inf behind the camera plane)
+    altered: NDArray[np.bool_]  # (N,) the observation differs from the true features
+
+
+class Outcome(NamedTuple):
+    """What a view means for the task (all arrays over rows)."""
+
+    code: NDArray[np.int64]  # (N,) final reason code (SUCCESS where the hold is complete)
+    terminated: NDArray[np.bool_]
+    success: NDArray[np.bool_]
+    reward: Array
+    err_px: Array  # error of the true features to the goal (pixels)
+    px_true: Array  # (N, dim) true features in pixel units
+    px_obs: Array  # (N, dim) observed features in pixel units
+    pose_m: Array
+    pose_rad: Array
+
+
+class TaskCore:
+    """The constants of one task (target kind, camera, obstacles, goal, thresholds, reward) and its kernels.
+
+    ``features`` is the target's :class:`~vs_gym.features.base.FeatureSet`, whose ``core_view``/``core_accept``/
+    ``core_keypoints`` run its kind's kernels; ``collide``: the camera ball collides with obstacles (free camera).
+    """
+
+    def __init__(self, features: Any, camera: Any, scenario: Any, goal_pose: Array, goal_kp: Array,
+                 reward_type: str, collide: bool, obs_bound: float) -> None:
+        from vs_gym.obstacles import obstacle_arrays
+
+        sc = scenario
+        self.features = features
+        self.dim = features.dim
+        self.n_kp = int(goal_kp.shape[0])
+        self.boxes, self.balls = obstacle_arrays(sc.obstacles)
+        self.collide = bool(collide)
+        self.limits = np.array([sc.max_linear_speed] * 3 + [sc.max_angular_speed] * 3, dtype=float)
+        self.dt = float(sc.dt)
+        xmin, xmax, ymin, ymax = camera.normalized_bounds
+        self._cam = [xmin, xmax, ymin, ymax, camera.fx, camera.fy, camera.near]
+        self.cfg = self.view_cfg(sc.fov_margin_px, obs_bound, sc.camera_radius)
+        self.obs_bound = float(obs_bound)
+        self.radius = float(sc.camera_radius)
+        self.ocfg = np.array([camera.fx, camera.fy, sc.success_threshold_px, sc.success_hold_steps,
+                              1.0 if reward_type == "dense" else 0.0, sc.reward_scale_px, sc.failure_penalty])
+        self.goal_kp = np.ascontiguousarray(goal_kp, dtype=float)
+        G = np.asarray(goal_pose, dtype=float)
+        self.goal_center = -(G[:3, :3].T @ G[:3, 3])
+        self.goal_R = np.ascontiguousarray(G[:3, :3])
+        self.feat_scale, self.feat_offset = features.pixel_affine(camera)
+
+    def view_cfg(self, margin_px: float, obs_bound: float = 0.0, radius: float | None = None) -> Array:
+        """The ``cfg`` of :mod:`vs_gym.core.view` for a FOV margin (the env's, or a start sampler's)."""
+        r = self.radius if radius is None else radius
+        return np.array(self._cam + [float(margin_px), float(r), float(obs_bound)])
+
+    # ------------------------------------------------------------------ kernels
+    def move(self, cTo: Array, actions: Array) -> None:
+        """Free camera: every pose ``cTo (N, 4, 4)`` moved in place by its normalised action (twist = action x speed
+        limits) for ``dt`` (SPEC I.8)."""
+        xi = np.ascontiguousarray(actions * self.limits)
+        (se3.move_parallel if len(cTo) >= PARALLEL_MIN_ROWS else se3.move)(cTo, xi, self.dt)
+
+    def view(self, cTo: Array, s_prev: Array, initial: NDArray[np.bool_], ext_code: NDArray[np.int64] | None = None,
+             delta: Array | None = None, quantize: bool = True) -> View:
+        """Features and visibility of poses ``(N, 4, 4)``; ``s_prev`` the last observations (kept where the target
+        reaches the camera plane), ``initial`` rows just reset (no collision, no hold), ``ext_code`` a plant's own
+        reason codes (e.g. the arm's collision), ``delta`` feature noise added before rounding."""
+        n = cTo.shape[0]
+        d, k = self.dim, self.n_kp
+        noisy = delta is not None
+        if delta is None:
+            delta = s_prev  # unused
+        if ext_code is None:
+            ext_code = np.zeros(n, dtype=np.int64)
+        out = View(np.empty((n, d)), np.empty((n, k, 2)), np.empty((n, d), dtype=np.float32), np.empty((n, d)),
+                   np.empty((n, k, 2)), np.empty(n, dtype=np.int64), np.empty(n), np.empty(n, dtype=bool))
+        self.features.core_view(cTo, s_prev, delta, noisy, quantize, self.cfg, self.boxes, self.balls, self.collide,
+                                initial, ext_code, *out, parallel=n >= PARALLEL_MIN_ROWS)
+        return out
+
+    def outcome(self, cTo: Array, view: View, initial: NDArray[np.bool_], hold: NDArray[np.int64]) -> Outcome:
+        """Error, success hold (``hold`` updated in place), reward, termination and pose error of ``view``."""
+        n = cTo.shape[0]
+        code = view.code.copy()
+        out = Outcome(code, np.empty(n, dtype=bool), np.empty(n, dtype=bool), np.empty(n), np.empty(n),
+                      np.empty((n, self.dim)), np.empty((n, self.dim)), np.empty(n), np.empty(n))
+        _outcome.outcome(cTo, view.s_true, view.s_obs, view.kp_true, view.kp_obs, view.altered, code, initial, hold,
+                         self.goal_kp, self.ocfg, self.goal_center, self.goal_R, self.feat_scale, self.feat_offset,
+                         out.err_px, out.px_true, out.px_obs, out.reward, out.terminated, out.success, out.pose_m,
+                         out.pose_rad)
+        return out
+
+    def accept(self, cTo: Array, margin_px: float, cone: tuple[float, float, float] | None) -> NDArray[np.bool_]:
+        """Start candidates ``(M, 4, 4)`` visible with ``margin_px``, collision-free (free camera) and inside V' if
+        ``cone`` is given (the start sampler's acceptance test)."""
+        ok = np.empty(cTo.shape[0], dtype=bool)
+        c = np.zeros(4) if cone is None else np.array([*cone, 1.0])
+        self.features.core_accept(np.ascontiguousarray(cTo), self.view_cfg(margin_px), self.boxes, self.balls,
+                                  self.collide, c, ok)
+        return ok
+
+    def observe_measured(self, s_true: Array, s_raw: Array, clip: bool) -> tuple[Any, Array, Array,
+                                                                                 NDArray[np.bool_]]:
+        """``(s32, s_obs, kp_obs, altered)`` of features observed outside the core (the rendered sensor's), rounded
+        to float32 and, if ``clip``, clipped into the observation box as :func:`vs_gym.core.view.observe_row` does."""
+        s32 = np.array(s_raw, dtype=np.float32).reshape(-1, self.dim)
+        if clip:
+            for i in range(s32.shape[0]):
+                if not float(np.abs(s32[i]).max()) < self.obs_bound:
+                    s32[i] = np.clip(np.nan_to_num(s32[i], nan=0.0), -self.obs_bound, self.obs_bound)
+        s_obs = s32.astype(np.float64)
+        kp = np.empty((s32.shape[0], self.n_kp, 2))
+        self.features.core_keypoints(s_obs, kp)
+        return s32, s_obs, kp, ~np.all(s_obs == s_true, axis=1)
