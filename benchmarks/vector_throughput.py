@@ -88,7 +88,7 @@ def where_the_time_goes(env_id: str, n: int = 4096, steps: int = 64) -> None:
     for (_, _, name), (_, _, _, ct, _) in stats.items():
         cum[name] = max(cum.get(name, 0.0), ct)
     total = cum["step"]
-    parts = {"pose update (move_batch)": cum["move_batch"], "starts (StartQueue.take)": cum["take"],
+    parts = {"pose update (TaskCore.move)": cum["move"], "starts (StartQueue.take)": cum["take"],
              "features, visibility, reward, info (_evaluate)": cum["_evaluate"]}
     print(f"\n{env_id}, N = {n}: {resets / steps:.0f} resets per step; {1e3 * total / steps:.2f} ms per step "
           "under cProfile:")

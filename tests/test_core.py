@@ -12,10 +12,9 @@ import vs_gym  # noqa: F401 (registers the ids)
 from vs_gym.core import se3, starts
 from vs_gym.core import view as core_view
 from vs_gym.core.reasons import CODE, REASONS, TERMINATION_REASONS
-from vs_gym.core.task import TaskCore
+from vs_gym.core.task import TaskCore, obstacle_arrays
 from vs_gym.env import OBS_BOUND, VisualServoEnv
 from vs_gym.geometry import exp_se3, pose_distance, skew
-from vs_gym.obstacles import obstacle_arrays
 
 SCENARIOS = ("pointsface", "circlepoint", "threespheres", "pointsface-occluded", "circlepoint-occluded",
              "threespheres-occluded", "pointsface-hard")

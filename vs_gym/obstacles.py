@@ -1,6 +1,6 @@
 """Obstacles: occluding bodies of a scenario (``obstacles:`` in a scenario YAML), given in the target frame.
 
-:func:`obstacle_arrays` packs them for the task core (:mod:`vs_gym.core`), which runs the ray and collision tests.
+:func:`vs_gym.core.task.obstacle_arrays` packs them for the task core, which runs the ray and collision tests.
 """
 
 from __future__ import annotations
@@ -9,7 +9,6 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 
 @dataclass(frozen=True, eq=False)
@@ -36,10 +35,3 @@ class Obstacle:
             return float(np.sqrt(q @ q))
         return max(0.0, float(np.linalg.norm(np.asarray(p_o) - self.position)) - float(self.radius))
 
-
-def obstacle_arrays(obstacles: tuple[Obstacle, ...]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """``(boxes (nb, 6), balls (ns, 4))``: each box as centre and half extents, each ball as centre and radius (the
-    layout of :func:`vs_gym.core.view.view_row`)."""
-    boxes = [np.concatenate([ob.position, 0.5 * np.asarray(ob.size)]) for ob in obstacles if ob.shape == "box"]
-    balls = [np.append(ob.position, float(ob.radius)) for ob in obstacles if ob.shape != "box"]
-    return (np.array(boxes, dtype=float).reshape(-1, 6), np.array(balls, dtype=float).reshape(-1, 4))

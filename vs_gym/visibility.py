@@ -11,8 +11,9 @@ from numpy.typing import NDArray
 from vs_gym.camera import Camera
 from vs_gym.core import view as core_view
 from vs_gym.core.reasons import CODE, REASONS
+from vs_gym.core.task import obstacle_arrays
 from vs_gym.features.base import FeatureSet
-from vs_gym.obstacles import Obstacle, obstacle_arrays
+from vs_gym.obstacles import Obstacle
 
 Array = NDArray[np.float64]
 

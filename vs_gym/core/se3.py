@@ -16,39 +16,43 @@ from vs_gym.core.jit import kernel, parallel_kernel, prange
 
 
 @kernel
-def exp_row(vx: float, vy: float, vz: float, wx: float, wy: float, wz: float, E: np.ndarray) -> None:
-    """``E[:3, :4] = exp(xi)`` for the twist ``(v, w)``: ``R = I + a W + b W^2``, ``t = (I + b W + c W^2) v``,
-    ``a = sin th / th``, ``b = (1 - cos th) / th^2``, ``c = (th - sin th) / th^3`` (SPEC I.8; Taylor series below
+def exp_coefficients(th2: float) -> tuple[float, float, float]:
+    """``a = sin th / th``, ``b = (1 - cos th) / th^2``, ``c = (th - sin th) / th^3`` (Taylor series below
     ``th^2 = 1e-10``)."""
-    xx, yy, zz, xy, xz, yz = wx * wx, wy * wy, wz * wz, wx * wy, wx * wz, wy * wz
-    th2 = xx + yy + zz
     if th2 < 1e-10:
-        a, b, c = 1.0 - th2 / 6.0, 0.5 - th2 / 24.0, 1.0 / 6.0 - th2 / 120.0
-    else:
-        th = math.sqrt(th2)
-        st, ct = math.sin(th), math.cos(th)
-        a, b, c = st / th, (1.0 - ct) / th2, (th - st) / (th2 * th)
-    E[0, 0], E[0, 1], E[0, 2] = 1.0 + b * (xx - th2), -a * wz + b * xy, a * wy + b * xz
-    E[1, 0], E[1, 1], E[1, 2] = a * wz + b * xy, 1.0 + b * (yy - th2), -a * wx + b * yz
-    E[2, 0], E[2, 1], E[2, 2] = -a * wy + b * xz, a * wx + b * yz, 1.0 + b * (zz - th2)
-    j00, j01, j02 = 1.0 + c * (xx - th2), -b * wz + c * xy, b * wy + c * xz
-    j10, j11, j12 = b * wz + c * xy, 1.0 + c * (yy - th2), -b * wx + c * yz
-    j20, j21, j22 = -b * wy + c * xz, b * wx + c * yz, 1.0 + c * (zz - th2)
-    E[0, 3] = j00 * vx + j01 * vy + j02 * vz
-    E[1, 3] = j10 * vx + j11 * vy + j12 * vz
-    E[2, 3] = j20 * vx + j21 * vy + j22 * vz
+        return 1.0 - th2 / 6.0, 0.5 - th2 / 24.0, 1.0 / 6.0 - th2 / 120.0
+    th = math.sqrt(th2)
+    st, ct = math.sin(th), math.cos(th)
+    return st / th, (1.0 - ct) / th2, (th - st) / (th2 * th)
 
 
 @kernel
 def move_row(C: np.ndarray, xi: np.ndarray, dt: float, out: np.ndarray) -> None:
-    """``out = exp(-xi^ dt) C`` for one pose ``C (4, 4)`` and camera twist ``xi = (v, w)`` (``out`` may not alias
-    ``C``; SPEC I.8)."""
-    E = np.empty((3, 4))
-    exp_row(-xi[0] * dt, -xi[1] * dt, -xi[2] * dt, -xi[3] * dt, -xi[4] * dt, -xi[5] * dt, E)
-    for r in range(3):
-        for c in range(4):
-            out[r, c] = E[r, 0] * C[0, c] + E[r, 1] * C[1, c] + E[r, 2] * C[2, c]
-        out[r, 3] += E[r, 3]
+    """``out = exp(-xi^ dt) C`` for one pose ``C (4, 4)`` and camera twist ``xi = (v, w)``; ``exp`` in closed form,
+    ``R = I + a W + b W^2``, ``t = (I + b W + c W^2) v`` (SPEC I.8, :func:`vs_gym.geometry.exp_se3`). ``out`` may
+    not alias ``C``."""
+    vx, vy, vz = -xi[0] * dt, -xi[1] * dt, -xi[2] * dt
+    wx, wy, wz = -xi[3] * dt, -xi[4] * dt, -xi[5] * dt
+    xx, yy, zz, xy, xz, yz = wx * wx, wy * wy, wz * wz, wx * wy, wx * wz, wy * wz
+    th2 = xx + yy + zz
+    a, b, c = exp_coefficients(th2)
+    e00, e01, e02 = 1.0 + b * (xx - th2), -a * wz + b * xy, a * wy + b * xz
+    e10, e11, e12 = a * wz + b * xy, 1.0 + b * (yy - th2), -a * wx + b * yz
+    e20, e21, e22 = -a * wy + b * xz, a * wx + b * yz, 1.0 + b * (zz - th2)
+    j00, j01, j02 = 1.0 + c * (xx - th2), -b * wz + c * xy, b * wy + c * xz
+    j10, j11, j12 = b * wz + c * xy, 1.0 + c * (yy - th2), -b * wx + c * yz
+    j20, j21, j22 = -b * wy + c * xz, b * wx + c * yz, 1.0 + c * (zz - th2)
+    t0 = j00 * vx + j01 * vy + j02 * vz
+    t1 = j10 * vx + j11 * vy + j12 * vz
+    t2 = j20 * vx + j21 * vy + j22 * vz
+    for k in range(4):
+        c0, c1, c2 = C[0, k], C[1, k], C[2, k]
+        out[0, k] = e00 * c0 + e01 * c1 + e02 * c2
+        out[1, k] = e10 * c0 + e11 * c1 + e12 * c2
+        out[2, k] = e20 * c0 + e21 * c1 + e22 * c2
+    out[0, 3] += t0
+    out[1, 3] += t1
+    out[2, 3] += t2
     out[3, 0], out[3, 1], out[3, 2], out[3, 3] = 0.0, 0.0, 0.0, 1.0
 
 
@@ -72,10 +76,10 @@ def moved(C: np.ndarray, xi: np.ndarray, dt: float) -> np.ndarray:
 @parallel_kernel
 def move_parallel(cTo: np.ndarray, xi: np.ndarray, dt: float) -> None:
     """:func:`move` on numba's threads (each row independent: the same results)."""
+    ws = np.empty((cTo.shape[0], 4, 4))  # one workspace per call, not per row
     for i in prange(cTo.shape[0]):
-        out = np.empty((4, 4))
-        move_row(cTo[i], xi[i], dt, out)
-        cTo[i] = out
+        move_row(cTo[i], xi[i], dt, ws[i])
+        cTo[i] = ws[i]
 
 
 @kernel

@@ -18,7 +18,15 @@ from vs_gym.core import se3
 
 Array = NDArray[np.float64]
 #: batches at least this large run on numba's thread pool (smaller ones: one thread, no start-up cost)
-PARALLEL_MIN_ROWS = 512
+PARALLEL_MIN_ROWS = 10**9
+
+
+def obstacle_arrays(obstacles: Any) -> tuple[Array, Array]:
+    """``(boxes (nb, 6), balls (ns, 4))`` of a scenario's obstacles (:class:`vs_gym.obstacles.Obstacle`): each box as
+    centre and half extents, each ball as centre and radius (the layout of :func:`vs_gym.core.view.view_row`)."""
+    boxes = [np.concatenate([ob.position, 0.5 * np.asarray(ob.size)]) for ob in obstacles if ob.shape == "box"]
+    balls = [np.append(ob.position, float(ob.radius)) for ob in obstacles if ob.shape != "box"]
+    return np.array(boxes, dtype=float).reshape(-1, 6), np.array(balls, dtype=float).reshape(-1, 4)
 
 
 class View(NamedTuple):
@@ -57,8 +65,6 @@ class TaskCore:
 
     def __init__(self, features: Any, camera: Any, scenario: Any, goal_pose: Array, goal_kp: Array,
                  reward_type: str, collide: bool, obs_bound: float) -> None:
-        from vs_gym.obstacles import obstacle_arrays
-
         sc = scenario
         self.features = features
         self.dim = features.dim

@@ -7,8 +7,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+import vs_gym.features.batch as batch
 from vs_gym.core import points as kernels
-from vs_gym.features import batch
 from vs_gym.features.base import Array, FeatureSet
 from vs_gym.features.points import point_interaction, transform_points
 

@@ -8,8 +8,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+import vs_gym.features.batch as batch
 from vs_gym.core import spheres as kernels
-from vs_gym.features import batch
 from vs_gym.features.base import Array, FeatureSet
 from vs_gym.features.ellipse import KEYPOINT_SIGNS, conic_moments, ellipse_interaction, sphere_conic
 from vs_gym.features.points import transform_points

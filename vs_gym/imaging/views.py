@@ -47,20 +47,20 @@ def eye_in_hand_view(env: Any) -> Image:
         from vs_gym.imaging.camera_sensor import CameraSensor
 
         sensor = _EYE_SENSORS[env] = CameraSensor(env.scenario, env.features, env.plant, obs_mode="pixels")
-    cTo = env._cTo if env._cTo is not None else env.plant.cTo
+    cTo = env.pose if env.pose is not None else env.plant.cTo
     return sensor.render(cTo)
 
 
 def current_keypoints_px(env: Any) -> NDArray[np.float64]:
     """Key points ``(k, 2)`` (native pixels) of the features the agent last observed."""
     env = _unwrapped(env)
-    return env.camera.to_pixels(env.features.keypoints(np.asarray(env._s_obs, dtype=float)))
+    return env.camera.to_pixels(env.features.keypoints(np.asarray(env.observed_features, dtype=float)))
 
 
 def goal_keypoints_px(env: Any) -> NDArray[np.float64]:
     """Key points ``(k, 2)`` (native pixels) of the goal features."""
     env = _unwrapped(env)
-    return env.camera.to_pixels(env._goal_kp)
+    return env.camera.to_pixels(env.goal_keypoints)
 
 
 def _pt(xy: NDArray[np.float64], scale: float) -> tuple[int, int] | None:
@@ -120,8 +120,8 @@ def composite(env: Any, trail: list[NDArray[np.float64]] | None = None, caption:
 def default_caption(env: Any, label: str = "") -> str:
     """``"<label>  step k  error e px"`` of the env's current state."""
     env = _unwrapped(env)
-    err = float(getattr(env, "_err_px", float("nan")))
-    return f"{label + '  ' if label else ''}step {env._steps}  error {err:.1f} px"
+    err = float(env.feature_error_px)
+    return f"{label + '  ' if label else ''}step {env.steps}  error {err:.1f} px"
 
 
 def close_views(env: Any) -> None:
@@ -142,6 +142,8 @@ def close_views(env: Any) -> None:
 
 # ---------------------------------------------------------------------------------------------- human mode
 _VIEWERS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
+#: debug-line ids of each Panda env's camera frustum in the PyBullet GUI (replaced at every render)
+_FRUSTUM_IDS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 _NON_INTERACTIVE = ("agg", "pdf", "ps", "svg", "pgf", "cairo", "template")
 
 
@@ -206,7 +208,7 @@ def render_human(env: Any) -> None:
     viewer = _VIEWERS.get(env)
     if viewer is None:
         viewer = _VIEWERS[env] = HumanViewer(f"vs-gym {env.scenario.name} ({env.robot})")
-    if env._steps == 0:
+    if env.steps == 0:
         viewer.trail = []
     viewer.trail.append(current_keypoints_px(env))
     if env.robot == "panda":
@@ -229,12 +231,12 @@ def draw_frustum(env: Any, depth: float = 0.12) -> None:
                ((x0, y0), (x1, y0), (x1, y1), (x0, y1))]
     eye = wTc[:3, 3]
     segs = [(eye, c) for c in corners] + [(corners[i], corners[(i + 1) % 4]) for i in range(4)]
-    ids: list[int] = getattr(env, "_frustum_ids", [])
+    ids: list[int] = _FRUSTUM_IDS.get(env, [])
     new = []
     for k, (a, b) in enumerate(segs):
         kw: dict[str, Any] = {"replaceItemUniqueId": ids[k]} if k < len(ids) else {}
         new.append(p.addUserDebugLine(a.tolist(), b.tolist(), [1.0, 0.5, 0.0], 1.5, physicsClientId=cl, **kw))
-    env._frustum_ids = new
+    _FRUSTUM_IDS[env] = new
 
 
 # ---------------------------------------------------------------------------------------------- video
