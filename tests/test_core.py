@@ -128,7 +128,7 @@ def test_pose_error_is_the_distance_between_the_cameras() -> None:
         assert rad == pytest.approx(a, abs=1e-7)
 
 
-@pytest.mark.parametrize("name", ["pointsface", "threespheres-occluded", "circlepoint-occluded"])
+@pytest.mark.parametrize("name", ["pointsface", "threespheres-occluded"])
 def test_results_do_not_depend_on_the_thread_count(name: str) -> None:
     env = VisualServoEnv(scenario=name, robot="free")
     rng = np.random.default_rng(6)

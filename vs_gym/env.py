@@ -242,10 +242,12 @@ class VisualServoEnv(gym.Env):
     # ------------------------------------------------------------------ Gymnasium API
     def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[dict, dict]:
         """Start an episode. Atomic: a reset that raises (bad option, unreachable pose) leaves the env needing a
-        reset, and :meth:`step` refuses to go on with the old episode until one succeeds."""
-        super().reset(seed=seed)
+        reset, and :meth:`step` refuses to go on with the old episode until one succeeds; a bad ``seed`` changes no
+        generator."""
         self._cTo = None
         try:
+            check_seed(seed)
+            super().reset(seed=seed)
             obs, info = self._reset(options)
         except Exception as e:
             self._failed_reset = f"{type(e).__name__}: {e}"
@@ -278,6 +280,10 @@ class VisualServoEnv(gym.Env):
             reason, margin, _ = check_visibility(self.features, cTo, sc.camera, sc.fov_margin_px, sc.obstacles)
             if reason is not None:
                 raise ValueError(f"initial_pose is not visible: {reason} (min feature margin {margin:.1f} px)")
+            distance = float(np.linalg.norm(cTo[:3, 3]))
+            if self._sensor is not None and distance >= sc.camera.far:
+                raise ValueError(f"initial_pose puts the target {distance:.2f} m away, beyond the rendered camera's "
+                                 f"far plane ({sc.camera.far} m)")
             self.plant.reset(cTo)  # raises ValueError if the arm cannot reach it
             if self.plant.in_collision():
                 raise ValueError("initial_pose collides with an obstacle (the free camera's body is a ball of "
@@ -513,6 +519,14 @@ class VisualServoEnv(gym.Env):
         self.plant = self._make_plant()
         self.plant.set_state(plant_state)
         self._sensor = self._make_sensor()
+
+
+def check_seed(seed: Any) -> None:
+    """``ValueError`` naming ``seed`` unless it is None or an integer >= 0 (what Gymnasium's seeding accepts)."""
+    if seed is None:
+        return
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f"seed={seed!r} must be None or an integer >= 0")
 
 
 def failure_mask(info: Any, shape: tuple[int, ...]) -> Array:

@@ -25,7 +25,7 @@ from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
 from vs_gym.core.reasons import REASON_OBJECTS, REASONS
-from vs_gym.env import MAX_START_TRIES, VisualServoEnv
+from vs_gym.env import MAX_START_TRIES, VisualServoEnv, check_seed
 from vs_gym.start_queue import StartQueue
 
 Array = NDArray[np.float64]
@@ -57,6 +57,9 @@ class VisualServoVectorEnv(VectorEnv):
     def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, **env_kwargs: Any) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs={num_envs!r} must be an integer >= 1")
+        if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or not isinstance(
+                max_episode_steps, (int, np.integer)) or max_episode_steps < 1):
+            raise ValueError(f"max_episode_steps={max_episode_steps!r} must be None or an integer >= 1")
         env_kwargs.setdefault("robot", "panda")  # VisualServoEnv's default, refused below with the alternative
         why = unbatchable(env_kwargs)
         if why is not None:
@@ -93,18 +96,26 @@ class VisualServoVectorEnv(VectorEnv):
               options: dict[str, Any] | None = None) -> tuple[dict[str, Any], dict[str, Any]]:
         """Reset every sub-env: sub-env ``i`` is seeded with ``seed + i`` (a list: one seed each), as
         ``SyncVectorEnv`` does; ``None`` keeps each one's generator (a fresh random one the first time)."""
+        n = self.num_envs
+        self._needs_reset = True  # until this reset succeeds: whatever raises below leaves the batch needing one
         if options:
             raise ValueError(f"reset options {sorted(options)} are not supported by the native batch; {_ALTERNATIVE}")
-        n = self.num_envs
-        self._needs_reset = True  # until this reset succeeds (a start that cannot be sampled raises below)
         if seed is None:
             seeds: list[int | None] = [None] * n
-        elif isinstance(seed, (int, np.integer)):
+        elif isinstance(seed, (int, np.integer)) and not isinstance(seed, bool):
+            check_seed(seed)
             seeds = [int(seed) + i for i in range(n)]
-        else:
+        elif isinstance(seed, (list, tuple, np.ndarray)):
             seeds = list(seed)
             if len(seeds) != n:
                 raise ValueError(f"reset(seed=list) needs {n} seeds, got {len(seeds)}")
+            for i, s_i in enumerate(seeds):  # every seed checked before any generator changes
+                try:
+                    check_seed(s_i)
+                except ValueError as e:
+                    raise ValueError(f"sub-env {i}: {e}") from None
+        else:
+            raise ValueError(f"seed={seed!r} must be None, an integer >= 0 or a list of {n} of them")
         reseeded = [i for i, s in enumerate(seeds) if s is not None or self._rngs[i] is None]
         for i in reseeded:
             self._rngs[i] = gym.utils.seeding.np_random(seeds[i])[0]
@@ -149,7 +160,17 @@ class VisualServoVectorEnv(VectorEnv):
     def reset_envs(self, rows: NDArray[np.int64]) -> tuple[dict[str, Any], dict[str, Any]]:
         """Reset the sub-envs ``rows`` now (for same-step autoreset, e.g. Stable-Baselines3's ``VecEnv``): their
         observations and reset infos (arrays over ``rows``); they are not reset again at the next :meth:`step`."""
-        rows = np.asarray(rows, dtype=np.int64)
+        if self._needs_reset:
+            raise RuntimeError("call reset() before reset_envs()")
+        try:
+            rows = np.asarray(rows)
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"reset_envs needs sub-env indices, got {rows!r}") from e
+        if rows.ndim != 1 or rows.size == 0 or not np.issubdtype(rows.dtype, np.integer):
+            raise ValueError(f"reset_envs needs a non-empty list of sub-env indices, got {rows.tolist()!r}")
+        if rows.min() < 0 or rows.max() >= self.num_envs:
+            raise ValueError(f"reset_envs rows must lie in [0, {self.num_envs}), got {rows.tolist()}")
+        rows = rows.astype(np.int64)
         if len(np.unique(rows)) != len(rows):
             raise ValueError(f"reset_envs needs distinct rows, got {rows.tolist()}")
         self._cTo[rows] = self._starts.take(rows)

@@ -11,11 +11,11 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import kernel, parallel_kernel, prange
+from vs_gym.core.jit import kernel, parallel_kernel, prange, row
 from vs_gym.core.view import admissible_row, observe_row, quantize_row, view_row
 
 
-@kernel
+@row
 def camera_frame_row(C: np.ndarray, G: np.ndarray, cnm: np.ndarray) -> None:
     """``cnm (3, 3)``: the centre, normal and marker in the camera frame."""
     for r in range(3):
@@ -24,7 +24,7 @@ def camera_frame_row(C: np.ndarray, G: np.ndarray, cnm: np.ndarray) -> None:
         cnm[2, r] = C[r, 0] * G[6] + C[r, 1] * G[7] + C[r, 2] * G[8] + C[r, 3]
 
 
-@kernel
+@row
 def features_row(cnm: np.ndarray, r: float, s: np.ndarray) -> float:
     """The features of the camera-frame circle ``cnm`` (radius ``r``) into ``s``; returns its smallest depth
     ``c_z - r sqrt(1 - n_z^2)``. Conic ``K`` of the cone through the circle (seed 001 eqs. (3)-(4)), moments from
@@ -51,7 +51,7 @@ def features_row(cnm: np.ndarray, r: float, s: np.ndarray) -> float:
     return z0 - r * math.sqrt(max(0.0, 1.0 - ga * ga))
 
 
-@kernel
+@row
 def keypoints_row(s: np.ndarray, kp: np.ndarray) -> None:
     """Centroid and the four bounding-box tangency points of the ellipse (``mu = 4 n``: the point of largest x is
     ``(xg + 2 sqrt(n20), yg + 2 n11 / sqrt(n20))``), then the marker (conventions, 'Key points')."""
@@ -68,21 +68,21 @@ def keypoints_row(s: np.ndarray, kp: np.ndarray) -> None:
     kp[5, 0], kp[5, 1] = s[5], s[6]
 
 
-@kernel
+@row
 def facing_row(cnm: np.ndarray) -> bool:
     """The circle's face is seen from its front: ``c . n > 0`` (camera frame)."""
     return cnm[0, 0] * cnm[1, 0] + cnm[0, 1] * cnm[1, 1] + cnm[0, 2] * cnm[1, 2] > 0.0
 
 
-@kernel
+@row
 def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noisy: bool, quantize: bool,
              G: np.ndarray, samples: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray,
              collide: bool, initial: np.ndarray, ext_code: np.ndarray, s_true: np.ndarray, kp_true: np.ndarray,
              s32: np.ndarray, s_obs: np.ndarray, kp_obs: np.ndarray, code: np.ndarray, margin: np.ndarray,
-             altered: np.ndarray) -> None:
-    """Row ``i`` of :func:`view`; ``samples``: the marker and contour points whose lines of sight must be free."""
+             altered: np.ndarray, cnm: np.ndarray) -> None:
+    """Row ``i`` of :func:`view`; ``samples``: the marker and contour points whose lines of sight must be free;
+    ``cnm (3, 3)`` a workspace."""
     C = cTo[i]
-    cnm = np.empty((3, 3))
     camera_frame_row(C, G, cnm)
     front = features_row(cnm, G[9], s_true[i]) > cfg[6]
     if not front:
@@ -101,18 +101,20 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
 def view(cTo, s_prev, delta, noisy, quantize, G, samples, cfg, boxes, balls, collide, initial, ext_code,
          s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
     """The view of every row (:meth:`vs_gym.core.task.TaskCore.view`)."""
+    cnm = np.empty((3, 3))
     for i in range(cTo.shape[0]):
         view_one(i, cTo, s_prev, delta, noisy, quantize, G, samples, cfg, boxes, balls, collide, initial,
-                 ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered)
+                 ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered, cnm)
 
 
 @parallel_kernel
 def view_parallel(cTo, s_prev, delta, noisy, quantize, G, samples, cfg, boxes, balls, collide,
                   initial, ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
     """:func:`view` on numba's threads (rows are independent: the same results)."""
+    ws = np.empty((cTo.shape[0], 3, 3))
     for i in prange(cTo.shape[0]):
         view_one(i, cTo, s_prev, delta, noisy, quantize, G, samples, cfg, boxes, balls, collide, initial,
-                 ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered)
+                 ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered, ws[i])
 
 
 @kernel

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import kernel
+from vs_gym.core.jit import kernel, parallel_kernel, prange, row
 from vs_gym.core.reasons import NONE, SUCCESS
 from vs_gym.core.se3 import pose_error_row
 
@@ -20,7 +20,7 @@ OCFG_FIELDS = ("fx", "fy", "success_threshold_px", "success_hold_steps", "dense"
                "failure_penalty")
 
 
-@kernel
+@row
 def error_row(kp: np.ndarray, goal_kp: np.ndarray, fx: float, fy: float) -> float:
     """Largest pixel distance between corresponding key points (conventions, 'Key points')."""
     worst = 0.0
@@ -35,7 +35,7 @@ def error_row(kp: np.ndarray, goal_kp: np.ndarray, fx: float, fy: float) -> floa
     return math.sqrt(worst)
 
 
-@kernel
+@row
 def reward_of(err_px: float, failed: bool, ocfg: np.ndarray) -> float:
     """Dense ``-min(err / scale, 1)`` or sparse ``-1`` until inside the threshold, minus the failure penalty
     (:meth:`vs_gym.env.VisualServoEnv.compute_reward`)."""
@@ -46,39 +46,60 @@ def reward_of(err_px: float, failed: bool, ocfg: np.ndarray) -> float:
     return r - ocfg[6] if failed else r
 
 
-@kernel
-def outcome(cTo: np.ndarray, s_true: np.ndarray, s_obs: np.ndarray, kp_true: np.ndarray, kp_obs: np.ndarray,
-            altered: np.ndarray, code: np.ndarray, initial: np.ndarray, hold: np.ndarray, goal_kp: np.ndarray,
-            ocfg: np.ndarray, g_center: np.ndarray, g_R: np.ndarray, feat_scale: np.ndarray,
-            feat_offset: np.ndarray, err_true: np.ndarray, px_true: np.ndarray, px_obs: np.ndarray,
-            reward: np.ndarray, terminated: np.ndarray, success: np.ndarray, pose_m: np.ndarray,
-            pose_rad: np.ndarray) -> None:
-    """Per row: ``err_true`` on the true features' key points; the hold grows while the view is clean and
+@row
+def outcome_row(i: int, cTo: np.ndarray, s_true: np.ndarray, s_obs: np.ndarray, kp_true: np.ndarray,
+                kp_obs: np.ndarray, altered: np.ndarray, code: np.ndarray, initial: np.ndarray, hold: np.ndarray,
+                goal_kp: np.ndarray, ocfg: np.ndarray, g_center: np.ndarray, g_R: np.ndarray,
+                feat_scale: np.ndarray, feat_offset: np.ndarray, err_true: np.ndarray, px_true: np.ndarray,
+                px_obs: np.ndarray, reward: np.ndarray, terminated: np.ndarray, success: np.ndarray,
+                pose_m: np.ndarray, pose_rad: np.ndarray) -> None:
+    """Row ``i``: ``err_true`` on the true features' key points; the hold grows while the view is clean and
     ``err_true < threshold`` (not at a reset), success when it reaches ``success_hold_steps`` (code SUCCESS);
-    ``terminated`` for any code but at a reset; the reward on the observed features (0 at a reset); the
-    features in pixels (``s_px = scale s + offset``); the pose error. ``code`` and ``hold`` are updated in place."""
+    ``terminated`` for any code but at a reset; the reward on the observed features (0 at a reset); the features in
+    pixels (``s_px = scale s + offset``); the pose error. ``code`` and ``hold`` are updated in place."""
     fx, fy, thr, hold_steps = ocfg[0], ocfg[1], ocfg[2], ocfg[3]
+    e = error_row(kp_true[i], goal_kp, fx, fy)
+    err_true[i] = e
+    for j in range(s_true.shape[1]):
+        px_true[i, j] = s_true[i, j] * feat_scale[j] + feat_offset[j]
+        px_obs[i, j] = s_obs[i, j] * feat_scale[j] + feat_offset[j] if altered[i] else px_true[i, j]
+    c = code[i]
+    if c == NONE and e < thr and not initial[i]:
+        hold[i] += 1
+    else:
+        hold[i] = 0
+    ok = hold[i] >= hold_steps
+    if ok:
+        c = SUCCESS
+    success[i] = ok
+    code[i] = c
+    term = c != NONE and not initial[i]
+    terminated[i] = term
+    if initial[i]:
+        reward[i] = 0.0
+    else:
+        e_obs = error_row(kp_obs[i], goal_kp, fx, fy) if altered[i] else e
+        reward[i] = reward_of(e_obs, term and c != SUCCESS, ocfg)
+    pose_m[i], pose_rad[i] = pose_error_row(cTo[i], g_center, g_R)
+
+
+@kernel
+def outcome(cTo, s_true, s_obs, kp_true, kp_obs, altered, code, initial, hold, goal_kp, ocfg, g_center, g_R,
+            feat_scale, feat_offset, err_true, px_true, px_obs, reward, terminated, success, pose_m,
+            pose_rad) -> None:
+    """:func:`outcome_row` for every row."""
     for i in range(cTo.shape[0]):
-        e = error_row(kp_true[i], goal_kp, fx, fy)
-        err_true[i] = e
-        for j in range(s_true.shape[1]):
-            px_true[i, j] = s_true[i, j] * feat_scale[j] + feat_offset[j]
-            px_obs[i, j] = s_obs[i, j] * feat_scale[j] + feat_offset[j] if altered[i] else px_true[i, j]
-        c = code[i]
-        if c == NONE and e < thr and not initial[i]:
-            hold[i] += 1
-        else:
-            hold[i] = 0
-        ok = hold[i] >= hold_steps
-        if ok:
-            c = SUCCESS
-        success[i] = ok
-        code[i] = c
-        term = c != NONE and not initial[i]
-        terminated[i] = term
-        if initial[i]:
-            reward[i] = 0.0
-        else:
-            e_obs = error_row(kp_obs[i], goal_kp, fx, fy) if altered[i] else e
-            reward[i] = reward_of(e_obs, term and c != SUCCESS, ocfg)
-        pose_m[i], pose_rad[i] = pose_error_row(cTo[i], g_center, g_R)
+        outcome_row(i, cTo, s_true, s_obs, kp_true, kp_obs, altered, code, initial, hold, goal_kp, ocfg, g_center,
+                    g_R, feat_scale, feat_offset, err_true, px_true, px_obs, reward, terminated, success, pose_m,
+                    pose_rad)
+
+
+@parallel_kernel
+def outcome_parallel(cTo, s_true, s_obs, kp_true, kp_obs, altered, code, initial, hold, goal_kp, ocfg, g_center,
+                     g_R, feat_scale, feat_offset, err_true, px_true, px_obs, reward, terminated, success, pose_m,
+                     pose_rad) -> None:
+    """:func:`outcome` on numba's threads (rows are independent: the same results)."""
+    for i in prange(cTo.shape[0]):
+        outcome_row(i, cTo, s_true, s_obs, kp_true, kp_obs, altered, code, initial, hold, goal_kp, ocfg, g_center,
+                    g_R, feat_scale, feat_offset, err_true, px_true, px_obs, reward, terminated, success, pose_m,
+                    pose_rad)

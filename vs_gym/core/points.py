@@ -5,11 +5,11 @@ from __future__ import annotations
 
 import numpy as np
 
-from vs_gym.core.jit import kernel, parallel_kernel, prange
+from vs_gym.core.jit import kernel, parallel_kernel, prange, row
 from vs_gym.core.view import admissible_row, observe_row, quantize_row, view_row
 
 
-@kernel
+@row
 def project_row(C: np.ndarray, P: np.ndarray, s: np.ndarray) -> float:
     """Write the features of the points ``P (k, 3)`` (target frame) at the pose ``C`` into ``s``; return the
     smallest depth."""
@@ -26,7 +26,7 @@ def project_row(C: np.ndarray, P: np.ndarray, s: np.ndarray) -> float:
     return depth
 
 
-@kernel
+@row
 def keypoints_row(s: np.ndarray, kp: np.ndarray) -> None:
     """The key points of points are the points (conventions, 'Key points')."""
     for j in range(kp.shape[0]):
@@ -34,13 +34,13 @@ def keypoints_row(s: np.ndarray, kp: np.ndarray) -> None:
         kp[j, 1] = s[2 * j + 1]
 
 
-@kernel
+@row
 def facing_row(C: np.ndarray, planar: bool) -> bool:
     """A planar face is seen from its front when ``T . r3 > 0`` (SPEC I.2); other point sets always are."""
     return (not planar) or C[0, 3] * C[0, 2] + C[1, 3] * C[1, 2] + C[2, 3] * C[2, 2] > 0.0
 
 
-@kernel
+@row
 def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noisy: bool, quantize: bool,
              P: np.ndarray, planar: bool, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
              initial: np.ndarray, ext_code: np.ndarray, s_true: np.ndarray, kp_true: np.ndarray, s32: np.ndarray,

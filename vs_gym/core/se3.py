@@ -12,10 +12,10 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import kernel, parallel_kernel, prange
+from vs_gym.core.jit import kernel, parallel_kernel, prange, row
 
 
-@kernel
+@row
 def exp_coefficients(th2: float) -> tuple[float, float, float]:
     """``a = sin th / th``, ``b = (1 - cos th) / th^2``, ``c = (th - sin th) / th^3`` (Taylor series below
     ``th^2 = 1e-10``)."""
@@ -26,7 +26,7 @@ def exp_coefficients(th2: float) -> tuple[float, float, float]:
     return st / th, (1.0 - ct) / th2, (th - st) / (th2 * th)
 
 
-@kernel
+@row
 def move_row(C: np.ndarray, xi: np.ndarray, dt: float, out: np.ndarray) -> None:
     """``out = exp(-xi^ dt) C`` for one pose ``C (4, 4)`` and camera twist ``xi = (v, w)``; ``exp`` in closed form,
     ``R = I + a W + b W^2``, ``t = (I + b W + c W^2) v`` (SPEC I.8, :func:`vs_gym.geometry.exp_se3`). ``out`` may
@@ -82,7 +82,7 @@ def move_parallel(cTo: np.ndarray, xi: np.ndarray, dt: float) -> None:
         cTo[i] = ws[i]
 
 
-@kernel
+@row
 def pose_error_row(C: np.ndarray, g_center: np.ndarray, g_R: np.ndarray) -> tuple[float, float]:
     """``(|c - c*|, angle(R R*^T))``: camera centres ``c = -R^T t`` (target frame) and the relative rotation's angle
     ``acos((tr(R R*^T) - 1) / 2)`` (docs/conventions.md, 'Pose error')."""

@@ -11,11 +11,11 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import kernel, parallel_kernel, prange
-from vs_gym.core.view import admissible_row, eye_row, observe_row, quantize_row, view_row
+from vs_gym.core.jit import kernel, parallel_kernel, prange, row
+from vs_gym.core.view import admissible_row, eye_of, observe_row, quantize_row, view_row
 
 
-@kernel
+@row
 def centres_row(C: np.ndarray, B: np.ndarray, cc: np.ndarray) -> None:
     """Camera-frame centres ``cc (k, 3)``."""
     for j in range(B.shape[0]):
@@ -24,7 +24,7 @@ def centres_row(C: np.ndarray, B: np.ndarray, cc: np.ndarray) -> None:
             cc[j, r] = C[r, 0] * x + C[r, 1] * y + C[r, 2] * z + C[r, 3]
 
 
-@kernel
+@row
 def features_row(cc: np.ndarray, B: np.ndarray, s: np.ndarray) -> float:
     """``(xg, yg, a)`` per ball (SPEC II.4 closed forms, ``mu = 4 n``): ``xg = x0 z0 / (z0^2 - r^2)``, ``yg = y0 z0
     / (z0^2 - r^2)``, ``a = r^2 (x0^2 + y0^2 + 2 (z0^2 - r^2)) / (8 (z0^2 - r^2)^2)``; returns the smallest depth
@@ -43,7 +43,7 @@ def features_row(cc: np.ndarray, B: np.ndarray, s: np.ndarray) -> float:
     return depth
 
 
-@kernel
+@row
 def keypoints_row(s: np.ndarray, kp: np.ndarray) -> None:
     """Centre and the four extreme points of each image disc (``n20 = n02 = a``, ``n11 = 0``: radius
     ``2 sqrt(a)``; conventions, 'Key points')."""
@@ -58,7 +58,7 @@ def keypoints_row(s: np.ndarray, kp: np.ndarray) -> None:
         kp[k + 4, 0], kp[k + 4, 1] = x, y - h
 
 
-@kernel
+@row
 def mutual_row(cc: np.ndarray, B: np.ndarray) -> bool:
     """Two image discs overlap: the angle between the centres' rays is below the sum of the angular radii
     ``asin(r / d)``, ``cos(angle) > sqrt(1 - s_i^2) sqrt(1 - s_j^2) - s_i s_j`` with ``s = r / d`` (a camera inside
@@ -78,28 +78,25 @@ def mutual_row(cc: np.ndarray, B: np.ndarray) -> bool:
     return False
 
 
-@kernel
+@row
 def samples_row(C: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
     """Each ball's surface point nearest to the camera (target frame), ``out (k, 3)``."""
-    eye = np.empty(3)
-    eye_row(C, eye)
+    e0, e1, e2 = eye_of(C)
     for j in range(B.shape[0]):
-        d0, d1, d2 = eye[0] - B[j, 0], eye[1] - B[j, 1], eye[2] - B[j, 2]
+        d0, d1, d2 = e0 - B[j, 0], e1 - B[j, 1], e2 - B[j, 2]
         n = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
         r = B[j, 3]
         out[j, 0], out[j, 1], out[j, 2] = B[j, 0] + r * d0 / n, B[j, 1] + r * d1 / n, B[j, 2] + r * d2 / n
 
 
-@kernel
+@row
 def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noisy: bool, quantize: bool,
              B: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
              initial: np.ndarray, ext_code: np.ndarray, s_true: np.ndarray, kp_true: np.ndarray, s32: np.ndarray,
              s_obs: np.ndarray, kp_obs: np.ndarray, code: np.ndarray, margin: np.ndarray,
-             altered: np.ndarray) -> None:
-    """Row ``i`` of :func:`view`."""
+             altered: np.ndarray, cc: np.ndarray, samples: np.ndarray) -> None:
+    """Row ``i`` of :func:`view`; ``cc``, ``samples`` ``(k, 3)`` workspaces."""
     C = cTo[i]
-    k = B.shape[0]
-    cc = np.empty((k, 3))
     centres_row(C, B, cc)
     front = features_row(cc, B, s_true[i]) > cfg[6]
     if not front:
@@ -107,7 +104,6 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
     elif quantize:
         quantize_row(s_true[i])
     keypoints_row(s_true[i], kp_true[i])
-    samples = np.empty((k, 3))
     if boxes.shape[0] + balls.shape[0] > 0:
         samples_row(C, B, samples)
     c, m = view_row(C, kp_true[i], front, True, mutual_row(cc, B), samples, cfg, boxes, balls, collide,
@@ -121,18 +117,20 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
 def view(cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial, ext_code,
          s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
     """The view of every row (:meth:`vs_gym.core.task.TaskCore.view`)."""
+    cc, samples = np.empty((B.shape[0], 3)), np.empty((B.shape[0], 3))
     for i in range(cTo.shape[0]):
         view_one(i, cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial, ext_code,
-                 s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered)
+                 s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered, cc, samples)
 
 
 @parallel_kernel
 def view_parallel(cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial,
                   ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
     """:func:`view` on numba's threads (rows are independent: the same results)."""
+    ws = np.empty((cTo.shape[0], 2, B.shape[0], 3))
     for i in prange(cTo.shape[0]):
         view_one(i, cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial, ext_code,
-                 s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered)
+                 s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered, ws[i, 0], ws[i, 1])
 
 
 @kernel

@@ -18,7 +18,7 @@ from vs_gym.core import se3
 
 Array = NDArray[np.float64]
 #: batches at least this large run on numba's thread pool (smaller ones: one thread, no start-up cost)
-PARALLEL_MIN_ROWS = 10**9
+PARALLEL_MIN_ROWS = 512
 
 
 def obstacle_arrays(obstacles: Any) -> tuple[Array, Array]:
@@ -122,10 +122,10 @@ class TaskCore:
         code = view.code.copy()
         out = Outcome(code, np.empty(n, dtype=bool), np.empty(n, dtype=bool), np.empty(n), np.empty(n),
                       np.empty((n, self.dim)), np.empty((n, self.dim)), np.empty(n), np.empty(n))
-        _outcome.outcome(cTo, view.s_true, view.s_obs, view.kp_true, view.kp_obs, view.altered, code, initial, hold,
-                         self.goal_kp, self.ocfg, self.goal_center, self.goal_R, self.feat_scale, self.feat_offset,
-                         out.err_px, out.px_true, out.px_obs, out.reward, out.terminated, out.success, out.pose_m,
-                         out.pose_rad)
+        fn = _outcome.outcome_parallel if n >= PARALLEL_MIN_ROWS else _outcome.outcome
+        fn(cTo, view.s_true, view.s_obs, view.kp_true, view.kp_obs, view.altered, code, initial, hold,
+           self.goal_kp, self.ocfg, self.goal_center, self.goal_R, self.feat_scale, self.feat_offset, out.err_px,
+           out.px_true, out.px_obs, out.reward, out.terminated, out.success, out.pose_m, out.pose_rad)
         return out
 
     def accept(self, cTo: Array, margin_px: float, cone: tuple[float, float, float] | None) -> NDArray[np.bool_]:

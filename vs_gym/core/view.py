@@ -14,43 +14,52 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import kernel
+from vs_gym.core.jit import row
 from vs_gym.core.reasons import COLLISION, FOV, NONE, OCCLUSION, SELF_OCCLUSION
 
 #: the entries of a view's ``cfg`` array, in order
 CFG_FIELDS = ("xmin", "xmax", "ymin", "ymax", "fx", "fy", "near", "margin_px", "radius", "obs_bound")
 
 
-@kernel
-def _nanmin(a: float, b: float) -> float:
-    """``np.minimum(a, b)`` (nan if either is nan)."""
-    if a != a or b != b:
-        return math.nan
-    return a if a < b else b
-
-
-@kernel
+@row
 def min_margin_row(kp: np.ndarray, cfg: np.ndarray) -> float:
     """Smallest distance (pixels) of the key points ``kp (k, 2)`` (normalised) to the image border, from their
-    bounding box: ``min(min(x0 - xmin, xmax - x1) fx, min(y0 - ymin, ymax - y1) fy)`` (negative outside)."""
+    bounding box: ``min(min(x0 - xmin, xmax - x1) fx, min(y0 - ymin, ymax - y1) fy)`` (negative outside; nan if a
+    key point is nan)."""
     x0 = x1 = kp[0, 0]
     y0 = y1 = kp[0, 1]
+    total = x0 + y0
     for j in range(1, kp.shape[0]):
-        x0, x1 = _nanmin(x0, kp[j, 0]), -_nanmin(-x1, -kp[j, 0])
-        y0, y1 = _nanmin(y0, kp[j, 1]), -_nanmin(-y1, -kp[j, 1])
-    mx = _nanmin(x0 - cfg[0], cfg[1] - x1) * cfg[4]
-    my = _nanmin(y0 - cfg[2], cfg[3] - y1) * cfg[5]
-    return _nanmin(mx, my)
+        x, y = kp[j, 0], kp[j, 1]
+        total += x + y
+        if x < x0:
+            x0 = x
+        elif x > x1:
+            x1 = x
+        if y < y0:
+            y0 = y
+        elif y > y1:
+            y1 = y
+    if total != total:
+        return math.nan
+    return min(min(x0 - cfg[0], cfg[1] - x1) * cfg[4], min(y0 - cfg[2], cfg[3] - y1) * cfg[5])
 
 
-@kernel
+@row
 def segment_hits_box(p0: np.ndarray, p1: np.ndarray, box: np.ndarray) -> bool:
     """The open segment ``p0 -> p1`` meets the axis-aligned box ``box = (centre, half extents)`` (slab test)."""
+    return hits_box(p0[0], p0[1], p0[2], p1, box)
+
+
+@row
+def hits_box(e0: float, e1: float, e2: float, p1: np.ndarray, box: np.ndarray) -> bool:
+    """:func:`segment_hits_box` from ``(e0, e1, e2)``."""
     t0, t1 = 1e-9, 1.0 - 1e-9
     for k in range(3):
-        d = p1[k] - p0[k]
-        lo = box[k] - box[3 + k] - p0[k]
-        hi = box[k] + box[3 + k] - p0[k]
+        pk = e0 if k == 0 else (e1 if k == 1 else e2)
+        d = p1[k] - pk
+        lo = box[k] - box[3 + k] - pk
+        hi = box[k] + box[3 + k] - pk
         if abs(d) < 1e-15:
             if lo > 0.0 or hi < 0.0:
                 return False
@@ -64,56 +73,76 @@ def segment_hits_box(p0: np.ndarray, p1: np.ndarray, box: np.ndarray) -> bool:
     return True
 
 
-@kernel
+@row
 def segment_hits_ball(p0: np.ndarray, p1: np.ndarray, ball: np.ndarray) -> bool:
     """The open segment ``p0 -> p1`` meets the open ball ``ball = (centre, radius)``."""
-    d0, d1, d2 = p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]
+    return hits_ball(p0[0], p0[1], p0[2], p1, ball)
+
+
+@row
+def hits_ball(e0: float, e1: float, e2: float, p1: np.ndarray, ball: np.ndarray) -> bool:
+    """:func:`segment_hits_ball` from ``(e0, e1, e2)``."""
+    d0, d1, d2 = p1[0] - e0, p1[1] - e1, p1[2] - e2
     dd = d0 * d0 + d1 * d1 + d2 * d2
-    t = ((ball[0] - p0[0]) * d0 + (ball[1] - p0[1]) * d1 + (ball[2] - p0[2]) * d2) / dd
+    t = ((ball[0] - e0) * d0 + (ball[1] - e1) * d1 + (ball[2] - e2) * d2) / dd
     t = min(max(t, 0.0), 1.0)
-    q0, q1, q2 = p0[0] + t * d0 - ball[0], p0[1] + t * d1 - ball[1], p0[2] + t * d2 - ball[2]
+    q0, q1, q2 = e0 + t * d0 - ball[0], e1 + t * d1 - ball[1], e2 + t * d2 - ball[2]
     return q0 * q0 + q1 * q1 + q2 * q2 < ball[3] * ball[3]
 
 
-@kernel
+@row
 def eye_row(C: np.ndarray, eye: np.ndarray) -> None:
+    """The camera centre in the target frame, ``-R^T t``, into ``eye``."""
+    eye[0], eye[1], eye[2] = eye_of(C)
+
+
+@row
+def eye_of(C: np.ndarray) -> tuple[float, float, float]:
     """The camera centre in the target frame, ``-R^T t``."""
-    for k in range(3):
-        eye[k] = -(C[0, k] * C[0, 3] + C[1, k] * C[1, 3] + C[2, k] * C[2, 3])
+    return (-(C[0, 0] * C[0, 3] + C[1, 0] * C[1, 3] + C[2, 0] * C[2, 3]),
+            -(C[0, 1] * C[0, 3] + C[1, 1] * C[1, 3] + C[2, 1] * C[2, 3]),
+            -(C[0, 2] * C[0, 3] + C[1, 2] * C[1, 3] + C[2, 2] * C[2, 3]))
 
 
-@kernel
+@row
 def occluded_row(eye: np.ndarray, samples: np.ndarray, boxes: np.ndarray, balls: np.ndarray) -> bool:
     """An obstacle lies between the camera centre ``eye`` and a target sample point (target frame)."""
+    return occluded_from(eye[0], eye[1], eye[2], samples, boxes, balls)
+
+
+@row
+def occluded_from(e0: float, e1: float, e2: float, samples: np.ndarray, boxes: np.ndarray,
+                  balls: np.ndarray) -> bool:
+    """:func:`occluded_row` from ``(e0, e1, e2)``."""
     for b in range(boxes.shape[0]):
         for j in range(samples.shape[0]):
-            if segment_hits_box(eye, samples[j], boxes[b]):
+            if hits_box(e0, e1, e2, samples[j], boxes[b]):
                 return True
     for b in range(balls.shape[0]):
         for j in range(samples.shape[0]):
-            if segment_hits_ball(eye, samples[j], balls[b]):
+            if hits_ball(e0, e1, e2, samples[j], balls[b]):
                 return True
     return False
 
 
-@kernel
-def collides_row(eye: np.ndarray, radius: float, boxes: np.ndarray, balls: np.ndarray) -> bool:
-    """The camera ball (centre ``eye``, ``radius``) touches an obstacle: exact distance to boxes and balls."""
+@row
+def collides_from(e0: float, e1: float, e2: float, radius: float, boxes: np.ndarray, balls: np.ndarray) -> bool:
+    """The camera ball (centre ``(e0, e1, e2)``, ``radius``) touches an obstacle: exact distance to boxes and
+    balls."""
     for b in range(boxes.shape[0]):
-        s = 0.0
-        for k in range(3):
-            q = max(abs(eye[k] - boxes[b, k]) - boxes[b, 3 + k], 0.0)
-            s += q * q
-        if math.sqrt(s) < radius:
+        q0 = max(abs(e0 - boxes[b, 0]) - boxes[b, 3], 0.0)
+        q1 = max(abs(e1 - boxes[b, 1]) - boxes[b, 4], 0.0)
+        q2 = max(abs(e2 - boxes[b, 2]) - boxes[b, 5], 0.0)
+        if math.sqrt(q0 * q0 + q1 * q1 + q2 * q2) < radius:
             return True
     for b in range(balls.shape[0]):
-        d0, d1, d2 = eye[0] - balls[b, 0], eye[1] - balls[b, 1], eye[2] - balls[b, 2]
+        d0, d1, d2 = e0 - balls[b, 0], e1 - balls[b, 1], e2 - balls[b, 2]
         if max(0.0, math.sqrt(d0 * d0 + d1 * d1 + d2 * d2) - balls[b, 3]) < radius:
             return True
     return False
 
 
-@kernel
+@row
 def view_row(C: np.ndarray, kp: np.ndarray, front: bool, facing: bool, mutual: bool, samples: np.ndarray,
              cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool, initial: bool,
              ext_code: int) -> tuple[int, float]:
@@ -129,22 +158,20 @@ def view_row(C: np.ndarray, kp: np.ndarray, front: bool, facing: bool, mutual: b
     elif mutual:
         code = OCCLUSION
     elif boxes.shape[0] + balls.shape[0] > 0:
-        eye = np.empty(3)
-        eye_row(C, eye)
-        if occluded_row(eye, samples, boxes, balls):
+        e0, e1, e2 = eye_of(C)
+        if occluded_from(e0, e1, e2, samples, boxes, balls):
             code = OCCLUSION
     if not initial:
         if ext_code != NONE:
             code = ext_code
         elif collide and boxes.shape[0] + balls.shape[0] > 0:
-            eye = np.empty(3)
-            eye_row(C, eye)
-            if collides_row(eye, cfg[8], boxes, balls):
+            e0, e1, e2 = eye_of(C)
+            if collides_from(e0, e1, e2, cfg[8], boxes, balls):
                 code = COLLISION
     return code, margin
 
 
-@kernel
+@row
 def observe_row(s_true: np.ndarray, delta: np.ndarray, noisy: bool, code: int, bound: float,
                 s32: np.ndarray, s_obs: np.ndarray) -> bool:
     """The observed features: ``s_true`` (+ ``delta``, the feature noise, if ``noisy``) rounded to float32, clipped
@@ -174,14 +201,14 @@ def observe_row(s_true: np.ndarray, delta: np.ndarray, noisy: bool, code: int, b
     return altered
 
 
-@kernel
+@row
 def quantize_row(s: np.ndarray) -> None:
     """Round ``s`` in place to float32 precision (the observation's: what a consumer of it computes from)."""
     for j in range(s.shape[0]):
         s[j] = np.float64(np.float32(s[j]))
 
 
-@kernel
+@row
 def admissible_row(C: np.ndarray, alpha: float, beta: float, d: float) -> bool:
     """``cTo`` lies in seed 000's chart domain and faces the camera (SPEC I.5, Table 1 with ``gamma = beta``):
     ``u = (T - d e3) / |T - d e3|``, ``|atan2(u_x, u_z)| < alpha``, ``|asin(u_y)| < beta``, ``u . r3 > 0``,
