@@ -352,12 +352,12 @@ class VisualServoEnv(gym.Env):
         delta = None
         if self._noisy:  # drawn from the env's generator, as every step
             delta = (self.np_random.normal(size=self.features.dim) * self._noise_std).reshape(1, -1)
-        view = self.core.view(C, self._s_obs.reshape(1, -1), init, ext, delta)
+        view = self.core.view(C, self._s_obs.reshape(1, -1), init, ext, delta, scratch=True)
         pixels = None
         if self._sensor is not None:
             view, pixels = self._sense(cTo, view)
         hold = self._hold
-        out = self.core.outcome(C, view, init, hold)
+        out = self.core.outcome(C, view, init, hold, scratch=True)
         s32 = view.s32[0]
         obs = self._observation(s32, pixels)
         self._s_obs = view.s_obs[0]

@@ -85,6 +85,7 @@ class TaskCore:
         self.goal_center = -(G[:3, :3].T @ G[:3, 3])
         self.goal_R = np.ascontiguousarray(G[:3, :3])
         self.feat_scale, self.feat_offset = features.pixel_affine(camera)
+        self._scratch: dict[int, dict[str, np.ndarray]] = {}
 
     def view_cfg(self, margin_px: float, obs_bound: float = 0.0, radius: float | None = None) -> Array:
         """The ``cfg`` of :mod:`vs_gym.core.view` for a FOV margin (the env's, or a start sampler's)."""
@@ -99,34 +100,65 @@ class TaskCore:
         (se3.move_parallel if len(cTo) >= PARALLEL_MIN_ROWS else se3.move)(cTo, xi, self.dt)
 
     def view(self, cTo: Array, s_prev: Array, initial: NDArray[np.bool_], ext_code: NDArray[np.int64] | None = None,
-             delta: Array | None = None, quantize: bool = True) -> View:
+             delta: Array | None = None, quantize: bool = True, scratch: bool = False) -> View:
         """Features and visibility of poses ``(N, 4, 4)``; ``s_prev`` the last observations (kept where the target
         reaches the camera plane), ``initial`` rows just reset (no collision, no hold), ``ext_code`` a plant's own
-        reason codes (e.g. the arm's collision), ``delta`` feature noise added before rounding."""
+        reason codes (e.g. the arm's collision), ``delta`` feature noise added before rounding. ``scratch``: the
+        fields other than ``s32`` and ``s_obs`` live in this core's workspace, valid until its next call (for a
+        caller that reads them at once, like the single env)."""
         n = cTo.shape[0]
         d, k = self.dim, self.n_kp
         noisy = delta is not None
         if delta is None:
             delta = s_prev  # unused
-        if ext_code is None:
-            ext_code = np.zeros(n, dtype=np.int64)
-        out = View(np.empty((n, d)), np.empty((n, k, 2)), np.empty((n, d), dtype=np.float32), np.empty((n, d)),
-                   np.empty((n, k, 2)), np.empty(n, dtype=np.int64), np.empty(n), np.empty(n, dtype=bool))
+        if scratch:
+            ws = self._workspace(n)
+            if ext_code is None:
+                ext_code = ws["zeros"]
+            out = View(ws["s_true"], ws["kp_true"], np.empty((n, d), dtype=np.float32), np.empty((n, d)),
+                       ws["kp_obs"], ws["code"], ws["margin"], ws["altered"])
+        else:
+            if ext_code is None:
+                ext_code = np.zeros(n, dtype=np.int64)
+            out = View(np.empty((n, d)), np.empty((n, k, 2)), np.empty((n, d), dtype=np.float32), np.empty((n, d)),
+                       np.empty((n, k, 2)), np.empty(n, dtype=np.int64), np.empty(n), np.empty(n, dtype=bool))
         self.features.core_view(cTo, s_prev, delta, noisy, quantize, self.cfg, self.boxes, self.balls, self.collide,
                                 initial, ext_code, *out, parallel=n >= PARALLEL_MIN_ROWS)
         return out
 
-    def outcome(self, cTo: Array, view: View, initial: NDArray[np.bool_], hold: NDArray[np.int64]) -> Outcome:
-        """Error, success hold (``hold`` updated in place), reward, termination and pose error of ``view``."""
+    def outcome(self, cTo: Array, view: View, initial: NDArray[np.bool_], hold: NDArray[np.int64],
+                scratch: bool = False) -> Outcome:
+        """Error, success hold (``hold`` updated in place), reward, termination and pose error of ``view``;
+        ``scratch``: the fields other than ``px_true`` and ``px_obs`` in the workspace (:meth:`view`)."""
         n = cTo.shape[0]
-        code = view.code.copy()
-        out = Outcome(code, np.empty(n, dtype=bool), np.empty(n, dtype=bool), np.empty(n), np.empty(n),
-                      np.empty((n, self.dim)), np.empty((n, self.dim)), np.empty(n), np.empty(n))
+        if scratch:
+            ws = self._workspace(n)
+            code = ws["code2"]
+            code[:] = view.code
+            out = Outcome(code, ws["terminated"], ws["success"], ws["reward"], ws["err"], np.empty((n, self.dim)),
+                          np.empty((n, self.dim)), ws["pose_m"], ws["pose_rad"])
+        else:
+            code = view.code.copy()
+            out = Outcome(code, np.empty(n, dtype=bool), np.empty(n, dtype=bool), np.empty(n), np.empty(n),
+                          np.empty((n, self.dim)), np.empty((n, self.dim)), np.empty(n), np.empty(n))
         fn = _outcome.outcome_parallel if n >= PARALLEL_MIN_ROWS else _outcome.outcome
         fn(cTo, view.s_true, view.s_obs, view.kp_true, view.kp_obs, view.altered, code, initial, hold,
            self.goal_kp, self.ocfg, self.goal_center, self.goal_R, self.feat_scale, self.feat_offset, out.err_px,
            out.px_true, out.px_obs, out.reward, out.terminated, out.success, out.pose_m, out.pose_rad)
         return out
+
+    def _workspace(self, n: int) -> dict[str, np.ndarray]:
+        """Arrays for :meth:`view` / :meth:`outcome` with ``scratch`` (one set per row count)."""
+        ws = self._scratch.get(n)
+        if ws is None:
+            d, k = self.dim, self.n_kp
+            ws = self._scratch[n] = {
+                "s_true": np.empty((n, d)), "kp_true": np.empty((n, k, 2)), "kp_obs": np.empty((n, k, 2)),
+                "code": np.empty(n, dtype=np.int64), "code2": np.empty(n, dtype=np.int64), "margin": np.empty(n),
+                "altered": np.empty(n, dtype=bool), "zeros": np.zeros(n, dtype=np.int64),
+                "terminated": np.empty(n, dtype=bool), "success": np.empty(n, dtype=bool), "reward": np.empty(n),
+                "err": np.empty(n), "pose_m": np.empty(n), "pose_rad": np.empty(n)}
+        return ws
 
     def accept(self, cTo: Array, margin_px: float, cone: tuple[float, float, float] | None) -> NDArray[np.bool_]:
         """Start candidates ``(M, 4, 4)`` visible with ``margin_px``, collision-free (free camera) and inside V' if
