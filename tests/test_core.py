@@ -7,6 +7,7 @@ import numba
 import numpy as np
 import pytest
 import scipy.linalg
+import scipy.spatial.transform
 
 import vs_gym  # noqa: F401 (registers the ids)
 from vs_gym.core import se3, starts
@@ -198,3 +199,26 @@ def test_obstacle_arrays_layout() -> None:
     env = VisualServoEnv(scenario="pointsface-occluded", robot="free")
     boxes, balls = obstacle_arrays(env.scenario.obstacles)
     assert boxes.shape[1] == 6 and balls.shape[1] == 4 and len(boxes) + len(balls) == len(env.scenario.obstacles)
+
+
+def _shoemake(u1: np.ndarray, u2: np.ndarray, u3: np.ndarray) -> np.ndarray:
+    """Shoemake's uniform rotations from three uniforms, via the quaternion (independent of the kernel)."""
+    a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
+    q = np.stack([a * np.sin(2 * np.pi * u2), a * np.cos(2 * np.pi * u2), b * np.sin(2 * np.pi * u3),
+                  b * np.cos(2 * np.pi * u3)], -1)  # (w, x, y, z)
+    return scipy.spatial.transform.Rotation.from_quat(q[..., [1, 2, 3, 0]]).as_matrix()
+
+
+def test_visible_set_starts_follow_their_definition() -> None:
+    env = VisualServoEnv(scenario="pointsface-hard", robot="free")
+    sm, cam, G = env.scenario.sampler, env.camera, env.model.goal_pose
+    c = np.random.default_rng(8).random((500, 6))
+    poses, ok = sm.poses_from(c, G, cam)
+    Q = _shoemake(c[:, 3], c[:, 4], c[:, 5])
+    np.testing.assert_allclose(poses[:, :3, :3], np.swapaxes(Q, -1, -2) @ G[:3, :3], atol=1e-12)
+    uv = cam.project(poses[:, :3, 3])
+    np.testing.assert_allclose(uv[:, 0], sm.border_px + c[:, 0] * (cam.width - 2 * sm.border_px) - 0.5, atol=1e-9)
+    np.testing.assert_allclose(poses[:, 2, 3], sm.depth[0] + c[:, 2] * (sm.depth[1] - sm.depth[0]), atol=1e-12)
+    angle = np.linalg.norm(scipy.spatial.transform.Rotation.from_matrix(Q).as_rotvec(), axis=-1)
+    decided = np.abs(angle - sm.max_rotation) > 1e-9
+    assert np.array_equal(ok[decided], (angle <= sm.max_rotation)[decided])

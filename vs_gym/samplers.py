@@ -109,18 +109,6 @@ class GoalOffsetSampler(StartSampler):
         return out.reshape(c.shape[:-1] + (4, 4)), np.ones(c.shape[:-1], dtype=bool)
 
 
-def rotations_from_uniforms(u1: Array, u2: Array, u3: Array) -> Array:
-    """Shoemake's map from three uniforms ``(...)`` to rotations ``(..., 3, 3)``, uniform on SO(3)."""
-    a, b = np.sqrt(1.0 - u1), np.sqrt(u1)
-    w, x, y, z = a * np.sin(2 * np.pi * u2), a * np.cos(2 * np.pi * u2), b * np.sin(2 * np.pi * u3), b * np.cos(
-        2 * np.pi * u3)
-    return np.stack([
-        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1),
-    ], -2)
-
-
 @dataclass(frozen=True, eq=False)
 class VisibleSetSampler(StartSampler):
     """The target origin at a pixel uniform in the image (``border_px`` inside it) and a depth uniform in
@@ -153,20 +141,12 @@ class VisibleSetSampler(StartSampler):
         return out
 
     def poses_from(self, c: Array, goal_pose: Array, camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
-        uv, zu, u = c[..., :2], c[..., 2], np.moveaxis(c[..., 3:], -1, 0)
-        u_px = self.border_px + uv[..., 0] * (camera.width - 2 * self.border_px) - 0.5
-        v_px = self.border_px + uv[..., 1] * (camera.height - 2 * self.border_px) - 0.5
-        z = self.depth[0] + zu * (self.depth[1] - self.depth[0])
-        t = np.stack([(u_px - camera.cx) / camera.fx * z, (v_px - camera.cy) / camera.fy * z, z], axis=-1)
-        Q = rotations_from_uniforms(*u)  # camera rotation c*Rc, goal camera to start camera
-        out = np.zeros(z.shape + (4, 4))
-        out[..., :3, :3] = np.swapaxes(Q, -1, -2) @ goal_pose[:3, :3]  # cRo = (c*Rc)^T c*Ro
-        out[..., :3, 3] = t
-        out[..., 3, 3] = 1.0
-        if self.max_rotation >= math.pi:
-            return out, np.ones(z.shape, dtype=bool)
-        angle = np.arccos(np.clip(0.5 * (np.trace(Q, axis1=-2, axis2=-1) - 1.0), -1.0, 1.0))
-        return out, angle <= self.max_rotation
+        flat = np.ascontiguousarray(c, dtype=float).reshape(-1, 6)
+        prm = np.array([self.border_px, camera.width, camera.height, camera.cx, camera.cy, camera.fx, camera.fy,
+                        self.depth[0], self.depth[1], self.max_rotation], dtype=float)
+        out, ok = np.empty((flat.shape[0], 4, 4)), np.empty(flat.shape[0], dtype=bool)
+        starts.visible_set_poses(flat, prm, np.ascontiguousarray(goal_pose, dtype=float), out, ok)  # compiled
+        return out.reshape(c.shape[:-1] + (4, 4)), ok.reshape(c.shape[:-1])
 
 
 SAMPLERS = {"goal_offset": GoalOffsetSampler, "visible_set": VisibleSetSampler}

@@ -2,6 +2,8 @@
 
 * :func:`goal_offset_poses`: the camera offset ``p = (t, rpy) = lo + u span`` from the goal camera,
   ``cTo = inv([R(rpy), t]) cTo*`` with ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (conventions, 'Rotations').
+* :func:`visible_set_poses`: the target anywhere in the image at a depth in a range, the relative rotation uniform
+  on SO(3) (Shoemake's map from three uniforms) up to a bound.
 """
 
 from __future__ import annotations
@@ -34,3 +36,36 @@ def goal_offset_poses(u: np.ndarray, lo: np.ndarray, span: np.ndarray, goal: np.
             out[i, r, 3] = R[0, r] * d0 + R[1, r] * d1 + R[2, r] * d2
             out[i, 3, r] = 0.0
         out[i, 3, 3] = 1.0
+
+
+@kernel
+def visible_set_poses(c: np.ndarray, prm: np.ndarray, goal: np.ndarray, out: np.ndarray, ok: np.ndarray) -> None:
+    """``out (M, 4, 4)``, ``ok (M,)``: candidates of per-candidate uniforms ``c (M, 6) = (u, v, z, u1, u2, u3)``:
+    the target origin at pixel ``(border + u (W - 2 border) - 0.5, border + v (H - 2 border) - 0.5)`` and depth
+    ``z0 + z (z1 - z0)``; the camera rotation ``Q`` (goal camera to start camera) uniform on SO(3) by Shoemake's map,
+    ``cRo = Q^T c*Ro``; ``ok`` where its angle is at most ``max_rotation``. ``prm = (border, W, H, cx, cy, fx, fy, z0,
+    z1, max_rotation)``."""
+    border, W, H, cx, cy, fx, fy, z0, z1, max_rot = (prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7],
+                                                     prm[8], prm[9])
+    two_pi = 2 * np.pi
+    Q = np.empty((3, 3))
+    for i in range(c.shape[0]):
+        u_px = border + c[i, 0] * (W - 2 * border) - 0.5
+        v_px = border + c[i, 1] * (H - 2 * border) - 0.5
+        z = z0 + c[i, 2] * (z1 - z0)
+        a, b = math.sqrt(1.0 - c[i, 3]), math.sqrt(c[i, 3])
+        w, x = a * math.sin(two_pi * c[i, 4]), a * math.cos(two_pi * c[i, 4])
+        y, zz = b * math.sin(two_pi * c[i, 5]), b * math.cos(two_pi * c[i, 5])
+        Q[0, 0], Q[0, 1], Q[0, 2] = 1 - 2 * (y * y + zz * zz), 2 * (x * y - zz * w), 2 * (x * zz + y * w)
+        Q[1, 0], Q[1, 1], Q[1, 2] = 2 * (x * y + zz * w), 1 - 2 * (x * x + zz * zz), 2 * (y * zz - x * w)
+        Q[2, 0], Q[2, 1], Q[2, 2] = 2 * (x * zz - y * w), 2 * (y * zz + x * w), 1 - 2 * (x * x + y * y)
+        for r in range(3):
+            for k in range(3):
+                out[i, r, k] = Q[0, r] * goal[0, k] + Q[1, r] * goal[1, k] + Q[2, r] * goal[2, k]
+            out[i, 3, r] = 0.0
+        out[i, 0, 3] = (u_px - cx) / fx * z
+        out[i, 1, 3] = (v_px - cy) / fy * z
+        out[i, 2, 3] = z
+        out[i, 3, 3] = 1.0
+        cos = 0.5 * ((Q[0, 0] + Q[1, 1] + Q[2, 2]) - 1.0)
+        ok[i] = max_rot >= np.pi or math.acos(min(1.0, max(-1.0, cos))) <= max_rot
