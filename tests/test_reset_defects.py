@@ -83,3 +83,18 @@ def test_rendered_env_refuses_a_start_beyond_the_far_plane() -> None:
     with pytest.raises(RuntimeError, match="reset"):
         env.step(np.zeros(6))
     env.close()
+
+
+@pytest.mark.parametrize("bad, match", [(np.nan, "NaN or inf"), (np.inf, "NaN or inf"), (2.0, r"\[-1, 1\]")])
+def test_batch_bad_action_names_the_sub_env_and_changes_nothing(bad: float, match: str) -> None:
+    env = _batch(5)
+    env.reset(seed=0)
+    a = np.zeros((5, 6))
+    a[3, 2] = bad
+    with pytest.raises(ValueError, match=rf"(?s)sub-env.*\b3\b.*{match}|{match}.*sub-env.*\b3\b"):
+        env.step(a)
+    ref = _batch(5)
+    ref.reset(seed=0)
+    o1 = env.step(np.zeros((5, 6)))[0]
+    o2 = ref.step(np.zeros((5, 6)))[0]
+    assert np.array_equal(o1["observation"], o2["observation"])  # the refused step moved nothing

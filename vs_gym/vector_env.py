@@ -209,10 +209,14 @@ class VisualServoVectorEnv(VectorEnv):
             a = np.where(skip[:, None], 0.0, a)
         peak = float(np.abs(a).max())
         if not peak <= 1.0:
-            if not np.all(np.isfinite(a)):
-                raise ValueError("actions contain NaN or inf")
+            bad = np.flatnonzero(~np.all(np.isfinite(a), axis=1))
+            if bad.size:
+                raise ValueError(f"actions of sub-env(s) {bad[:8].tolist()} contain NaN or inf: "
+                                 f"{a[bad[0]].tolist()} (sub-env {int(bad[0])})")
             if peak > 1.0 + 1e-6:
-                raise ValueError(f"action components must lie in [-1, 1], got a peak of {peak}")
+                bad = np.flatnonzero(np.abs(a).max(axis=1) > 1.0 + 1e-6)
+                raise ValueError(f"action components must lie in [-1, 1]; sub-env(s) {bad[:8].tolist()} exceed it, "
+                                 f"e.g. sub-env {int(bad[0])}: {a[bad[0]].tolist()}")
             a = np.clip(a, -1.0, 1.0)
         return a
 
