@@ -3,7 +3,6 @@ and the properties the single env and the batch rely on (same results whatever t
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 import pytest
 import scipy.linalg
@@ -13,7 +12,7 @@ import vs_gym  # noqa: F401 (registers the ids)
 from vs_gym.core import se3, starts
 from vs_gym.core import view as core_view
 from vs_gym.core.reasons import CODE, REASONS, TERMINATION_REASONS
-from vs_gym.core.task import TaskCore, obstacle_arrays
+from vs_gym.core.task import MIN_ROWS_PER_THREAD, TaskCore, core_threads, obstacle_arrays
 from vs_gym.env import OBS_BOUND, VisualServoEnv
 from vs_gym.geometry import exp_se3, pose_distance, skew
 
@@ -129,25 +128,33 @@ def test_pose_error_is_the_distance_between_the_cameras() -> None:
         assert rad == pytest.approx(a, abs=1e-7)
 
 
-@pytest.mark.parametrize("name", ["pointsface", "threespheres-occluded"])
+@pytest.mark.parametrize("name", ["pointsface", "threespheres-occluded", "circlepoint-occluded"])
 def test_results_do_not_depend_on_the_thread_count(name: str) -> None:
     env = VisualServoEnv(scenario=name, robot="free")
     rng = np.random.default_rng(6)
-    cTo = _poses_near_goal(env, 3000, rng)
-    a = rng.uniform(-1, 1, (3000, 6))
+    n = 4 * MIN_ROWS_PER_THREAD + 37
+    cTo = _poses_near_goal(env, n, rng)
+    a = rng.uniform(-1, 1, (n, 6))
     runs = []
-    for threads in (1, numba.config.NUMBA_NUM_THREADS):
-        numba.set_num_threads(threads)
+    for threads in (1, 2, 3):
+        env.core.threads = threads
         C = cTo.copy()
         env.core.move(C, a)
-        v = env.core.view(C, np.zeros((3000, env.features.dim)), np.zeros(3000, dtype=bool))
-        runs.append((C, v))
-    numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
-    serial = cTo[:100].copy()
-    env.core.move(serial, a[:100])  # below the parallel threshold: the serial kernel
-    assert np.array_equal(runs[0][0], runs[1][0]) and np.array_equal(runs[0][0][:100], serial)
-    for x, y in zip(runs[0][1], runs[1][1]):
-        assert np.array_equal(x, y, equal_nan=True)
+        init = np.zeros(n, dtype=bool)
+        v = env.core.view(C, np.zeros((n, env.features.dim)), init)
+        hold = np.arange(n) % 12
+        o = env.core.outcome(C, v, init, hold)
+        runs.append((C, *v, *o, hold))
+    for x, y, z in zip(*runs):
+        assert np.array_equal(x, y, equal_nan=True) and np.array_equal(x, z, equal_nan=True)
+
+
+def test_core_threads_setting(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setenv("VS_GYM_CORE_THREADS", "3")
+    assert core_threads() == 3
+    monkeypatch.setenv("VS_GYM_CORE_THREADS", "0")
+    with pytest.raises(ValueError, match="VS_GYM_CORE_THREADS"):
+        core_threads()
 
 
 def test_goal_offset_starts_equal_the_scalar_map() -> None:

@@ -25,11 +25,3 @@ def row(fn: F) -> F:
     """:func:`kernel` for a row function, inlined into the kernels that call it (numba IR inlining: a call per row
     would cost more than the row's arithmetic); still callable on its own."""
     return numba.njit(cache=True, nogil=True, error_model="numpy", inline="always")(fn)  # type: ignore[return-value]
-
-
-def parallel_kernel(fn: F) -> F:
-    """:func:`kernel` with ``numba.prange`` loops run on numba's thread pool (rows are independent)."""
-    return numba.njit(cache=True, nogil=True, error_model="numpy", parallel=True)(fn)  # type: ignore[return-value]
-
-
-prange = numba.prange

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import kernel, parallel_kernel, prange, row
+from vs_gym.core.jit import kernel, row
 from vs_gym.core.reasons import NONE, SUCCESS
 from vs_gym.core.se3 import pose_error_row
 
@@ -89,17 +89,6 @@ def outcome(cTo, s_true, s_obs, kp_true, kp_obs, altered, code, initial, hold, g
             pose_rad) -> None:
     """:func:`outcome_row` for every row."""
     for i in range(cTo.shape[0]):
-        outcome_row(i, cTo, s_true, s_obs, kp_true, kp_obs, altered, code, initial, hold, goal_kp, ocfg, g_center,
-                    g_R, feat_scale, feat_offset, err_true, px_true, px_obs, reward, terminated, success, pose_m,
-                    pose_rad)
-
-
-@parallel_kernel
-def outcome_parallel(cTo, s_true, s_obs, kp_true, kp_obs, altered, code, initial, hold, goal_kp, ocfg, g_center,
-                     g_R, feat_scale, feat_offset, err_true, px_true, px_obs, reward, terminated, success, pose_m,
-                     pose_rad) -> None:
-    """:func:`outcome` on numba's threads (rows are independent: the same results)."""
-    for i in prange(cTo.shape[0]):
         outcome_row(i, cTo, s_true, s_obs, kp_true, kp_obs, altered, code, initial, hold, goal_kp, ocfg, g_center,
                     g_R, feat_scale, feat_offset, err_true, px_true, px_obs, reward, terminated, success, pose_m,
                     pose_rad)

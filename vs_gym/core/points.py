@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vs_gym.core.jit import kernel, parallel_kernel, prange, row
+from vs_gym.core.jit import kernel, row
 from vs_gym.core.view import admissible_row, observe_row, quantize_row, view_row
 
 
@@ -66,15 +66,6 @@ def view(cTo, s_prev, delta, noisy, quantize, P, planar, cfg, boxes, balls, coll
          s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
     """The view of every row (:meth:`vs_gym.core.task.TaskCore.view`)."""
     for i in range(cTo.shape[0]):
-        view_one(i, cTo, s_prev, delta, noisy, quantize, P, planar, cfg, boxes, balls, collide, initial, ext_code,
-                 s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered)
-
-
-@parallel_kernel
-def view_parallel(cTo, s_prev, delta, noisy, quantize, P, planar, cfg, boxes, balls, collide, initial,
-                  ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
-    """:func:`view` on numba's threads (rows are independent: the same results)."""
-    for i in prange(cTo.shape[0]):
         view_one(i, cTo, s_prev, delta, noisy, quantize, P, planar, cfg, boxes, balls, collide, initial, ext_code,
                  s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered)
 

@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import kernel, parallel_kernel, prange, row
+from vs_gym.core.jit import kernel, row
 
 
 @row
@@ -71,15 +71,6 @@ def moved(C: np.ndarray, xi: np.ndarray, dt: float) -> np.ndarray:
     out = np.empty((4, 4))
     move_row(C, xi, dt, out)
     return out
-
-
-@parallel_kernel
-def move_parallel(cTo: np.ndarray, xi: np.ndarray, dt: float) -> None:
-    """:func:`move` on numba's threads (each row independent: the same results)."""
-    ws = np.empty((cTo.shape[0], 4, 4))  # one workspace per call, not per row
-    for i in prange(cTo.shape[0]):
-        move_row(cTo[i], xi[i], dt, ws[i])
-        cTo[i] = ws[i]
 
 
 @row

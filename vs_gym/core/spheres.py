@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import kernel, parallel_kernel, prange, row
+from vs_gym.core.jit import kernel, row
 from vs_gym.core.view import admissible_row, eye_of, observe_row, quantize_row, view_row
 
 
@@ -121,16 +121,6 @@ def view(cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, ini
     for i in range(cTo.shape[0]):
         view_one(i, cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial, ext_code,
                  s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered, cc, samples)
-
-
-@parallel_kernel
-def view_parallel(cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial,
-                  ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
-    """:func:`view` on numba's threads (rows are independent: the same results)."""
-    ws = np.empty((cTo.shape[0], 2, B.shape[0], 3))
-    for i in prange(cTo.shape[0]):
-        view_one(i, cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial, ext_code,
-                 s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered, ws[i, 0], ws[i, 1])
 
 
 @kernel

@@ -4,10 +4,15 @@ The single env calls it with ``N = 1``, the native batch with its ``N`` sub-envs
 free camera's pose update is :meth:`TaskCore.move`; the Panda feeds its poses and its collision flag). A step is
 two kernel calls: :meth:`TaskCore.view` (the target kind's kernel: features, key points, visibility code, the
 observation's rounding) and :meth:`TaskCore.outcome` (error, success hold, reward, termination, pose error).
+Large batches split their rows into blocks run on threads (:func:`run_rows`; the kernels release the GIL), so a
+batch uses every core it may without numba's parallel compiler.
 """
 
 from __future__ import annotations
 
+import os
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -17,8 +22,43 @@ from vs_gym.core import outcome as _outcome
 from vs_gym.core import se3
 
 Array = NDArray[np.float64]
-#: batches at least this large run on numba's thread pool (smaller ones: one thread, no start-up cost)
-PARALLEL_MIN_ROWS = 512
+#: rows per thread below which a kernel runs on the calling thread alone
+MIN_ROWS_PER_THREAD = 512
+_POOL: ThreadPoolExecutor | None = None
+_POOL_SIZE = 0
+
+
+def core_threads() -> int:
+    """Threads a large batch's kernels run on: ``VS_GYM_CORE_THREADS`` if set, else the CPUs this process may use.
+    Kernels release the GIL and rows are independent, so results are the same for any count."""
+    value = os.environ.get("VS_GYM_CORE_THREADS")
+    if value is not None:
+        if not value.isdigit() or int(value) < 1:
+            raise ValueError(f"VS_GYM_CORE_THREADS={value!r} must be an integer >= 1")
+        return int(value)
+    return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def run_rows(fn: Callable[..., None], n: int, args: tuple[Any, ...], rowwise: frozenset[int],
+             threads: int | None = None) -> None:
+    """``fn(*args)`` over ``n`` rows, split into contiguous blocks of rows run on threads where the batch is large
+    (the arguments at positions ``rowwise`` are sliced by rows; ``fn`` writes its outputs in place)."""
+    k = min(core_threads() if threads is None else threads, n // MIN_ROWS_PER_THREAD)
+    if k <= 1:
+        fn(*args)
+        return
+    global _POOL, _POOL_SIZE
+    if _POOL is None or _POOL_SIZE < k:  # made on first use, grown when more threads are asked for
+        _POOL, _POOL_SIZE = ThreadPoolExecutor(max_workers=k, thread_name_prefix="vs-gym-core"), k
+    bounds = np.linspace(0, n, k + 1).astype(int)
+    jobs = [_POOL.submit(fn, *[a[lo:hi] if i in rowwise else a for i, a in enumerate(args)])
+            for lo, hi in zip(bounds[:-1], bounds[1:])]
+    for job in jobs:
+        job.result()
+
+
+_VIEW_ROWS = frozenset({0, 1, 2, *range(9, 19)})
+_OUTCOME_ROWS = frozenset({*range(0, 9), *range(15, 23)})
 
 
 def obstacle_arrays(obstacles: Any) -> tuple[Array, Array]:
@@ -86,6 +126,8 @@ class TaskCore:
         self.goal_R = np.ascontiguousarray(G[:3, :3])
         self.feat_scale, self.feat_offset = features.pixel_affine(camera)
         self._scratch: dict[int, dict[str, np.ndarray]] = {}
+        #: threads for large batches (None: :func:`core_threads`)
+        self.threads: int | None = None
 
     def view_cfg(self, margin_px: float, obs_bound: float = 0.0, radius: float | None = None) -> Array:
         """The ``cfg`` of :mod:`vs_gym.core.view` for a FOV margin (the env's, or a start sampler's)."""
@@ -97,7 +139,7 @@ class TaskCore:
         """Free camera: every pose ``cTo (N, 4, 4)`` moved in place by its normalised action (twist = action x speed
         limits) for ``dt`` (SPEC I.8)."""
         xi = np.ascontiguousarray(actions * self.limits)
-        (se3.move_parallel if len(cTo) >= PARALLEL_MIN_ROWS else se3.move)(cTo, xi, self.dt)
+        run_rows(se3.move, len(cTo), (cTo, xi, self.dt), frozenset({0, 1}), self.threads)
 
     def view(self, cTo: Array, s_prev: Array, initial: NDArray[np.bool_], ext_code: NDArray[np.int64] | None = None,
              delta: Array | None = None, quantize: bool = True, scratch: bool = False) -> View:
@@ -122,8 +164,8 @@ class TaskCore:
                 ext_code = np.zeros(n, dtype=np.int64)
             out = View(np.empty((n, d)), np.empty((n, k, 2)), np.empty((n, d), dtype=np.float32), np.empty((n, d)),
                        np.empty((n, k, 2)), np.empty(n, dtype=np.int64), np.empty(n), np.empty(n, dtype=bool))
-        self.features.core_view(cTo, s_prev, delta, noisy, quantize, self.cfg, self.boxes, self.balls, self.collide,
-                                initial, ext_code, *out, parallel=n >= PARALLEL_MIN_ROWS)
+        run_rows(self.features.core_view, n, (cTo, s_prev, delta, noisy, quantize, self.cfg, self.boxes, self.balls,
+                                              self.collide, initial, ext_code, *out), _VIEW_ROWS, self.threads)
         return out
 
     def outcome(self, cTo: Array, view: View, initial: NDArray[np.bool_], hold: NDArray[np.int64],
@@ -141,10 +183,11 @@ class TaskCore:
             code = view.code.copy()
             out = Outcome(code, np.empty(n, dtype=bool), np.empty(n, dtype=bool), np.empty(n), np.empty(n),
                           np.empty((n, self.dim)), np.empty((n, self.dim)), np.empty(n), np.empty(n))
-        fn = _outcome.outcome_parallel if n >= PARALLEL_MIN_ROWS else _outcome.outcome
-        fn(cTo, view.s_true, view.s_obs, view.kp_true, view.kp_obs, view.altered, code, initial, hold,
-           self.goal_kp, self.ocfg, self.goal_center, self.goal_R, self.feat_scale, self.feat_offset, out.err_px,
-           out.px_true, out.px_obs, out.reward, out.terminated, out.success, out.pose_m, out.pose_rad)
+        run_rows(_outcome.outcome, n, (cTo, view.s_true, view.s_obs, view.kp_true, view.kp_obs, view.altered, code,
+                                       initial, hold, self.goal_kp, self.ocfg, self.goal_center, self.goal_R,
+                                       self.feat_scale, self.feat_offset, out.err_px, out.px_true, out.px_obs,
+                                       out.reward, out.terminated, out.success, out.pose_m, out.pose_rad),
+                 _OUTCOME_ROWS, self.threads)
         return out
 
     def _workspace(self, n: int) -> dict[str, np.ndarray]:

@@ -74,8 +74,7 @@ class FeatureSet(ABC):
 
     # --------------------------------------------------------------- the task core's kernels
     def core_view(self, cTo: Array, s_prev: Array, delta: Array, noisy: bool, quantize: bool, cfg: Array,
-                  boxes: Array, balls: Array, collide: bool, initial: Any, ext_code: Any, *out: Any,
-                  parallel: bool = False) -> None:
+                  boxes: Array, balls: Array, collide: bool, initial: Any, ext_code: Any, *out: Any) -> None:
         """Run this kind's view kernel (:meth:`vs_gym.core.task.TaskCore.view`; ``out``: the fields of
         :class:`vs_gym.core.task.View`). A new kind implements it with its own kernel module."""
         raise NotImplementedError(f"{type(self).__name__} has no task-core kernels")

@@ -76,11 +76,9 @@ class PointsFeature(FeatureSet):
 
     # --------------------------------------------------------------- the task core's kernels (vs_gym.core.points)
     def core_view(self, cTo: Array, s_prev: Array, delta: Array, noisy: bool, quantize: bool, cfg: Array,
-                  boxes: Array, balls: Array, collide: bool, initial: Any, ext_code: Any, *out: Any,
-                  parallel: bool = False) -> None:
-        fn = kernels.view_parallel if parallel else kernels.view
-        fn(cTo, s_prev, delta, noisy, quantize, self.points, self._planar, cfg, boxes, balls, collide, initial,
-           ext_code, *out)
+                  boxes: Array, balls: Array, collide: bool, initial: Any, ext_code: Any, *out: Any) -> None:
+        kernels.view(cTo, s_prev, delta, noisy, quantize, self.points, self._planar, cfg, boxes, balls, collide,
+                     initial, ext_code, *out)
 
     def core_accept(self, cTo: Array, cfg: Array, boxes: Array, balls: Array, collide: bool, cone: Array,
                     ok: Any) -> None:
