@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -14,9 +16,13 @@ from agents.evaluate import (
     check_no_results,
     policy_label,
     prepare_out,
+    result_lock,
     result_paths,
     write_result,
 )
+
+#: the label of the leaderboard's own files (``leaderboard.md``, ``leaderboard.json``): no policy may take it
+BOARD_LABEL = "leaderboard"
 
 #: (column header, summary key, decimals)
 COLUMNS = (
@@ -106,21 +112,26 @@ def plot_success(results: list[dict[str, Any]], path: Path, title: str = "") -> 
     plt.close(fig)
 
 
-def plot_image_trajectories(results: list[dict[str, Any]], episode: int, width: int, height: int,
-                            path: Path, title: str = "") -> None:
-    """Image-plane key-point trajectories of one episode, one panel per policy (o start, x end, * goal)."""
+def image_trajectories_figure(results: list[dict[str, Any]], episode: int, width: int, height: int,
+                              title: str = "") -> Any:
+    """The figure of :func:`plot_image_trajectories`: one panel per policy, each key point in its own colour (the
+    same in every panel, named in the legend: ``key point 1`` ...)."""
     import matplotlib.pyplot as plt
     from matplotlib.lines import Line2D
 
     n = len(results)
-    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.6), squeeze=False)
+    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.8), squeeze=False)
+    colors = plt.rcParams["axes.prop_cycle"].by_key().get("color") or ["C0"]
+    n_kp = 0
     for ax, r in zip(axes[0], results):
         tr = r["trajectories"][episode]
         kp = tr["keypoints_px"]
+        n_kp = max(n_kp, kp.shape[1])
         for j in range(kp.shape[1]):
-            line, = ax.plot(kp[:, j, 0], kp[:, j, 1], lw=1)
-            ax.plot(kp[0, j, 0], kp[0, j, 1], "o", color=line.get_color(), ms=4)
-            ax.plot(kp[-1, j, 0], kp[-1, j, 1], "x", color=line.get_color(), ms=5)
+            c = colors[j % len(colors)]
+            ax.plot(kp[:, j, 0], kp[:, j, 1], lw=1, color=c)
+            ax.plot(kp[0, j, 0], kp[0, j, 1], "o", color=c, ms=4)
+            ax.plot(kp[-1, j, 0], kp[-1, j, 1], "x", color=c, ms=5)
         g = tr["goal_keypoints_px"]
         ax.plot(g[:, 0], g[:, 1], "k*", ms=6)
         ax.plot([0, width, width, 0, 0], [0, 0, height, height, 0], "k-", lw=0.8)
@@ -131,13 +142,26 @@ def plot_image_trajectories(results: list[dict[str, Any]], episode: int, width: 
         ax.set_ylabel("v (px)")
         e = r["episodes"][episode]
         ax.set_title(f"{r['policy']}: {e['outcome']} ({e['steps']} steps)", fontsize=9)
-    handles = [Line2D([], [], color="gray", marker="o", ls="", label="start"),
-               Line2D([], [], color="gray", marker="x", ls="", label="end"),
-               Line2D([], [], color="k", marker="*", ls="", label="goal"),
-               Line2D([], [], color="k", lw=0.8, label="image border")]
-    fig.legend(handles=handles, loc="lower center", ncol=4, fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.0))
+    handles = [Line2D([], [], color=colors[j % len(colors)], lw=1.5, label=f"key point {j + 1}") for j in range(n_kp)]
+    handles += [Line2D([], [], color="gray", marker="o", ls="", label="start"),
+                Line2D([], [], color="gray", marker="x", ls="", label="end"),
+                Line2D([], [], color="k", marker="*", ls="", label="goal"),
+                Line2D([], [], color="k", lw=0.8, label="image border")]
+    ncol = min(len(handles), max(4, 2 * n))
+    rows = -(-len(handles) // ncol)
+    fig.legend(handles=handles, loc="lower center", ncol=ncol, fontsize=8, frameon=False, bbox_to_anchor=(0.5, 0.0))
     fig.suptitle(f"{title + ': ' if title else ''}image-plane trajectories, episode {episode}")
-    fig.tight_layout(rect=(0, 0.08, 1, 1))
+    fig.tight_layout(rect=(0, 0.06 + 0.05 * rows, 1, 1))
+    return fig
+
+
+def plot_image_trajectories(results: list[dict[str, Any]], episode: int, width: int, height: int,
+                            path: Path, title: str = "") -> None:
+    """Image-plane key-point trajectories of one episode, one panel per policy (o start, x end, * goal; a colour
+    per key point)."""
+    import matplotlib.pyplot as plt
+
+    fig = image_trajectories_figure(results, episode, width, height, title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -156,11 +180,11 @@ def set_equal_3d(ax: Any, points: np.ndarray) -> None:
     ax.set_box_aspect((1, 1, 1))
 
 
-def plot_camera_paths(results: list[dict[str, Any]], episode: int, path: Path, title: str = "") -> None:
-    """3D camera paths (target frame) of one episode for every policy; the target is at the origin."""
+def camera_paths_figure(results: list[dict[str, Any]], episode: int, title: str = "") -> Any:
+    """The figure of :func:`plot_camera_paths`; its legend lies below the axes, clear of the tick labels."""
     import matplotlib.pyplot as plt
 
-    fig = plt.figure(figsize=(6, 5))
+    fig = plt.figure(figsize=(6, 5.6))
     ax = fig.add_subplot(projection="3d")
     for r in results:
         c = r["trajectories"][episode]["camera"]
@@ -178,23 +202,52 @@ def plot_camera_paths(results: list[dict[str, Any]], episode: int, path: Path, t
     ax.set_ylabel("y (m)")
     ax.set_zlabel("z (m)")
     ax.set_title(f"{title + ': ' if title else ''}camera paths (target frame), episode {episode}", fontsize=9)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
+    handles, labels = ax.get_legend_handles_labels()
+    ncol = min(len(handles), 5)
+    rows = -(-len(handles) // ncol)
+    fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=7, frameon=False,
+               bbox_to_anchor=(0.5, 0.0))
+    fig.subplots_adjust(left=0.02, right=0.9, top=0.95, bottom=0.04 + 0.045 * rows)
+    return fig
+
+
+def plot_camera_paths(results: list[dict[str, Any]], episode: int, path: Path, title: str = "") -> None:
+    """3D camera paths (target frame) of one episode for every policy; the target is at the origin."""
+    import matplotlib.pyplot as plt
+
+    fig = camera_paths_figure(results, episode, title)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
 # ---------------------------------------------------------------------------------------------- driver
+def check_labels(specs: Sequence[str]) -> dict[str, str]:
+    """``label -> spec`` of the policies (their output files are ``<label>.json``/``.csv``). ValueError for an
+    empty list, a policy listed twice, two policies whose labels collide (``a/sac.json`` and ``a_sac.json`` both
+    write ``a_sac.json``) or a label that is the leaderboard's own (``leaderboard``)."""
+    if not specs:
+        raise ValueError("--policies is empty")
+    if len(set(specs)) != len(specs):
+        raise ValueError(f"--policies lists a policy twice: {list(specs)}")
+    labels: dict[str, str] = {}
+    for spec in specs:
+        label = policy_label(spec)
+        if label == BOARD_LABEL:
+            raise ValueError(f"policy {spec!r} would write {label}.json, the leaderboard's own file: rename it")
+        if label in labels:
+            raise ValueError(f"policies {labels[label]!r} and {spec!r} would both write {label}.json and {label}.csv: "
+                             "rename one of them")
+        labels[label] = spec
+    return labels
+
+
 def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwrite: bool = False,
             backend: Any = None, video: str | Path | None = None) -> dict[str, Path]:
     """Evaluate every policy on ``suite``; write per-policy JSON/CSV, leaderboard.{md,json} and plots (``episode``
     is the one drawn in the trajectory plots; with ``video``, also filmed: ``video/<policy>_ep<episode>.mp4``).
     Nothing is written, and no folder created, when a check fails. ``backend``: an
     :class:`agents.backends.BackendSpec` (default local); ``video`` needs the local backend."""
-    if not specs:
-        raise ValueError("--policies is empty")
-    if len(set(specs)) != len(specs):
-        raise ValueError(f"--policies lists a policy twice: {specs}")
+    labels = check_labels(specs)
     if isinstance(episode, bool) or not isinstance(episode, int) or not 0 <= episode < suite.episodes:
         raise ValueError(f"--plot-episode {episode} is outside the suite's {suite.episodes} episodes")
     from agents.evaluate import evaluate_policy, make_policy, make_suite_env
@@ -210,29 +263,37 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
     paths = {"markdown": out / "leaderboard.md", "json": out / "leaderboard.json",
              "success_plot": out / "success.png", "image_plot": out / f"image_trajectories_ep{episode}.png",
              "camera_plot": out / f"camera_paths_ep{episode}.png"}
-    check_no_results([*paths.values(), *(p for s in specs for p in result_paths(out, policy_label(s)))], overwrite)
+    owned = [*paths.values(), *(p for label in labels for p in result_paths(out, label))]
+    check_no_results(owned, overwrite)
     if video is not None and backend is not None and backend.name != "local":
         raise ValueError("--video films in this process: use it with --backend local")
-    if video is not None:
-        results = [evaluate_policy(suite, spec, record=True, video=video, video_episode=episode) for spec in specs]
-    else:
-        from agents.backends import Cell, evaluate_cells
+    with contextlib.ExitStack() as locks:
+        # every label's lock and the leaderboard's, for the whole run: a concurrent compare or evaluate writing
+        # the same files is refused now (ResultLockedError), and a refused run leaves no folder behind
+        for label in (BOARD_LABEL, *labels):
+            locks.enter_context(result_lock(out, label))
+        check_no_results(owned, overwrite)
+        if video is not None:
+            results = [evaluate_policy(suite, spec, record=True, video=video, video_episode=episode)
+                       for spec in specs]
+        else:
+            from agents.backends import Cell, evaluate_cells
 
-        results = evaluate_cells([Cell(suite, spec, record=True) for spec in specs], backend)[0]
-    for r in results:
-        write_result(r, out, policy_label(r["policy"]))
-    from agents.evaluate import _jsonable
+            results = evaluate_cells([Cell(suite, spec, record=True) for spec in specs], backend)[0]
+        for r in results:
+            write_result(r, out, policy_label(r["policy"]), overwrite=overwrite)
+        from agents.evaluate import _jsonable
 
-    board = {"suite": results[0]["suite"], "episode_plotted": episode,
-             "policies": {r["policy"]: r["summary"] for r in results}}
-    atomic_write(paths["json"], json.dumps(_jsonable(board), indent=2))
-    import matplotlib
+        board = {"suite": results[0]["suite"], "episode_plotted": episode,
+                 "policies": {r["policy"]: r["summary"] for r in results}}
+        atomic_write(paths["json"], json.dumps(_jsonable(board), indent=2))
+        import matplotlib
 
-    matplotlib.use("Agg")
-    plot_success(results, paths["success_plot"], suite.name)
-    plot_image_trajectories(results, episode, cam.width, cam.height, paths["image_plot"], suite.name)
-    plot_camera_paths(results, episode, paths["camera_plot"], suite.name)
-    atomic_write(paths["markdown"], leaderboard_markdown(suite, results))
+        matplotlib.use("Agg")
+        plot_success(results, paths["success_plot"], suite.name)
+        plot_image_trajectories(results, episode, cam.width, cam.height, paths["image_plot"], suite.name)
+        plot_camera_paths(results, episode, paths["camera_plot"], suite.name)
+        atomic_write(paths["markdown"], leaderboard_markdown(suite, results))
     for r in results:
         if "video" in r:
             paths[f"video:{r['policy']}"] = Path(r["video"])

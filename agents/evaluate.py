@@ -11,14 +11,17 @@ record carries its ``initial_pose``: it can be replayed alone. :func:`evaluate_p
 
 from __future__ import annotations
 
+import contextlib
 import csv
 import functools
 import io
 import json
 import math
+import os
 import re
+import socket
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
@@ -27,6 +30,12 @@ import gymnasium as gym
 import numpy as np
 
 from agents.atomic import atomic_write
+from agents.seeds import SUITE
+
+try:
+    import fcntl
+except ImportError:  # not POSIX: the lock is the lock file's existence (O_EXCL), removed by hand after a crash
+    fcntl = None  # type: ignore[assignment]
 
 #: suite YAMLs shipped with the package (agents/suites links to configs/suites in a checkout)
 SUITE_DIR = Path(__file__).resolve().parent / "suites"
@@ -180,6 +189,8 @@ def _load_starts(path: str, mtime_ns: int) -> tuple[tuple[np.ndarray, ...], tupl
             data = json.loads(p.read_text())
         except json.JSONDecodeError as e:
             raise ValueError(f"starts file {p}: not valid JSON ({e})") from e
+        except RecursionError as e:
+            raise ValueError(f"starts file {p}: nested too deeply to be a list of starts") from e
         if isinstance(data, dict):
             data = data.get("starts")
         if not isinstance(data, list):
@@ -214,16 +225,33 @@ def with_episodes(suite: Suite, episodes: int | None) -> Suite:
     return replace(suite, episodes=episodes)
 
 
-def make_suite(env_id: str, episodes: int = 50, seed: int = 0, env_kwargs: dict[str, Any] | None = None) -> Suite:
-    """An ad-hoc suite (``vs-gym evaluate --env ID``); ValueError for a non-positive count or a negative seed."""
-    from agents.zoo import env_short
+#: the robot of an ad-hoc suite (``vs-gym evaluate --env``) whose kwargs name none (that of ``vs-gym train``)
+ADHOC_ROBOT = "free"
 
+
+def make_suite(env_id: str, episodes: int = 50, seed: int = SUITE.start, env_kwargs: dict[str, Any] | None = None
+               ) -> Suite:
+    """An ad-hoc suite (``vs-gym evaluate --env ID``): ``episodes`` seeded starts from ``seed`` (default the start
+    of the suites' seed range, :data:`agents.seeds.SUITE`), robot :data:`ADHOC_ROBOT` unless ``env_kwargs`` names
+    one. ValueError for an unregistered env id, a non-positive count, a negative seed or an unknown robot."""
+    import vs_gym
+    from agents.zoo import env_short
+    from vs_gym.env import ROBOTS
+
+    if not isinstance(env_id, str) or env_id not in gym.registry:
+        import difflib
+
+        close = difflib.get_close_matches(str(env_id), vs_gym.ENV_IDS, n=1)
+        raise ValueError(f"unknown env id {env_id!r}" + (f" (did you mean {close[0]!r}?)" if close else "")
+                         + f"; known: {list(vs_gym.ENV_IDS)}")
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"--episodes must be a positive integer, got {episodes!r}")
     if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
         raise ValueError(f"--seed must be a non-negative integer, got {seed!r}")
 
-    kw = {"robot": "free", **(env_kwargs or {})}
+    kw = {"robot": ADHOC_ROBOT, **(env_kwargs or {})}
+    if kw["robot"] not in ROBOTS:
+        raise ValueError(f"robot {kw['robot']!r} is not one of {list(ROBOTS)}")
     return Suite(name=f"{env_short(env_id)}-{kw['robot']}-s{seed}", env_id=env_id, env_kwargs=kw, seed=seed,
                  episodes=episodes)
 
@@ -534,11 +562,110 @@ def _csv_cell(v: Any) -> Any:
     return json.dumps(_jsonable(v)) if isinstance(v, (list, dict)) else v
 
 
+class ResultLockedError(FileExistsError):
+    """Another writer holds the lock of a result label (:func:`result_lock`)."""
+
+
+#: lock files this process holds: absolute path -> open descriptor (a held lock is re-entered, not re-taken)
+_HELD_LOCKS: dict[str, int] = {}
+
+
+def lock_path(out: Path, label: str) -> Path:
+    """The lock file of ``out/<label>.json`` and ``.csv``: ``out/.<label>.lock`` (never ``*.json``)."""
+    check_name(label, "result label")
+    return Path(out) / f".{label}.lock"
+
+
+def _holder(fd: int) -> str:
+    with contextlib.suppress(OSError):
+        text = os.pread(fd, 200, 0).decode(errors="replace").strip()
+        if text:
+            return f" (held by {text})"
+    return ""
+
+
+def _take_lock(path: Path) -> int:
+    """An open descriptor of ``path`` holding its exclusive lock; ResultLockedError at once if another holds it.
+    With ``fcntl`` the lock is an ``flock`` (the kernel drops it when its holder dies, even by ``kill -9``; a lock
+    file left behind then is free to take); the path must still name the locked file after locking, since a
+    holder unlinks it on release."""
+    for _ in range(20):
+        if fcntl is None:
+            try:
+                fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_EXCL, 0o644)
+            except FileExistsError:
+                raise ResultLockedError(f"{path} exists: another writer is writing these results (remove the "
+                                        "file if no vs-gym command is running)") from None
+        else:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except OSError:
+                holder = _holder(fd)
+                os.close(fd)
+                raise ResultLockedError(f"another writer is writing these results: {path} is locked{holder}; wait "
+                                        "for it, or use another --out") from None
+            try:
+                same = os.stat(path).st_ino == os.fstat(fd).st_ino
+            except FileNotFoundError:
+                same = False
+            if not same:  # the holder released (and unlinked) it between our open and our lock: take it anew
+                os.close(fd)
+                continue
+        os.ftruncate(fd, 0)
+        os.write(fd, f"pid {os.getpid()} on {socket.gethostname()}\n".encode())
+        return fd
+    raise ResultLockedError(f"{path}: cannot take the lock (it keeps changing hands)")
+
+
+@contextlib.contextmanager
+def result_lock(out: str | Path, label: str) -> Iterator[Path]:
+    """Hold the lock of ``out/<label>.json`` and ``.csv`` (:func:`lock_path`): a second writer, in another process,
+    gets ResultLockedError at once, so two writers of one label cannot both succeed. Re-entrant in this process.
+    Creates ``out`` if needed; on leaving, the lock file is removed, and on an error so are the folders it created
+    when they are empty (a refused command leaves nothing behind)."""
+    path = lock_path(Path(out), label)
+    key = os.path.abspath(path)
+    if key in _HELD_LOCKS:
+        yield path
+        return
+    created = []
+    for d in reversed([Path(out), *Path(out).parents]):
+        if not d.exists():
+            d.mkdir(exist_ok=True)
+            created.append(d)
+    try:
+        fd = _take_lock(path)
+    except BaseException:
+        _remove_empty(created)
+        raise
+    _HELD_LOCKS[key] = fd
+    ok = False
+    try:
+        yield path
+        ok = True
+    finally:
+        del _HELD_LOCKS[key]
+        try:
+            path.unlink(missing_ok=True)
+        finally:
+            os.close(fd)
+        if not ok:
+            _remove_empty(created)
+
+
+def _remove_empty(dirs: list[Path]) -> None:
+    for d in reversed(dirs):
+        with contextlib.suppress(OSError):
+            d.rmdir()
+
+
 def write_result(result: dict[str, Any], out: Path, label: str, overwrite: bool = True) -> tuple[Path, Path]:
     """``out/<label>.json`` (suite, policy, summary, episodes) and ``out/<label>.csv`` (one row per episode; pose
-    matrices and ``policy_info`` as JSON), each written atomically."""
+    matrices and ``policy_info`` as JSON), each written atomically, both under the label's lock
+    (:func:`result_lock`; ResultLockedError when another writer holds it) and checked for existing files under
+    it (``overwrite``): the two files always come from one writer."""
     jpath, cpath = result_paths(out, label)
-    check_no_results([jpath, cpath], overwrite)
     body = {k: v for k, v in result.items() if k != "trajectories"}
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=EPISODE_FIELDS, lineterminator="\n")
@@ -546,8 +673,10 @@ def write_result(result: dict[str, Any], out: Path, label: str, overwrite: bool 
     for e in result["episodes"]:
         w.writerow({k: _csv_cell(e.get(k)) for k in EPISODE_FIELDS})
     json_text = json.dumps(_jsonable(body), indent=2)
-    atomic_write(jpath, json_text)
-    atomic_write(cpath, buf.getvalue())
+    with result_lock(out, label):
+        check_no_results([jpath, cpath], overwrite)
+        atomic_write(jpath, json_text)
+        atomic_write(cpath, buf.getvalue())
     return jpath, cpath
 
 

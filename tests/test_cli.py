@@ -24,9 +24,9 @@ def test_demo_nf_succeeds_on_the_default_scenario(capsys: pytest.CaptureFixture)
 
 
 def test_demo_unknown_policy_is_a_clear_error(capsys: pytest.CaptureFixture) -> None:
-    with pytest.raises(SystemExit):
-        main(["demo", "--policy", "nope"])
-    assert "unknown policy 'nope'" in capsys.readouterr().err
+    assert main(["demo", "--policy", "nope"]) == 2
+    err = capsys.readouterr().err
+    assert "unknown policy 'nope'" in err and len(err.strip().splitlines()) == 1
 
 
 def test_console_script_is_installed() -> None:

@@ -1,0 +1,7 @@
+"""``python -m agents.cli ...``: the ``vs-gym`` console script."""
+
+import sys
+
+from agents.cli import main
+
+sys.exit(main())

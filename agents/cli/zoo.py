@@ -1,0 +1,25 @@
+"""``vs-gym zoo ship|convert``: ship a training run's model into ``agents/zoo/``, or convert a trusted SB3 zip to
+a pickle-free agent (:func:`agents.zoo.main`, also ``python -m agents.zoo``)."""
+
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from agents import zoo
+from agents.cli.common import unpickling_warning
+from agents.cli.passthrough import passthrough_parser, run_main
+
+NAME = "zoo"
+PASSTHROUGH = True
+
+
+def register(subparsers: Any) -> argparse.ArgumentParser:
+    return passthrough_parser(subparsers, NAME, "ship a run's model into agents/zoo/, or convert a trusted SB3 zip "
+                                                  "(ship RUN_DIR | convert MODEL.zip)", "agents.zoo")
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.argv[:1] == ["convert"]:
+        unpickling_warning(NAME, [x for x in args.argv[1:] if x.endswith(".zip")])
+    return run_main(zoo.main, args.argv, NAME)
