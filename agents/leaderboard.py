@@ -481,7 +481,9 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
     p.add_argument("--policies", nargs="+", default=None, metavar="POLICY",
                    help="baseline names, zoo:ALGO or PATH.zip (default: every baseline and shipped zoo agent)")
     p.add_argument("--episodes", type=int, default=None, help="run each suite's first N starts (default: all)")
-    p.add_argument("--out", default="docs", help="folder of leaderboard.md and figures/leaderboard/ (default docs)")
+    p.add_argument("--out", default="results/leaderboard",
+                   help="folder of leaderboard.md and figures/leaderboard/ (default results/leaderboard; the "
+                        "project's page is written with --out docs)")
     p.add_argument("--json", default=None, metavar="PATH", help="also write every result (episodes included)")
     p.add_argument("--readme", default=None, metavar="PATH",
                    help="also rewrite the summary block of this README (between leaderboard:summary markers) and "

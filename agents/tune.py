@@ -135,31 +135,42 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
     p = subparsers.add_parser(
         "tune", help="grid-search an analytic policy's gains on the tuning seeds",
         description="Evaluate each grid point on tuning seeds disjoint from every suite (success rate first, then "
-                    "median time to success) and write the winner to configs/baselines/<policy>.yaml.")
+                    "median time to success) and print the winner; --config-out PATH writes it to a gains file, "
+                    "--write-shipped to the package's configs/baselines/<policy>.yaml (which every later result "
+                    "uses).")
     p.add_argument("--policy", required=True, help="an analytic policy (baselines.POLICIES)")
     p.add_argument("--env", required=True, help="env id, e.g. vs_gym/PointsFace-v1")
-    p.add_argument("--robot", default="free", choices=("free", "panda"))
+    p.add_argument("--robot", default=None, choices=("free", "panda"), help="camera mount (default free)")
     p.add_argument("--grid", nargs="+", required=True, metavar="KEY=V1,V2",
                    help="lambda=0.5,1,2 (lambda: the policy's gain) or any policy keyword; several keys: product")
     p.add_argument("--episodes", type=int, default=20, help="tuning starts per grid point (default 20)")
     p.add_argument("--seed", type=int, default=TUNING.start,
                    help=f"first tuning seed (default {TUNING.start}; must stay in [{TUNING.start}, {TUNING.stop}))")
-    p.add_argument("--config-out", default=None, metavar="PATH",
-                   help="gains file to update (default configs/baselines/<policy>.yaml of the package)")
-    p.add_argument("--dry-run", action="store_true", help="print the winner, write nothing")
+    p.add_argument("--config-out", default=None, metavar="PATH", help="gains file to create or update")
+    p.add_argument("--write-shipped", action="store_true",
+                   help="update the package's shipped gains (configs/baselines/<policy>.yaml): changes every later "
+                        "result of this policy")
+    p.add_argument("--dry-run", action="store_true", help="print the winner, write nothing (the default unless "
+                                                          "--config-out or --write-shipped is given)")
     p.set_defaults(func=lambda a: guard(_main, a))
 
 
 def _main(a: argparse.Namespace) -> int:
     import baselines
 
+    if a.config_out and a.write_shipped:
+        raise ValueError("give --config-out PATH or --write-shipped, not both")
+    if a.robot is None:
+        a.robot = "free"
     grid = parse_grid(a.grid, a.policy)
     res = tune(a.policy, a.env, a.robot, grid, a.episodes, a.seed)
     s = res["best_summary"]
     print(f"best {a.policy} on {a.env} robot={a.robot}: {res['best']} (success {s['success_pct']:.1f}%, median time "
           f"to success {_rounded(s['median_time_to_success_s'])} s over tuning seeds "
           f"{res['seeds'][0]}..{res['seeds'][1]})")
-    if not a.dry_run:
-        path = write_gains(res, Path(a.config_out) if a.config_out else baselines.gains_path(a.policy))
-        print(f"wrote {path}")
+    if a.dry_run or not (a.config_out or a.write_shipped):
+        print("nothing written (--config-out PATH or --write-shipped saves the winner)")
+        return 0
+    path = write_gains(res, Path(a.config_out) if a.config_out else baselines.gains_path(a.policy))
+    print(f"wrote {path}")
     return 0

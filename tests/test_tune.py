@@ -99,3 +99,13 @@ def test_gain_files_ship_like_every_config():
     text = (root / "pyproject.toml").read_text()
     assert 'baselines = ["configs/*.yaml"]' in text
     assert '"suites/*.json", "suites/*.npz"' in text  # explicit-start files of the suites
+
+
+def test_tune_writes_the_shipped_gains_only_when_asked(tmp_path, monkeypatch, capsys):
+    monkeypatch.setattr(baselines, "CONFIG_DIR", tmp_path)
+    args = ["tune", "--policy", "ibvs", "--env", ENV, "--grid", "lambda=2", "--episodes", "1"]
+    assert cli.main(args) == 0
+    assert "nothing written" in capsys.readouterr().out and not list(tmp_path.iterdir())
+    assert cli.main([*args, "--write-shipped"]) == 0
+    assert baselines.gains_path("ibvs").is_file()
+    assert cli.main([*args, "--write-shipped", "--config-out", str(tmp_path / "x.yaml")]) == 2
