@@ -27,6 +27,7 @@ BOARD_LABEL = "leaderboard"
 #: (column header, summary key, decimals)
 COLUMNS = (
     ("success %", "success_pct", 1),
+    ("precise success %", "precise_success_pct", 1),
     ("FOV-loss %", "fov_pct", 1),
     ("occlusion %", "occlusion_pct", 1),
     ("self-occlusion %", "self_occlusion_pct", 1),
@@ -36,10 +37,11 @@ COLUMNS = (
     ("median final pose error deg", "median_final_pose_error_deg", 3),
     ("final error px", "median_final_error_px", 2),
     ("path ratio", "median_path_ratio_success", 3),
-    ("step time ms", "mean_step_time_ms", 3),
+    ("first step (planning) ms", "planning_time_ms", 3),
+    ("step time ms (median)", "median_step_time_ms", 3),
 )
 #: the summary keys whose values depend on the machine (measured compute time), not on the suite and policy
-TIMING_KEYS = ("mean_step_time_ms",)
+TIMING_KEYS = ("mean_step_time_ms", "planning_time_ms", "median_step_time_ms")
 #: a colour no policy line takes (the policies cycle through matplotlib's tab10)
 TARGET_COLOR = "black"
 

@@ -43,8 +43,12 @@ OUTCOMES = ("success", "fov", "occlusion", "self_occlusion", "collision", "timeo
 EPISODE_FIELDS = (
     "episode", "seed", "outcome", "termination_reason", "success", "steps", "time_to_success_s", "initial_error_px",
     "final_error_px", "final_pose_error_m", "final_pose_error_rad", "path_length_m", "straight_line_m", "path_ratio",
-    "min_fov_margin_px", "step_time_ms", "initial_pose", "goal_pose", "policy_info",
+    "min_fov_margin_px", "step_time_ms", "first_step_time_ms", "initial_pose", "goal_pose", "policy_info",
 )
+#: the episode fields that depend on the machine (measured compute time), not on the suite and policy
+EPISODE_TIMING_FIELDS = ("step_time_ms", "first_step_time_ms", "step_times_ms")
+#: a precise success: the episode succeeds and ends within these of the goal pose (camera centre, rotation)
+PRECISE_POSE_M, PRECISE_POSE_DEG = 0.005, 1.0
 #: difficulty tiers, in leaderboard order; a suite's tier is its ``tier`` key, else the last ``-`` part of its name
 #: when that is a tier (``pointsface-free-hard``), else ``easy``
 TIERS = ("easy", "hard", "occluded", "rendered")
@@ -386,10 +390,13 @@ def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int, goal_pos
     err0 = float(info["feature_error_px"])
     margin = float(info["min_fov_margin_px"])
     compute, steps, reason, truncated = 0.0, 0, None, False
+    step_times: list[float] = []
     while True:
         t0 = time.perf_counter()
         action, _ = policy.predict(obs, deterministic=True)
-        compute += time.perf_counter() - t0
+        dt_compute = time.perf_counter() - t0
+        compute += dt_compute
+        step_times.append(dt_compute)
         action = np.clip(np.asarray(action, dtype=np.float32).reshape(env.action_space.shape), -1.0, 1.0)
         obs, _, terminated, truncated, info = env.step(action)
         steps += 1
@@ -425,6 +432,8 @@ def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int, goal_pos
         "path_ratio": path / straight if straight > 1e-9 else float("nan"),
         "min_fov_margin_px": margin,
         "step_time_ms": 1e3 * compute / max(steps, 1),
+        "first_step_time_ms": 1e3 * step_times[0],  # a planner plans here
+        "step_times_ms": [round(1e3 * t, 4) for t in step_times[1:]],  # every later step (the pooled median)
         "initial_pose": np.array(cTo0, dtype=float).tolist(),
     }
     if goal_pose is not None:
@@ -514,9 +523,13 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
     n = len(episodes)
     pct = lambda k: 100.0 * sum(e["outcome"] == k for e in episodes) / n if n else 0.0  # noqa: E731
     succ = [e for e in episodes if e["success"]]
+    precise = [e for e in succ if e["final_pose_error_m"] <= PRECISE_POSE_M
+               and math.degrees(e["final_pose_error_rad"]) <= PRECISE_POSE_DEG]
+    later = [t for e in episodes for t in e.get("step_times_ms", ())]
     return {
         "episodes": n,
         **{f"{k}_pct": pct(k) for k in OUTCOMES},
+        "precise_success_pct": 100.0 * len(precise) / n if n else 0.0,
         "median_steps_success": _median([e["steps"] for e in succ]),
         "median_time_to_success_s": _median([e["time_to_success_s"] for e in succ]),
         "median_final_error_px": _median([e["final_error_px"] for e in episodes]),
@@ -524,6 +537,8 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
         "median_final_pose_error_deg": _median([math.degrees(e["final_pose_error_rad"]) for e in episodes]),
         "median_path_ratio_success": _median([e["path_ratio"] for e in succ]),
         "mean_step_time_ms": float(np.mean([e["step_time_ms"] for e in episodes])) if n else None,
+        "planning_time_ms": _median([e.get("first_step_time_ms") for e in episodes]),
+        "median_step_time_ms": _median(later),
         "min_fov_margin_px": float(min(e["min_fov_margin_px"] for e in episodes)) if n else None,
     }
 

@@ -17,6 +17,7 @@ import vs_gym  # noqa: E402, F401
 from agents import cli, zoo  # noqa: E402
 from agents.compare import COLUMNS, compare, parse_markdown_table  # noqa: E402
 from agents.evaluate import (  # noqa: E402
+    EPISODE_TIMING_FIELDS,
     Suite,
     camera_position,
     evaluate_policy,
@@ -56,7 +57,7 @@ def small_suite(episodes=3, seed=7, **kw):
 
 
 def strip_time(episodes):
-    return [{k: v for k, v in e.items() if k != "step_time_ms"} for e in episodes]
+    return [{k: v for k, v in e.items() if k not in EPISODE_TIMING_FIELDS} for e in episodes]
 
 
 @pytest.fixture(scope="module")

@@ -10,6 +10,9 @@ from pathlib import Path
 
 import pytest
 
+from agents.compare import TIMING_KEYS
+from agents.evaluate import EPISODE_TIMING_FIELDS
+
 ray = pytest.importorskip("ray")
 pytest.importorskip("stable_baselines3")
 
@@ -17,7 +20,7 @@ from agents import backends, cli  # noqa: E402
 from agents.backends import BackendSpec, check_backend, run_tasks  # noqa: E402
 
 RAY = ["--backend", "ray", "--workers", "2"]
-TIMING = {"step_time_ms", "mean_step_time_ms", "wall_clock_s", "date"}
+TIMING = {*EPISODE_TIMING_FIELDS, *TIMING_KEYS, "wall_clock_s", "date"}
 
 
 @pytest.fixture(scope="module", autouse=True)

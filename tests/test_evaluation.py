@@ -13,6 +13,7 @@ import vs_gym
 from agents import cli
 from agents.evaluate import (
     EPISODE_FIELDS,
+    EPISODE_TIMING_FIELDS,
     SUITE_DIR,
     Suite,
     available_suites,
@@ -36,7 +37,7 @@ def seeded(episodes=3, seed=1000, env_id=ENV):
 
 
 def no_time(eps):
-    return [{k: v for k, v in e.items() if k != "step_time_ms"} for e in eps]
+    return [{k: v for k, v in e.items() if k not in EPISODE_TIMING_FIELDS} for e in eps]
 
 
 def write_suite(tmp_path, **body):
@@ -249,3 +250,21 @@ def test_suite_scenario_by_name_or_file_beside_the_suite(tmp_path, scenario):
     suite = load_suite(write_suite(tmp_path, episodes=1, env_kwargs={"robot": "free", "scenario": scenario}))
     a = evaluate_policy(suite, "ibvs")["episodes"]
     assert no_time(a) == no_time(evaluate_policy(seeded(1), "ibvs")["episodes"])
+
+
+def test_precise_success_and_the_two_timing_figures() -> None:
+    from agents.evaluate import PRECISE_POSE_DEG, PRECISE_POSE_M, summarize
+
+    def ep(success: bool, m: float, deg: float, first: float, later: list[float]) -> dict:
+        return {"outcome": "success" if success else "timeout", "success": success, "steps": 1 + len(later),
+                "time_to_success_s": 1.0 if success else None, "final_error_px": 1.0, "final_pose_error_m": m,
+                "final_pose_error_rad": np.radians(deg), "path_ratio": 1.0, "step_time_ms": first,
+                "min_fov_margin_px": 10.0, "first_step_time_ms": first, "step_times_ms": later}
+
+    eps = [ep(True, 0.5 * PRECISE_POSE_M, 0.5 * PRECISE_POSE_DEG, 100.0, [1.0, 2.0]),
+           ep(True, 2 * PRECISE_POSE_M, 0.1, 50.0, [3.0]),  # succeeds, but too far from the goal pose
+           ep(True, 0.001, 2 * PRECISE_POSE_DEG, 10.0, [4.0]),
+           ep(False, 0.0, 0.0, 20.0, [5.0, 6.0])]  # at the goal pose, but not a success
+    s = summarize(eps)
+    assert s["success_pct"] == 75.0 and s["precise_success_pct"] == 25.0
+    assert s["planning_time_ms"] == 35.0 and s["median_step_time_ms"] == 3.5  # pooled over the later steps

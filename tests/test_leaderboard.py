@@ -9,6 +9,7 @@ import pytest
 
 from agents import cli, leaderboard
 from agents.compare import COLUMNS, TIMING_KEYS
+from agents.evaluate import EPISODE_TIMING_FIELDS
 from agents.leaderboard import SECTIONS, Board, register_section
 
 SUITES = ["pointsface-free-easy", "circlepoint-free-easy"]
@@ -30,9 +31,11 @@ def no_timing(body):
     for s in body["suites"]:
         s.pop("wall_clock_s")
         for r in s["results"]:
-            r["summary"].pop("mean_step_time_ms")
+            for k in TIMING_KEYS:
+                r["summary"].pop(k)
             for e in r["episodes"]:
-                e.pop("step_time_ms")
+                for k in EPISODE_TIMING_FIELDS:
+                    e.pop(k)
     return {k: v for k, v in body.items() if k not in ("date", "machine")}
 
 

@@ -20,7 +20,7 @@ import gymnasium as gym  # noqa: E402
 
 import vs_gym  # noqa: E402
 from agents import cli, zoo  # noqa: E402
-from agents.evaluate import Suite, evaluate_policy  # noqa: E402
+from agents.evaluate import EPISODE_TIMING_FIELDS, Suite, evaluate_policy  # noqa: E402
 from agents.safemodel import load_policy, read_description  # noqa: E402
 from agents.train import train  # noqa: E402
 
@@ -110,7 +110,7 @@ def test_export_of_a_trained_run_predicts_like_its_zip_with_normalisation(tiny_r
             np.testing.assert_allclose(a, unsafe.predict(obs)[0], rtol=0, atol=1e-6)
             obs = env.step(a)[0]
     suite = Suite(name="t", env_id=ENV, env_kwargs={"robot": "free"}, seed=3, episodes=2, max_steps=15)
-    strip = lambda r: [{k: v for k, v in e.items() if k != "step_time_ms"} for e in r["episodes"]]  # noqa: E731
+    strip = lambda r: [{k: v for k, v in e.items() if k not in EPISODE_TIMING_FIELDS} for e in r["episodes"]]  # noqa: E731
     assert strip(evaluate_policy(suite, str(shipped))) == strip(evaluate_policy(suite, str(tiny_run)))
     # --format zip exports the SB3 files instead (never loaded by zoo:)
     z = zoo.ship_agent(tiny_run.parent, zoo_dir=tmp_path / "zipzoo", fmt="zip")
