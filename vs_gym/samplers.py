@@ -66,6 +66,13 @@ class StartSampler(ABC):
             r.random(out=row)
         return self.split_uniforms(u)
 
+    def draw_rows(self, generators: Any, rows: NDArray[np.int64]) -> Array:
+        """:meth:`draw_batch` for the generators ``generators[rows]`` of a ``numba.typed.List``, drawn by a compiled
+        loop (the same uniforms, the same generator states after)."""
+        u = np.empty((len(rows), self.uniforms_per_call))
+        starts.draw_uniforms(generators, np.ascontiguousarray(rows, dtype=np.int64), u)
+        return self.split_uniforms(u)
+
 
 @dataclass(frozen=True, eq=False)
 class GoalOffsetSampler(StartSampler):

@@ -19,6 +19,7 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
+import numba
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -81,6 +82,7 @@ class VisualServoVectorEnv(VectorEnv):
         self._noisy = bool(self._noise_std.any())
         self._noise_rng = np.random.default_rng()
         self._rngs: list[np.random.Generator | None] = [None] * n
+        self._rng_list: Any = None  # numba.typed.List mirror of _rngs (the compiled draws), made at the first reset
         self._starts = StartQueue(n, self._sample_starts,
                                   failure=f"could not sample a valid initial pose in {MAX_START_TRIES} tries")
         self._cTo = np.tile(np.eye(4), (n, 1, 1))
@@ -119,6 +121,11 @@ class VisualServoVectorEnv(VectorEnv):
         reseeded = [i for i, s in enumerate(seeds) if s is not None or self._rngs[i] is None]
         for i in reseeded:
             self._rngs[i] = gym.utils.seeding.np_random(seeds[i])[0]
+        if self._rng_list is None:
+            self._rng_list = numba.typed.List(self._rngs)
+        else:
+            for i in reseeded:
+                self._rng_list[i] = self._rngs[i]
         self._starts.clear(np.array(reseeded, dtype=np.int64))
         if seeds[0] is not None:
             self._noise_rng = np.random.default_rng([int(seeds[0]), 11])
@@ -236,8 +243,7 @@ class VisualServoVectorEnv(VectorEnv):
         tries = np.zeros(len(idx), dtype=np.int64)
         first = True  # the first candidates of every row are checked in stages; later rounds (few rows) in one
         while pending.size:
-            rngs = self._rngs
-            draws = sampler.draw_batch([rngs[i] for i in idx[pending].tolist()])  # (m, k, d)
+            draws = sampler.draw_rows(self._rng_list, idx[pending])  # (m, k, d), each row from its own generator
             rows = np.arange(len(pending))  # rows of draws (positions in pending) still without a start
             k = draws.shape[1]
             for lo, hi in ((0, 1), (1, 3), (3, k)) if first and k > 3 else ((0, k),):

@@ -2,6 +2,8 @@
 
 * :func:`goal_offset_poses`: the camera offset ``p = (t, rpy) = lo + u span`` from the goal camera,
   ``cTo = inv([R(rpy), t]) cTo*`` with ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (conventions, 'Rotations').
+* :func:`draw_uniforms`: one sampling call's uniforms from each of many generators (a typed list of
+  ``np.random.Generator``), drawn as ``Generator.random(out=row)`` draws them: the same streams, bit for bit.
 * :func:`visible_set_poses`: the target anywhere in the image at a depth in a range, the relative rotation uniform
   on SO(3) (Shoemake's map from three uniforms) up to a bound.
 """
@@ -69,3 +71,13 @@ def visible_set_poses(c: np.ndarray, prm: np.ndarray, goal: np.ndarray, out: np.
         out[i, 3, 3] = 1.0
         cos = 0.5 * ((Q[0, 0] + Q[1, 1] + Q[2, 2]) - 1.0)
         ok[i] = max_rot >= np.pi or math.acos(min(1.0, max(-1.0, cos))) <= max_rot
+
+
+@kernel
+def draw_uniforms(gens, rows: np.ndarray, out: np.ndarray) -> None:
+    """``out[k] = gens[rows[k]].random(out.shape[1])`` for each ``k`` (``gens``: a ``numba.typed.List`` of
+    generators; numba draws from the generators' own bit generators, so their states advance as numpy's would)."""
+    for k in range(rows.shape[0]):
+        g = gens[rows[k]]
+        for j in range(out.shape[1]):
+            out[k, j] = g.random()
