@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import pickle
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -95,13 +96,44 @@ def sidecar(model_path: Path, name: str) -> Path:
     return model_path.with_name(f"{model_path.stem}.{name}")
 
 
+class _ZooLoader(yaml.SafeLoader):
+    """``yaml.SafeLoader`` that also reads the one python tag the RL Zoo writes (an ``OrderedDict`` as a list of
+    pairs), as a plain dict; any other python tag is still refused."""
+
+
+_ZooLoader.add_constructor(
+    "tag:yaml.org,2002:python/object/apply:collections.OrderedDict",
+    lambda loader, node: dict(loader.construct_sequence(node.value[0], deep=True)) if node.value else {})
+
+
+def zoo_run_folder(model_path: Path) -> Path | None:
+    """The RL Zoo's config folder of a model it saved (``<run>/<env>.zip``, ``<run>/best_model.zip`` or
+    ``<run>/rl_model_<N>_steps.zip`` beside ``<run>/<env>/config.yml``), or None."""
+    run = Path(model_path).parent
+    candidates = [run / Path(model_path).stem] + sorted(p for p in run.iterdir() if p.is_dir()) if run.is_dir() else []
+    for folder in candidates:
+        if (folder / "config.yml").is_file() and (folder / "args.yml").is_file():
+            return folder
+    return None
+
+
 def read_run_config(model_path: Path) -> dict[str, Any]:
-    """The ``config.yaml`` saved beside a model (empty dict if absent)."""
+    """The run config of a model: the ``config.yaml`` ``vs-gym train`` saves beside it, else the RL Zoo's
+    ``<env>/config.yml`` + ``args.yml`` (as ``{"algo", "env_id", "env_kwargs", "hyperparams"}``), else an empty dict."""
     path = sidecar(model_path, "config.yaml")
-    if not path.is_file():
+    if path.is_file():
+        with open(path) as f:
+            return yaml.safe_load(f) or {}
+    folder = zoo_run_folder(model_path)
+    if folder is None:
         return {}
-    with open(path) as f:
-        return yaml.safe_load(f) or {}
+    try:
+        hyper = yaml.load((folder / "config.yml").read_text(), Loader=_ZooLoader) or {}  # noqa: S506 (restricted)
+        args = yaml.load((folder / "args.yml").read_text(), Loader=_ZooLoader) or {}  # noqa: S506
+    except yaml.YAMLError as e:
+        raise ValueError(f"{folder}: the RL Zoo's run config cannot be read safely ({str(e).splitlines()[0]})") from e
+    return {"algo": args.get("algo"), "env_id": args.get("env"), "env_kwargs": args.get("env_kwargs") or {},
+            "hyperparams": hyper, "zoo_folder": str(folder)}
 
 
 class AgentPolicy:
@@ -182,8 +214,13 @@ def load_agent(spec: str, env_id: str, env: Any = None, robot: str | None = None
         model = cls.load(str(path), **kw)
     except (AssertionError, KeyError, zipfile.BadZipFile, EOFError, pickle.UnpicklingError, ValueError) as e:
         raise ValueError(f"{path} is not a readable {algo} model: {type(e).__name__}: {e}") from e
+    if not cfg:
+        print(f"warning: no run config beside {path} (config.yaml of vs-gym train, or the RL Zoo's <env>/config.yml): "
+              "an action map or normalisation it was trained with is not applied", file=sys.stderr)
     obs_rms = None
     norm = checkpoint_sidecar(path, "vecnormalize") or sidecar(path, "vecnormalize.pkl")
+    if not norm.is_file() and cfg.get("zoo_folder"):
+        norm = Path(cfg["zoo_folder"]) / "vecnormalize.pkl"
     if norm.is_file():
         with open(norm, "rb") as f:
             vn = pickle.load(f)

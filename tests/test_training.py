@@ -11,6 +11,7 @@ import sys
 import time
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 import pytest
 import yaml
@@ -191,6 +192,23 @@ def test_rl_zoo_trains_from_the_shipped_config(tmp_path):
     assert type(m.policy).__name__ == "SACErrorPolicy"
     assert type(m.policy.actor.features_extractor).__name__ == "ErrorFeatures"
     assert m.num_timesteps >= 300
+    # vs-gym evaluate of the Zoo's model applies the action map the Zoo trained it with (its <env>/config.yml)
+    from agents.zoo import load_agent
+
+    agent = load_agent(str(model), ENV, robot="free")
+    assert type(agent.action_map).__name__ == "ErrorScaledAction"
+
+
+def test_a_model_without_a_run_config_says_its_action_map_is_not_applied(tmp_path, capsys):
+    from stable_baselines3 import SAC
+
+    from agents.zoo import load_agent
+
+    env = gym.make(ENV, robot="free")
+    SAC("MultiInputPolicy", env, learning_starts=10, buffer_size=100, device="cpu").save(tmp_path / "sac.zip")
+    agent = load_agent(str(tmp_path / "sac.zip"), ENV, env=env)  # the algorithm from the file name
+    assert agent.action_map is None and "action map" in capsys.readouterr().err
+    env.close()
 
 
 def test_zoo_linear_schedules_are_read_and_bad_ones_named():
