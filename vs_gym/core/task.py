@@ -50,7 +50,7 @@ def run_rows(fn: Callable[..., None], n: int, args: tuple[Any, ...], rowwise: fr
     global _POOL, _POOL_SIZE
     if _POOL is None or _POOL_SIZE < k:  # made on first use, grown when more threads are asked for
         _POOL, _POOL_SIZE = ThreadPoolExecutor(max_workers=k, thread_name_prefix="vs-gym-core"), k
-    bounds = np.linspace(0, n, k + 1).astype(int)
+    bounds = [n * j // k for j in range(k + 1)]
     jobs = [_POOL.submit(fn, *[a[lo:hi] if i in rowwise else a for i, a in enumerate(args)])
             for lo, hi in zip(bounds[:-1], bounds[1:])]
     for job in jobs:
