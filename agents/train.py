@@ -14,7 +14,13 @@ Layout of an output directory::
     DIR/checkpoints/ckpt_<N>_steps.zip (+ ckpt_replay_buffer_<N>_steps.pkl, ckpt_vecnormalize_<N>_steps.pkl)
     DIR/eval/evaluations.npz  DIR/tb/
 
-SIGINT (Ctrl-C) and SIGTERM stop training at the next step and save a checkpoint; ``--resume`` continues it.
+Everything is checked before anything is written (the numbers, the config, the env kwargs: one env is built in
+this process before any worker starts); a refused run is one line and leaves nothing behind. SIGINT (Ctrl-C) and
+SIGTERM, to this process or to its whole process group (Slurm; subprocess workers ignore them), stop training at
+the next step and save a checkpoint (exit status 128 + the signal under ``vs-gym train``); ``vs-gym train ...
+--resume`` continues it. ``metadata.json`` is rewritten at each checkpoint and evaluation, so after a ``kill -9``
+the resumed run's wall clock goes on from its checkpoint's; ``eval/evaluations.npz`` and ``best_model.zip`` are
+replaced atomically.
 """
 
 from __future__ import annotations
@@ -22,8 +28,11 @@ from __future__ import annotations
 import copy
 import functools
 import importlib
+import inspect
 import json
+import os
 import platform
+import shlex
 import shutil
 import signal
 import sys
@@ -110,8 +119,18 @@ def _eval_namespace() -> dict[str, Any]:
             "HerReplayBuffer": HerReplayBuffer}
 
 
-def _expr(value: Any, ns: dict[str, Any]) -> Any:
-    return eval(value, ns) if isinstance(value, str) else value  # noqa: S307 (config files are code, as in the Zoo)
+def _expr(value: Any, ns: dict[str, Any], key: str = "value") -> Any:
+    if not isinstance(value, str):
+        return value
+    try:
+        return eval(value, ns)  # noqa: S307 (config files are code, as in the Zoo)
+    except Exception as e:  # noqa: BLE001 (a config's expression may raise anything)
+        raise ValueError(f"{key}: cannot evaluate {value!r} ({type(e).__name__}: {_one_line(e)})") from None
+
+
+def _one_line(e: BaseException) -> str:
+    """An exception's message on one line (a one-line error never carries a multi-line message)."""
+    return " ".join(str(e).split()) or type(e).__name__
 
 
 def import_dotted(name: str) -> Any:
@@ -145,7 +164,7 @@ def normalize_kwargs(hp: dict[str, Any]) -> dict[str, Any] | None:
     """VecNormalize kwargs of ``normalize`` (the Zoo's rule: true, a dict or a string; gamma from the algo), or None."""
     norm = hp.get("normalize", False)
     if isinstance(norm, str):
-        norm = _expr(norm, {"__builtins__": {}, "dict": dict, "True": True, "False": False})
+        norm = _expr(norm, {"__builtins__": {}, "dict": dict, "True": True, "False": False}, "normalize")
     if not norm:
         return None
     kw = dict(norm) if isinstance(norm, dict) else {}
@@ -221,25 +240,50 @@ class ShapedReward(gym.Wrapper):
         return obs, float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)), term, trunc, info
 
 
+#: the signals a training run handles (:class:`_SignalGuard`) and its subprocess workers ignore
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+def _ignore_stop_signals() -> None:
+    """In a subprocess worker: ignore SIGINT/SIGTERM (a Ctrl-C or a Slurm SIGTERM reaches the whole process group;
+    the trainer stops, saves and closes the workers itself), then unblock them (:func:`make_vec` starts the workers
+    with them blocked, so one sent before this point is discarded instead of killing the worker)."""
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, signal.SIG_IGN)
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_UNBLOCK, STOP_SIGNALS)
+
+
 def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, wrappers: list | None = None,
              seed: int | None = None) -> gym.Env:
     """One env: ``gym.make``, Monitor, then the ``env_wrapper`` classes (the Zoo's order). ``import vs_gym`` first
-    so the ids are registered in subprocesses too; subprocess workers ignore SIGINT (the trainer handles Ctrl-C)."""
-    import multiprocessing
-
+    so the ids are registered in subprocesses too. A bad env kwarg or wrapper kwarg is a one-line ValueError
+    naming it."""
     from stable_baselines3.common.monitor import Monitor
 
     import vs_gym  # noqa: F401
 
-    if multiprocessing.parent_process() is not None:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
-    env = Monitor(gym.make(env_id, **(env_kwargs or {})), info_keywords=("is_success",))
-    for cls, kw in wrappers or []:
-        env = cls(env, **kw)
+    kw = dict(env_kwargs or {})
+    try:
+        env = gym.make(env_id, **kw)
+    except (ValueError, TypeError) as e:
+        raise ValueError(f"{env_id} refuses env kwargs {kw}: {_one_line(e)}") from None
+    env = Monitor(env, info_keywords=("is_success",))
+    for cls, wkw in wrappers or []:
+        try:
+            env = cls(env, **wkw)
+        except (ValueError, TypeError) as e:
+            raise ValueError(f"env_wrapper {cls.__module__}.{cls.__qualname__} {wkw}: {_one_line(e)}") from None
     if seed is not None:
         env.reset(seed=seed)
         env.action_space.seed(seed)
     return env
+
+
+def _worker_env(*args: Any) -> gym.Env:
+    """:func:`make_env` in a ``SubprocVecEnv`` worker, which ignores SIGINT/SIGTERM (the trainer handles them)."""
+    _ignore_stop_signals()
+    return make_env(*args)
 
 
 #: the ``vec`` choices of :func:`train`
@@ -263,11 +307,27 @@ def resolve_vec(vec: str | None, env_kwargs: dict[str, Any], wrappers: list | No
 def make_vec(env_id: str, env_kwargs: dict, n_envs: int, seed: int, wrappers: list | None = None,
              kind: str = "subproc") -> Any:
     """SB3's ``SubprocVecEnv`` (``kind="subproc"``, more than one env) or ``DummyVecEnv`` (``"dummy"``: the envs
-    stepped in turn in this process) of :func:`make_env` envs seeded ``seed + i``."""
+    stepped in turn in this process) of :func:`make_env` envs seeded ``seed + i``.
+
+    The subprocess workers are spawned with SIGINT/SIGTERM blocked (the signal mask survives ``exec``) and ignore
+    them from their first step on, so a signal to the whole process group (Ctrl-C, Slurm's SIGTERM) leaves them
+    running for the trainer to save a checkpoint; one that reaches the trainer meanwhile is delivered once they
+    have started."""
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    fns = [functools.partial(make_env, env_id, env_kwargs, wrappers, seed + i) for i in range(n_envs)]
-    return SubprocVecEnv(fns) if n_envs > 1 and kind == "subproc" else DummyVecEnv(fns)
+    if not (n_envs > 1 and kind == "subproc"):
+        return DummyVecEnv([functools.partial(make_env, env_id, env_kwargs, wrappers, seed + i) for i in range(n_envs)])
+    fns = [functools.partial(_worker_env, env_id, env_kwargs, wrappers, seed + i) for i in range(n_envs)]
+    if not hasattr(signal, "pthread_sigmask"):
+        return SubprocVecEnv(fns, start_method="spawn")
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()  # starting it unblocks SIGINT/SIGTERM in this thread: start it first
+    old = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+    try:
+        return SubprocVecEnv(fns, start_method="spawn")
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, old)
 
 
 # ---------------------------------------------------------------------------------------------- checkpoints
@@ -301,14 +361,18 @@ def _callbacks() -> dict[str, Any]:
     from stable_baselines3.common.callbacks import BaseCallback, EvalCallback
 
     class Checkpointer(BaseCallback):
-        """Atomic checkpoints every ``save_freq`` calls (the model's steps are ``n_envs`` times the calls)."""
+        """Atomic checkpoints every ``save_freq`` calls (the model's steps are ``n_envs`` times the calls); with a
+        ``session``, the wall clock at each checkpoint goes to ``metadata.json`` first (a resume after a kill
+        continues the clock from it)."""
 
-        def __init__(self, out: Path, save_freq: int) -> None:
+        def __init__(self, out: Path, save_freq: int, session: Any = None) -> None:
             super().__init__()
-            self.out, self.save_freq, self.last = Path(out), int(save_freq), None
+            self.out, self.save_freq, self.last, self.session = Path(out), int(save_freq), None, session
 
         def _on_step(self) -> bool:
             if self.save_freq > 0 and self.n_calls % self.save_freq == 0:
+                if self.session is not None:
+                    self.session.record_checkpoint(self.num_timesteps)
                 save_checkpoint(self.model, self.out, self.num_timesteps)
                 self.last = self.num_timesteps
             return True
@@ -323,43 +387,74 @@ def _callbacks() -> dict[str, Any]:
         def _on_step(self) -> bool:
             return self.flag.get("signum") is None
 
-    class SaveBestNormalization(BaseCallback):
-        """``callback_on_new_best``: the VecNormalize statistics of ``best_model.zip``."""
+    class SaveBest(BaseCallback):
+        """``callback_on_new_best``: ``best_model.zip`` and its VecNormalize statistics, each written atomically
+        (SB3's own save writes the zip in place)."""
 
-        def __init__(self, path: Path) -> None:
+        def __init__(self, out: Path) -> None:
             super().__init__()
-            self.path = Path(path)
+            self.out = Path(out)
 
         def _on_step(self) -> bool:
             vn = self.model.get_vec_normalize_env()
             if vn is not None:
-                atomic_write(self.path, vn.save, binary_file=False)
+                atomic_write(self.out / "best_model.vecnormalize.pkl", vn.save, binary_file=False)
+            atomic_write(self.out / "best_model.zip", self.model.save)
             return True
+
+    class Stopped(Exception):
+        """Raised inside an evaluation once a signal has been received (the evaluation is dropped)."""
 
     class ValidationEval(EvalCallback):
         """SB3's EvalCallback on the same validation starts every time (the eval env reseeded with
         ``validation_seed`` before each evaluation, so a curve's points differ by the policy only); it also
         keeps each episode's final feature error (``last_final_errors``, px) for
-        :class:`agents.curves.ValidationCurve`."""
+        :class:`agents.curves.ValidationCurve`. ``evaluations.npz`` is replaced atomically after each evaluation
+        (SB3 writes it in place, so a kill could truncate it); an evaluation under way when a signal arrives
+        (``stop_flag``) is dropped and training stops. ``session``: its ``metadata.json`` is written after each
+        evaluation."""
 
-        def __init__(self, *args: Any, validation_seed: int, **kwargs: Any) -> None:
+        def __init__(self, *args: Any, validation_seed: int, stop_flag: dict[str, Any] | None = None,
+                     session: Any = None, **kwargs: Any) -> None:
             super().__init__(*args, **kwargs)
             self.validation_seed = int(validation_seed)
+            self.stop_flag = {} if stop_flag is None else stop_flag
+            self.session = session
             self.last_final_errors: list[float] = []
 
         def _on_step(self) -> bool:
-            if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
-                self.eval_env.seed(self.validation_seed)
-                self.last_final_errors = []
-            return super()._on_step()
+            if not (self.eval_freq > 0 and self.n_calls % self.eval_freq == 0):
+                return True
+            self.eval_env.seed(self.validation_seed)
+            self.last_final_errors = []
+            final = None if self.log_path is None else Path(self.log_path + ".npz")
+            partial = None if final is None else final.with_name(".evaluations.partial.npz")
+            log_path = self.log_path
+            if partial is not None:
+                partial.unlink(missing_ok=True)
+                self.log_path = str(partial)  # SB3 writes here; the complete file then replaces evaluations.npz
+            try:
+                cont = super()._on_step()
+            except Stopped:
+                return False
+            finally:
+                self.log_path = log_path
+            if partial is not None and partial.is_file():
+                atomic_write(final, partial.read_bytes())
+                partial.unlink()
+            if self.session is not None:
+                self.session.write(self.num_timesteps, interrupted=True)
+            return cont
 
         def _log_success_callback(self, locals_: dict[str, Any], globals_: dict[str, Any]) -> None:
+            if self.stop_flag.get("signum") is not None:
+                raise Stopped
             super()._log_success_callback(locals_, globals_)
             if locals_["done"] and "feature_error_px" in locals_["info"]:
                 self.last_final_errors.append(float(locals_["info"]["feature_error_px"]))
 
-    return {"Checkpointer": Checkpointer, "StopOnSignal": StopOnSignal, "SaveBestNormalization": SaveBestNormalization,
-            "ValidationEval": ValidationEval}
+    return {"Checkpointer": Checkpointer, "StopOnSignal": StopOnSignal, "SaveBest": SaveBest,
+            "SaveBestNormalization": SaveBest, "ValidationEval": ValidationEval}
 
 
 class TrainingInterrupted(Exception):
@@ -381,6 +476,12 @@ class TrainingInterrupted(Exception):
         return 128 + self.signum
 
 
+def resume_command(algo: str, env_id: str, out: str | Path) -> str:
+    """The ``vs-gym train ... --resume`` command line that continues the run in ``out``."""
+    return " ".join(shlex.quote(str(p)) for p in ("vs-gym", "train", "--algo", algo, "--env", env_id, "--out", out,
+                                                  "--resume"))
+
+
 class _SignalGuard:
     """SIGINT/SIGTERM set ``flag['signum']`` (training stops at the next step); a second signal acts as usual."""
 
@@ -398,7 +499,7 @@ class _SignalGuard:
         import threading
 
         if threading.current_thread() is threading.main_thread():
-            for sig in (signal.SIGINT, signal.SIGTERM):
+            for sig in STOP_SIGNALS:
                 self.old[sig] = signal.signal(sig, self._handler)
         return self
 
@@ -407,17 +508,45 @@ class _SignalGuard:
             signal.signal(sig, h)
 
 
-def _prepare_out(out: Path, resume: bool, overwrite: bool) -> None:
-    if resume:
-        if not (out / "config.yaml").is_file():
-            raise FileNotFoundError(f"--resume: {out} has no config.yaml of an earlier run")
-        return
-    if out.exists() and any(out.iterdir()):
-        if not overwrite:
-            hint = " (it holds a checkpoint: --resume continues it)" if latest_checkpoint(out) else ""
-            raise FileExistsError(f"output directory {out} exists and is not empty{hint}; use --overwrite or --resume")
-        shutil.rmtree(out)
+# ---------------------------------------------------------------------------------------------- validation
+def _count(name: str, value: Any, minimum: int = 1) -> int:
+    """``value`` as an int >= ``minimum``, else a one-line ValueError naming ``name`` (a flag or a config key)."""
+    integral = isinstance(value, (int, np.integer)) or (isinstance(value, float) and value.is_integer())
+    if isinstance(value, bool) or not integral or value < minimum:
+        raise ValueError(f"{name} must be an integer >= {minimum}, got {value!r}")
+    return int(value)
+
+
+def _check_out(out: Path, overwrite: bool) -> None:
+    """Refuse an ``out`` that is a file, or a non-empty directory without ``overwrite``; writes nothing."""
+    if out.exists() and not out.is_dir():
+        raise FileExistsError(f"output directory {out} exists and is not a directory")
+    if out.is_dir() and any(out.iterdir()) and not overwrite:
+        hint = " (it holds a checkpoint: --resume continues it)" if latest_checkpoint(out) else ""
+        raise FileExistsError(f"output directory {out} exists and is not empty{hint}; use --overwrite or --resume")
+
+
+def _prepare_out(out: Path) -> Path | None:
+    """Empty ``out`` (checked by :func:`_check_out`) or create it; the topmost directory created, else None."""
+    if out.is_dir():
+        for child in out.iterdir():
+            shutil.rmtree(child) if child.is_dir() and not child.is_symlink() else child.unlink()
+        return None
+    top = out
+    while not top.parent.exists():
+        top = top.parent
     out.mkdir(parents=True, exist_ok=True)
+    return top
+
+
+def _discard(out: Path, created: Path | None) -> None:
+    """Undo :func:`_prepare_out` for a run refused before it trained: a refused run leaves nothing behind."""
+    if created is not None:
+        shutil.rmtree(created, ignore_errors=True)
+    elif out.is_dir():
+        for child in out.iterdir():
+            shutil.rmtree(child, ignore_errors=True) if child.is_dir() and not child.is_symlink() else \
+                child.unlink(missing_ok=True)
 
 
 def _differences(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
@@ -425,6 +554,94 @@ def _differences(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
     missing = object()
     return [f"{k}: {old.get(k, '<unset>')!r} (run) vs {new.get(k, '<unset>')!r} (now)" for k in keys
             if old.get(k, missing) != new.get(k, missing)]
+
+
+def _read_metadata(path: Path) -> dict[str, Any]:
+    """``metadata.json`` of a run to resume ({} if absent), its clock fields checked; a corrupt file is a one-line
+    ValueError naming it."""
+    if not path.is_file():
+        return {}
+    try:
+        meta = json.loads(path.read_text())
+        if not isinstance(meta, dict):
+            raise ValueError(f"expected a JSON object, got {type(meta).__name__}")
+        for key in ("wall_clock_s", "wall_clock_total_s"):
+            if key in meta:
+                float(meta[key])
+        int(meta.get("sessions", 0))
+        {int(k): float(v) for k, v in (meta.get("checkpoint_wall_clock_s") or {}).items()}
+    except (OSError, UnicodeDecodeError, ValueError, TypeError, AttributeError) as e:
+        raise ValueError(f"--resume: {path} is corrupt ({type(e).__name__}: {_one_line(e)}); repair or delete it "
+                         "(deleting it loses the wall clock of the earlier sessions)") from None
+    return meta
+
+
+def _resume_settings(out: Path, algo: str, env_id: str, config: str | Path | None, env_kwargs: dict[str, Any] | None,
+                     n_envs: int | None, n_timesteps: int | None, given: dict[str, int | None],
+                     vec: str | None) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(run config, metadata) of the run in ``out`` with this call's new target and run settings; refuses (one-line
+    errors, nothing written) another algo, env, config, env kwargs or n_envs, a corrupt config.yaml or
+    metadata.json, a run without a checkpoint and a target below the steps already trained."""
+    cfg_path = out / "config.yaml"
+    if not cfg_path.is_file():
+        raise FileNotFoundError(f"--resume: {out} has no config.yaml of an earlier run")
+    try:
+        run = yaml.safe_load(cfg_path.read_text())
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as e:
+        raise ValueError(f"--resume: {cfg_path} is unreadable ({type(e).__name__}: {_one_line(e)})") from None
+    if not isinstance(run, dict) or not isinstance(run.get("hyperparams"), dict) \
+            or "n_timesteps" not in run["hyperparams"] or not isinstance(run.get("run"), dict):
+        raise ValueError(f"--resume: {cfg_path} is not a run config of this vs-gym (written by an older one?); "
+                         "start a new run")
+    if run.get("algo") != algo or run.get("env_id") != env_id:
+        raise ValueError(f"--resume: {out} holds a {run.get('algo')} run on {run.get('env_id')}, not {algo} on "
+                         f"{env_id}")
+    latest = latest_checkpoint(out)
+    if latest is None:
+        raise FileNotFoundError(f"--resume: no checkpoint in {out / 'checkpoints'}")
+    meta = _read_metadata(out / "metadata.json")
+    hp_run = run["hyperparams"]
+    if config is not None:
+        hp = load_hyperparams(algo, env_id, config)
+        diff = _differences({k: v for k, v in hp_run.items() if k not in ("n_timesteps", "n_envs")},
+                            {k: v for k, v in hp.items() if k not in ("n_timesteps", "n_envs")})
+        if diff:
+            raise ValueError(f"--resume: the hyperparameters of {config} differ from the run's: {'; '.join(diff)}")
+    if env_kwargs:
+        kw = {"robot": "free", **hp_run.get("env_kwargs", {}), **env_kwargs}
+        diff = _differences(run["env_kwargs"], kw)
+        if diff:
+            raise ValueError(f"--resume: --env-kwargs differ from the run's: {'; '.join(diff)}")
+    if n_envs is not None and int(n_envs) != int(hp_run["n_envs"]):
+        raise ValueError(f"--resume: --n-envs {n_envs} differs from the run's {hp_run['n_envs']} (its replay buffer "
+                         "and checkpoints hold that many envs)")
+    episodes = given.get("eval_episodes")
+    if episodes is not None and int(episodes) != int(run["run"].get("eval_episodes", EVAL_EPISODES)):
+        raise ValueError(f"--resume: --eval-episodes {episodes} differs from the run's "
+                         f"{run['run'].get('eval_episodes')} (one validation curve has one episode count)")
+    if n_timesteps is not None:
+        if int(n_timesteps) < latest[1]:
+            raise ValueError(f"--resume: -n/--n-timesteps {n_timesteps} is below the {latest[1]} steps the run has "
+                             f"already trained ({latest[0].name})")
+        hp_run["n_timesteps"] = int(n_timesteps)
+    run["run"].update({k: int(v) for k, v in given.items() if v is not None})
+    if vec is not None:
+        run["run"]["vec"] = vec
+    return run, meta
+
+
+def _check_constructor(cls: Any, kwargs: dict[str, Any], source: Any) -> None:
+    """ValueError naming hyperparameters the algorithm's constructor does not take (instead of a TypeError after
+    the envs are built)."""
+    params = inspect.signature(cls.__init__).parameters
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
+        return
+    reserved = sorted(k for k in kwargs if k in ("env", "seed", "verbose", "device", "tensorboard_log"))
+    if reserved:
+        raise ValueError(f"{source}: {reserved} are set by vs-gym train, not by the config")
+    unknown = sorted(k for k in kwargs if k not in params)
+    if unknown:
+        raise ValueError(f"{source}: {unknown} are neither RL Zoo keys nor {cls.__name__} arguments")
 
 
 # ---------------------------------------------------------------------------------------------- training
@@ -435,12 +652,21 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
           save_freq: int | None = None, vec: str | None = None) -> Path:
     """Train ``algo`` on ``env_id``; return the path of the saved ``model.zip``.
 
-    ``eval_freq`` / ``save_freq`` are in total env steps (over all ``n_envs``). SIGINT/SIGTERM: a checkpoint is
-    saved and :class:`TrainingInterrupted` raised. ``resume``: continue from the newest readable checkpoint (an
-    unreadable one is skipped with a warning); a ``config``, ``env_kwargs`` or ``n_envs`` differing from the run's
-    is refused (ValueError naming the difference); ``n_timesteps`` sets a new target. ``vec``: the training envs'
-    vector env (:func:`resolve_vec`): ``"auto"`` (default: the native batch, :func:`agents.vector.make_vec_env`,
-    where it applies, else subprocesses), ``"native"``, ``"subproc"`` or ``"dummy"``.
+    Everything is checked before anything is written (numbers, config, env kwargs and wrappers: one env is built
+    here, before any worker starts); a refused run raises a one-line ValueError (or FileNotFoundError /
+    FileExistsError) and leaves ``out`` as it found it, and so does a failure before the first step.
+
+    ``eval_freq`` / ``save_freq`` are in total env steps (over all ``n_envs``). SIGINT/SIGTERM (to this process
+    or to its whole process group, subprocess workers included): a checkpoint is saved and
+    :class:`TrainingInterrupted` raised. ``resume``: continue from the newest readable checkpoint (an unreadable
+    one is skipped with a warning) with a new ``n_timesteps`` target, ``save_freq``, ``eval_freq`` or ``vec``
+    if given; another ``algo``, ``env_id``, ``config``, ``env_kwargs``, ``n_envs`` or ``eval_episodes`` than the
+    run's is refused (ValueError naming the difference). ``vec``: the training envs' vector env
+    (:func:`resolve_vec`): ``"auto"`` (default: the native batch, :func:`agents.vector.make_vec_env`, where it
+    applies, else subprocesses), ``"native"``, ``"subproc"`` or ``"dummy"``.
+
+    Prints the final validation success (the last evaluation's success rate) and warns (one line) when no
+    gradient step was taken (``n_timesteps`` not past ``learning_starts``).
     """
     if vec not in (None, *VEC_KINDS):
         raise ValueError(f"vec={vec!r}: choose one of {', '.join(VEC_KINDS)}")
@@ -450,52 +676,90 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
 
     if env_id not in gym.registry:
         raise ValueError(f"unknown env id {env_id!r}; known: {list(vs_gym.ENV_IDS)}")
+    flags = {"-n/--n-timesteps": n_timesteps, "--n-envs": n_envs, "--eval-freq": eval_freq,
+             "--eval-episodes": eval_episodes, "--save-freq": save_freq}
+    for name, value in flags.items():
+        if value is not None:
+            _count(name, value)
+    _count("--threads", n_threads)
+    _count("--seed", seed, minimum=0)
+    if env_kwargs is not None and not isinstance(env_kwargs, dict):
+        raise ValueError(f"--env-kwargs must be a mapping, got {env_kwargs!r}")
     from agents.zoo import env_short
 
     out = Path(out) if out else Path("runs") / f"{env_short(env_id)}-{algo}-s{seed}"
-    _prepare_out(out, resume, overwrite)
     given = {"eval_freq": eval_freq, "eval_episodes": eval_episodes, "save_freq": save_freq}
+    meta: dict[str, Any] = {}
     if resume:
-        with open(out / "config.yaml") as f:
-            run = yaml.safe_load(f)
-        if run["algo"] != algo or run["env_id"] != env_id:
-            raise ValueError(f"--resume: {out} holds a {run['algo']} run on {run['env_id']}, not {algo} on {env_id}")
-        if "hyperparams" not in run or "n_timesteps" not in run["hyperparams"] or "run" not in run:
-            raise ValueError(f"--resume: {out / 'config.yaml'} was written by an older vs-gym; start a new run")
-        hp_run = run["hyperparams"]
-        if config is not None:
-            hp = load_hyperparams(algo, env_id, config)
-            diff = _differences({k: v for k, v in hp_run.items() if k not in ("n_timesteps", "n_envs")},
-                                {k: v for k, v in hp.items() if k not in ("n_timesteps", "n_envs")})
-            if diff:
-                raise ValueError(f"--resume: the hyperparameters of {config} differ from the run's: {'; '.join(diff)}")
-        if env_kwargs:
-            kw = {"robot": "free", **hp_run.get("env_kwargs", {}), **env_kwargs}
-            diff = _differences(run["env_kwargs"], kw)
-            if diff:
-                raise ValueError(f"--resume: --env-kwargs differ from the run's: {'; '.join(diff)}")
-        if n_envs is not None and int(n_envs) != int(hp_run["n_envs"]):
-            raise ValueError(f"--resume: n_envs {n_envs} differs from the run's {hp_run['n_envs']}")
-        if n_timesteps is not None:
-            hp_run["n_timesteps"] = int(n_timesteps)
-        run["run"].update({k: int(v) for k, v in given.items() if v is not None})
-        if vec is not None:
-            run["run"]["vec"] = vec
+        run, meta = _resume_settings(out, algo, env_id, config, env_kwargs, n_envs, n_timesteps, given, vec)
+        source: Any = out / "config.yaml"
     else:
+        _check_out(out, overwrite)
+        source = config or CONFIG_DIR / f"{algo}.yaml"
         hp = load_hyperparams(algo, env_id, config)
-        hp["n_timesteps"] = int(n_timesteps if n_timesteps is not None else hp.get("n_timesteps", 100_000))
-        hp["n_envs"] = int(n_envs if n_envs is not None else hp.get("n_envs", 1))
+        hp["n_timesteps"] = _count("-n/--n-timesteps" if n_timesteps is not None else f"n_timesteps of {source}",
+                                   n_timesteps if n_timesteps is not None else hp.get("n_timesteps", 100_000))
+        hp["n_envs"] = _count("--n-envs" if n_envs is not None else f"n_envs of {source}",
+                              n_envs if n_envs is not None else hp.get("n_envs", 1))
+        if not isinstance(hp.get("env_kwargs", {}), dict):
+            raise ValueError(f"{source}: env_kwargs must be a mapping, got {hp['env_kwargs']!r}")
         run = {
             "algo": algo, "env_id": env_id,
             "env_kwargs": {"robot": "free", **hp.get("env_kwargs", {}), **(env_kwargs or {})},
             "seed": int(seed),
-            "run": {"eval_freq": int(eval_freq or EVAL_FREQ), "eval_episodes": int(eval_episodes or EVAL_EPISODES),
-                    "save_freq": int(save_freq or SAVE_FREQ), "vec": vec or "auto"},
+            "run": {"eval_freq": int(EVAL_FREQ if eval_freq is None else eval_freq),
+                    "eval_episodes": int(EVAL_EPISODES if eval_episodes is None else eval_episodes),
+                    "save_freq": int(SAVE_FREQ if save_freq is None else save_freq), "vec": vec or "auto"},
             "hyperparams": hp,  # the Zoo entry as run: n_timesteps / n_envs are the effective values
             "versions": _versions(),
         }
-    atomic_write(out / "config.yaml", yaml.safe_dump(run, sort_keys=False))
-    return _run(run, out, resume, progress_bar, verbose, n_threads)
+    hp = run["hyperparams"]
+    wrappers = env_wrappers(hp.get("env_wrapper"))
+    kind = resolve_vec(run["run"].get("vec"), run["env_kwargs"], wrappers)
+    if kind == "native":
+        from vs_gym.vector_env import unbatchable
+
+        why = unbatchable({"robot": "free", **run["env_kwargs"]})
+        if why is not None:
+            raise ValueError(f"--vec native: {why}")
+    # from here on a SIGINT/SIGTERM stops the run at its first step, with a checkpoint
+    with _SignalGuard() as guard:
+        # one env built here, before anything is written or any worker starts: a bad env kwarg is one line
+        probe = make_env(env_id, run["env_kwargs"], wrappers)
+        try:
+            cls = algo_class(algo)
+            policy, kwargs = build_model_kwargs(algo, hp, probe, probe.action_space.shape[0])
+            _check_constructor(cls, kwargs, source)
+            created = None if resume else _prepare_out(out)
+            state = {"stepping": False}
+            try:
+                return _run(run, out, resume, progress_bar, verbose, n_threads, guard,
+                            (kind, wrappers, probe, policy, kwargs), meta, state)
+            except Exception:
+                if not resume and not state["stepping"]:
+                    _discard(out, created)
+                raise
+        finally:
+            probe.close()
+
+
+def _final_report(model: Any, eval_cb: Any, total: int) -> None:
+    """The last lines of a run: a one-line warning when no gradient step was taken, then the final validation
+    success (the last evaluation's success rate)."""
+    if int(getattr(model, "_n_updates", 0)) == 0:
+        steps, why = int(model.num_timesteps), ""
+        if hasattr(model, "learning_starts"):
+            why = f", not past learning_starts={model.learning_starts}"
+        print(f"warning: no gradient step was taken: the run ends at {steps} steps (-n {total}){why}; model.zip is "
+              "the untrained initial policy (raise -n or lower learning_starts)", file=sys.stderr, flush=True)
+    succ, times = eval_cb.evaluations_successes, eval_cb.evaluations_timesteps
+    if succ:
+        best = max(float(np.mean(s)) for s in succ)
+        print(f"final validation success: {100 * float(np.mean(succ[-1])):.1f}% ({int(np.sum(succ[-1]))}/"
+              f"{len(succ[-1])} episodes at {times[-1] if times else model.num_timesteps} steps; best "
+              f"{100 * best:.1f}%)", flush=True)
+    else:
+        print("final validation success: - (no validation evaluation)", flush=True)
 
 
 def _versions() -> dict[str, str]:
@@ -541,7 +805,7 @@ def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env, n_actions:
     kwargs = {k: v for k, v in hp.items() if k not in SPECIAL_KEYS}
     for key in ("policy_kwargs", "replay_buffer_class", "replay_buffer_kwargs"):
         if key in kwargs:
-            kwargs[key] = _expr(kwargs[key], ns)
+            kwargs[key] = _expr(kwargs[key], ns, key)
     if isinstance(kwargs.get("replay_buffer_class"), str):
         kwargs["replay_buffer_class"] = import_dotted(kwargs["replay_buffer_class"])
     for key in ("learning_rate", "clip_range"):
@@ -604,33 +868,122 @@ def _load_checkpoint(cls: Any, out: Path, venv: Any, norm_kw: dict | None) -> tu
 
 
 def _restore_history(eval_cb: Any, out: Path, steps: int) -> None:
-    """Preload ``eval/evaluations.npz`` (entries up to the checkpoint) so the resumed run appends to it."""
+    """Preload ``eval/evaluations.npz`` (entries up to the checkpoint) so the resumed run appends to it. An
+    unreadable file (truncated by a kill while SB3 wrote it in place) is moved to ``evaluations.unreadable.npz``
+    with a one-line warning: the resumed run starts a new ``evaluations.npz``, ``eval/curve.csv`` keeps the whole
+    validation history (its best mean return still guards ``best_model.zip``)."""
     path = out / "eval" / "evaluations.npz"
     if not path.is_file():
         return
-    d = np.load(path)
-    keep = [i for i, t in enumerate(d["timesteps"]) if t <= steps]
-    eval_cb.evaluations_timesteps = [int(d["timesteps"][i]) for i in keep]
-    eval_cb.evaluations_results = [list(d["results"][i]) for i in keep]
-    eval_cb.evaluations_length = [list(d["ep_lengths"][i]) for i in keep]
-    if "successes" in d:
-        eval_cb.evaluations_successes = [list(d["successes"][i]) for i in keep]
+    try:
+        with np.load(path) as d:
+            data = {k: d[k] for k in ("timesteps", "results", "ep_lengths")}
+            successes = d["successes"] if "successes" in d.files else None
+    except Exception as e:  # noqa: BLE001 (a truncated zip raises many kinds)
+        backup = path.with_name("evaluations.unreadable.npz")
+        os.replace(path, backup)
+        print(f"warning: {path} is unreadable ({type(e).__name__}: {_one_line(e)}); moved to {backup.name}, the "
+              f"resumed run starts a new evaluations.npz (eval/curve.csv keeps the validation history)",
+              file=sys.stderr, flush=True)
+        _best_from_curve(eval_cb, out, steps)
+        return
+    keep = [i for i, t in enumerate(data["timesteps"]) if t <= steps]
+    eval_cb.evaluations_timesteps = [int(data["timesteps"][i]) for i in keep]
+    eval_cb.evaluations_results = [list(data["results"][i]) for i in keep]
+    eval_cb.evaluations_length = [list(data["ep_lengths"][i]) for i in keep]
+    if successes is not None:
+        eval_cb.evaluations_successes = [list(successes[i]) for i in keep]
     if keep:
         eval_cb.best_mean_reward = float(max(np.mean(r) for r in eval_cb.evaluations_results))
 
 
-def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbose: int, n_threads: int) -> Path:
+def _best_from_curve(eval_cb: Any, out: Path, steps: int) -> None:
+    """``best_mean_reward`` from ``eval/curve.csv`` (rows up to ``steps``) when ``evaluations.npz`` is lost."""
+    from agents import curves
+
+    try:
+        rows = [r for r in curves.run_rows(out) if r["timesteps"] <= steps]
+    except (OSError, ValueError):
+        return
+    if rows:
+        eval_cb.best_mean_reward = float(max(r["mean_return"] for r in rows))
+
+
+def _drop_partial_line(path: Path) -> None:
+    """Drop a last line without its newline (``curve.csv`` is appended row by row: a kill can cut one short)."""
+    if path.is_file():
+        data = path.read_bytes()
+        if data and not data.endswith(b"\n"):
+            atomic_write(path, data[: data.rfind(b"\n") + 1])
+
+
+class _Session:
+    """The clock and ``metadata.json`` of one training session.
+
+    ``wall_clock_s``: training seconds up to ``timesteps`` over every session (the validation curve's clock): a
+    resumed session continues from the clock recorded at its checkpoint (``checkpoint_wall_clock_s``, written
+    before each checkpoint, so a ``kill -9`` loses only the steps after it, which are trained again).
+    ``wall_clock_total_s``: every session's seconds, those lost to a kill included (as of the last checkpoint or
+    evaluation). ``interrupted``: true until the run has finished (a killed run's file says so too)."""
+
+    def __init__(self, out: Path, run: dict[str, Any], meta: dict[str, Any], done_steps: int) -> None:
+        self.out, self.run, self.done, self.meta = Path(out), run, int(done_steps), dict(meta)
+        walls = {int(k): float(v) for k, v in (meta.get("checkpoint_wall_clock_s") or {}).items()}
+        self.walls = {k: v for k, v in walls.items() if k <= self.done}
+        if not self.done:
+            self.wall_before = 0.0
+        elif self.done in self.walls:
+            self.wall_before = self.walls[self.done]
+        else:  # a run of an older vs-gym: its clock as last written
+            self.wall_before = float(meta.get("wall_clock_s", 0.0))
+        self.total_before = float(meta.get("wall_clock_total_s", meta.get("wall_clock_s", 0.0)))
+        self.sessions = int(meta.get("sessions", 0)) + 1
+        self.t0 = time.time()
+        self.eval_cb: Any = None
+
+    def start(self) -> float:
+        self.t0 = time.time()
+        return self.t0
+
+    def wall(self) -> float:
+        return self.wall_before + time.time() - self.t0
+
+    def record_checkpoint(self, steps: int) -> None:
+        """The clock at checkpoint ``steps`` into ``metadata.json`` (before the checkpoint is written)."""
+        self.walls[int(steps)] = round(self.wall(), 3)
+        self.write(steps, interrupted=True)
+
+    def write(self, steps: int, interrupted: bool) -> None:
+        meta = self.meta
+        meta.update({"algo": self.run["algo"], "env_id": self.run["env_id"], "timesteps": int(steps),
+                     "wall_clock_s": round(self.wall(), 2),
+                     "wall_clock_total_s": round(self.total_before + time.time() - self.t0, 2),
+                     "checkpoint_wall_clock_s": {str(k): self.walls[k] for k in sorted(self.walls)},
+                     "seed": self.run["seed"], "n_envs": int(self.run["hyperparams"]["n_envs"]),
+                     "resumed_from": self.done or None, "sessions": self.sessions, "interrupted": bool(interrupted)})
+        succ = getattr(self.eval_cb, "evaluations_successes", None)
+        if succ:
+            meta["eval_success_rate_last"] = float(np.mean(succ[-1]))
+            meta["eval_success_rate_best"] = float(max(np.mean(s) for s in succ))
+        atomic_write(self.out / "metadata.json", json.dumps(meta, indent=2))
+
+
+def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbose: int, n_threads: int,
+         guard: _SignalGuard, prepared: tuple, meta: dict[str, Any], state: dict[str, bool]) -> Path:
     import torch
     from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.vec_env import VecNormalize
 
-    torch.set_num_threads(max(1, n_threads))
-    with _SignalGuard() as guard:
+    from agents.curves import ValidationCurve, truncate_curve
+    from agents.wrappers import action_maps
+
+    torch.set_num_threads(int(n_threads))
+    kind, wrappers, probe, policy, kwargs = prepared
+    venv = eval_env = None
+    try:
         algo, env_id, hp = run["algo"], run["env_id"], dict(run["hyperparams"])
         n_envs, seed, total = int(hp["n_envs"]), run["seed"], int(hp["n_timesteps"])
         settings = run["run"]
-        wrappers = env_wrappers(hp.get("env_wrapper"))
-        kind = resolve_vec(settings.get("vec"), run["env_kwargs"], wrappers)
         if kind == "native":
             from agents.vector import make_vec_env
 
@@ -638,8 +991,6 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         else:
             venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, wrappers, kind=kind)
         # the env's own reward, with the agent's action map (part of the policy, agents.wrappers)
-        from agents.wrappers import action_maps
-
         eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + VALIDATION.start, action_maps(wrappers))
         norm_kw = normalize_kwargs(hp)
         if norm_kw is not None:
@@ -652,86 +1003,67 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
 
             eval_env = VecTransposeImage(eval_env)
         cls = algo_class(algo)
-        probe = make_env(env_id, run["env_kwargs"])
-        policy, kwargs = build_model_kwargs(algo, hp, probe, venv.action_space.shape[0])
-        probe.close()
-
         done_steps = 0
         if resume:
             model, venv, done_steps = _load_checkpoint(cls, out, venv, norm_kw)
         else:
             model = cls(policy, venv, seed=seed, verbose=verbose, device="cpu", tensorboard_log=str(out / "tb"),
                         **kwargs)
+        atomic_write(out / "config.yaml", yaml.safe_dump(run, sort_keys=False))
+        session = _Session(out, run, meta, done_steps)
         cb = _callbacks()
-        ckpt_cb = cb["Checkpointer"](out, max(1, int(settings["save_freq"]) // n_envs))
-        from agents.curves import ValidationCurve, truncate_curve
-
+        ckpt_cb = cb["Checkpointer"](out, max(1, int(settings["save_freq"]) // n_envs), session)
         curve_path = out / "eval" / "curve.csv"
         if resume:
+            _drop_partial_line(curve_path)  # a row cut short by a kill -9
             truncate_curve(curve_path, done_steps)
         else:
             curve_path.unlink(missing_ok=True)
         (out / "eval").mkdir(parents=True, exist_ok=True)
-        meta_path = out / "metadata.json"
-        wall_before = json.loads(meta_path.read_text()).get("wall_clock_s", 0.0) if resume and meta_path.is_file() \
-            else 0.0
         curve_cb = ValidationCurve(curve_path, {
             "env_id": env_id, "robot": run["env_kwargs"].get("robot", "free"), "algo": algo, "seed": seed,
-            "run": out.name}, wall_offset_s=wall_before)
+            "run": out.name}, wall_offset_s=session.wall_before)
         # SB3 warns when the eval env is not the training env's class: here it never is (native batch vs one env)
         warnings.filterwarnings("ignore", message="Training and eval env are not of the same type")
         eval_cb = cb["ValidationEval"](
             eval_env, n_eval_episodes=int(settings["eval_episodes"]), validation_seed=seed + VALIDATION.start,
             eval_freq=max(1, int(settings["eval_freq"]) // n_envs), log_path=str(out / "eval"),
-            best_model_save_path=str(out), deterministic=True, verbose=verbose, callback_after_eval=curve_cb,
-            callback_on_new_best=cb["SaveBestNormalization"](out / "best_model.vecnormalize.pkl"))
+            best_model_save_path=None, deterministic=True, verbose=verbose, callback_after_eval=curve_cb,
+            callback_on_new_best=cb["SaveBest"](out), stop_flag=guard.flag, session=session)
+        session.eval_cb = eval_cb
         if resume:
             _restore_history(eval_cb, out, done_steps)
-        t0 = time.time()
+        curve_cb.t0 = session.start()  # one clock for the curve and metadata.json
         remaining = max(0, total - done_steps)
+        state["stepping"] = True
         if remaining:
-            model.learn(total_timesteps=remaining, callback=CallbackList([ckpt_cb, eval_cb, cb["StopOnSignal"](
+            # the evaluation at step N before the checkpoint at N: a resume from N keeps that evaluation, and its
+            # time is on the checkpoint's clock
+            model.learn(total_timesteps=remaining, callback=CallbackList([eval_cb, ckpt_cb, cb["StopOnSignal"](
                 guard.flag)]), progress_bar=progress_bar, reset_num_timesteps=not resume, tb_log_name=algo)
-        signum = guard.flag["signum"]
         steps = int(model.num_timesteps)
-        if signum is not None:
-            t1 = time.time()
-            ckpt = save_checkpoint(model, out, steps)
-            save_s = time.time() - t1
-            _write_metadata(out, run, steps, time.time() - t0, done_steps, interrupted=True)
-            venv.close()
-            eval_env.close()
-            cmd = (f"python3 -m agents.cli train --algo {algo} --env {env_id} --out {out} --resume"
-                   + ("" if run["seed"] == 0 else f" --seed {run['seed']}"))
-            raise TrainingInterrupted(signum, ckpt, steps, cmd, save_s)
         last_eval = eval_cb.evaluations_timesteps[-1] if eval_cb.evaluations_timesteps else None
-        if remaining and last_eval != steps:
+        if remaining and last_eval != steps and guard.flag["signum"] is None:
             eval_cb.eval_freq = 1  # a run shorter than eval_freq (or ending between two) still ends evaluated
             eval_cb.on_step()
-        if ckpt_cb.last != steps and not (checkpoints(out) and checkpoints(out)[0][1] == steps):
+        signum = guard.flag["signum"]
+        if signum is not None:
+            t1 = time.time()
+            session.record_checkpoint(steps)
+            ckpt = save_checkpoint(model, out, steps)
+            save_s = time.time() - t1
+            raise TrainingInterrupted(signum, ckpt, steps, resume_command(algo, env_id, out), save_s)
+        latest = latest_checkpoint(out)
+        if ckpt_cb.last != steps and not (latest and latest[1] == steps):
+            session.record_checkpoint(steps)
             save_checkpoint(model, out, steps)
         atomic_write(out / "model.zip", model.save)
         if norm_kw is not None:
             atomic_write(out / "vecnormalize.pkl", venv.save, binary_file=False)
-        _write_metadata(out, run, steps, time.time() - t0, done_steps, interrupted=False)
-        venv.close()
-        eval_env.close()
+        session.write(steps, interrupted=False)
+    finally:
+        for env in (venv, eval_env):
+            if env is not None:
+                env.close()
+    _final_report(model, eval_cb, total)
     return out / "model.zip"
-
-
-def _write_metadata(out: Path, run: dict[str, Any], steps: int, wall: float, resumed_from: int,
-                    interrupted: bool) -> None:
-    """``metadata.json``: wall clock accumulated over every session of the run."""
-    meta_path = out / "metadata.json"
-    meta = json.loads(meta_path.read_text()) if meta_path.is_file() else {"wall_clock_s": 0.0}
-    meta.update({"algo": run["algo"], "env_id": run["env_id"], "timesteps": steps,
-                 "wall_clock_s": round(float(meta.get("wall_clock_s", 0.0)) + wall, 2), "seed": run["seed"],
-                 "n_envs": int(run["hyperparams"]["n_envs"]), "resumed_from": resumed_from or None,
-                 "sessions": int(meta.get("sessions", 0)) + 1, "interrupted": interrupted})
-    ev = out / "eval" / "evaluations.npz"
-    if ev.is_file():
-        d = np.load(ev)
-        if "successes" in d and len(d["successes"]):
-            meta["eval_success_rate_last"] = float(np.mean(d["successes"][-1]))
-            meta["eval_success_rate_best"] = float(np.max(np.mean(d["successes"], axis=1)))
-    atomic_write(meta_path, json.dumps(meta, indent=2))

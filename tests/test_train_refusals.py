@@ -115,7 +115,7 @@ def test_bad_numbers_are_one_line_errors_naming_flag_and_value_and_nothing_is_wr
                                                                                       value, name, no_workers):
     out = tmp_path / "run"
     args = ["train", "--algo", "sac", "--env", ENV, "--config", str(tiny(tmp_path)), "--out", str(out),
-            "--no-progress", flag, value]
+            "--no-progress", *(["-n", "100"] if flag != "-n" else []), flag, value]
     assert main(args) == 2
     (line,) = error_lines(capsys.readouterr().err)
     minimum = 0 if flag == "--seed" else 1

@@ -118,8 +118,8 @@ def test_evaluations_npz_is_replaced_atomically(tmp_path, monkeypatch):
 
     def dies_on_the_second(file, *args, **kwargs):
         calls.append(file)
-        if len(calls) == 2:
-            Path(file).write_bytes(b"PK\x03\x04half")
+        if len(calls) == 2:  # numpy's naming: ".npz" appended where missing
+            Path(str(file) if str(file).endswith(".npz") else f"{file}.npz").write_bytes(b"PK\x03\x04half")
             raise OSError("disk full")
         return real(file, *args, **kwargs)
 

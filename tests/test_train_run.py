@@ -54,21 +54,27 @@ def test_a_run_within_learning_starts_runs_warns_once_and_ends_with_the_final_va
 
 
 # ---------------------------------------------------------------------------------------------- SIGTERM
-def live_members(pgid: int) -> list[int]:
-    """Processes of group ``pgid`` that are not zombies (Linux /proc)."""
-    found = []
+def live_members(pgid: int) -> dict[int, str]:
+    """pid -> command line of the processes of group ``pgid`` that are not zombies (Linux /proc)."""
+    found = {}
     for stat in Path("/proc").glob("[0-9]*/stat"):
         try:
             fields = stat.read_text().rsplit(")", 1)[1].split()
-        except OSError:
+            if int(fields[2]) == pgid and fields[0] != "Z":
+                found[int(stat.parent.name)] = (stat.parent / "cmdline").read_bytes().decode(errors="replace")
+        except (OSError, IndexError, ValueError):
             continue
-        if int(fields[2]) == pgid and fields[0] != "Z":
-            found.append(int(stat.parent.name))
     return found
 
 
+def workers(pgid: int) -> list[int]:
+    return [pid for pid, cmd in live_members(pgid).items() if "spawn_main" in cmd]
+
+
 @pytest.mark.skipif(not Path("/proc/self/stat").is_file(), reason="reads /proc")
-def test_sigterm_to_the_process_group_with_subprocess_envs_saves_a_checkpoint_and_exits_143(tmp_path):
+@pytest.mark.parametrize("when", ["stepping", "workers_starting"])
+def test_sigterm_to_the_process_group_with_subprocess_envs_saves_a_checkpoint_and_exits_143(tmp_path, when):
+    """``when``: after the first evaluation, or while the workers are still starting (importing)."""
     cfg, out = tiny(tmp_path), tmp_path / "run"
     code = "import sys; from agents.cli import main; sys.exit(main(sys.argv[1:]))"
     cmd = [sys.executable, "-c", code, "train", "--algo", "sac", "--env", ENV, "--config", str(cfg), "--out",
@@ -79,22 +85,25 @@ def test_sigterm_to_the_process_group_with_subprocess_envs_saves_a_checkpoint_an
     pgid = proc.pid
     try:
         deadline = time.time() + 120
-        while not (out / "eval" / "evaluations.npz").is_file():  # stepping: the first evaluation is in
+        ready = (lambda: (out / "eval" / "evaluations.npz").is_file()) if when == "stepping" else \
+            (lambda: bool(workers(pgid)))
+        while not ready():
             assert proc.poll() is None, proc.communicate()
-            assert time.time() < deadline, "training never started stepping"
-            time.sleep(0.1)
-        assert len(live_members(pgid)) >= 3  # the trainer and its two workers
+            assert time.time() < deadline, "training never got there"
+            time.sleep(0.05)
+        if when == "stepping":
+            assert len(workers(pgid)) == 2
         os.killpg(pgid, signal.SIGTERM)  # what Slurm does
         _, err = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             os.killpg(pgid, signal.SIGKILL)
     assert proc.returncode == 128 + signal.SIGTERM, err
-    assert "Traceback" not in err and "ConnectionResetError" not in err
+    assert "Traceback" not in err and "ConnectionResetError" not in err and "error" not in err
     assert f"Resume with: vs-gym train --algo sac --env {ENV} --out {out} --resume" in err
     assert "agents.cli" not in err
     ckpt, steps = latest_checkpoint(out)
-    assert steps >= 100
+    assert steps >= (100 if when == "stepping" else 2)
     for kind in ("replay_buffer", "vecnormalize"):
         assert (ckpt.parent / f"ckpt_{kind}_{steps}_steps.pkl").is_file()
     meta = json.loads((out / "metadata.json").read_text())
@@ -103,6 +112,6 @@ def test_sigterm_to_the_process_group_with_subprocess_envs_saves_a_checkpoint_an
     while live_members(pgid) and time.time() < deadline:  # the workers were closed, not orphaned
         time.sleep(0.1)
     assert not live_members(pgid)
-    # and the run continues (in this process, the two envs stepped in turn)
-    train("sac", ENV, n_timesteps=steps + 50, out=out, resume=True, vec="dummy", progress_bar=False)
-    assert checkpoints(out)[0][1] == steps + 50
+    if when == "stepping":  # and the run continues (here in this process, the two envs stepped in turn)
+        train("sac", ENV, n_timesteps=steps + 50, out=out, resume=True, vec="dummy", progress_bar=False)
+        assert checkpoints(out)[0][1] == steps + 50
