@@ -43,6 +43,9 @@ def run_rows(fn: Callable[..., None], n: int, args: tuple[Any, ...], rowwise: fr
              threads: int | None = None) -> None:
     """``fn(*args)`` over ``n`` rows, split into contiguous blocks of rows run on threads where the batch is large
     (the arguments at positions ``rowwise`` are sliced by rows; ``fn`` writes its outputs in place)."""
+    if n < 2 * MIN_ROWS_PER_THREAD:  # one block: no thread needed (the single env's every call)
+        fn(*args)
+        return
     k = min(core_threads() if threads is None else threads, n // MIN_ROWS_PER_THREAD)
     if k <= 1:
         fn(*args)
