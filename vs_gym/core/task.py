@@ -211,8 +211,8 @@ class TaskCore:
         ``cone`` is given (the start sampler's acceptance test)."""
         ok = np.empty(cTo.shape[0], dtype=bool)
         c = np.zeros(4) if cone is None else np.array([*cone, 1.0])
-        self.features.core_accept(np.ascontiguousarray(cTo), self.view_cfg(margin_px), self.boxes, self.balls,
-                                  self.collide, c, ok)
+        run_rows(self.features.core_accept, len(ok), (np.ascontiguousarray(cTo), self.view_cfg(margin_px), self.boxes,
+                                                     self.balls, self.collide, c, ok), frozenset({0, 6}), self.threads)
         return ok
 
     def observe_measured(self, s_true: Array, s_raw: Array, clip: bool) -> tuple[Any, Array, Array,
