@@ -1,0 +1,58 @@
+"""Compilation cost of the task core: a cold numba cache against a warm one, in fresh processes.
+
+Each run is a fresh interpreter with ``NUMBA_CACHE_DIR`` pointing at a new temporary folder (cold: every kernel is
+compiled) and then at the same folder again (warm: every kernel is loaded). The workload steps what the test suite
+steps: for every id the single free env and a native batch of 100, and the occluded PointsFace scenario (obstacle
+kernels), plus a batch of 2048 (the row threads). Prints seconds per id, cumulative, and the command.
+
+    python3 benchmarks/compile_time.py
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+WORKLOAD = r"""
+import json, sys, time
+t0 = time.perf_counter()
+import gymnasium as gym, numpy as np
+import vs_gym
+marks = {"import": time.perf_counter() - t0}
+cases = [(i, {"robot": "free"}) for i in vs_gym.ENV_IDS] + [("vs_gym/PointsFace-v1",
+         {"robot": "free", "scenario": "pointsface-occluded"})]
+for env_id, kw in cases:
+    e = gym.make(env_id, **kw); e.reset(seed=0); e.step(np.zeros(6))
+    for n in (100, 2048):
+        v = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kw)
+        v.reset(seed=0); v.step(np.zeros((n, 6)))
+    marks[env_id + (" " + kw["scenario"] if "scenario" in kw else "")] = time.perf_counter() - t0
+print(json.dumps(marks))
+"""
+
+
+def run(cache: str) -> tuple[dict[str, float], float]:
+    t = time.perf_counter()
+    out = subprocess.run([sys.executable, "-c", WORKLOAD], capture_output=True, text=True, check=True,
+                         env={**os.environ, "NUMBA_CACHE_DIR": cache})
+    return json.loads(out.stdout.strip().splitlines()[-1]), time.perf_counter() - t
+
+
+def main() -> int:
+    print("# command: python3 benchmarks/compile_time.py")
+    with tempfile.TemporaryDirectory() as cache:
+        cold, cold_total = run(cache)
+        warm, warm_total = run(cache)
+    print("\n| stage (cumulative s) | cold cache | warm cache |\n|---|---:|---:|")
+    for k in cold:
+        print(f"| {k} | {cold[k]:.1f} | {warm[k]:.1f} |")
+    print(f"| whole process | {cold_total:.1f} | {warm_total:.1f} |")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
