@@ -76,7 +76,13 @@ def space_from_dict(d: Any, where: str = "space") -> Any:
     dtype = np.dtype(d["dtype"])
     if dtype.kind not in "fiu":
         raise ValueError(f"{where}: dtype {d['dtype']!r} is not numeric")
-    shape = tuple(int(x) for x in d["shape"])
+    try:
+        shape = tuple(int(x) for x in d["shape"])
+    except (TypeError, ValueError):
+        raise ValueError(f"{where}: shape {d['shape']!r:.60} is not a list of integers") from None
+    if any(n < 1 for n in shape) or len(shape) > 4 or int(np.prod(shape)) > MAX_SPACE_ELEMENTS:
+        raise ValueError(f"{where}: shape {list(shape)} must have 1-4 positive sizes and at most "
+                         f"{MAX_SPACE_ELEMENTS} elements")
     low = np.broadcast_to(np.asarray(d["low"], dtype=dtype), shape)
     high = np.broadcast_to(np.asarray(d["high"], dtype=dtype), shape)
     return spaces.Box(low=low, high=high, shape=shape, dtype=dtype)
@@ -179,16 +185,52 @@ class _RMS:
         self.mean, self.var = np.asarray(mean, dtype=np.float64), np.asarray(var, dtype=np.float64)
 
 
+#: size limits of an agent description: a crafted file must not make the loader ask for unbounded memory
+MAX_DESCRIPTION_BYTES = 16 * 2**20
+MAX_SPACE_ELEMENTS = 2**22  # elements of one Box of the observation or action space
+MAX_LAYER_WIDTH = 4096
+MAX_LAYERS = 16
+MAX_PARAMETERS = 10**8  # the policy's fully connected layers, estimated from the spaces and net_arch
+
+
 def read_description(path: str | Path) -> dict[str, Any]:
-    """The JSON description (ValueError naming the file when it is not one)."""
+    """The JSON description (ValueError naming the file when it is not one, or is larger than
+    :data:`MAX_DESCRIPTION_BYTES`)."""
     path = Path(path)
+    size = path.stat().st_size
+    if size > MAX_DESCRIPTION_BYTES:
+        raise ValueError(f"{path} is {size} bytes: larger than an agent description may be ({MAX_DESCRIPTION_BYTES})")
     try:
         desc = json.loads(path.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as e:
         raise ValueError(f"{path} is not a vs-gym agent description (JSON): {e}") from e
+    except RecursionError:
+        raise ValueError(f"{path} is not a vs-gym agent description: its JSON is nested too deeply") from None
     if not isinstance(desc, dict) or desc.get("format") != FORMAT:
         raise ValueError(f"{path} is not a vs-gym agent description (format {FORMAT!r} expected)")
     return desc
+
+
+def check_network_size(net_arch: Any, obs_space: Any, where: str) -> None:
+    """``net_arch`` (a list of widths, or a dict of such lists) within :data:`MAX_LAYERS` layers of at most
+    :data:`MAX_LAYER_WIDTH`, and the fully connected layers it makes from the non-image observation within
+    :data:`MAX_PARAMETERS` (an estimate: input x first width + the products of consecutive widths, per branch)."""
+    if net_arch is None:
+        return
+    branches = list(net_arch.values()) if isinstance(net_arch, dict) else [net_arch]
+    spaces_ = obs_space.spaces.values() if hasattr(obs_space, "spaces") else [obs_space]
+    n_in = sum(int(np.prod(sp.shape)) for sp in spaces_ if len(sp.shape) < 3)  # images go through an extractor
+    total = 0
+    for widths in branches:
+        if not isinstance(widths, list) or len(widths) > MAX_LAYERS or not all(
+                isinstance(w, int) and not isinstance(w, bool) and 1 <= w <= MAX_LAYER_WIDTH for w in widths):
+            raise ValueError(f"{where}: {widths!r:.80} must be a list of at most {MAX_LAYERS} widths, each an "
+                             f"integer in [1, {MAX_LAYER_WIDTH}]")
+        sizes = [n_in, *widths]
+        total += sum(a * b for a, b in zip(sizes[:-1], sizes[1:]))
+    if total > MAX_PARAMETERS:
+        raise ValueError(f"{where}: about {total} weights, more than an agent description may ask for "
+                         f"({MAX_PARAMETERS})")
 
 
 def load_policy(path: str | Path) -> tuple[Any, Any, dict[str, Any]]:
@@ -224,13 +266,17 @@ def load_policy(path: str | Path) -> tuple[Any, Any, dict[str, Any]]:
             _plain(v, f"{path}: policy_kwargs.{k}")  # only plain data reaches the constructor
     obs_space = space_from_dict(desc.get("observation_space"), f"{path}: observation_space")
     act_space = space_from_dict(desc.get("action_space"), f"{path}: action_space")
+    check_network_size(kwargs.get("net_arch"), obs_space, f"{path}: policy_kwargs.net_arch")
     weights = path.with_name(str(desc.get("weights", "")))
     if weights.parent != path.parent or weights.suffix != ".safetensors" or not weights.is_file():
         raise ValueError(f"{path}: weights file {desc.get('weights')!r} (a .safetensors beside it) not found")
     digest = hashlib.sha256(weights.read_bytes()).hexdigest()
     if desc.get("weights_sha256") not in (None, digest):
         raise ValueError(f"{weights}: SHA-256 {digest} differs from the description's {desc['weights_sha256']}")
-    policy = _import(*POLICY_CLASSES[algo][name])(obs_space, act_space, lambda _: 0.0, **kwargs)
+    try:
+        policy = _import(*POLICY_CLASSES[algo][name])(obs_space, act_space, lambda _: 0.0, **kwargs)
+    except TypeError as e:  # e.g. a keyword the policy class does not take
+        raise ValueError(f"{path}: policy_kwargs do not fit {name}: {e}") from None
     try:
         load_model(policy, str(weights), strict=True, device="cpu")
     except (SafetensorError, RuntimeError, OSError, ValueError) as e:
