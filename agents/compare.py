@@ -20,6 +20,7 @@ from agents.evaluate import (
     result_paths,
     write_result,
 )
+from agents.policyspec import PolicySpec
 
 #: the label of the leaderboard's own files (``leaderboard.md``, ``leaderboard.json``): no policy may take it
 BOARD_LABEL = "leaderboard"
@@ -226,14 +227,15 @@ def plot_camera_paths(results: list[dict[str, Any]], episode: int, path: Path, t
 def check_labels(specs: Sequence[str]) -> dict[str, str]:
     """``label -> spec`` of the policies (their output files are ``<label>.json``/``.csv``). ValueError for an
     empty list, a policy listed twice, two policies whose labels collide (``a/sac.json`` and ``a_sac.json`` both
-    write ``a_sac.json``) or a label that is the leaderboard's own (``leaderboard``)."""
+    write ``a_sac.json``) or a label that is the leaderboard's own (``leaderboard``); a spec that names no policy
+    (:meth:`agents.policyspec.PolicySpec.parse`; whether its file exists is checked when it is loaded)."""
     if not specs:
         raise ValueError("--policies is empty")
     if len(set(specs)) != len(specs):
         raise ValueError(f"--policies lists a policy twice: {list(specs)}")
     labels: dict[str, str] = {}
     for spec in specs:
-        label = policy_label(spec)
+        label = PolicySpec.parse(spec, check_file=False).label
         if label == BOARD_LABEL:
             raise ValueError(f"policy {spec!r} would write {label}.json, the leaderboard's own file: rename it")
         if label in labels:
@@ -275,13 +277,20 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
         for label in (BOARD_LABEL, *labels):
             locks.enter_context(result_lock(out, label))
         check_no_results(owned, overwrite)
+        partial = None
         if video is not None:
             results = [evaluate_policy(suite, spec, record=True, video=video, video_episode=episode)
                        for spec in specs]
         else:
-            from agents.backends import Cell, evaluate_cells
+            from agents.backends import Cell, TasksFailed, evaluate_cells
 
-            results = evaluate_cells([Cell(suite, spec, record=True) for spec in specs], backend)[0]
+            try:
+                results = evaluate_cells([Cell(suite, spec, record=True) for spec in specs], backend)[0]
+            except TasksFailed as e:  # write what finished, then name what did not
+                results = [r for r in e.results if r is not None]
+                if not results:
+                    raise
+                partial = e
         for r in results:
             write_result(r, out, policy_label(r["policy"]), overwrite=overwrite)
         from agents.evaluate import _jsonable
@@ -296,6 +305,8 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
         plot_image_trajectories(results, episode, cam.width, cam.height, paths["image_plot"], suite.name)
         plot_camera_paths(results, episode, paths["camera_plot"], suite.name)
         atomic_write(paths["markdown"], leaderboard_markdown(suite, results))
+        if partial is not None:
+            raise partial
     for r in results:
         if "video" in r:
             paths[f"video:{r['policy']}"] = Path(r["video"])

@@ -3,6 +3,7 @@ known keys. One reader, so every config kind gives the same errors."""
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import Any
@@ -31,3 +32,30 @@ def read_mapping(path: str | Path, shipped_dir: Path, kind: str, label: str, all
     if extra:
         raise ValueError(f"{kind} {path}: unknown key(s) {sorted(extra)}; allowed: {allowed}")
     return path, data
+
+
+def import_dotted(name: str) -> Any:
+    """``package.module.Class`` -> the class (as the Zoo's ``get_class_by_name``)."""
+    module, _, attr = name.rpartition(".")
+    if not module:
+        raise ValueError(f"{name!r} is not a dotted path module.Class")
+    try:
+        return getattr(importlib.import_module(module), attr)
+    except (ImportError, AttributeError) as e:
+        raise ValueError(f"cannot import {name!r}: {e}") from e
+
+
+def env_wrappers(spec: Any) -> list[tuple[Any, dict[str, Any]]]:
+    """``env_wrapper`` (dotted name, ``{name: kwargs}`` or a list of those) -> [(class, kwargs)]."""
+    if spec is None:
+        return []
+    out = []
+    for item in spec if isinstance(spec, list) else [spec]:
+        if isinstance(item, dict):
+            if len(item) != 1:
+                raise ValueError(f"env_wrapper entry {item!r} must have one key (the class)")
+            (name, kw), = item.items()
+        else:
+            name, kw = item, {}
+        out.append((import_dotted(str(name)), dict(kw or {})))
+    return out

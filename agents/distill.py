@@ -33,6 +33,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.policyspec import PolicySpec
 from agents.seeds import VALIDATION, check_seed_range
 
 #: settings that define a distillation run (a rerun must repeat them; ``iterations`` may grow)
@@ -116,12 +117,13 @@ class AnalyticTeacher:
         return label, v.astype(np.float32)
 
 
-def make_teacher(spec: str, env: Any, cfg: dict[str, Any]) -> AgentTeacher | AnalyticTeacher:
+def make_teacher(spec: str | PolicySpec, env: Any, cfg: dict[str, Any]) -> AgentTeacher | AnalyticTeacher:
     """``zoo:ALGO`` / ``PATH.json`` / ``PATH.zip``: an :class:`AgentTeacher`; a baseline name: an
-    :class:`AnalyticTeacher`."""
-    if spec.startswith("zoo:") or spec.endswith((".json", ".zip")):
-        return AgentTeacher(spec, cfg["env_id"], cfg["robot"])
-    return AnalyticTeacher(spec, env, cfg["env_id"])
+    :class:`AnalyticTeacher` (:meth:`agents.policyspec.PolicySpec.parse`: a bad spec is a one-line ValueError)."""
+    ps = PolicySpec.parse(spec)
+    if ps.is_agent:
+        return AgentTeacher(ps.text, cfg["env_id"], cfg["robot"])
+    return AnalyticTeacher(ps.name, env, cfg["env_id"])
 
 
 def build_student(env: Any, cfg: dict[str, Any]) -> Any:

@@ -30,6 +30,7 @@ import gymnasium as gym
 import numpy as np
 
 from agents.atomic import atomic_write
+from agents.policyspec import PolicySpec, label_of
 from agents.seeds import SUITE
 
 try:
@@ -341,30 +342,29 @@ def keypoints_px(env: Any, cTo: np.ndarray) -> np.ndarray:
 
 
 # ---------------------------------------------------------------------------------------------- policies
-def policy_label(spec: str) -> str:
-    """A file-name-safe label of a policy spec (``runs/x/model.zip`` -> ``runs_x_model``; ``.json`` alike)."""
-    s = re.sub(r"\.(zip|json)$", "", spec)
-    s = re.sub(r"[^A-Za-z0-9_.-]+", "_", s)
-    return re.sub(r"\.{2,}", "_", s).strip("._") or "policy"
+def policy_label(spec: str | PolicySpec) -> str:
+    """A file-name-safe label of a policy spec (``runs/x/model.zip`` -> ``runs_x_model``; ``.json`` alike); see
+    :func:`agents.policyspec.label_of` (also used for other names, e.g. suites)."""
+    return spec.label if isinstance(spec, PolicySpec) else label_of(spec)
 
 
-def make_policy(spec: str, env: gym.Env, env_id: str, policy_kwargs: dict[str, Any] | None = None) -> Any:
+def make_policy(spec: str | PolicySpec, env: gym.Env, env_id: str, policy_kwargs: dict[str, Any] | None = None
+                ) -> Any:
     """``NAME`` (``baselines.make``, with ``policy_kwargs``), ``PATH.zip``, ``PATH.json`` (a safe agent) or
-    ``zoo:ALGO`` -> an object with ``reset`` and ``predict``."""
-    if spec.startswith("zoo:") or spec.endswith((".zip", ".json")):
+    ``zoo:ALGO`` (:meth:`agents.policyspec.PolicySpec.parse`) -> an object with ``reset`` and ``predict``."""
+    ps = PolicySpec.parse(spec)
+    if ps.is_agent:
         from agents.zoo import load_agent
 
         if policy_kwargs:
-            raise ValueError(f"policy options {sorted(policy_kwargs)} apply to analytic policies, not {spec!r}")
-        return load_agent(spec, env_id, env)
+            raise ValueError(f"policy options {sorted(policy_kwargs)} apply to analytic policies, not {ps.text!r}")
+        return load_agent(ps, env_id, env)
     import baselines
 
-    if spec not in baselines.POLICIES:
-        raise ValueError(f"unknown policy {spec!r}; use one of {sorted(baselines.POLICIES)}, zoo:ALGO or PATH.zip")
     try:
-        return baselines.make(spec, env, **(policy_kwargs or {}))
+        return baselines.make(ps.name, env, **(policy_kwargs or {}))
     except ImportError as e:
-        raise ValueError(f"policy {spec!r} is not available: {e}") from e
+        raise ValueError(f"policy {ps.text!r} is not available: {e}") from e
 
 
 # ---------------------------------------------------------------------------------------------- evaluation
@@ -505,7 +505,7 @@ def run_episodes(suite: Suite, spec: str, indices: Any, record: bool = False,
 def make_result(suite: Suite, spec: str, episodes: list[dict[str, Any]], trajs: list[dict[str, Any]],
                 record: bool = False, policy_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """The result dict of :func:`evaluate_policy` from its episode records (in episode order)."""
-    result = {"suite": asdict(suite), "policy": spec, "summary": summarize(episodes), "episodes": episodes}
+    result = {"suite": asdict(suite), "policy": str(spec), "summary": summarize(episodes), "episodes": episodes}
     if policy_kwargs:
         result["policy_kwargs"] = dict(policy_kwargs)
     if record:

@@ -47,6 +47,7 @@ from agents.evaluate import (
     policy_observation,
     with_episodes,
 )
+from agents.policyspec import ZOO_NAMES, ZOO_PREFIX, PolicySpec
 
 PAGE = "leaderboard.md"
 FIGURES = Path("figures") / "leaderboard"
@@ -111,24 +112,29 @@ def register_section(name: str, order: int = 100) -> Callable[[Callable[[Board],
 # ---------------------------------------------------------------------------------------------- policies
 def default_policies() -> list[str]:
     import baselines
-    from agents.zoo import ZOO_NAMES
 
-    return [*baselines.POLICIES, *(f"zoo:{a}" for a in ZOO_NAMES)]
+    return [*baselines.POLICIES, *(f"{ZOO_PREFIX}{a}" for a in ZOO_NAMES)]
 
 
-def applicability(spec: str, suite: Suite, target: Any, obs_mode: str) -> str | None:
-    """None if ``spec`` applies to ``suite``, else the reason it does not."""
-    if spec.startswith("zoo:"):
-        from agents.zoo import read_run_config, zoo_path
+def applicability(spec: str | PolicySpec, suite: Suite, target: Any, obs_mode: str) -> str | None:
+    """None if ``spec`` applies to ``suite``, else the reason it does not. An agent description (``zoo:ALGO``,
+    ``PATH.json``) applies where it observes what the suite's env gives (or brings its own observation); a
+    ``PATH.zip`` is not checked before it is loaded."""
+    ps = PolicySpec.parse(spec)
+    if ps.has_description:
+        from agents.zoo import read_run_config, resolve_model_path, zoo_path
 
+        if ps.kind == "zoo":
+            try:
+                path = zoo_path(suite.env_id, ps.name, suite.robot)  # shipped by env, robot: agents/zoo/<env>/<robot>
+            except ValueError as e:
+                return str(e)
+            if not path.is_file():
+                return f"no shipped agent for {suite.env_id} with robot={suite.robot}"
+        else:
+            path = resolve_model_path(ps, suite.env_id, suite.robot)
         try:
-            path = zoo_path(suite.env_id, spec[4:], suite.robot)  # shipped by env and robot (agents/zoo/<env>/<robot>)
-        except ValueError as e:
-            return str(e)
-        if not path.is_file():
-            return f"no shipped agent for {suite.env_id} with robot={suite.robot}"
-        try:
-            if policy_observation(spec, suite):
+            if policy_observation(ps, suite):
                 return None  # the agent brings its own observation (e.g. pixels) to the suite's task
         except ValueError as e:
             return str(e)
@@ -136,11 +142,11 @@ def applicability(spec: str, suite: Suite, target: Any, obs_mode: str) -> str | 
         if str(kw.get("obs_mode", "features")) != obs_mode:
             return f"trained with obs_mode={kw.get('obs_mode', 'features')}, the suite uses {obs_mode}"
         return None
-    if spec.endswith(".zip"):
+    if ps.kind == "zip":
         return None
     import baselines
 
-    cls = baselines.policy_class(spec)
+    cls = baselines.policy_class(ps.name)
     if not cls.supports(target):
         names = "/".join(getattr(c, "kind", c.__name__) for c in cls.supported_targets)
         return f"supports {names} targets, not {getattr(target, 'kind', type(target).__name__)}"
@@ -239,16 +245,14 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
     Ray every (suite, policy) cell's episodes run as parallel tasks, and a suite's wall clock is its applicability
     check plus its tasks' seconds. ``curves``: the learning-curve CSV of the "Learning curves" section (default
     ``benchmarks/results/learning_curves.csv`` where it exists; a given path must exist)."""
-    import baselines
-    from agents.backends import Cell, evaluate_cells
+    from agents.backends import Cell, TasksFailed, evaluate_cells
 
     out = Path(out)
     if out.exists() and not out.is_dir():
         raise FileExistsError(f"--out {out} exists and is not a directory")
     specs = list(policies) if policies else default_policies()
     for spec in specs:
-        if not (spec.startswith("zoo:") or spec.endswith(".zip") or spec in baselines.POLICIES):
-            raise ValueError(f"unknown policy {spec!r}; use one of {sorted(baselines.POLICIES)}, zoo:ALGO or PATH.zip")
+        PolicySpec.parse(spec)  # every command accepts the same specs (one-line error naming a bad one)
     if len(set(specs)) != len(specs):
         raise ValueError(f"--policies lists a policy twice: {specs}")
     if episodes is not None and (isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1):
@@ -268,13 +272,22 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
     chosen = [with_episodes(s, min(episodes, s.episodes)) if episodes is not None else s for s in chosen]
     command = canonical_command(suites, policies, episodes, out, None if json_path is None else Path(json_path),
                                 readme, curves_path)
+    partial = None
     if backend is None or backend.name == "local":
         runs = [run_suite(s, specs, log) for s in chosen]
     else:
         runs = [run_suite(s, specs, log, evaluate=False) for s in chosen]
         cells = [(r, Cell(r.suite, spec)) for r in runs for spec in r.todo]
-        results, secs = evaluate_cells([c for _, c in cells], backend, log=lambda m: log(f"leaderboard: {m}"))
-        for (r, _), res, sec in zip(cells, results, secs):
+        try:
+            results, secs = evaluate_cells([c for _, c in cells], backend, log=lambda m: log(f"leaderboard: {m}"))
+        except TasksFailed as e:  # the page keeps what finished and names what did not; raised after writing
+            results, partial = e.results, e
+            secs = [t or 0.0 for t in (e.seconds or [0.0] * len(e.results))]
+        for (r, cell), res, sec in zip(cells, results, secs):
+            if res is None:
+                why = partial.failed.get(f"{r.suite.name}:{cell.spec}", "see the log")
+                r.skipped[str(cell.spec)] = f"failed: {why}"
+                continue
             r.results.append(res)
             r.wall_s += sec
     board = Board(runs=runs, out=out, command=command, date=_dt.datetime.now(_dt.timezone.utc).strftime(
@@ -299,6 +312,8 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
                             "wall_clock_s": r.wall_s, "skipped": r.skipped,
                             "results": r.results} for r in runs]}
         atomic_write(paths["json"], json.dumps(_jsonable(body), indent=2))
+    if partial is not None:
+        raise partial
     return md, paths
 
 
@@ -479,7 +494,8 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
     p.add_argument("--suites", nargs="+", default=None, metavar="SUITE",
                    help="suite names or YAML paths (space or comma separated; default: every shipped suite)")
     p.add_argument("--policies", nargs="+", default=None, metavar="POLICY",
-                   help="baseline names, zoo:ALGO or PATH.zip (default: every baseline and shipped zoo agent)")
+                   help="baseline names, zoo:ALGO, PATH.zip or PATH.json (default: every baseline and shipped zoo "
+                        "agent)")
     p.add_argument("--episodes", type=int, default=None, help="run each suite's first N starts (default: all)")
     p.add_argument("--out", default="results/leaderboard",
                    help="folder of leaderboard.md and figures/leaderboard/ (default results/leaderboard; the "

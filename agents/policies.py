@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import torch
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, NatureCNN
 from stable_baselines3.ppo.policies import MultiInputPolicy as _PPOMultiInput
@@ -16,12 +17,30 @@ from stable_baselines3.sac.policies import MultiInputPolicy as _SACMultiInput
 from stable_baselines3.td3.policies import MultiInputPolicy as _TD3MultiInput
 
 
+def error_scale(env: Any) -> list[float]:
+    """Per-component factor turning a feature error into (roughly) pixels: ``fx``/``fy`` for coordinates,
+    ``f / sqrt(n*)`` for moments (a disc of radius ``r = 2 f sqrt(n)`` px changes ``n`` by ``sqrt(n) dr / f``)."""
+    u = env.unwrapped
+    scale, _ = u.features.pixel_affine(u.camera)
+    kinds = list(u.features.kinds)
+    goal = np.abs(np.asarray(u.model.desired_features, dtype=float))
+    moments = [i for i, k in enumerate(kinds) if k in ("n20", "n02", "a")]
+    typical = float(np.median(goal[moments])) if moments else 1.0
+    out = []
+    for i, k in enumerate(kinds):
+        if k in ("x", "y"):
+            out.append(float(scale[i]))
+        else:
+            f = float(np.sqrt(scale[i]))
+            out.append(f / float(np.sqrt(max(goal[i], typical, 1e-9))))
+    return out
+
+
 def env_error_scale(env_id: str, env_kwargs: dict[str, Any] | None = None) -> list[float]:
-    """:func:`agents.train.error_scale` of a fresh ``gym.make(env_id, **env_kwargs)`` (robot ``free`` by default)."""
+    """:func:`error_scale` of a fresh ``gym.make(env_id, **env_kwargs)`` (robot ``free`` by default)."""
     import gymnasium as gym
 
     import vs_gym  # noqa: F401
-    from agents.train import error_scale
 
     env = gym.make(env_id, **{"robot": "free", **(env_kwargs or {})})
     try:
@@ -58,7 +77,7 @@ class ErrorFeatures(BaseFeaturesExtractor):
     pixel. With pixel observations (``obs_mode="pixels"`` / ``"features+pixels"``), SB3's NatureCNN on the image
     (``cnn_dim`` outputs) is appended, so a goal-conditioned agent also sees the camera image.
 
-    ``scale`` (per feature, :func:`agents.train.error_scale`) may be given, or computed from ``env_id`` and
+    ``scale`` (per feature, :func:`error_scale`) may be given, or computed from ``env_id`` and
     ``env_kwargs`` (the form a Zoo config uses: ``features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v1')``),
     or, with neither, from the one vs-gym env whose goal has as many features (:func:`env_for_dimension`).
     """

@@ -20,7 +20,9 @@ A sweep config::
 Every grid point is a trial trained by :func:`agents.train.train` into ``OUT/<trial>/``, the trial's name a
 deterministic function of its grid point. A failed trial is reported and the others finish; a rerun skips the
 finished trials (``metadata.json`` not interrupted, ``model.zip``) and resumes interrupted ones from their newest
-checkpoint. ``OUT/summary.md`` and ``OUT/summary.json`` list trial, status, final success rate and wall clock.
+checkpoint. ``OUT/summary.md`` and ``OUT/summary.json`` list trial, status, final success rate and wall clock. With
+Ray, a trial whose worker is lost is retried (:data:`agents.backends.MAX_RETRIES`); one lost for good is a failed
+trial like any other: the finished ones are written, each failed one is named on one line, exit status 1.
 """
 
 from __future__ import annotations
@@ -227,6 +229,17 @@ def run_trial(trial: Trial, root: str) -> dict[str, Any]:
     return row
 
 
+def failed_row(trial: str, reason: str, root: Path) -> dict[str, Any]:
+    """The summary row of a trial whose task failed outside :func:`run_trial` (its Ray worker lost), the reason
+    also written to ``<trial>/error.txt``."""
+    try:
+        (root / trial).mkdir(parents=True, exist_ok=True)
+        (root / trial / "error.txt").write_text(reason + "\n")
+    except OSError:
+        pass
+    return {"trial": trial, "status": "failed", "success_rate": None, "wall_clock_s": None, "error": reason}
+
+
 def summary_markdown(sweep: Sweep, rows: list[dict[str, Any]]) -> str:
     lines = [f"# Sweep {sweep.name}", "", "| trial | status | final success rate | wall clock s |",
              "|---|---|---:|---:|"]
@@ -243,7 +256,7 @@ def sweep(config: str | Path, out: str | Path | None = None, backend: Any = None
     """Run every trial of the sweep ``config`` (local: one after another; Ray: one task per trial, ``n_envs`` CPUs
     each); write ``OUT/summary.{md,json}`` (default ``OUT``: ``runs/sweeps/<name>``). Returns (rows, paths)."""
     from agents.atomic import atomic_write
-    from agents.backends import run_tasks
+    from agents.backends import TasksFailed, run_tasks
 
     sw = load_sweep(config)
     out = Path(out) if out else Path("runs") / "sweeps" / sw.name
@@ -257,8 +270,16 @@ def sweep(config: str | Path, out: str | Path | None = None, backend: Any = None
     def done(i: int, row: dict[str, Any]) -> None:
         log(f"sweep: {row['trial']}: {row['status']}" + (f" ({row['error']})" if row["error"] else ""))
 
-    rows = run_tasks(run_trial, [(t, str(out.resolve())) for t in sw.trials], backend,
-                     num_cpus=[float(t.run.get("n_envs", 1)) for t in sw.trials], on_done=done)
+    from agents.train import TrainingInterrupted
+
+    try:
+        rows = run_tasks(run_trial, [(t, str(out.resolve())) for t in sw.trials], backend,
+                         num_cpus=[float(t.run.get("n_envs", 1)) for t in sw.trials], on_done=done,
+                         names=[t.name for t in sw.trials], reraise=(TrainingInterrupted,))
+    except TasksFailed as e:  # a trial whose Ray worker was lost (after the retries): the finished rows are kept
+        rows = [r if r is not None else failed_row(n, e.failed[n], out) for n, r in zip(e.names, e.results)]
+        for n in e.failed:
+            done(0, next(r for r in rows if r["trial"] == n))
     md = summary_markdown(sw, rows)
     paths = {"markdown": out / "summary.md", "json": out / "summary.json"}
     atomic_write(paths["markdown"], md)
@@ -293,4 +314,7 @@ def _main(a: argparse.Namespace) -> int:
         return e.exit_status
     print(paths["markdown"].read_text())
     print("wrote " + ", ".join(str(p) for p in paths.values()), file=sys.stderr)
-    return 1 if any(r["status"] == "failed" for r in rows) else 0
+    failed = [r for r in rows if r["status"] == "failed"]
+    for r in failed:
+        print(f"vs-gym sweep: {r['trial']}: failed: {r['error']}", file=sys.stderr)
+    return 1 if failed else 0

@@ -27,7 +27,6 @@ from __future__ import annotations
 
 import copy
 import functools
-import importlib
 import inspect
 import json
 import os
@@ -47,6 +46,7 @@ import yaml
 
 from agents import ALGOS, algo_class, checkpoint_sidecar, checkpoint_steps
 from agents.atomic import atomic_write
+from agents.configfile import env_wrappers, import_dotted  # noqa: F401 (import_dotted: re-exported)
 from agents.seeds import VALIDATION
 from vs_gym.env import failure_mask
 
@@ -133,33 +133,6 @@ def _one_line(e: BaseException) -> str:
     return " ".join(str(e).split()) or type(e).__name__
 
 
-def import_dotted(name: str) -> Any:
-    """``package.module.Class`` -> the class (as the Zoo's ``get_class_by_name``)."""
-    module, _, attr = name.rpartition(".")
-    if not module:
-        raise ValueError(f"{name!r} is not a dotted path module.Class")
-    try:
-        return getattr(importlib.import_module(module), attr)
-    except (ImportError, AttributeError) as e:
-        raise ValueError(f"cannot import {name!r}: {e}") from e
-
-
-def env_wrappers(spec: Any) -> list[tuple[Any, dict[str, Any]]]:
-    """``env_wrapper`` (dotted name, ``{name: kwargs}`` or a list of those) -> [(class, kwargs)]."""
-    if spec is None:
-        return []
-    out = []
-    for item in spec if isinstance(spec, list) else [spec]:
-        if isinstance(item, dict):
-            if len(item) != 1:
-                raise ValueError(f"env_wrapper entry {item!r} must have one key (the class)")
-            (name, kw), = item.items()
-        else:
-            name, kw = item, {}
-        out.append((import_dotted(str(name)), dict(kw or {})))
-    return out
-
-
 def normalize_kwargs(hp: dict[str, Any]) -> dict[str, Any] | None:
     """VecNormalize kwargs of ``normalize`` (the Zoo's rule: true, a dict or a string; gamma from the algo), or None."""
     norm = hp.get("normalize", False)
@@ -173,26 +146,11 @@ def normalize_kwargs(hp: dict[str, Any]) -> dict[str, Any] | None:
     return kw
 
 
-def error_scale(env: gym.Env) -> list[float]:
-    """Per-component factor turning a feature error into (roughly) pixels: ``fx``/``fy`` for coordinates,
-    ``f / sqrt(n*)`` for moments (a disc of radius ``r = 2 f sqrt(n)`` px changes ``n`` by ``sqrt(n) dr / f``)."""
-    u = env.unwrapped
-    scale, _ = u.features.pixel_affine(u.camera)
-    kinds = list(u.features.kinds)
-    goal = np.abs(np.asarray(u.model.desired_features, dtype=float))
-    moments = [i for i, k in enumerate(kinds) if k in ("n20", "n02", "a")]
-    typical = float(np.median(goal[moments])) if moments else 1.0
-    out = []
-    for i, k in enumerate(kinds):
-        if k in ("x", "y"):
-            out.append(float(scale[i]))
-        else:
-            f = float(np.sqrt(scale[i]))
-            out.append(f / float(np.sqrt(max(goal[i], typical, 1e-9))))
-    return out
-
-
 def __getattr__(name: str) -> Any:
+    if name == "error_scale":  # lives with the extractor that uses it
+        from agents.policies import error_scale
+
+        return error_scale
     if name == "ErrorFeatures":  # older pickles and tests name agents.train.ErrorFeatures
         from agents.policies import ErrorFeatures
 
@@ -823,7 +781,7 @@ def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env, n_actions:
     if isinstance(policy, str) and "." in policy:
         policy = import_dotted(policy)
     pk = dict(kwargs.get("policy_kwargs") or {})
-    from agents.policies import ErrorFeatures
+    from agents.policies import ErrorFeatures, error_scale
 
     uses_error = pk.get("features_extractor_class") is ErrorFeatures or (
         isinstance(policy, type) and policy.__module__ == "agents.policies")

@@ -18,11 +18,10 @@ import numpy as np
 import yaml
 
 from agents import ALGOS, algo_class, checkpoint_sidecar, checkpoint_steps
+from agents.policyspec import ZOO_NAMES, PolicySpec
 from vs_gym.env import ROBOTS
 
 ZOO_DIR = Path(__file__).resolve().parent / "zoo"
-#: what ``zoo:NAME`` may name: the agent of an SB3 algorithm, or the pixel agent distilled by :mod:`agents.distill`
-ZOO_NAMES = (*ALGOS, "pixels")
 #: env keyword arguments an agent description may set for what it observes (``observation_kwargs``): they change
 #: the observation only, never the task (starts, dynamics, features, success test)
 OBSERVATION_KWARGS = ("obs_mode", "image_size")
@@ -52,29 +51,31 @@ def shipped_agents(env_id: str) -> list[str]:
                   if not p.name.endswith(".metadata.json")) if base.is_dir() else []
 
 
-def resolve_model_path(spec: str, env_id: str, robot: str = "free") -> Path:
+def resolve_model_path(spec: str | PolicySpec, env_id: str, robot: str = "free") -> Path:
     """``zoo:ALGO``, ``PATH.json`` or ``PATH.zip`` -> an existing model file (FileNotFoundError with a clear
-    message if not, naming what the zoo has for this env)."""
-    if spec.startswith("zoo:"):
-        path = zoo_path(env_id, spec[4:], robot)
+    message if not, naming what the zoo has for this env; ValueError for a spec that names no agent)."""
+    ps = PolicySpec.parse(spec)
+    if ps.kind == "zoo":
+        path = zoo_path(env_id, ps.name, robot)
         if not path.is_file():
             have = shipped_agents(env_id)
-            raise FileNotFoundError(f"no shipped agent {spec!r} for {env_id} with robot {robot!r} ({path} does not "
-                                    f"exist); shipped for this env: {', '.join(have) if have else 'none'}")
+            raise FileNotFoundError(f"no shipped agent {ps.text!r} for {env_id} with robot {robot!r} ({path} does "
+                                    f"not exist); shipped for this env: {', '.join(have) if have else 'none'}")
         return path
-    path = Path(spec)
-    if not path.is_file():
-        raise FileNotFoundError(f"model file {spec!r} does not exist")
-    return path
+    if ps.path is None:
+        raise ValueError(f"policy {ps.text!r} is an analytic policy, not a saved agent (zoo:ALGO, PATH.zip or "
+                         "PATH.json)")
+    return ps.path
 
 
-def observation_kwargs(spec: str, env_id: str, robot: str = "free") -> dict[str, Any]:
+def observation_kwargs(spec: str | PolicySpec, env_id: str, robot: str = "free") -> dict[str, Any]:
     """The env keyword arguments the agent ``spec`` observes through (its description's ``observation_kwargs``,
     e.g. the pixel agent's ``obs_mode="pixels"`` and ``image_size``); ``{}`` for analytic policies, ``.zip``
-    models and agents without. ValueError for a key outside :data:`OBSERVATION_KWARGS`."""
-    if not (spec.startswith("zoo:") or spec.endswith(".json")):
+    models and agents without. ValueError for a key outside :data:`OBSERVATION_KWARGS` (and for a bad spec)."""
+    ps = PolicySpec.parse(spec)
+    if not ps.has_description:
         return {}
-    path = resolve_model_path(spec, env_id, robot)
+    path = resolve_model_path(ps, env_id, robot)
     from agents.safemodel import read_description
 
     kw = read_description(path).get("observation_kwargs") or {}
@@ -186,20 +187,22 @@ def _action_map(spec: dict[str, Any] | None, env: Any, env_id: str, robot: str) 
     return build_action_map(spec, env)
 
 
-def load_agent(spec: str, env_id: str, env: Any = None, robot: str | None = None) -> AgentPolicy:
+def load_agent(spec: str | PolicySpec, env_id: str, env: Any = None, robot: str | None = None) -> AgentPolicy:
     """Load ``zoo:ALGO`` (for the env's robot), an agent description ``PATH.json`` (no unpickling) or a ``.zip``
     saved by ``vs-gym train`` (unpickled: trusted files only). A file that is not a model: ValueError naming it."""
     if robot is None:
         robot = getattr(getattr(env, "unwrapped", None), "robot", None) or "free"
-    path = resolve_model_path(spec, env_id, robot)
-    if path.suffix == ".json":
+    ps = PolicySpec.parse(spec)
+    spec = ps.text
+    path = resolve_model_path(ps, env_id, robot)
+    if ps.has_description:
         from agents.safemodel import load_policy
 
         policy, obs_rms, desc = load_policy(path)
         return AgentPolicy(policy, obs_rms, name=spec, action_map=_action_map(desc.get("action_map"), env, env_id,
                                                                               robot))
     cfg = read_run_config(path)
-    algo = cfg.get("algo") or (spec[4:] if spec.startswith("zoo:") else _guess_algo(path))
+    algo = cfg.get("algo") or _guess_algo(path)
     if algo not in ALGOS:
         raise ValueError(f"cannot tell the algorithm of {path} (config.yaml says {algo!r})")
     cls = algo_class(algo)
@@ -230,7 +233,7 @@ def load_agent(spec: str, env_id: str, env: Any = None, robot: str | None = None
 
 def run_action_map(cfg: dict[str, Any]) -> dict[str, Any] | None:
     """The action map (``{"class", "kwargs"}``) among a run config's ``env_wrapper`` classes, or None."""
-    from agents.train import env_wrappers
+    from agents.configfile import env_wrappers
     from agents.wrappers import action_map_of
 
     return action_map_of(env_wrappers((cfg.get("hyperparams") or {}).get("env_wrapper")))

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("vs_gym", "baselines")
+PACKAGES = ("vs_gym", "baselines", "agents")
 
 
 def _module_name(path: Path) -> str:
@@ -94,7 +94,7 @@ def import_graph(packages: tuple[str, ...]) -> dict[str, set[str]]:
     return {m: imports_of(p, known) for m, p in mods.items()}
 
 
-@pytest.mark.parametrize("packages", [("vs_gym",), PACKAGES])
+@pytest.mark.parametrize("packages", [("vs_gym",), ("vs_gym", "baselines"), PACKAGES])
 def test_no_import_cycle(packages: tuple[str, ...]) -> None:
     cycles = _cycles(import_graph(packages))
     assert not cycles, f"import cycles: {cycles}"

@@ -19,6 +19,8 @@ from types import ModuleType
 
 import gymnasium as gym
 
+from agents.backends import TasksFailed
+
 from . import compare, curves, demo, distill, evaluate, leaderboard, sweep, train, tune, zoo
 from .common import EXIT_USAGE, OneLineParser, one_line
 
@@ -50,6 +52,14 @@ def run_command(name: str, args: argparse.Namespace) -> int:
     except USER_ERRORS as e:
         print(f"vs-gym {name}: error: {one_line(e)}", file=sys.stderr)
         return EXIT_USAGE
+    except TasksFailed as e:  # what finished was written by the command; name what did not
+        err = e.user_error()
+        if err is not None:
+            print(f"vs-gym {name}: error: {one_line(err)}", file=sys.stderr)
+            return EXIT_USAGE
+        for task, reason in e.failed.items():
+            print(f"vs-gym {name}: {task}: failed: {reason}", file=sys.stderr)
+        return 1
 
 
 def main(argv: Sequence[str] | None = None) -> int:

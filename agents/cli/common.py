@@ -14,6 +14,7 @@ from typing import Any, NoReturn
 
 import yaml
 
+from agents.policyspec import PolicySpec
 from vs_gym.env import ROBOTS
 
 #: exit status of a refused command (argparse's, for every user error)
@@ -106,9 +107,9 @@ def check_count(value: object, flag: str, minimum: int = 1) -> int:
 
 def unpickling_warning(command: str, specs: Sequence[str]) -> None:
     """One warning line per ``PATH.zip`` policy: loading it unpickles it (and its ``vecnormalize.pkl``), which
-    can run any code in it."""
+    can run any code in it. Any other item (a spec of another kind, a flag) is passed over."""
     for spec in specs:
-        if spec.endswith(".zip"):
+        if PolicySpec.classify(spec) == "zip":
             warn(command, f"{spec} is loaded with pickle, which can run code in the file: load only .zip files "
                           "you trust (vs-gym zoo convert makes a pickle-free .json agent)")
 

@@ -16,12 +16,12 @@ from agents.evaluate import (
     evaluate_policy,
     load_suite,
     make_suite,
-    policy_label,
     result_lock,
     result_paths,
     with_episodes,
     write_result,
 )
+from agents.policyspec import PolicySpec
 from agents.seeds import RANGES, SUITE
 
 NAME = "evaluate"
@@ -85,7 +85,7 @@ def run(a: argparse.Namespace) -> int:
     set_torch_threads(a.threads)
     backend = backend_of(a)
     suite = suite_of(a)
-    label = policy_label(a.policy)
+    label = PolicySpec.parse(a.policy).label  # a bad spec is refused before anything is written
     out = Path(a.out) if a.out else Path("results") / suite.name
     if out.exists() and not out.is_dir():
         raise FileExistsError(f"--out {out} exists and is not a directory")

@@ -21,5 +21,5 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 def run(args: argparse.Namespace) -> int:
     if args.argv[:1] == ["convert"]:
-        unpickling_warning(NAME, [x for x in args.argv[1:] if x.endswith(".zip")])
+        unpickling_warning(NAME, args.argv[1:])  # the MODEL.zip among them
     return run_main(zoo.main, args.argv, NAME)
