@@ -159,7 +159,8 @@ def test_wall_clock_counts_the_session_killed_with_sigkill(tmp_path):
     steps = latest_checkpoint(out)[1]
     assert steps >= 200 and before[200] > 0
     killed = json.loads((out / "metadata.json").read_text())  # written at each checkpoint, before it
-    assert killed["interrupted"] and killed["checkpoint_wall_clock_s"][str(steps)] >= before[200]
+    # the curve rounds its clock to 0.01 s, the checkpoint's to 0.001 s: compare within the curve's rounding
+    assert killed["interrupted"] and killed["checkpoint_wall_clock_s"][str(steps)] >= before[200] - 0.005
     train("sac", ENV, n_timesteps=steps + 100, out=out, resume=True, **RUN)
     rows = curves.run_rows(out)
     walls = [r["wall_clock_s"] for r in rows]
