@@ -98,8 +98,8 @@ def test_segment_tests_against_sampled_segments() -> None:
         seg = p0 + t[:, None] * (p1 - p0)
         in_box = np.all(np.abs(seg - box[:3]) < box[3:], axis=1).any()
         in_ball = (np.linalg.norm(seg - ball[:3], axis=1) < ball[3]).any()
-        disagreements += core_view.segment_hits_box(p0, p1, box) != in_box
-        disagreements += core_view.segment_hits_ball(p0, p1, ball) != in_ball
+        disagreements += core_view.hits_box(*p0, p1, box) != in_box
+        disagreements += core_view.hits_ball(*p0, p1, ball) != in_ball
     assert disagreements <= 2  # only grazing segments, thinner than the sampling step
 
 
@@ -199,7 +199,8 @@ def test_observation_clipped_at_a_terminal_view() -> None:
     s = np.array([0.1, 50.0, np.nan])
     assert core_view.observe_row(s, s, False, CODE["fov"], OBS_BOUND, s32, s_obs)
     assert s32.tolist() == [np.float32(0.1), OBS_BOUND, 0.0]
-    assert not core_view.observe_row(s[:1], s[:1], False, 0, OBS_BOUND, s32[:1], s_obs[:1]) or s[0] != s_obs[0]
+    inside = np.array([np.float64(np.float32(0.1))])  # float32-exact, inside the bound: nothing is altered
+    assert not core_view.observe_row(inside, inside, False, 0, OBS_BOUND, s32[:1], s_obs[:1]) and s_obs[0] == inside[0]
 
 
 def test_obstacle_arrays_layout() -> None:

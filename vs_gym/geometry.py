@@ -91,44 +91,6 @@ def exp_se3(xi: ArrayLike) -> Array:
     )
 
 
-def exp_se3_batch(xi: ArrayLike) -> Array:
-    """:func:`exp_se3` over leading axes: twists ``(..., 6)`` -> poses ``(..., 4, 4)`` (the same closed form, SPEC I.8,
-    evaluated elementwise with the same operation order; the Taylor branch where ``th^2 < 1e-10``)."""
-    x = np.asarray(xi, dtype=float)
-    rows = exp_se3_rows(*np.moveaxis(x, -1, 0))
-    out = np.empty(x.shape[:-1] + (4, 4))
-    for i in range(3):
-        for j in range(4):
-            out[..., i, j] = rows[i][j]
-    out[..., 3, :3] = 0.0
-    out[..., 3, 3] = 1.0
-    return out
-
-
-def exp_se3_rows(vx: Array, vy: Array, vz: Array, wx: Array, wy: Array, wz: Array) -> list[list[Array]]:
-    """The top three rows ``[[r00, r01, r02, t0], ...]`` of :func:`exp_se3_batch` from the twist components (arrays
-    of any one shape): what a structure-of-arrays pose update composes with."""
-    xx, yy, zz, xy, xz, yz = wx * wx, wy * wy, wz * wz, wx * wy, wx * wz, wy * wz
-    th2 = xx + yy + zz
-    small = th2 < 1e-10
-    with np.errstate(divide="ignore", invalid="ignore"):
-        th = np.sqrt(th2)
-        st = np.sin(th)
-        a, b, c = st / th, (1.0 - np.cos(th)) / th2, (th - st) / (th2 * th)
-    if small.any():  # the Taylor series near th = 0 (rare: only there are both branches evaluated)
-        a = np.where(small, 1.0 - th2 / 6.0, a)
-        b = np.where(small, 0.5 - th2 / 24.0, b)
-        c = np.where(small, 1.0 / 6.0 - th2 / 120.0, c)
-    j00, j01, j02 = 1.0 + c * (xx - th2), -b * wz + c * xy, b * wy + c * xz
-    j10, j11, j12 = b * wz + c * xy, 1.0 + c * (yy - th2), -b * wx + c * yz
-    j20, j21, j22 = -b * wy + c * xz, b * wx + c * yz, 1.0 + c * (zz - th2)
-    return [
-        [1.0 + b * (xx - th2), -a * wz + b * xy, a * wy + b * xz, j00 * vx + j01 * vy + j02 * vz],
-        [a * wz + b * xy, 1.0 + b * (yy - th2), -a * wx + b * yz, j10 * vx + j11 * vy + j12 * vz],
-        [-a * wy + b * xz, a * wx + b * yz, 1.0 + b * (zz - th2), j20 * vx + j21 * vy + j22 * vz],
-    ]
-
-
 def log_se3(T: ArrayLike) -> Array:
     """Logarithm of a pose: the twist ``(v, w)`` with ``exp_se3(xi) = T``."""
     T = np.asarray(T, dtype=float)
@@ -241,24 +203,3 @@ def camera_pose_error(cTo: ArrayLike, goal_center_o: ArrayLike, goal_R: ArrayLik
     tr = np.ascontiguousarray(R).reshape(R.shape[:-2] + (9,)) @ np.asarray(goal_R, dtype=float).reshape(9)
     cos = 0.5 * (tr - 1.0)
     return np.sqrt(d2), np.arccos(np.clip(cos, -1.0, 1.0))
-
-
-class GoalPoseError:
-    """:func:`camera_pose_error` for one pose at a time against a fixed goal ``cTo*``, in plain floats (~3 us: it
-    runs every step)."""
-
-    def __init__(self, goal_cTo: ArrayLike) -> None:
-        G = np.asarray(goal_cTo, dtype=float)
-        self.center = -(G[:3, :3].T @ G[:3, 3])
-        self._c = self.center.tolist()
-        self._R = G[:3, :3].ravel().tolist()
-
-    def __call__(self, cTo: Array) -> tuple[float, float]:
-        r00, r01, r02, tx, r10, r11, r12, ty, r20, r21, r22, tz = cTo.ravel().tolist()[:12]
-        c, g = self._c, self._R
-        dx = -(r00 * tx + r10 * ty + r20 * tz) - c[0]
-        dy = -(r01 * tx + r11 * ty + r21 * tz) - c[1]
-        dz = -(r02 * tx + r12 * ty + r22 * tz) - c[2]
-        tr = (r00 * g[0] + r01 * g[1] + r02 * g[2] + r10 * g[3] + r11 * g[4] + r12 * g[5]
-              + r20 * g[6] + r21 * g[7] + r22 * g[8])
-        return math.sqrt(dx * dx + dy * dy + dz * dz), math.acos(max(-1.0, min(1.0, 0.5 * (tr - 1.0))))

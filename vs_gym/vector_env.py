@@ -1,11 +1,10 @@
 """``VisualServoVectorEnv``: N free-camera :class:`~vs_gym.env.VisualServoEnv` episodes stepped as one batch.
 
-``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point", robot="free", ...)`` builds it (issue #11).
-The step has no Python loop over the N envs: the camera update (SPEC I.8, :func:`vs_gym.plants.free.move_batch`),
-the features and visibility checks (:func:`vs_gym.visibility.observe_view_batch`, the target classes' batched
-methods), the v1 success test, the reward and the time limit are array operations. Starts come from a
-:class:`~vs_gym.start_queue.StartQueue`, sampled ahead for many sub-envs at once; sampling loops over the sub-envs
-only to draw each one's candidates from its own ``np_random`` (the single env's sampler, so that starts equal
+``gym.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point", robot="free", ...)`` builds it. Every step
+quantity comes from the task core (:class:`vs_gym.core.task.TaskCore`, the single env's with N rows): the camera
+update (SPEC I.8), features, visibility, the success test and the reward; this class keeps the state arrays, the
+time limit, the autoreset and the starts. Starts come from a :class:`~vs_gym.start_queue.StartQueue`, sampled ahead
+for many sub-envs at once, each sub-env's uniforms from its own ``np_random`` (so that starts equal
 ``SyncVectorEnv``'s on the same seeds); the candidates are checked as one batch.
 
 Semantics are those of N single envs (``gym.make``, TimeLimit) in a ``SyncVectorEnv`` with the default autoreset

@@ -20,13 +20,12 @@ Array = NDArray[np.float64]
 
 def occluded_by_obstacles(cTo: Array, samples_o: Array, obstacles: tuple[Obstacle, ...]) -> bool:
     """True if an obstacle lies between the pinhole and any target sample point (all in the target frame; the task
-    core's segment tests, :func:`vs_gym.core.view.occluded_row`)."""
+    core's segment tests, :func:`vs_gym.core.view.occluded_from`)."""
     if not obstacles:
         return False
     boxes, balls = obstacle_arrays(obstacles)
-    eye = np.empty(3)
-    core_view.eye_row(np.ascontiguousarray(cTo, dtype=float), eye)
-    return bool(core_view.occluded_row(eye, np.ascontiguousarray(samples_o, dtype=float), boxes, balls))
+    e0, e1, e2 = core_view.eye_of(np.ascontiguousarray(cTo, dtype=float))
+    return bool(core_view.occluded_from(e0, e1, e2, np.ascontiguousarray(samples_o, dtype=float), boxes, balls))
 
 
 #: reason codes of :func:`observe_view_batch` (index -> :attr:`View.reason`)
@@ -71,8 +70,7 @@ def observe_view_batch(
     C = np.ascontiguousarray(np.asarray(cTo, dtype=float).reshape(-1, 4, 4))
     n, d = C.shape[0], features.dim
     boxes, balls = obstacle_arrays(obstacles)
-    xmin, xmax, ymin, ymax = camera.normalized_bounds
-    cfg = np.array([xmin, xmax, ymin, ymax, camera.fx, camera.fy, camera.near, float(margin_px), 0.0, np.inf])
+    cfg = core_view.view_cfg(camera, margin_px)
     s = np.full((n, d), np.nan)
     k = features.keypoints(np.zeros(d)).shape[0]
     kp, kp_obs = np.empty((n, k, 2)), np.empty((n, k, 2))

@@ -20,6 +20,8 @@ from numpy.typing import NDArray
 
 from vs_gym.core import outcome as _outcome
 from vs_gym.core import se3
+from vs_gym.core.reasons import NONE
+from vs_gym.core.view import observe_row, view_cfg
 
 Array = NDArray[np.float64]
 #: rows per thread below which a kernel runs on the calling thread alone
@@ -116,11 +118,10 @@ class TaskCore:
         self.collide = bool(collide)
         self.limits = np.array([sc.max_linear_speed] * 3 + [sc.max_angular_speed] * 3, dtype=float)
         self.dt = float(sc.dt)
-        xmin, xmax, ymin, ymax = camera.normalized_bounds
-        self._cam = [xmin, xmax, ymin, ymax, camera.fx, camera.fy, camera.near]
-        self.cfg = self.view_cfg(sc.fov_margin_px, obs_bound, sc.camera_radius)
+        self.camera = camera
         self.obs_bound = float(obs_bound)
         self.radius = float(sc.camera_radius)
+        self.cfg = self.view_cfg(sc.fov_margin_px, obs_bound)
         self.ocfg = np.array([camera.fx, camera.fy, sc.success_threshold_px, sc.success_hold_steps,
                               1.0 if reward_type == "dense" else 0.0, sc.reward_scale_px, sc.failure_penalty])
         self.goal_kp = np.ascontiguousarray(goal_kp, dtype=float)
@@ -132,10 +133,9 @@ class TaskCore:
         #: threads for large batches (None: :func:`core_threads`)
         self.threads: int | None = None
 
-    def view_cfg(self, margin_px: float, obs_bound: float = 0.0, radius: float | None = None) -> Array:
+    def view_cfg(self, margin_px: float, obs_bound: float = 0.0) -> Array:
         """The ``cfg`` of :mod:`vs_gym.core.view` for a FOV margin (the env's, or a start sampler's)."""
-        r = self.radius if radius is None else radius
-        return np.array(self._cam + [float(margin_px), float(r), float(obs_bound)])
+        return view_cfg(self.camera, margin_px, self.radius, obs_bound)
 
     # ------------------------------------------------------------------ kernels
     def move(self, cTo: Array, actions: Array) -> None:
@@ -219,12 +219,10 @@ class TaskCore:
                                                                                  NDArray[np.bool_]]:
         """``(s32, s_obs, kp_obs, altered)`` of features observed outside the core (the rendered sensor's), rounded
         to float32 and, if ``clip``, clipped into the observation box as :func:`vs_gym.core.view.observe_row` does."""
-        s32 = np.array(s_raw, dtype=np.float32).reshape(-1, self.dim)
-        if clip:
-            for i in range(s32.shape[0]):
-                if not float(np.abs(s32[i]).max()) < self.obs_bound:
-                    s32[i] = np.clip(np.nan_to_num(s32[i], nan=0.0), -self.obs_bound, self.obs_bound)
-        s_obs = s32.astype(np.float64)
+        raw = np.ascontiguousarray(s_raw, dtype=float).reshape(-1, self.dim)
+        s32, s_obs, zeros = np.empty(raw.shape, dtype=np.float32), np.empty(raw.shape), np.zeros(self.dim)
+        for i in range(raw.shape[0]):  # the core's rounding rule; "noisy" = clip: clipped when outside the box
+            observe_row(raw[i], zeros, clip, NONE, self.obs_bound, s32[i], s_obs[i])
         kp = np.empty((s32.shape[0], self.n_kp, 2))
         self.features.core_keypoints(s_obs, kp)
         return s32, s_obs, kp, ~np.all(s_obs == s_true, axis=1)

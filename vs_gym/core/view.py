@@ -11,6 +11,7 @@ the camera ball's radius and the observation bound.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -19,6 +20,14 @@ from vs_gym.core.reasons import COLLISION, FOV, NONE, OCCLUSION, SELF_OCCLUSION
 
 #: the entries of a view's ``cfg`` array, in order
 CFG_FIELDS = ("xmin", "xmax", "ymin", "ymax", "fx", "fy", "near", "margin_px", "radius", "obs_bound")
+
+
+def view_cfg(camera: Any, margin_px: float, radius: float = 0.0, obs_bound: float = math.inf) -> np.ndarray:
+    """The ``cfg`` array (:data:`CFG_FIELDS`) of a camera, a FOV margin, the camera ball's radius and the
+    observation bound."""
+    xmin, xmax, ymin, ymax = camera.normalized_bounds
+    return np.array([xmin, xmax, ymin, ymax, camera.fx, camera.fy, camera.near, float(margin_px), float(radius),
+                     float(obs_bound)])
 
 
 @row
@@ -46,14 +55,9 @@ def min_margin_row(kp: np.ndarray, cfg: np.ndarray) -> float:
 
 
 @row
-def segment_hits_box(p0: np.ndarray, p1: np.ndarray, box: np.ndarray) -> bool:
-    """The open segment ``p0 -> p1`` meets the axis-aligned box ``box = (centre, half extents)`` (slab test)."""
-    return hits_box(p0[0], p0[1], p0[2], p1, box)
-
-
-@row
 def hits_box(e0: float, e1: float, e2: float, p1: np.ndarray, box: np.ndarray) -> bool:
-    """:func:`segment_hits_box` from ``(e0, e1, e2)``."""
+    """The open segment ``(e0, e1, e2) -> p1`` meets the axis-aligned box ``box = (centre, half extents)`` (slab
+    test)."""
     t0, t1 = 1e-9, 1.0 - 1e-9
     for k in range(3):
         pk = e0 if k == 0 else (e1 if k == 1 else e2)
@@ -74,26 +78,14 @@ def hits_box(e0: float, e1: float, e2: float, p1: np.ndarray, box: np.ndarray) -
 
 
 @row
-def segment_hits_ball(p0: np.ndarray, p1: np.ndarray, ball: np.ndarray) -> bool:
-    """The open segment ``p0 -> p1`` meets the open ball ``ball = (centre, radius)``."""
-    return hits_ball(p0[0], p0[1], p0[2], p1, ball)
-
-
-@row
 def hits_ball(e0: float, e1: float, e2: float, p1: np.ndarray, ball: np.ndarray) -> bool:
-    """:func:`segment_hits_ball` from ``(e0, e1, e2)``."""
+    """The open segment ``(e0, e1, e2) -> p1`` meets the open ball ``ball = (centre, radius)``."""
     d0, d1, d2 = p1[0] - e0, p1[1] - e1, p1[2] - e2
     dd = d0 * d0 + d1 * d1 + d2 * d2
     t = ((ball[0] - e0) * d0 + (ball[1] - e1) * d1 + (ball[2] - e2) * d2) / dd
     t = min(max(t, 0.0), 1.0)
     q0, q1, q2 = e0 + t * d0 - ball[0], e1 + t * d1 - ball[1], e2 + t * d2 - ball[2]
     return q0 * q0 + q1 * q1 + q2 * q2 < ball[3] * ball[3]
-
-
-@row
-def eye_row(C: np.ndarray, eye: np.ndarray) -> None:
-    """The camera centre in the target frame, ``-R^T t``, into ``eye``."""
-    eye[0], eye[1], eye[2] = eye_of(C)
 
 
 @row
@@ -105,15 +97,9 @@ def eye_of(C: np.ndarray) -> tuple[float, float, float]:
 
 
 @row
-def occluded_row(eye: np.ndarray, samples: np.ndarray, boxes: np.ndarray, balls: np.ndarray) -> bool:
-    """An obstacle lies between the camera centre ``eye`` and a target sample point (target frame)."""
-    return occluded_from(eye[0], eye[1], eye[2], samples, boxes, balls)
-
-
-@row
 def occluded_from(e0: float, e1: float, e2: float, samples: np.ndarray, boxes: np.ndarray,
                   balls: np.ndarray) -> bool:
-    """:func:`occluded_row` from ``(e0, e1, e2)``."""
+    """An obstacle lies between the camera centre ``(e0, e1, e2)`` and a target sample point (target frame)."""
     for b in range(boxes.shape[0]):
         for j in range(samples.shape[0]):
             if hits_box(e0, e1, e2, samples[j], boxes[b]):

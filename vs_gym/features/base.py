@@ -49,11 +49,6 @@ class FeatureSet(ABC):
         batched ``project`` / ``min_depth`` call it; a kind that keeps this default must batch those two itself."""
         return self.project(cTo), np.asarray(self.min_depth(cTo))
 
-    def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
-        """``(s, min_depth)``; ``s`` is None when part of the target is closer than ``near`` (or behind)."""
-        d = self.min_depth(cTo)
-        return (self.project(cTo) if d > near else None), d
-
     def facing(self, cTo: ArrayLike) -> bool | NDArray[np.bool_]:
         """False when the target's face is turned away from the camera (self-occlusion); True if not planar.
         Poses ``(..., 4, 4)`` give ``(...)`` booleans."""

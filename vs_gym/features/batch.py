@@ -38,14 +38,6 @@ def amin(x: Array) -> Array:
     return out
 
 
-def amax(x: Array) -> Array:
-    """``x.max(axis=-1)`` (see :func:`amin`)."""
-    out = x[..., 0].copy()
-    for k in range(1, x.shape[-1]):
-        np.maximum(out, x[..., k], out=out)
-    return out
-
-
 def rotate(cTo: Array, v_o: ArrayLike) -> Array:
     """Camera-frame direction ``(..., 3)`` of a target-frame direction ``(3,)``."""
     return (np.asarray(v_o, dtype=float)[None] @ np.swapaxes(cTo[..., :3, :3], -1, -2))[..., 0, :]

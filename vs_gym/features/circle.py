@@ -46,19 +46,13 @@ class CircleFeature(FeatureSet):
         cTo = np.asarray(cTo, dtype=float)
         if batch.is_batch(cTo):
             return self.project_depth_batch(cTo)[0]
-        c, n, m = self._camera_frame(cTo)
-        return _circle_features(c, n, self.radius, m)
+        return self.project_depth_batch(cTo[None])[0][0]  # one pose: the batched formulas (no scalar twin)
 
     def project_depth_batch(self, cTo: Array) -> tuple[Array, Array]:
         c, n, m = self._camera_frame_b(cTo)
         mom = batch.conic_moments(batch.circle_conic(c, n, self.radius)[0])
         depth = c[..., 2] - self.radius * np.sqrt(np.maximum(0.0, 1.0 - n[..., 2] * n[..., 2]))
         return np.concatenate([mom, m[..., :2] / m[..., 2:3]], axis=-1), depth
-
-    def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
-        c, n, m = self._camera_frame(cTo)
-        d = float(c[2] - self.radius * np.sqrt(max(0.0, 1.0 - n[2] * n[2])))
-        return (_circle_features(c, n, self.radius, m) if d > near else None), d
 
     def interaction(self, cTo: ArrayLike) -> Array:
         cTo = np.asarray(cTo, dtype=float)
@@ -113,26 +107,3 @@ class CircleFeature(FeatureSet):
 
     def core_keypoints(self, s: Array, kp: Array) -> None:
         kernels.keypoints(s, kp)
-
-
-
-def _circle_features(c: Array, n: Array, r: float, m: Array) -> Array:
-    """Scalar-arithmetic version of :func:`circle_conic` + :func:`conic_moments` + the marker (for speed)."""
-    x0, y0, z0 = float(c[0]), float(c[1]), float(c[2])
-    al, be, ga = float(n[0]), float(n[1]), float(n[2])
-    delta = al * x0 + be * y0 + ga * z0
-    a, b, cc = al / delta, be / delta, ga / delta
-    lam = x0 * x0 + y0 * y0 + z0 * z0 - r * r
-    K0 = a * a * lam + 1.0 - 2.0 * a * x0
-    K1 = b * b * lam + 1.0 - 2.0 * b * y0
-    K2 = a * b * lam - b * x0 - a * y0
-    K3 = a * cc * lam - cc * x0 - a * z0
-    K4 = b * cc * lam - cc * y0 - b * z0
-    K5 = cc * cc * lam + 1.0 - 2.0 * cc * z0
-    det = K0 * K1 - K2 * K2
-    xg = (K2 * K4 - K1 * K3) / det
-    yg = (K2 * K3 - K0 * K4) / det
-    kappa = K0 * xg * xg + 2.0 * K2 * xg * yg + K1 * yg * yg - K5
-    sc = kappa / (4.0 * det)
-    mz = float(m[2])
-    return np.array([xg, yg, sc * K1, -sc * K2, sc * K0, float(m[0]) / mz, float(m[1]) / mz])

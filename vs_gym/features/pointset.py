@@ -34,13 +34,6 @@ class PointsFeature(FeatureSet):
         pc = batch.transform(cTo, self.points)
         return (pc[..., :2] / pc[..., 2:3]).reshape(cTo.shape[:-2] + (-1,)), batch.amin(pc[..., 2])
 
-    def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
-        cTo = np.asarray(cTo, dtype=float)
-        pc = self.points @ cTo[:3, :3].T + cTo[:3, 3]
-        z = pc[:, 2]
-        d = float(z.min())
-        return ((pc[:, :2] / z[:, None]).reshape(-1) if d > near else None), d
-
     def interaction(self, cTo: ArrayLike) -> Array:
         cTo = np.asarray(cTo, dtype=float)
         if batch.is_batch(cTo):

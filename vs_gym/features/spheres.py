@@ -27,7 +27,6 @@ class SpheresFeature(FeatureSet):
         self._radii_list = self.radii.tolist()
         self._r2_list = (self.radii**2).tolist()
         self._centers_list = self.centers.tolist()
-        self._last: tuple[bytes, list[list[float]]] | None = None
         self.names = tuple(f"{c}{i + 1}" for i in range(k) for c in ("xg", "yg", "a"))
         self.kinds = ("x", "y", "a") * k
 
@@ -70,13 +69,6 @@ class SpheresFeature(FeatureSet):
     def project_depth_batch(self, cTo: Array) -> tuple[Array, Array]:
         cc = batch.transform(cTo, self.centers)
         return self._closed_form_b(cc), batch.amin(cc[..., 2] - self.radii)
-
-    def project_checked(self, cTo: ArrayLike, near: float) -> tuple[Array | None, float]:
-        cTo = np.asarray(cTo, dtype=float)
-        cc = self._centers_cam(cTo)
-        self._last = (cTo.tobytes(), cc)  # reused by mutual_occlusion at the same pose (compared by value)
-        d = min(c[2] - r for c, r in zip(cc, self._radii_list))
-        return (self._closed_form(cc) if d > near else None), d
 
     def interaction(self, cTo: ArrayLike) -> Array:
         cTo = np.asarray(cTo, dtype=float)
@@ -138,8 +130,7 @@ class SpheresFeature(FeatureSet):
         cTo = np.asarray(cTo, dtype=float)
         if batch.is_batch(cTo):
             return self._mutual_occlusion_b(cTo)
-        last = self._last
-        cc = last[1] if last is not None and last[0] == cTo.tobytes() else self._centers_cam(cTo)
+        cc = self._centers_cam(cTo)
         dist, sn, cs = [], [], []
         for (x, y, z), r in zip(cc, self._radii_list):
             d = math.sqrt(x * x + y * y + z * z)

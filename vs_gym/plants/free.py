@@ -43,21 +43,3 @@ class FreeCameraPlant(Plant):
 
     def set_state(self, state: dict[str, Any]) -> None:
         self._cTo = np.array(state["cTo"], dtype=float)
-
-
-def move_batch(cTo: Array, xi: Array, dt: float) -> Array:
-    """:meth:`FreeCameraPlant.apply_twist` for poses ``(N, 4, 4)`` and twists ``(N, 6)``:
-    ``cTo <- exp(-xi^ dt) @ cTo`` (SPEC I.8)."""
-    out = np.array(cTo, dtype=float)
-    se3.move(out, np.ascontiguousarray(xi, dtype=float), float(dt))
-    return out
-
-
-def in_collision_batch(cTo: Array, obstacles: tuple[Obstacle, ...], radius: float) -> Any:
-    """:meth:`FreeCameraPlant.in_collision` for poses ``(..., 4, 4)`` -> ``(...)`` booleans."""
-    out = np.zeros(cTo.shape[:-2], dtype=bool)
-    if obstacles:
-        eye = -np.einsum("...ji,...j->...i", cTo[..., :3, :3], cTo[..., :3, 3])
-        for ob in obstacles:
-            out |= ob.distance(eye) < radius
-    return out
