@@ -913,9 +913,11 @@ class _Session:
 
     def write(self, steps: int, interrupted: bool) -> None:
         meta = self.meta
+        now = time.time()  # one reading for both clocks; the total never falls below this run's own clock (a
+        wall = self.wall_before + now - self.t0  # resume starts from the checkpoint's, the total from the last write)
+        total = max(self.total_before + now - self.t0, wall)
         meta.update({"algo": self.run["algo"], "env_id": self.run["env_id"], "timesteps": int(steps),
-                     "wall_clock_s": round(self.wall(), 2),
-                     "wall_clock_total_s": round(self.total_before + time.time() - self.t0, 2),
+                     "wall_clock_s": round(wall, 2), "wall_clock_total_s": round(total, 2),
                      "checkpoint_wall_clock_s": {str(k): self.walls[k] for k in sorted(self.walls)},
                      "seed": self.run["seed"], "n_envs": int(self.run["hyperparams"]["n_envs"]),
                      "resumed_from": self.done or None, "sessions": self.sessions, "interrupted": bool(interrupted)})
