@@ -177,7 +177,8 @@ class VisualServoEnv(gym.Env):
             feature_names=self.features.names, dt=sc.dt, max_linear_speed=sc.max_linear_speed,
             max_angular_speed=sc.max_angular_speed, success_threshold_px=sc.success_threshold_px,
             success_hold_steps=sc.success_hold_steps, fov_margin_px=sc.fov_margin_px,
-            max_episode_steps=sc.max_episode_steps,
+            max_episode_steps=sc.max_episode_steps, success_settle_m=sc.success_settle_m,
+            success_settle_rad=sc.success_settle_rad, obstacles=tuple(sc.obstacles),
         )
 
     def _set_goal(self, goal_pose: Array, model: TaskModel | None = None) -> None:

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from vs_gym.camera import Camera
+from vs_gym.obstacles import Obstacle
 from vs_gym.targets import Target
 
 
@@ -29,6 +30,12 @@ class TaskModel:
     success_hold_steps: int
     fov_margin_px: float
     max_episode_steps: int
+    #: success v2's settle bound: every pose of the hold within this camera-centre distance (m) and rotation angle
+    #: (rad) of the hold's first pose (docs/conventions.md, 'Success test')
+    success_settle_m: float = 0.002
+    success_settle_rad: float = 0.0035
+    #: the scenario's occluding bodies (target frame): a controller may know them (the visibility planner does)
+    obstacles: tuple[Obstacle, ...] = ()
 
     @property
     def speed_limits(self) -> np.ndarray:

@@ -21,6 +21,10 @@ SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 #: consecutive steps inside ``success_threshold_px`` that count as success (success test v1): a camera crossing the
 #: goal at half the speed limit along one axis stays inside 2 px for at most 3 steps (``tests/test_success.py``)
 DEFAULT_SUCCESS_HOLD_STEPS = 10
+#: success v2's settle bound over the hold (camera-centre distance in m, rotation angle in rad, both from the hold's
+#: first pose): a constant action with ``max |a_i| >= 0.05`` moves >= 4.5 mm or >= 1.3 deg over a 10-step hold
+DEFAULT_SETTLE_M = 0.002
+DEFAULT_SETTLE_RAD = 0.0035
 #: radius (m) of the free camera's collision ball
 DEFAULT_CAMERA_RADIUS = 0.02
 
@@ -83,6 +87,8 @@ class Scenario:
     colors: dict[str, Any] = field(default_factory=dict)
     camera_radius: float = DEFAULT_CAMERA_RADIUS  # the free camera's body: a ball that collides with obstacles
     base: str | None = None  # the scenario this one inherits from (``base:``)
+    success_settle_m: float = DEFAULT_SETTLE_M  # every pose of the hold this close to its first (camera centre, m)
+    success_settle_rad: float = DEFAULT_SETTLE_RAD  # and this close in rotation angle (rad)
 
     @property
     def init_min_margin_px(self) -> float:
@@ -105,7 +111,7 @@ class Scenario:
 _TOP_KEYS = {
     "name": True, "description": False, "target": True, "camera": True, "goal_pose": True, "initial": True,
     "dt": True, "max_linear_speed": True, "max_angular_speed": True, "success_threshold_px": True,
-    "success_hold_steps": False,
+    "success_hold_steps": False, "success_settle_m": False, "success_settle_rad": False,
     "fov_margin_px": False, "max_episode_steps": True, "reward_scale_px": False, "failure_penalty": False,
     "body": False, "world": False, "obstacles": False, "colors": False, "camera_radius": False, "base": False,
 }
@@ -341,4 +347,6 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
         colors=data.get("colors", {}) or {},
         camera_radius=r.num(data, "camera_radius", default=DEFAULT_CAMERA_RADIUS, positive=True),
         base=data.get("base"),
+        success_settle_m=r.num(data, "success_settle_m", default=DEFAULT_SETTLE_M, positive=True),
+        success_settle_rad=r.num(data, "success_settle_rad", default=DEFAULT_SETTLE_RAD, positive=True),
     )
