@@ -143,8 +143,10 @@ def test_results_do_not_depend_on_the_thread_count(name: str) -> None:
         init = np.zeros(n, dtype=bool)
         v = env.core.view(C, np.zeros((n, env.features.dim)), init)
         hold = np.arange(n) % 12
-        o = env.core.outcome(C, v, init, hold)
-        runs.append((C, *v, *o, hold))
+        anchor = cTo.copy()
+        anchor[::3, 0, 3] += 0.01  # some holds unsettled
+        o = env.core.outcome(C, v, init, hold, anchor)
+        runs.append((C, *v, *o, hold, anchor))
     for x, y, z in zip(*runs):
         assert np.array_equal(x, y, equal_nan=True) and np.array_equal(x, z, equal_nan=True)
 

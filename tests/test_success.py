@@ -1,10 +1,15 @@
-"""Success test v1 (held inside the threshold) and the pose error, for every id and robot.
+"""Success test v2 (held inside the threshold, settled over the hold) and the pose error, for every id and robot.
 
-A pass through the goal set must never count; settling in it counts exactly at the ``success_hold_steps``-th step
-inside; the pose errors are checked against an independent computation (``inv_pose`` and ``rot_log``).
+A pass through the goal set must never count, along single axes and along the goal's weakest image directions
+(constant actions with ``max |a_i| >= 0.05``, the construction of ``benchmarks/success_set.py``); settling in it
+counts exactly at the ``success_hold_steps``-th step inside; a hold that drifts past the settle bounds starts over;
+the pose errors are checked against an independent computation (``inv_pose`` and ``rot_log``).
 """
 
 from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -14,6 +19,17 @@ import vs_gym
 from tests.conftest import ROBOTS
 from vs_gym.geometry import camera_pose_error, exp_se3, inv_pose, make_pose, rot_log, rpy_to_matrix
 from vs_gym.scenarios import DEFAULT_SUCCESS_HOLD_STEPS, ScenarioError, load_scenario
+
+
+def _success_set_module():
+    path = Path(__file__).resolve().parent.parent / "benchmarks" / "success_set.py"
+    spec = importlib.util.spec_from_file_location("success_set", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+SUCCESS_SET = _success_set_module()
 
 
 def _independent_pose_error(cTo: np.ndarray, goal: np.ndarray) -> tuple[float, float]:
@@ -128,3 +144,72 @@ def test_success_hold_steps_is_validated(tmp_path) -> None:
         p.write_text(text.replace("success_hold_steps: 10", f"success_hold_steps: {bad}"))
         with pytest.raises(ScenarioError, match="success_hold_steps"):
             load_scenario(p)
+
+
+@pytest.mark.parametrize("env_id", vs_gym.ENV_IDS)
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_a_constant_action_through_the_goal_along_its_weakest_directions_never_succeeds(env_id: str,
+                                                                                        robot: str) -> None:
+    """The binding rule of success v2: twists ``a * speed_limits`` with ``max |a_i|`` from 0.06 to 1 along the
+    right singular vectors of ``d(features_px)/d(action)`` at the goal with the two smallest singular values, both
+    signs, crossing the goal 12 steps after the start, never give ``is_success``."""
+    env = gym.make(env_id, robot=robot)
+    u = env.unwrapped
+    m = u.model
+    crossed = tried = 0
+    for _, v in SUCCESS_SET.weak_directions(u, m.goal_pose):
+        direction = v / np.max(np.abs(v))
+        for sign in (1.0, -1.0):
+            for speed in (0.06, 0.1, 0.25, 0.5, 1.0):
+                a = sign * speed * direction
+                start = SUCCESS_SET.start_before_goal(m.goal_pose, a * m.speed_limits, m.dt, SUCCESS_SET.LEAD_STEPS)
+                try:
+                    env.reset(seed=0, options={"initial_pose": start})
+                except ValueError:
+                    continue  # not a valid start (e.g. out of view, or out of the arm's reach)
+                tried += 1
+                inside = 0
+                for _ in range(3 * SUCCESS_SET.LEAD_STEPS):
+                    _, _, term, trunc, info = env.step(a.astype(np.float32))
+                    assert not info["is_success"], (speed, sign, info["steps"])
+                    inside += info["feature_error_px"] < m.success_threshold_px
+                    if term or trunc:
+                        break
+                crossed += inside >= m.success_hold_steps  # v1 would have counted these
+    # the construction is not vacuous: the starts are accepted, slow passes stay in the goal set for a whole hold
+    assert tried >= 16 and crossed >= 4
+
+
+def _walk(env: gym.Env, xi: np.ndarray, steps: int) -> list[dict]:
+    u = env.unwrapped
+    a = u.twist_to_action(xi).astype(np.float32)
+    return [env.step(a)[4] for _ in range(steps)]
+
+
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_a_hold_that_drifts_past_the_settle_bound_starts_over(robot: str) -> None:
+    env = gym.make("vs_gym/PointsFace-v1", robot=robot)
+    u = env.unwrapped
+    m = u.model
+    # along the optical axis at 0.6 mm/step: 2 mm is passed on the 5th step of a hold, under 2 px all along
+    step_m = 0.0006
+    env.reset(seed=0, options={"initial_pose": make_pose(np.eye(3), [0.0, 0.0, 0.006]) @ m.goal_pose})
+    infos = _walk(env, np.array([0.0, 0.0, step_m / m.dt, 0, 0, 0]), 18)
+    inside = [i for i in infos if i["feature_error_px"] < m.success_threshold_px]
+    assert len(inside) >= m.success_hold_steps and not any(i["is_success"] for i in infos)
+    holds = [i["hold_steps"] for i in inside]
+    assert max(holds) <= int(m.success_settle_m / step_m) + 1 < m.success_hold_steps
+    assert holds.count(1) >= 2  # the hold restarted from the pose that left the bound
+
+
+def test_settle_bounds_are_validated(tmp_path) -> None:
+    text = open(load_scenario("pointsface").path).read()
+    for key in ("success_settle_m", "success_settle_rad"):
+        for bad in ("0", "-0.001", "'x'"):
+            p = tmp_path / "bad.yaml"
+            p.write_text(text + f"\n{key}: {bad}\n")
+            with pytest.raises(ScenarioError, match=key):
+                load_scenario(p)
+        p = tmp_path / "ok.yaml"
+        p.write_text(text + f"\n{key}: 0.01\n")
+        assert getattr(load_scenario(p), key) == 0.01

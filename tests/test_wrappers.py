@@ -8,6 +8,7 @@ import pytest
 
 import vs_gym  # noqa: F401  (registers the ids)
 from vs_gym.wrappers import (
+    ActionLatency,
     CalibrationError,
     DetectionDropout,
     FeatureNoise,
@@ -43,6 +44,7 @@ WRAPPERS = {
     "noise": lambda e: FeatureNoise(e, sigma_px=2.0, sigma_moment=0.01),
     "dropout": lambda e: DetectionDropout(e, p=0.3),
     "calibration": lambda e: CalibrationError(e, rel_error=0.05),
+    "robust": lambda e: DetectionDropout(FeatureNoise(ActionLatency(CalibrationError(e, rel_error=0.03)), 0.5), 0.02),
 }
 
 
@@ -214,3 +216,28 @@ def test_image_noise_reaches_rendered_features() -> None:
     assert max(da) < 5.0, "noisy images still give usable features"
     with pytest.raises(ValueError):
         ImageNoise(gym.make("vs_gym/PointsFace-v1", robot="free"))
+
+
+def test_action_latency_executes_each_action_one_step_late() -> None:
+    """Against an independent replay: the latency env's trajectory equals the plain env's driven by the actions
+    shifted by one step (zero first)."""
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-0.3, 0.3, (12, 6)).astype(np.float32)
+    late = ActionLatency(gym.make("vs_gym/PointsFace-v1", robot="free"), steps=1)
+    plain = gym.make("vs_gym/PointsFace-v1", robot="free")
+    late.reset(seed=4)
+    plain.reset(seed=4)
+    shifted = [np.zeros(6, dtype=np.float32), *actions[:-1]]
+    for a, b in zip(actions, shifted):
+        o1, r1, t1, _, i1 = late.step(a)
+        o2, r2, t2, _, i2 = plain.step(b)
+        assert np.array_equal(i1["executed_action"], b)
+        assert np.array_equal(i1["target_pose_cam"], i2["target_pose_cam"]) and r1 == r2 and t1 == t2
+    late.reset(seed=4)  # a reset empties the queue: the camera starts at rest again
+    assert np.array_equal(late.step(actions[0])[4]["executed_action"], np.zeros(6, dtype=np.float32))
+
+
+@pytest.mark.parametrize("bad", [0, -1, 1.5, True, "1"])
+def test_action_latency_refuses_a_bad_step_count(bad) -> None:
+    with pytest.raises(ValueError, match="latency steps"):
+        ActionLatency(gym.make("vs_gym/PointsFace-v1", robot="free"), steps=bad)

@@ -22,6 +22,7 @@ from vs_gym.core.reasons import CODE, COLLISION, FAILURES, NONE, REASONS, TERMIN
 from vs_gym.core.task import TaskCore, View
 from vs_gym.geometry import as_rigid_pose
 from vs_gym.model import TaskModel
+from vs_gym.obstacles import MAX_OBSTACLES, OBSTACLE_FIELDS, obstacle_observation, obstacle_table
 from vs_gym.plants.base import Plant
 from vs_gym.scenarios import Scenario, load_scenario
 from vs_gym.visibility import admissible_cone, check_visibility
@@ -35,7 +36,7 @@ OBS_MODES = ("features", "pixels", "features+pixels")
 FEATURE_SOURCES = ("analytic", "rendered")
 ENV_KWARGS = (
     "scenario", "robot", "control", "reward_type", "feature_noise_px", "obs_mode", "feature_source",
-    "image_size", "render_mode",
+    "image_size", "render_mode", "obstacle_obs",
 )
 #: bound of the feature boxes of the observation space (normalised units)
 OBS_BOUND = 10.0
@@ -57,8 +58,10 @@ MAX_START_TRIES = 5000
 class VisualServoEnv(gym.Env):
     """Bring the image of a target to a goal image without losing sight of it.
 
-    Observation: ``Dict(observation, achieved_goal, desired_goal[, pixels])``; ``achieved_goal`` is the current
-    feature vector ``s`` and ``desired_goal`` the goal ``s*`` (normalised coordinates; ``model.feature_names``).
+    Observation: ``Dict(observation, achieved_goal, desired_goal[, pixels][, obstacles])``; ``achieved_goal`` is the
+    current feature vector ``s`` and ``desired_goal`` the goal ``s*`` (normalised coordinates;
+    ``model.feature_names``); ``obstacle_obs=True`` adds ``obstacles``, the scenario's obstacles in the camera frame
+    (``(MAX_OBSTACLES, 14)``, padded, with a validity flag; docs/conventions.md, 'Obstacle observation').
     Action: ``[-1, 1]^6``, the camera twist ``(v, w)`` divided by the speed limits (``control="twist"``), or joint
     velocities divided by their limits (``control="joints"``, Panda only).
     """
@@ -76,6 +79,7 @@ class VisualServoEnv(gym.Env):
         feature_source: str = "analytic",
         image_size: tuple[int, int] | None = None,
         render_mode: str | None = None,
+        obstacle_obs: bool = False,
         **unknown: Any,
     ) -> None:
         if unknown:
@@ -83,7 +87,7 @@ class VisualServoEnv(gym.Env):
         self._init_kwargs = dict(
             scenario=scenario, robot=robot, control=control, reward_type=reward_type,
             feature_noise_px=feature_noise_px, obs_mode=obs_mode, feature_source=feature_source,
-            image_size=image_size, render_mode=render_mode,
+            image_size=image_size, render_mode=render_mode, obstacle_obs=obstacle_obs,
         )
         self.robot = _choice("robot", robot, ROBOTS)
         self.control = _choice("control", control, CONTROLS)
@@ -122,6 +126,9 @@ class VisualServoEnv(gym.Env):
             if max(image_size) > MAX_IMAGE_SIDE:
                 raise ValueError(f"image_size={image_size!r}: each side must be at most {MAX_IMAGE_SIDE} pixels")
         self.image_size = None if image_size is None else (int(image_size[0]), int(image_size[1]))
+        if not isinstance(obstacle_obs, (bool, np.bool_)):
+            raise ValueError(f"obstacle_obs={obstacle_obs!r} must be True or False")
+        self.obstacle_obs = bool(obstacle_obs)
 
         if not isinstance(scenario, (str, Path, Scenario)):
             raise ValueError(f"scenario={scenario!r} must be a scenario name, a .yaml path or a Scenario")
@@ -144,6 +151,10 @@ class VisualServoEnv(gym.Env):
         obs_spaces["desired_goal"] = box(dim)
         if self._sensor is not None and self._sensor.pixel_shape is not None:
             obs_spaces["pixels"] = spaces.Box(0, 255, shape=self._sensor.pixel_shape, dtype=np.uint8)
+        self._obstacle_table = obstacle_table(sc.obstacles) if self.obstacle_obs else None
+        if self.obstacle_obs:
+            obs_spaces["obstacles"] = spaces.Box(-np.inf, np.inf, shape=(MAX_OBSTACLES, len(OBSTACLE_FIELDS)),
+                                                 dtype=np.float32)
         self.observation_space = spaces.Dict(obs_spaces)
         n_act = 6 if self.control == "twist" else self.plant.n_joints
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
@@ -161,6 +172,7 @@ class VisualServoEnv(gym.Env):
         self._err_px = float("nan")
         self._steps = 0
         self._hold = np.zeros(1, dtype=np.int64)
+        self._anchor = np.zeros((1, 4, 4))  # the current hold's first pose (success v2's settle test)
         self._failed_reset: str | None = None  # why the last reset raised (step refuses until a reset succeeds)
 
     # ------------------------------------------------------------------ construction helpers
@@ -358,7 +370,7 @@ class VisualServoEnv(gym.Env):
         if self._sensor is not None:
             view, pixels = self._sense(cTo, view)
         hold = self._hold
-        out = self.core.outcome(C, view, init, hold, scratch=True)
+        out = self.core.outcome(C, view, init, hold, self._anchor, scratch=True)
         s32 = view.s32[0]
         obs = self._observation(s32, pixels)
         self._s_obs = view.s_obs[0]
@@ -414,6 +426,8 @@ class VisualServoEnv(gym.Env):
         obs["desired_goal"] = self._goal32.copy()
         if pixels is not None:
             obs["pixels"] = pixels
+        if self._obstacle_table is not None:
+            obs["obstacles"] = obstacle_observation(self._obstacle_table, self._cTo)[0]
         return obs
 
     # ------------------------------------------------------------------ state a viewer or a batch may read

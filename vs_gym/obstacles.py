@@ -35,3 +35,40 @@ class Obstacle:
             return float(np.sqrt(q @ q))
         return max(0.0, float(np.linalg.norm(np.asarray(p_o) - self.position)) - float(self.radius))
 
+
+
+#: rows of the ``obstacles`` observation (``obstacle_obs=True``): scenarios with more obstacles refuse the option
+MAX_OBSTACLES = 8
+#: columns of one row, in the camera frame (metres): the validity flag (1 for a real obstacle, 0 for padding), the
+#: shape flag (0 box, 1 ball), the centre, the half extents along the box's axes (a ball: its radius three times), and
+#: the box's first two axes (unit vectors; the third is their cross product; a ball: the target's axes)
+OBSTACLE_FIELDS = ("valid", "is_ball", "cx", "cy", "cz", "hx", "hy", "hz", "ux", "uy", "uz", "vx", "vy", "vz")
+
+
+def obstacle_table(obstacles: tuple[Obstacle, ...]) -> np.ndarray:
+    """``(MAX_OBSTACLES, 8)`` target-frame rows ``valid, is_ball, centre (3), half extents (3)``, zero-padded."""
+    if len(obstacles) > MAX_OBSTACLES:
+        raise ValueError(f"obstacle_obs=True supports at most {MAX_OBSTACLES} obstacles; the scenario has "
+                         f"{len(obstacles)}")
+    table = np.zeros((MAX_OBSTACLES, 8))
+    for k, ob in enumerate(obstacles):
+        half = 0.5 * np.asarray(ob.size, dtype=float) if ob.shape == "box" else np.full(3, float(ob.radius))
+        table[k] = [1.0, 0.0 if ob.shape == "box" else 1.0, *ob.position, *half]
+    return table
+
+
+def obstacle_observation(table: np.ndarray, cTo: np.ndarray) -> np.ndarray:
+    """The ``obstacles`` observation ``(N, MAX_OBSTACLES, 14)`` float32 (:data:`OBSTACLE_FIELDS`) of the poses
+    ``cTo (N, 4, 4)``: centres ``R p + t`` and axes ``R e_x, R e_y`` in the camera frame (docs/conventions.md,
+    'Obstacle observation'); padding rows stay zero."""
+    C = np.asarray(cTo, dtype=float).reshape(-1, 4, 4)
+    R, t = C[:, :3, :3], C[:, :3, 3]
+    out = np.zeros((C.shape[0], MAX_OBSTACLES, 14))
+    valid = table[:, 0] > 0
+    out[:, :, :2] = table[None, :, :2]
+    out[:, :, 2:5] = np.einsum("nij,kj->nki", R, table[:, 2:5]) + t[:, None, :]
+    out[:, :, 5:8] = table[None, :, 5:8]
+    out[:, :, 8:11] = R[:, None, :, 0]
+    out[:, :, 11:14] = R[:, None, :, 1]
+    out[:, ~valid, :] = 0.0
+    return out.astype(np.float32)

@@ -26,6 +26,7 @@ from numpy.typing import NDArray
 
 from vs_gym.core.reasons import REASON_OBJECTS, REASONS
 from vs_gym.env import MAX_START_TRIES, VisualServoEnv, check_seed
+from vs_gym.obstacles import obstacle_observation, obstacle_table
 from vs_gym.start_queue import StartQueue
 
 Array = NDArray[np.float64]
@@ -74,6 +75,7 @@ class VisualServoVectorEnv(VectorEnv):
         self.render_mode = None
         self.scenario, self.model, self.features = env.scenario, env.model, env.features
         self.core = env.core  # the task, written once (vs_gym.core.task.TaskCore)
+        self._obstacle_table = obstacle_table(self.scenario.obstacles) if env.obstacle_obs else None
         n = self.num_envs
         self._cone = env.start_cone
         self._goal32 = env.goal_observation
@@ -87,6 +89,7 @@ class VisualServoVectorEnv(VectorEnv):
         self._cTo = np.tile(np.eye(4), (n, 1, 1))
         self._s_obs = np.tile(self._goal32.astype(np.float64), (n, 1))
         self._hold = np.zeros(n, dtype=np.int64)
+        self._anchor = np.zeros((n, 4, 4))  # each hold's first pose (success v2's settle test)
         self._steps = np.zeros(n, dtype=np.int64)
         self._autoreset = np.zeros(n, dtype=bool)
         self._needs_reset = True
@@ -272,20 +275,23 @@ class VisualServoVectorEnv(VectorEnv):
         cTo = self._cTo if rows is None else self._cTo[rows]
         s_prev = self._s_obs if rows is None else self._s_obs[rows]
         hold = self._hold if rows is None else self._hold[rows]
+        anchor = self._anchor if rows is None else self._anchor[rows]
         steps = self._steps if rows is None else self._steps[rows]
         n = len(cTo)
         delta = None
         if self._noisy:
             delta = self._noise_rng.normal(size=s_prev.shape) * self._noise_std
         view = self.core.view(cTo, s_prev, initial, None, delta)
-        out = self.core.outcome(cTo, view, initial, hold)
+        out = self.core.outcome(cTo, view, initial, hold, anchor)
         if rows is None:
             self._s_obs = view.s_obs
         else:
-            self._s_obs[rows], self._hold[rows] = view.s_obs, hold
+            self._s_obs[rows], self._hold[rows], self._anchor[rows] = view.s_obs, hold, anchor
         s32 = view.s32
         goal = np.broadcast_to(self._goal32, s32.shape).copy()
         obs = {"observation": s32.copy(), "achieved_goal": s32, "desired_goal": goal}
+        if self._obstacle_table is not None:
+            obs["obstacles"] = obstacle_observation(self._obstacle_table, cTo)
         values = {
             "is_success": out.success,
             "termination_reason": REASON_OBJECTS[np.where(out.terminated, out.code, 0)],

@@ -1,4 +1,5 @@
-"""Robustness wrappers: feature noise, detection dropout, camera calibration error, image noise and lighting jitter.
+"""Robustness wrappers: feature noise, detection dropout, camera calibration error, action latency, image noise and
+lighting jitter.
 
 Randomness. Every wrapper draws from its own ``numpy`` generator. ``reset(seed=s)`` reseeds it from ``(s, salt)``
 (``salt`` fixed per wrapper class, so stacked wrappers use independent streams); the first ``reset`` without a seed
@@ -15,6 +16,7 @@ of the env (computed from the simulator's own measurement), unless a wrapper ter
 from __future__ import annotations
 
 import zlib
+from collections import deque
 from typing import Any
 
 import gymnasium as gym
@@ -221,6 +223,38 @@ class CalibrationError(_SeededWrapper):
         g = np.asarray(obs["desired_goal"], dtype=float) * a + b
         obs["desired_goal"] = np.clip(g, -OBS_BOUND, OBS_BOUND).astype(np.float32)
         return obs, info
+
+
+class ActionLatency(gym.Wrapper):
+    """The plant executes each action ``steps`` control periods late: the action given at step ``t`` is executed at
+    step ``t + steps``; the first ``steps`` steps of an episode execute the zero action (the camera at rest).
+    ``info["executed_action"]`` is the action the env executed. No randomness; a reset empties the queue."""
+
+    def __init__(self, env: gym.Env, steps: int = 1) -> None:
+        super().__init__(env)
+        if isinstance(steps, bool) or not isinstance(steps, (int, np.integer)) or steps < 1:
+            raise ValueError(f"latency steps={steps!r} must be an integer >= 1")
+        self.steps = int(steps)
+        self._queue: deque[NDArray[np.float32]] = deque()
+
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None) -> tuple[Any, dict]:
+        self._queue.clear()  # before the env resets: a failed reset leaves no stale action behind
+        obs, info = self.env.reset(seed=seed, options=options)
+        zero = np.zeros(self.action_space.shape, dtype=self.action_space.dtype)
+        self._queue.extend(zero.copy() for _ in range(self.steps))
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict]:
+        a = np.asarray(action, dtype=self.action_space.dtype)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action of shape {a.shape} given; expected {self.action_space.shape}")
+        if not self._queue:
+            raise RuntimeError("ActionLatency.step before reset")
+        executed = self._queue.popleft()
+        self._queue.append(a.copy())
+        obs, reward, terminated, truncated, info = self.env.step(executed)
+        info["executed_action"] = executed
+        return obs, reward, terminated, truncated, info
 
 
 class ImageNoise(_SeededWrapper):

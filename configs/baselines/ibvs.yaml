@@ -3,9 +3,9 @@
 vs_gym/CirclePoint-v1:
   free:
     kwargs:
-      gain: 16
+      gain: 4
     tuned:
-      date: '2026-12-17'
+      date: '2026-12-19'
       episodes: 20
       grid:
         gain:
@@ -19,16 +19,16 @@ vs_gym/CirclePoint-v1:
         - 24
         - 32
         - 48
-      median_time_to_success_s: 0.95
+      median_time_to_success_s: 1.6
       seeds:
       - 100000
       - 100019
       success_pct: 95.0
   panda:
     kwargs:
-      gain: 8
+      gain: 4
     tuned:
-      date: '2026-12-17'
+      date: '2026-12-19'
       episodes: 20
       grid:
         gain:
@@ -42,7 +42,7 @@ vs_gym/CirclePoint-v1:
         - 24
         - 32
         - 48
-      median_time_to_success_s: 1.1
+      median_time_to_success_s: 1.6
       seeds:
       - 100000
       - 100019

@@ -2,7 +2,8 @@
 for every row (docs/conventions.md, 'Success test', 'Reward').
 
 ``ocfg`` layout (:data:`OCFG_FIELDS`): focal lengths, the success threshold (px), the hold length (steps), dense
-(1) or sparse (0) reward, the dense reward's scale (px) and the failure penalty.
+(1) or sparse (0) reward, the dense reward's scale (px), the failure penalty, and the settle bounds of success v2
+(camera-centre distance in m, rotation angle in rad, from the hold's first pose).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ from vs_gym.core.se3 import pose_error_row
 
 #: the entries of ``ocfg``, in order
 OCFG_FIELDS = ("fx", "fy", "success_threshold_px", "success_hold_steps", "dense", "reward_scale_px",
-               "failure_penalty")
+               "failure_penalty", "success_settle_m", "success_settle_rad")
 
 
 @row
@@ -36,6 +37,25 @@ def error_row(kp: np.ndarray, goal_kp: np.ndarray, fx: float, fy: float) -> floa
 
 
 @row
+def settled_row(C: np.ndarray, A: np.ndarray, settle_m: float, settle_rad: float) -> bool:
+    """Whether pose ``C`` is within ``settle_m`` (camera centres ``-R^T t``, target frame) and ``settle_rad``
+    (angle of ``R_C R_A^T``) of the anchor pose ``A`` (docs/conventions.md, 'Success test')."""
+    d2 = 0.0
+    for c in range(3):
+        pc = -(C[0, c] * C[0, 3] + C[1, c] * C[1, 3] + C[2, c] * C[2, 3])
+        pa = -(A[0, c] * A[0, 3] + A[1, c] * A[1, 3] + A[2, c] * A[2, 3])
+        d2 += (pc - pa) * (pc - pa)
+    if d2 > settle_m * settle_m:
+        return False
+    tr = 0.0
+    for r in range(3):
+        for c in range(3):
+            tr += C[r, c] * A[r, c]
+    # angle <= settle_rad  <=>  cos(angle) = (tr - 1) / 2 >= cos(settle_rad)
+    return 0.5 * (tr - 1.0) >= math.cos(settle_rad)
+
+
+@row
 def reward_of(err_px: float, failed: bool, ocfg: np.ndarray) -> float:
     """Dense ``-min(err / scale, 1)`` or sparse ``-1`` until inside the threshold, minus the failure penalty
     (:meth:`vs_gym.env.VisualServoEnv.compute_reward`)."""
@@ -49,12 +69,14 @@ def reward_of(err_px: float, failed: bool, ocfg: np.ndarray) -> float:
 @row
 def outcome_row(i: int, cTo: np.ndarray, s_true: np.ndarray, s_obs: np.ndarray, kp_true: np.ndarray,
                 kp_obs: np.ndarray, altered: np.ndarray, code: np.ndarray, initial: np.ndarray, hold: np.ndarray,
-                goal_kp: np.ndarray, ocfg: np.ndarray, g_center: np.ndarray, g_R: np.ndarray,
+                anchor: np.ndarray, goal_kp: np.ndarray, ocfg: np.ndarray, g_center: np.ndarray, g_R: np.ndarray,
                 feat_scale: np.ndarray, feat_offset: np.ndarray, err_true: np.ndarray, px_true: np.ndarray,
                 px_obs: np.ndarray, reward: np.ndarray, terminated: np.ndarray, success: np.ndarray,
                 pose_m: np.ndarray, pose_rad: np.ndarray) -> None:
-    """Row ``i``: ``err_true`` on the true features' key points; the hold grows while the view is clean and
-    ``err_true < threshold`` (not at a reset), success when it reaches ``success_hold_steps`` (code SUCCESS);
+    """Row ``i``: ``err_true`` on the true features' key points; the hold grows while the view is clean,
+    ``err_true < threshold`` (not at a reset) and the pose stays settled near the hold's first pose ``anchor[i]``
+    (a pose outside the settle bounds starts a new hold from itself), success when it reaches
+    ``success_hold_steps`` (code SUCCESS; success v2, docs/conventions.md 'Success test');
     ``terminated`` for any code but at a reset; the reward on the observed features (0 at a reset); the features in
     pixels (``s_px = scale s + offset``); the pose error. ``code`` and ``hold`` are updated in place."""
     fx, fy, thr, hold_steps = ocfg[0], ocfg[1], ocfg[2], ocfg[3]
@@ -65,7 +87,13 @@ def outcome_row(i: int, cTo: np.ndarray, s_true: np.ndarray, s_obs: np.ndarray, 
         px_obs[i, j] = s_obs[i, j] * feat_scale[j] + feat_offset[j] if altered[i] else px_true[i, j]
     c = code[i]
     if c == NONE and e < thr and not initial[i]:
-        hold[i] += 1
+        if hold[i] > 0 and settled_row(cTo[i], anchor[i], ocfg[7], ocfg[8]):
+            hold[i] += 1
+        else:  # a new hold, anchored at this pose
+            hold[i] = 1
+            for r in range(4):
+                for q in range(4):
+                    anchor[i, r, q] = cTo[i, r, q]
     else:
         hold[i] = 0
     ok = hold[i] >= hold_steps
@@ -84,11 +112,11 @@ def outcome_row(i: int, cTo: np.ndarray, s_true: np.ndarray, s_obs: np.ndarray, 
 
 
 @kernel
-def outcome(cTo, s_true, s_obs, kp_true, kp_obs, altered, code, initial, hold, goal_kp, ocfg, g_center, g_R,
-            feat_scale, feat_offset, err_true, px_true, px_obs, reward, terminated, success, pose_m,
+def outcome(cTo, s_true, s_obs, kp_true, kp_obs, altered, code, initial, hold, anchor, goal_kp, ocfg, g_center,
+            g_R, feat_scale, feat_offset, err_true, px_true, px_obs, reward, terminated, success, pose_m,
             pose_rad) -> None:
     """:func:`outcome_row` for every row."""
     for i in range(cTo.shape[0]):
-        outcome_row(i, cTo, s_true, s_obs, kp_true, kp_obs, altered, code, initial, hold, goal_kp, ocfg, g_center,
-                    g_R, feat_scale, feat_offset, err_true, px_true, px_obs, reward, terminated, success, pose_m,
-                    pose_rad)
+        outcome_row(i, cTo, s_true, s_obs, kp_true, kp_obs, altered, code, initial, hold, anchor, goal_kp, ocfg,
+                    g_center, g_R, feat_scale, feat_offset, err_true, px_true, px_obs, reward, terminated, success,
+                    pose_m, pose_rad)

@@ -63,7 +63,7 @@ def run_rows(fn: Callable[..., None], n: int, args: tuple[Any, ...], rowwise: fr
 
 
 _VIEW_ROWS = frozenset({0, 1, 2, *range(9, 19)})
-_OUTCOME_ROWS = frozenset({*range(0, 9), *range(15, 23)})
+_OUTCOME_ROWS = frozenset({*range(0, 10), *range(16, 24)})
 
 
 def obstacle_arrays(obstacles: Any) -> tuple[Array, Array]:
@@ -123,7 +123,8 @@ class TaskCore:
         self.radius = float(sc.camera_radius)
         self.cfg = self.view_cfg(sc.fov_margin_px, obs_bound)
         self.ocfg = np.array([camera.fx, camera.fy, sc.success_threshold_px, sc.success_hold_steps,
-                              1.0 if reward_type == "dense" else 0.0, sc.reward_scale_px, sc.failure_penalty])
+                              1.0 if reward_type == "dense" else 0.0, sc.reward_scale_px, sc.failure_penalty,
+                              sc.success_settle_m, sc.success_settle_rad])
         self.goal_kp = np.ascontiguousarray(goal_kp, dtype=float)
         G = np.asarray(goal_pose, dtype=float)
         self.goal_center = -(G[:3, :3].T @ G[:3, 3])
@@ -171,9 +172,10 @@ class TaskCore:
                                               self.collide, initial, ext_code, *out), _VIEW_ROWS, self.threads)
         return out
 
-    def outcome(self, cTo: Array, view: View, initial: NDArray[np.bool_], hold: NDArray[np.int64],
+    def outcome(self, cTo: Array, view: View, initial: NDArray[np.bool_], hold: NDArray[np.int64], anchor: Array,
                 scratch: bool = False) -> Outcome:
-        """Error, success hold (``hold`` updated in place), reward, termination and pose error of ``view``;
+        """Error, success hold (``hold`` and the hold's first poses ``anchor (N, 4, 4)`` updated in place), reward,
+        termination and pose error of ``view``;
         ``scratch``: the fields other than ``px_true`` and ``px_obs`` in the workspace (:meth:`view`)."""
         n = cTo.shape[0]
         if scratch:
@@ -187,7 +189,7 @@ class TaskCore:
             out = Outcome(code, np.empty(n, dtype=bool), np.empty(n, dtype=bool), np.empty(n), np.empty(n),
                           np.empty((n, self.dim)), np.empty((n, self.dim)), np.empty(n), np.empty(n))
         run_rows(_outcome.outcome, n, (cTo, view.s_true, view.s_obs, view.kp_true, view.kp_obs, view.altered, code,
-                                       initial, hold, self.goal_kp, self.ocfg, self.goal_center, self.goal_R,
+                                       initial, hold, anchor, self.goal_kp, self.ocfg, self.goal_center, self.goal_R,
                                        self.feat_scale, self.feat_offset, out.err_px, out.px_true, out.px_obs,
                                        out.reward, out.terminated, out.success, out.pose_m, out.pose_rad),
                  _OUTCOME_ROWS, self.threads)
