@@ -28,75 +28,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 import vs_gym  # noqa: E402  (registers the ids)
-from vs_gym.geometry import exp_se3  # noqa: E402
-
-SPEEDS = (0.06, 0.1, 0.25, 0.5, 1.0)
-LEAD_STEPS = 12
-
-
-def step_jacobian(env: gym.Env, goal: np.ndarray, h: float = 1e-4) -> np.ndarray:
-    """``d(features_px) / d(action)`` of one step from the goal (central differences, ``(dim, 6)``)."""
-    cols = []
-    for k in range(6):
-        a = np.zeros(6)
-        out = []
-        for sgn in (1.0, -1.0):
-            env.reset(options={"initial_pose": goal})
-            a[k] = sgn * h
-            out.append(env.step(a.copy())[4]["features_px"])
-        cols.append((out[0] - out[1]) / (2 * h))
-    return np.stack(cols, axis=1)
-
-
-def weak_directions(env: gym.Env, goal: np.ndarray, count: int = 2) -> list[tuple[float, np.ndarray]]:
-    """``(singular value, unit right singular vector)`` of the ``count`` smallest singular values of the step
-    Jacobian at the goal."""
-    _, sv, vt = np.linalg.svd(step_jacobian(env, goal))
-    return [(float(sv[-1 - i]), vt[-1 - i]) for i in range(count)]
-
-
-def start_before_goal(goal: np.ndarray, xi: np.ndarray, dt: float, steps: int) -> np.ndarray:
-    """The pose from which the constant twist ``xi`` reaches ``goal`` after ``steps`` steps
-    (``cTo <- exp(-xi dt) cTo``)."""
-    return exp_se3(xi * dt * steps) @ goal
-
-
-def passes(env: gym.Env, goal: np.ndarray, action: np.ndarray, limits: np.ndarray, dt: float) -> bool | None:
-    """Whether a constant ``action`` crossing the goal at step ``LEAD_STEPS`` is counted as a success (None if its
-    start is not a valid reset)."""
-    try:
-        env.reset(options={"initial_pose": start_before_goal(goal, action * limits, dt, LEAD_STEPS)})
-    except ValueError:
-        return None
-    for _ in range(3 * LEAD_STEPS):
-        _, _, term, trunc, info = env.step(action)
-        if info["is_success"]:
-            return True
-        if term or trunc:
-            return False
-    return False
-
-
-def largest_inside(env: gym.Env, goal: np.ndarray, xi: np.ndarray, dt: float, thr: float) -> tuple[float, float]:
-    """Largest ``(pose error m, rad)`` along ``exp(-s xi dt) goal`` with the feature error still below ``thr``
-    (bisection on ``s`` from the last inside point of a coarse scan)."""
-    def err(s: float) -> tuple[float, float, float]:
-        pose = exp_se3(-xi * dt * s) @ goal
-        try:
-            _, info = env.reset(options={"initial_pose": pose})
-        except ValueError:
-            return np.inf, 0.0, 0.0
-        return info["feature_error_px"], info["pose_error_m"], info["pose_error_rad"]
-
-    s_in, s = 0.0, 0.01
-    while err(s)[0] < thr and s < 1e4:
-        s_in, s = s, 2 * s
-    lo, hi = s_in, s
-    for _ in range(50):
-        mid = 0.5 * (lo + hi)
-        lo, hi = (mid, hi) if err(mid)[0] < thr else (lo, mid)
-    _, m, rad = err(lo)
-    return m, rad
+from vs_gym.success_set import SPEEDS, largest_inside, passes, weak_directions  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,35 +1,22 @@
 """Success test v2 (held inside the threshold, settled over the hold) and the pose error, for every id and robot.
 
 A pass through the goal set must never count, along single axes and along the goal's weakest image directions
-(constant actions with ``max |a_i| >= 0.05``, the construction of ``benchmarks/success_set.py``); settling in it
+(constant actions with ``max |a_i| >= 0.05``, the construction of :mod:`vs_gym.success_set`); settling in it
 counts exactly at the ``success_hold_steps``-th step inside; a hold that drifts past the settle bounds starts over;
 the pose errors are checked against an independent computation (``inv_pose`` and ``rot_log``).
 """
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import vs_gym
+import vs_gym.success_set as SUCCESS_SET
 from tests.conftest import ROBOTS
 from vs_gym.geometry import camera_pose_error, exp_se3, inv_pose, make_pose, rot_log, rpy_to_matrix
 from vs_gym.scenarios import DEFAULT_SUCCESS_HOLD_STEPS, ScenarioError, load_scenario
-
-
-def _success_set_module():
-    path = Path(__file__).resolve().parent.parent / "benchmarks" / "success_set.py"
-    spec = importlib.util.spec_from_file_location("success_set", path)
-    mod = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(mod)
-    return mod
-
-
-SUCCESS_SET = _success_set_module()
 
 
 def _independent_pose_error(cTo: np.ndarray, goal: np.ndarray) -> tuple[float, float]:
