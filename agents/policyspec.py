@@ -3,13 +3,13 @@
 A spec is one of
 
 * ``NAME``: an analytic policy of :data:`baselines.POLICIES` (``ibvs``, ``nf``, ...);
-* ``zoo:NAME``: a shipped agent (:data:`ZOO_NAMES`), resolved by env id and robot in :mod:`agents.zoo`;
+* ``zoo:NAME``: a shipped agent (:data:`ZOO_NAMES`), resolved by env id and robot in :mod:`agents.learn.zoo`;
 * ``PATH.zip``: an SB3 model (unpickled on load: trusted files only);
-* ``PATH.json``: an agent description (:mod:`agents.safemodel`, loaded without unpickling).
+* ``PATH.json``: an agent description (:mod:`agents.learn.safemodel`, loaded without unpickling).
 
 ``PolicySpec.parse(text)`` checks the syntax, the baseline and zoo names and that a path names an existing file;
 anything else is a one-line :class:`PolicySpecError` (a ValueError) naming the spec. Whether a shipped agent exists
-for a given env and robot is :func:`agents.zoo.resolve_model_path`'s question, not the parser's.
+for a given env and robot is :func:`agents.learn.zoo.resolve_model_path`'s question, not the parser's.
 """
 
 from __future__ import annotations
@@ -27,7 +27,8 @@ KINDS: tuple[Kind, ...] = ("baseline", "zoo", "zip", "json")
 ZOO_PREFIX = "zoo:"
 #: file suffix -> kind of a path spec
 SUFFIXES: dict[str, Kind] = {".zip": "zip", ".json": "json"}
-#: what ``zoo:NAME`` may name: the agent of an SB3 algorithm, or the pixel agent distilled by :mod:`agents.distill`
+#: what ``zoo:NAME`` may name: the agent of an SB3 algorithm, or the pixel agent distilled by
+#: :mod:`agents.learn.distill`
 ZOO_NAMES = (*ALGOS, "pixels")
 #: the accepted forms, for messages
 FORMS = "zoo:ALGO, PATH.zip or PATH.json"
@@ -73,7 +74,7 @@ class PolicySpec:
 
     @property
     def is_agent(self) -> bool:
-        """A learned agent (``zoo``, ``zip`` or ``json``), loaded by :func:`agents.zoo.load_agent`."""
+        """A learned agent (``zoo``, ``zip`` or ``json``), loaded by :func:`agents.learn.zoo.load_agent`."""
         return self.kind != "baseline"
 
     @property

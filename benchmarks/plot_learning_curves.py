@@ -16,7 +16,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from agents import curves  # noqa: E402
+from agents.learn import curves  # noqa: E402
 
 
 def main(argv: list[str] | None = None) -> int:

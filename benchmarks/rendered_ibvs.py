@@ -3,7 +3,7 @@ CirclePoint is the hard case (its goal interaction matrix, and a truncated pseud
 
     python3 benchmarks/rendered_ibvs.py [--episodes 20] [--seed 1000]
 
-Starts: ``agents.evaluate.make_suite(env_id, episodes, seed, {"robot": ROBOT})`` (the starts do not depend on
+Starts: ``agents.bench.suites.make_suite(env_id, episodes, seed, {"robot": ROBOT})`` (the starts do not depend on
 ``feature_source``, tested in tests/test_agents.py). Prints Markdown tables.
 """
 
@@ -20,7 +20,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 
 import baselines  # noqa: E402
 import vs_gym  # noqa: E402
-from agents.evaluate import make_suite, make_suite_env, run_episode, suite_starts, summarize  # noqa: E402
+from agents.bench.episodes import run_episode  # noqa: E402
+from agents.bench.metrics import summarize  # noqa: E402
+from agents.bench.suites import make_suite, make_suite_env, suite_starts  # noqa: E402
 from baselines.ibvs import depth_model, interaction_from  # noqa: E402
 
 

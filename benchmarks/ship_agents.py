@@ -3,7 +3,7 @@
     python3 benchmarks/ship_agents.py RUN_DIR [RUN_DIR ...] [--robot panda] [--checkpoint best|final]
 
 Per (env, robot, algo) among the runs: the run whose shipped checkpoint has the best validation success
-(``eval/curve.csv``; ties: higher mean return) is shipped with ``agents.zoo.ship_agent`` (safe format: JSON +
+(``eval/curve.csv``; ties: higher mean return) is shipped with ``agents.learn.zoo.ship_agent`` (safe format: JSON +
 safetensors, its action map recorded): its ``best_model.zip`` by default (the evaluation with the best mean return
 on the validation starts, never a suite), or ``--checkpoint final``. ``tests/data/zoo_<env>_<robot>_<algo>.npz``
 then records observations of a few validation episodes and the zip's deterministic actions on them, which
@@ -57,8 +57,8 @@ def record(model_zip: Path, env_id: str, robot: str, algo: str, out: Path, episo
 
 
 def main(argv: list[str] | None = None) -> int:
-    from agents import curves
-    from agents.zoo import env_short, ship_agent
+    from agents.learn import curves
+    from agents.learn.zoo import env_short, ship_agent
 
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+")

@@ -42,7 +42,7 @@ OLD_SPEED = {"n_envs": 1, "gradient_steps": 1, "net_arch": "[128, 128]"}
 def settings() -> dict[str, tuple[dict, str]]:
     """``old``: the shipped learning design (reward, action map, HER, learning rate) with the pre-round speed
     settings; ``new``: ``configs/agents/sac.yaml`` as shipped."""
-    from agents.train import load_hyperparams
+    from agents.learn.train import load_hyperparams
 
     new = load_hyperparams("sac", ENV)
     old = copy.deepcopy(new)
@@ -56,8 +56,8 @@ def build(hp: dict, vec: str, seed: int = 0):  # noqa: ANN201 - an SB3 model
     import torch
     from stable_baselines3 import SAC
 
-    from agents.train import build_model_kwargs, env_wrappers, make_env, make_vec
-    from agents.vector import make_vec_env
+    from agents.learn.train import build_model_kwargs, env_wrappers, make_env, make_vec
+    from agents.learn.vector import make_vec_env
 
     torch.set_num_threads(1)
     wrappers = env_wrappers(hp.get("env_wrapper"))
@@ -102,10 +102,10 @@ def profile(model, steps: int) -> dict[str, float]:  # noqa: ANN001
 
 def success_rate(model, wrappers: list, episodes: int) -> float:  # noqa: ANN001
     """The deterministic policy (with its action map) on the first ``episodes`` validation starts of the single env
-    (:func:`agents.curves.validate`)."""
-    from agents.curves import validate
+    (:func:`agents.learn.curves.validate`)."""
+    from agents.learn.curves import validate
+    from agents.learn.wrappers import with_action_maps
     from agents.seeds import VALIDATION
-    from agents.wrappers import with_action_maps
 
     env = with_action_maps(gym.make(ENV, robot="free"), wrappers)
     seeds = range(VALIDATION.start, VALIDATION.start + episodes)
@@ -113,7 +113,7 @@ def success_rate(model, wrappers: list, episodes: int) -> float:  # noqa: ANN001
 
 
 def to_target(name: str, hp: dict, vec: str, a: argparse.Namespace) -> dict:
-    from agents.curves import train_to_target
+    from agents.learn.curves import train_to_target
 
     model, wrappers = build(hp, vec)
     log = train_to_target(model, lambda: success_rate(model, wrappers, a.episodes), a.budget, a.eval_every,

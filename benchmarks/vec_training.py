@@ -1,5 +1,5 @@
 """PPO on PointsFace (free camera, easy starts) with three SB3 vector envs: the native batch (256 envs,
-:func:`agents.vector.make_vec_env`), ``SubprocVecEnv`` (2 envs, one per core) and ``DummyVecEnv`` (256 envs)::
+:func:`agents.learn.vector.make_vec_env`), ``SubprocVecEnv`` (2 envs, one per core) and ``DummyVecEnv`` (256 envs)::
 
     OMP_NUM_THREADS=1 python3 benchmarks/vec_training.py --budget 120
 
@@ -33,8 +33,8 @@ SETUPS = (("native", 256), ("subproc", 2), ("dummy", 256))
 def make_venv(kind: str, n: int, wrappers: list, seed: int = 0):  # noqa: ANN201 - an SB3 VecEnv
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
-    from agents.train import make_env
-    from agents.vector import make_vec_env
+    from agents.learn.train import make_env
+    from agents.learn.vector import make_vec_env
 
     if kind == "native":
         return make_vec_env(ENV, n, seed=seed, reward_wrappers=wrappers)
@@ -55,10 +55,10 @@ def raw_rate(venv, seconds: float = 3.0) -> float:  # noqa: ANN001
 
 def success_rate(model, episodes: int, wrappers: list) -> float:  # noqa: ANN001
     """The deterministic policy (with its action map) on the first ``episodes`` validation starts of the single env
-    (:func:`agents.curves.validate`)."""
-    from agents.curves import validate
+    (:func:`agents.learn.curves.validate`)."""
+    from agents.learn.curves import validate
+    from agents.learn.wrappers import with_action_maps
     from agents.seeds import VALIDATION
-    from agents.wrappers import with_action_maps
 
     env = with_action_maps(gym.make(ENV, robot="free"), wrappers)
     seeds = range(VALIDATION.start, VALIDATION.start + episodes)
@@ -69,8 +69,8 @@ def run(kind: str, n: int, a: argparse.Namespace) -> dict:
     import torch
     from stable_baselines3 import PPO
 
-    from agents.curves import train_to_target
-    from agents.train import build_model_kwargs, env_wrappers, load_hyperparams
+    from agents.learn.curves import train_to_target
+    from agents.learn.train import build_model_kwargs, env_wrappers, load_hyperparams
 
     torch.set_num_threads(1)
     hp = load_hyperparams("ppo", ENV)

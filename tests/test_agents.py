@@ -14,19 +14,14 @@ pytest.importorskip("stable_baselines3")
 import gymnasium as gym  # noqa: E402
 
 import vs_gym  # noqa: E402, F401
-from agents import cli, zoo  # noqa: E402
-from agents.compare import COLUMNS, compare, parse_markdown_table  # noqa: E402
-from agents.evaluate import (  # noqa: E402
-    EPISODE_TIMING_FIELDS,
-    Suite,
-    camera_position,
-    evaluate_policy,
-    load_suite,
-    make_suite_env,
-    suite_starts,
-)
-from agents.train import ShapedReward, latest_checkpoint, load_hyperparams  # noqa: E402
-from agents.train import train as _train  # noqa: E402
+from agents import cli  # noqa: E402
+from agents.bench.compare import COLUMNS, compare, parse_markdown_table  # noqa: E402
+from agents.bench.episodes import evaluate_policy
+from agents.bench.metrics import EPISODE_TIMING_FIELDS, camera_position
+from agents.bench.suites import Suite, load_suite, make_suite_env, suite_starts
+from agents.learn import zoo  # noqa: E402
+from agents.learn.train import ShapedReward, latest_checkpoint, load_hyperparams  # noqa: E402
+from agents.learn.train import train as _train  # noqa: E402
 
 ENV = "vs_gym/PointsFace-v1"
 TINY = {
@@ -36,7 +31,7 @@ TINY = {
             "policy_kwargs": {"net_arch": [16]}},
 }
 COMMON = {"normalize": "dict(norm_obs=True, norm_reward=False)", "gamma": 0.98,
-          "env_wrapper": [{"agents.train.ShapedReward": {"scale_px": 100.0, "cap": 3.0, "bonus": 10.0}}]}
+          "env_wrapper": [{"agents.learn.train.ShapedReward": {"scale_px": 100.0, "cap": 3.0, "bonus": 10.0}}]}
 #: run settings (command-line options of vs-gym train, not hyperparameters)
 RUN = {"eval_freq": 100, "eval_episodes": 1, "save_freq": 100}
 
@@ -134,7 +129,7 @@ def test_shipped_zoo_agent_behaves_like_its_run(sac_run, tmp_path, monkeypatch):
 def test_sac_with_her_trains(tmp_path):
     cfg = tiny_config(tmp_path, "sac", replay_buffer_class="HerReplayBuffer",
                       replay_buffer_kwargs="dict(n_sampled_goal=2)", normalize=False,
-                      policy="agents.policies.SACErrorPolicy", policy_kwargs="dict(net_arch=[16])")
+                      policy="agents.learn.policies.SACErrorPolicy", policy_kwargs="dict(net_arch=[16])")
     model = train("sac", ENV, n_timesteps=200, config=cfg, out=tmp_path / "her", progress_bar=False)
     from stable_baselines3.common.save_util import load_from_zip_file
 
@@ -188,7 +183,7 @@ def test_log_shaped_reward_is_bounded_monotone_and_keeps_failure_worst():
 def test_error_features_measure_pixels_and_are_zero_at_the_goal():
     import torch
 
-    from agents.train import ErrorFeatures, error_scale
+    from agents.learn.train import ErrorFeatures, error_scale
 
     env = gym.make(ENV, robot="free")
     u = env.unwrapped
@@ -206,7 +201,7 @@ def test_error_features_measure_pixels_and_are_zero_at_the_goal():
     moved[0, 0] += 2.0 / u.camera.fx  # 2 px to the right
     out = fe({"observation": moved, "achieved_goal": moved, "desired_goal": g})
     assert float(out[0, 0]) == pytest.approx(np.log(2.0), rel=1e-4)  # sign(e) log(1 + 2/2)
-    import agents.train as tr
+    import agents.learn.train as tr
 
     assert tr.ErrorFeatures is ErrorFeatures and pickle.loads(pickle.dumps(ErrorFeatures)) is ErrorFeatures
 
@@ -277,7 +272,7 @@ def test_compare_writes_table_plots_and_table_equals_json(tmp_path, sac_run):
 
 
 def _label(spec):
-    from agents.evaluate import policy_label
+    from agents.bench.episodes import policy_label
 
     return policy_label(spec)
 
@@ -374,14 +369,14 @@ def test_pixel_observation_training(tmp_path):
     extractor = PPO.load(model, device="cpu").policy.features_extractor
     assert isinstance(extractor.extractors["pixels"], NatureCNN)
     # the goal-error extractor of the shipped configs keeps its error features and adds the CNN on the image
-    cfg = tiny_config(tmp_path, "ppo", env_kwargs=kw, normalize=False, policy="agents.policies.PPOErrorPolicy")
+    cfg = tiny_config(tmp_path, "ppo", env_kwargs=kw, normalize=False, policy="agents.learn.policies.PPOErrorPolicy")
     model = train("ppo", ENV, n_timesteps=64, config=cfg, out=tmp_path / "px-error", progress_bar=False,
                   eval_freq=10_000)
     extractor = PPO.load(model, device="cpu").policy.features_extractor
     assert type(extractor).__name__ == "ErrorFeatures" and isinstance(extractor.cnn, NatureCNN)
     assert extractor.features_dim == 3 * 8 + 256
     small = tiny_config(tmp_path, "ppo", env_kwargs={"obs_mode": "pixels", "image_size": [32, 24]}, normalize=False,
-                        policy="agents.policies.PPOErrorPolicy")
+                        policy="agents.learn.policies.PPOErrorPolicy")
     with pytest.raises(ValueError, match="at least 36x36"):
         train("ppo", ENV, n_timesteps=64, config=small, out=tmp_path / "px-small", progress_bar=False)
     suite = Suite(name="px", env_id=ENV, env_kwargs={"robot": "free", **kw}, seed=0, episodes=1, max_steps=10)

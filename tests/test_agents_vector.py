@@ -1,4 +1,4 @@
-"""SB3 on the native batch (:mod:`agents.vector`): SB3 VecEnv semantics against DummyVecEnv, PPO and SAC+HER learn
+"""SB3 on the native batch (:mod:`agents.learn.vector`): SB3 VecEnv semantics against DummyVecEnv, PPO and SAC+HER learn
 a few hundred steps, ``vs-gym train --vec native``."""
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv  # noqa: E402
 
 import vs_gym  # noqa: E402, F401
 from agents import cli  # noqa: E402
-from agents.vector import INFO_KEYS, NativeVecEnv, make_vec_env  # noqa: E402
+from agents.learn.vector import INFO_KEYS, NativeVecEnv, make_vec_env  # noqa: E402
 
 ENV = "vs_gym/PointsFace-v1"
 
@@ -55,7 +55,7 @@ def test_same_step_reset_terminal_observation_equal_dummy_vec_env() -> None:
 
 
 def test_reward_wrapper_applied_to_the_batch_equals_the_wrapped_single_env() -> None:
-    from agents.train import ShapedReward
+    from agents.learn.train import ShapedReward
 
     kw = {"scale_px": 100.0, "cap": 2.0, "log_weight": 1.0, "bonus": 10.0, "penalty": 100.0}
     n = 4
@@ -115,9 +115,9 @@ def test_sac_her_learns_on_the_native_batch() -> None:
 def test_cli_train_vec_native(tmp_path: Path) -> None:
     cfg = tmp_path / "ppo.yaml"  # the shipped config's policy and reward wrapper, small rollouts
     cfg.write_text(yaml.safe_dump({ENV: {
-        "policy": "agents.policies.PPOErrorPolicy", "normalize": False, "n_steps": 8, "batch_size": 64,
+        "policy": "agents.learn.policies.PPOErrorPolicy", "normalize": False, "n_steps": 8, "batch_size": 64,
         "n_epochs": 1, "policy_kwargs": "dict(net_arch=[16], features_extractor_kwargs=dict(env_id='" + ENV + "'))",
-        "env_wrapper": [{"agents.train.ShapedReward": {"scale_px": 100.0, "cap": 2.0, "log_weight": 1.0}}]}}))
+        "env_wrapper": [{"agents.learn.train.ShapedReward": {"scale_px": 100.0, "cap": 2.0, "log_weight": 1.0}}]}}))
     out = tmp_path / "run"
     rc = cli.main(["train", "--algo", "ppo", "--env", ENV, "--n-envs", "32", "--vec", "native", "-n", "512",
                    "--config", str(cfg), "--out", str(out), "--eval-freq", "256", "--eval-episodes", "1",

@@ -6,7 +6,7 @@ import json
 import sys
 
 from agents import cli
-from agents.backends import BackendSpec, check_backend, chunks, run_tasks
+from agents.bench.backends import BackendSpec, check_backend, chunks, run_tasks
 
 
 def test_local_backend_needs_no_ray(tmp_path, monkeypatch, capsys):

@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from agents import backends
-from agents.backends import MAX_RETRIES, BackendSpec, Cell, TasksFailed, evaluate_cells, run_tasks
+from agents.bench import backends
+from agents.bench.backends import MAX_RETRIES, BackendSpec, Cell, TasksFailed, evaluate_cells, run_tasks
 
 RAY = BackendSpec("ray", 2)
 
@@ -102,7 +102,7 @@ class _KillOnLoad:
 
 
 def _suite():
-    from agents.evaluate import load_suite, with_episodes
+    from agents.bench.suites import load_suite, with_episodes
 
     return with_episodes(load_suite("pointsface-free-easy"), 1)  # one chunk a cell
 

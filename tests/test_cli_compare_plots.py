@@ -12,7 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.colors import to_rgba  # noqa: E402
 
-from agents.compare import camera_paths_figure, image_trajectories_figure  # noqa: E402
+from agents.bench.compare import camera_paths_figure, image_trajectories_figure  # noqa: E402
 
 
 def _results(n_policies: int = 3, k: int = 4, steps: int = 6) -> list[dict]:

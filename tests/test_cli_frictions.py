@@ -157,7 +157,7 @@ def test_train_and_tune_print_their_default_robot(tmp_path, capsys, monkeypatch)
 
 # ------------------------------------------------------------------------------------------------ compare
 def _board(out: Path) -> dict:
-    from agents.compare import TIMING_KEYS
+    from agents.bench.compare import TIMING_KEYS
 
     return {k: {kk: vv for kk, vv in v.items() if kk not in TIMING_KEYS}
             for k, v in json.loads((out / "leaderboard.json").read_text())["policies"].items()}

@@ -13,8 +13,10 @@ from pathlib import Path
 
 import pytest
 
+from agents.bench.episodes import evaluate_policy
+from agents.bench.results import ResultLockedError, lock_path, result_lock, write_result
+from agents.bench.suites import make_suite
 from agents.cli import main
-from agents.evaluate import ResultLockedError, evaluate_policy, lock_path, make_suite, result_lock, write_result
 
 fcntl = pytest.importorskip("fcntl")
 ENV = "vs_gym/PointsFace-v1"

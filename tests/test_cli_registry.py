@@ -17,7 +17,7 @@ from agents.cli import COMMANDS, build_parser, main
 ROOT = Path(__file__).resolve().parents[1]
 CLI_DIR = ROOT / "agents" / "cli"
 EXPECTED = ("demo", "train", "evaluate", "compare", "leaderboard", "tune", "sweep", "zoo", "distill", "curves")
-PASSTHROUGH = {"zoo": "agents.zoo", "distill": "agents.distill", "curves": "agents.curves"}
+PASSTHROUGH = {"zoo": "agents.learn.zoo", "distill": "agents.learn.distill", "curves": "agents.learn.curves"}
 
 
 def _module_name(path: Path) -> str:

@@ -1,5 +1,5 @@
 """Learning curves: the per-run CSV written during training, the merged CSV, rliable's IQM with its interval, the
-figure; agent-side action maps (agents.wrappers) in training, on the native batch and in shipped agents."""
+figure; agent-side action maps (agents.learn.wrappers) in training, on the native batch and in shipped agents."""
 
 from __future__ import annotations
 
@@ -15,14 +15,14 @@ pytest.importorskip("stable_baselines3")
 pytest.importorskip("rliable")
 
 import vs_gym  # noqa: E402,F401
-from agents import curves  # noqa: E402
-from agents.train import train  # noqa: E402
-from agents.wrappers import ErrorScaledAction, action_map_of, build_action_map  # noqa: E402
+from agents.learn import curves  # noqa: E402
+from agents.learn.train import train  # noqa: E402
+from agents.learn.wrappers import ErrorScaledAction, action_map_of, build_action_map  # noqa: E402
 
 ENV = "vs_gym/PointsFace-v1"
 TINY = {"gamma": 0.98, "learning_starts": 50, "batch_size": 32, "buffer_size": 2000, "policy_kwargs":
-        "dict(net_arch=[16])", "env_wrapper": [{"agents.train.ShapedReward": {"bonus": 10.0}},
-                                                {"agents.wrappers.ErrorScaledAction": {"ref_px": 100.0,
+        "dict(net_arch=[16])", "env_wrapper": [{"agents.learn.train.ShapedReward": {"bonus": 10.0}},
+                                                {"agents.learn.wrappers.ErrorScaledAction": {"ref_px": 100.0,
                                                                                         "floor": 0.05}}]}
 RUN = {"eval_freq": 100, "eval_episodes": 2, "save_freq": 100, "progress_bar": False}
 
@@ -126,8 +126,8 @@ def test_error_scaled_action_is_the_gain_times_the_action():
 
 
 def test_native_batch_applies_the_action_map_as_single_envs_do():
-    from agents.train import make_env
-    from agents.vector import make_vec_env
+    from agents.learn.train import make_env
+    from agents.learn.vector import make_vec_env
 
     maps = [(ErrorScaledAction, {"ref_px": 80.0, "floor": 0.1})]
     venv = make_vec_env(ENV, 3, seed=7, reward_wrappers=maps)
@@ -150,7 +150,7 @@ def test_native_batch_applies_the_action_map_as_single_envs_do():
 
 
 def test_shipped_agent_records_and_applies_its_action_map(tmp_path):
-    from agents.zoo import load_agent, ship_agent
+    from agents.learn.zoo import load_agent, ship_agent
 
     cfg = tmp_path / "tiny.yaml"
     cfg.write_text(yaml.safe_dump({ENV: TINY}))
@@ -174,7 +174,7 @@ def test_shipped_agent_records_and_applies_its_action_map(tmp_path):
 def test_pixel_policy_sees_the_image_and_the_goal_not_the_current_features():
     from stable_baselines3 import PPO
 
-    from agents.policies import PixelGoalFeatures, PPOPixelPolicy
+    from agents.learn.policies import PixelGoalFeatures, PPOPixelPolicy
 
     env = gym.make(ENV, robot="free", obs_mode="pixels", image_size=(48, 48))
     model = PPO(PPOPixelPolicy, env, n_steps=8, batch_size=8, seed=0, device="cpu")

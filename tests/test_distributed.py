@@ -10,14 +10,15 @@ from pathlib import Path
 
 import pytest
 
-from agents.compare import TIMING_KEYS
-from agents.evaluate import EPISODE_TIMING_FIELDS
+from agents.bench.compare import TIMING_KEYS
+from agents.bench.metrics import EPISODE_TIMING_FIELDS
 
 ray = pytest.importorskip("ray")
 pytest.importorskip("stable_baselines3")
 
-from agents import backends, cli  # noqa: E402
-from agents.backends import BackendSpec, check_backend, run_tasks  # noqa: E402
+from agents import cli  # noqa: E402
+from agents.bench import backends  # noqa: E402
+from agents.bench.backends import BackendSpec, check_backend, run_tasks  # noqa: E402
 
 RAY = ["--backend", "ray", "--workers", "2"]
 TIMING = {*EPISODE_TIMING_FIELDS, *TIMING_KEYS, "wall_clock_s", "date"}
@@ -135,7 +136,7 @@ def test_sweep_on_ray_matches_local_names_and_skips_on_rerun(tmp_path, capsys):
 
 
 def test_shipped_sweeps_are_in_the_package():
-    from agents.sweep import SWEEP_DIR, available_sweeps, load_sweep
+    from agents.bench.sweep import SWEEP_DIR, available_sweeps, load_sweep
 
     assert {"tiny", "sac-pointsface-free"} <= set(available_sweeps())
     assert Path(SWEEP_DIR).resolve() == (Path(__file__).resolve().parents[1] / "configs" / "sweeps")

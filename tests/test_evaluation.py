@@ -11,18 +11,14 @@ import yaml
 
 import vs_gym
 from agents import cli
-from agents.evaluate import (
-    EPISODE_FIELDS,
-    EPISODE_TIMING_FIELDS,
+from agents.bench.episodes import evaluate_policy, make_policy, policy_label, run_episode
+from agents.bench.metrics import EPISODE_FIELDS, EPISODE_TIMING_FIELDS
+from agents.bench.suites import (
     SUITE_DIR,
     Suite,
     available_suites,
-    evaluate_policy,
     load_suite,
-    make_policy,
     make_suite_env,
-    policy_label,
-    run_episode,
     suite_starts,
     with_episodes,
 )
@@ -211,7 +207,7 @@ def test_camera_path_axes_have_equal_scales():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from agents.compare import set_equal_3d
+    from agents.bench.compare import set_equal_3d
 
     fig = plt.figure()
     ax = fig.add_subplot(projection="3d")
@@ -253,7 +249,7 @@ def test_suite_scenario_by_name_or_file_beside_the_suite(tmp_path, scenario):
 
 
 def test_precise_success_and_the_two_timing_figures() -> None:
-    from agents.evaluate import PRECISE_POSE_DEG, PRECISE_POSE_M, summarize
+    from agents.bench.metrics import PRECISE_POSE_DEG, PRECISE_POSE_M, summarize
 
     def ep(success: bool, m: float, deg: float, first: float, later: list[float]) -> dict:
         return {"outcome": "success" if success else "timeout", "success": success, "steps": 1 + len(later),

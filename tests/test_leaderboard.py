@@ -7,10 +7,11 @@ import re
 
 import pytest
 
-from agents import cli, leaderboard
-from agents.compare import COLUMNS, TIMING_KEYS
-from agents.evaluate import EPISODE_TIMING_FIELDS
-from agents.leaderboard import SECTIONS, Board, register_section
+from agents import cli
+from agents.bench import leaderboard
+from agents.bench.compare import COLUMNS, TIMING_KEYS
+from agents.bench.leaderboard import SECTIONS, Board, register_section
+from agents.bench.metrics import EPISODE_TIMING_FIELDS
 
 SUITES = ["pointsface-free-easy", "circlepoint-free-easy"]
 TIMING_COLS = [i for i, (_, k, _) in enumerate(COLUMNS) if k in TIMING_KEYS]
@@ -131,7 +132,7 @@ def test_readme_block_is_rewritten_with_the_summary_and_nothing_else(tmp_path):
 
 def test_learning_curves_section_and_readme_block(tmp_path):
     pytest.importorskip("rliable")
-    from agents import curves
+    from agents.learn import curves
 
     csv = tmp_path / "lc.csv"
     rows = [{"env_id": "vs_gym/PointsFace-v1", "robot": "free", "algo": "sac", "seed": s, "timesteps": t,

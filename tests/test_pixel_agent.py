@@ -1,4 +1,4 @@
-"""The pixel agent (agents/distill.py): key-point extractor, learned-gain action map, DAgger distillation, its
+"""The pixel agent (agents/learn/distill.py): key-point extractor, learned-gain action map, DAgger distillation, its
 files, resume, shipping and evaluation through its own observation (docs/agents.md, "A pixel agent")."""
 
 from __future__ import annotations
@@ -13,11 +13,12 @@ import vs_gym  # noqa: F401
 
 torch = pytest.importorskip("torch")
 
-from agents import distill  # noqa: E402
-from agents.evaluate import evaluate_policy, make_suite  # noqa: E402
-from agents.policies import KeypointGoalFeatures  # noqa: E402
-from agents.wrappers import LearnedGainAction  # noqa: E402
-from agents.zoo import ZOO_DIR, env_short, load_agent, observation_kwargs  # noqa: E402
+from agents.bench.episodes import evaluate_policy  # noqa: E402
+from agents.bench.suites import make_suite  # noqa: E402
+from agents.learn import distill  # noqa: E402
+from agents.learn.policies import KeypointGoalFeatures  # noqa: E402
+from agents.learn.wrappers import LearnedGainAction  # noqa: E402
+from agents.learn.zoo import ZOO_DIR, env_short, load_agent, observation_kwargs  # noqa: E402
 
 ENV = "vs_gym/PointsFace-v1"
 
@@ -176,7 +177,7 @@ def test_the_pixel_agent_is_shipped():
 def test_shipped_pixel_agent_predicts_what_it_predicted_when_shipped(path):
     from pathlib import Path
 
-    from agents.safemodel import read_description
+    from agents.learn.safemodel import read_description
 
     short, robot = path.parent.parent.name, path.parent.name
     d = np.load(Path(__file__).resolve().parent / "data" / f"zoo_{short}_{robot}_pixels.npz")

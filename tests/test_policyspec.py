@@ -8,7 +8,8 @@ from pathlib import Path
 import pytest
 
 import baselines
-from agents import cli, leaderboard
+from agents import cli
+from agents.bench import leaderboard
 from agents.cli.common import unpickling_warning
 from agents.policyspec import ZOO_NAMES, PolicyFileNotFoundError, PolicySpec, PolicySpecError
 

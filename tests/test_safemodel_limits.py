@@ -10,7 +10,7 @@ import pytest
 
 pytest.importorskip("torch")
 
-from agents.safemodel import MAX_DESCRIPTION_BYTES, load_policy  # noqa: E402
+from agents.learn.safemodel import MAX_DESCRIPTION_BYTES, load_policy  # noqa: E402
 
 SHIPPED = Path(__file__).resolve().parents[1] / "agents" / "zoo" / "pointsface" / "free" / "sac.json"
 

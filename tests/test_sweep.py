@@ -13,7 +13,7 @@ import yaml
 pytest.importorskip("stable_baselines3")
 
 from agents import cli  # noqa: E402
-from agents.sweep import load_sweep, trial_state  # noqa: E402
+from agents.bench.sweep import load_sweep, trial_state  # noqa: E402
 
 TINY = Path(__file__).resolve().parents[1] / "configs" / "sweeps" / "tiny.yaml"
 

@@ -12,7 +12,7 @@ pytest.importorskip("stable_baselines3")
 
 import stable_baselines3.common.vec_env as sb3_vec  # noqa: E402
 
-import agents.train as tr  # noqa: E402
+import agents.learn.train as tr  # noqa: E402
 from agents.cli import main  # noqa: E402
 
 ENV = "vs_gym/PointsFace-v1"

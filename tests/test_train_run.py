@@ -18,7 +18,7 @@ import yaml
 pytest.importorskip("stable_baselines3")
 
 from agents.cli import main  # noqa: E402
-from agents.train import checkpoints, latest_checkpoint, train  # noqa: E402
+from agents.learn.train import checkpoints, latest_checkpoint, train  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = "vs_gym/PointsFace-v1"

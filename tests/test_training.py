@@ -19,14 +19,15 @@ import yaml
 pytest.importorskip("stable_baselines3")
 
 from agents import cli  # noqa: E402
-from agents.evaluate import Suite, evaluate_policy  # noqa: E402
-from agents.train import checkpoints, latest_checkpoint, load_hyperparams, train  # noqa: E402
+from agents.bench.episodes import evaluate_policy  # noqa: E402
+from agents.bench.suites import Suite  # noqa: E402
+from agents.learn.train import checkpoints, latest_checkpoint, load_hyperparams, train  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 ENV = "vs_gym/PointsFace-v1"
 TINY = {"normalize": "dict(norm_obs=True, norm_reward=False)", "gamma": 0.98, "learning_starts": 50,
         "batch_size": 32, "buffer_size": 2000, "policy_kwargs": "dict(net_arch=[16])",
-        "env_wrapper": [{"agents.train.ShapedReward": {"scale_px": 100.0, "cap": 3.0, "bonus": 10.0}}]}
+        "env_wrapper": [{"agents.learn.train.ShapedReward": {"scale_px": 100.0, "cap": 3.0, "bonus": 10.0}}]}
 RUN = {"eval_freq": 100, "eval_episodes": 1, "save_freq": 100, "progress_bar": False}
 
 
@@ -137,7 +138,7 @@ def test_short_run_evaluates_at_the_end_and_best_model_loads_in_evaluate(tmp_pat
 
 def test_checkpoints_are_written_atomically(tmp_path, monkeypatch):
     """A save that dies half-way leaves the previous file intact and no partial file behind."""
-    from agents import train as tr
+    from agents.learn import train as tr
 
     path = tmp_path / "f.bin"
     path.write_bytes(b"old")
@@ -172,7 +173,7 @@ def test_shipped_configs_are_complete_zoo_entries(algo):
         hp = data[env_id]
         assert {"policy", "n_timesteps", "n_envs", "normalize", "policy_kwargs", "env_wrapper"} <= set(hp)
         assert isinstance(hp["policy_kwargs"], str) and env_id in hp["policy_kwargs"]
-        assert hp["policy"] == f"agents.policies.{algo.upper()}ErrorPolicy"
+        assert hp["policy"] == f"agents.learn.policies.{algo.upper()}ErrorPolicy"
         if algo != "ppo":
             assert hp["replay_buffer_class"] == "HerReplayBuffer" and isinstance(hp["replay_buffer_kwargs"], str)
 
@@ -193,7 +194,7 @@ def test_rl_zoo_trains_from_the_shipped_config(tmp_path):
     assert type(m.policy.actor.features_extractor).__name__ == "ErrorFeatures"
     assert m.num_timesteps >= 300
     # vs-gym evaluate of the Zoo's model applies the action map the Zoo trained it with (its <env>/config.yml)
-    from agents.zoo import load_agent
+    from agents.learn.zoo import load_agent
 
     agent = load_agent(str(model), ENV, robot="free")
     assert type(agent.action_map).__name__ == "ErrorScaledAction"
@@ -202,7 +203,7 @@ def test_rl_zoo_trains_from_the_shipped_config(tmp_path):
 def test_a_model_without_a_run_config_says_its_action_map_is_not_applied(tmp_path, capsys):
     from stable_baselines3 import SAC
 
-    from agents.zoo import load_agent
+    from agents.learn.zoo import load_agent
 
     env = gym.make(ENV, robot="free")
     SAC("MultiInputPolicy", env, learning_starts=10, buffer_size=100, device="cpu").save(tmp_path / "sac.zip")
@@ -212,7 +213,7 @@ def test_a_model_without_a_run_config_says_its_action_map_is_not_applied(tmp_pat
 
 
 def test_zoo_linear_schedules_are_read_and_bad_ones_named():
-    from agents.train import LinearSchedule, schedule
+    from agents.learn.train import LinearSchedule, schedule
 
     lr = schedule("lin_0.0005", "learning_rate")
     assert isinstance(lr, LinearSchedule) and lr(1.0) == 0.0005 and lr(0.5) == 0.00025 and lr(0.0) == 0.0
@@ -225,8 +226,8 @@ def test_zoo_linear_schedules_are_read_and_bad_ones_named():
 def test_auto_vector_env_is_the_native_batch_where_it_applies():
     import gymnasium as gym
 
-    from agents.train import ShapedReward, resolve_vec
-    from agents.wrappers import ErrorScaledAction
+    from agents.learn.train import ShapedReward, resolve_vec
+    from agents.learn.wrappers import ErrorScaledAction
 
     maps = [(ShapedReward, {}), (ErrorScaledAction, {})]
     assert resolve_vec(None, {"robot": "free"}, maps) == "native"

@@ -9,8 +9,8 @@ import yaml
 import baselines
 import vs_gym  # noqa: F401
 from agents import cli
+from agents.bench.tune import objective, parse_grid
 from agents.seeds import TUNING
-from agents.tune import objective, parse_grid
 
 ENV = "vs_gym/PointsFace-v1"
 

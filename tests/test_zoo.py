@@ -19,10 +19,13 @@ pytest.importorskip("safetensors")
 import gymnasium as gym  # noqa: E402
 
 import vs_gym  # noqa: E402
-from agents import cli, zoo  # noqa: E402
-from agents.evaluate import EPISODE_TIMING_FIELDS, Suite, evaluate_policy  # noqa: E402
-from agents.safemodel import load_policy, read_description  # noqa: E402
-from agents.train import train  # noqa: E402
+from agents import cli  # noqa: E402
+from agents.bench.episodes import evaluate_policy  # noqa: E402
+from agents.bench.metrics import EPISODE_TIMING_FIELDS  # noqa: E402
+from agents.bench.suites import Suite  # noqa: E402
+from agents.learn import zoo  # noqa: E402
+from agents.learn.safemodel import load_policy, read_description  # noqa: E402
+from agents.learn.train import train  # noqa: E402
 
 DATA = Path(__file__).resolve().parent / "data"
 ENV = "vs_gym/PointsFace-v1"

@@ -4,7 +4,7 @@
 ``zoo``, ``distill`` and ``curves`` are the ``[train]`` extra's (Stable-Baselines3 and torch are imported when a
 command needs them). Each command module has ``NAME``, ``register(subparsers)`` and ``run(args) -> int``; a
 ``PASSTHROUGH`` one (``zoo``, ``distill``, ``curves``) hands its arguments to the ``main`` of the module that does the
-work, as ``python -m agents.zoo`` does. User errors are one line on stderr and exit status 2, with no traceback.
+work, as ``python -m agents.learn.zoo`` does. User errors are one line on stderr and exit status 2, with no traceback.
 
 It lives outside :mod:`vs_gym` so that the environment package never imports :mod:`agents` or :mod:`baselines`.
 The command modules never import this package (no import cycle); what they share is :mod:`agents.cli.common`.
@@ -19,7 +19,7 @@ from types import ModuleType
 
 import gymnasium as gym
 
-from agents.backends import TasksFailed
+from agents.bench.backends import TasksFailed
 
 from . import compare, curves, demo, distill, evaluate, leaderboard, sweep, train, tune, zoo
 from .common import EXIT_USAGE, OneLineParser, one_line

@@ -8,10 +8,10 @@ from pathlib import Path
 from typing import Any
 
 from agents import set_torch_threads
-from agents.backends import add_backend_arguments, backend_of
+from agents.bench.backends import add_backend_arguments, backend_of
+from agents.bench.compare import check_labels, compare
+from agents.bench.suites import load_suite, with_episodes
 from agents.cli.common import suite_robot_note, unpickling_warning
-from agents.compare import check_labels, compare
-from agents.evaluate import load_suite, with_episodes
 
 NAME = "compare"
 

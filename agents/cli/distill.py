@@ -1,24 +1,24 @@
-"""``vs-gym distill run|ship``: distil a pixel agent from a feature teacher by DAgger (:func:`agents.distill.main`,
-also ``python -m agents.distill``)."""
+"""``vs-gym distill run|ship``: distil a pixel agent from a feature teacher by DAgger
+(:func:`agents.learn.distill.main`, also ``python -m agents.learn.distill``)."""
 
 from __future__ import annotations
 
 import argparse
 from typing import Any
 
-from agents import distill
 from agents.cli.common import note
 from agents.cli.passthrough import passthrough_parser, run_main
+from agents.learn import distill
 
 NAME = "distill"
 PASSTHROUGH = True
-#: the robot of ``distill run`` without ``--robot`` (that of :func:`agents.distill.main`)
+#: the robot of ``distill run`` without ``--robot`` (that of :func:`agents.learn.distill.main`)
 DEFAULT_ROBOT = "free"
 
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
     return passthrough_parser(subparsers, NAME, "distil a pixel agent from a feature teacher (run | ship OUT)",
-                                "agents.distill")
+                                "agents.learn.distill")
 
 
 def run(args: argparse.Namespace) -> int:

@@ -7,20 +7,11 @@ from pathlib import Path
 from typing import Any
 
 from agents import set_torch_threads
-from agents.backends import Cell, add_backend_arguments, backend_of, evaluate_cells
+from agents.bench.backends import Cell, add_backend_arguments, backend_of, evaluate_cells
+from agents.bench.episodes import evaluate_policy
+from agents.bench.results import check_no_results, result_lock, result_paths, write_result
+from agents.bench.suites import ADHOC_ROBOT, Suite, load_suite, make_suite, with_episodes
 from agents.cli.common import note, parse_env_kwargs, suite_robot_note, unpickling_warning, warn
-from agents.evaluate import (
-    ADHOC_ROBOT,
-    Suite,
-    check_no_results,
-    evaluate_policy,
-    load_suite,
-    make_suite,
-    result_lock,
-    result_paths,
-    with_episodes,
-    write_result,
-)
 from agents.policyspec import PolicySpec
 from agents.seeds import RANGES, SUITE
 

@@ -1,11 +1,12 @@
-"""``vs-gym leaderboard``: the shipped suites with every applicable policy (its parser: :mod:`agents.leaderboard`)."""
+"""``vs-gym leaderboard``: the shipped suites with every applicable policy (its parser:
+:mod:`agents.bench.leaderboard`)."""
 
 from __future__ import annotations
 
 import argparse
 from typing import Any
 
-from agents.leaderboard import add_parser
+from agents.bench.leaderboard import add_parser
 
 NAME = "leaderboard"
 

@@ -1,5 +1,5 @@
 """Commands whose parser lives in the module that does the work (``vs-gym zoo|distill|curves ARGS`` run
-``python -m agents.zoo|distill|curves ARGS``): the arguments after the command name are handed over unparsed."""
+``python -m agents.learn.zoo|distill|curves ARGS``): the arguments after the command name are handed over unparsed."""
 
 from __future__ import annotations
 

@@ -1,11 +1,11 @@
-"""``vs-gym sweep``: a grid of training runs from a sweep config (its parser: :mod:`agents.sweep`)."""
+"""``vs-gym sweep``: a grid of training runs from a sweep config (its parser: :mod:`agents.bench.sweep`)."""
 
 from __future__ import annotations
 
 import argparse
 from typing import Any
 
-from agents.sweep import add_parser
+from agents.bench.sweep import add_parser
 
 NAME = "sweep"
 

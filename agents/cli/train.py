@@ -11,11 +11,11 @@ import yaml
 
 from agents import ALGOS
 from agents.cli.common import note, parse_env_kwargs
-from agents.train import TrainingInterrupted, load_hyperparams, train
-from agents.zoo import env_short
+from agents.learn.train import TrainingInterrupted, load_hyperparams, train
+from agents.learn.zoo import env_short
 
 NAME = "train"
-#: the robot ``agents.train`` uses when neither ``--env-kwargs`` nor the config names one
+#: the robot ``agents.learn.train`` uses when neither ``--env-kwargs`` nor the config names one
 DEFAULT_ROBOT = "free"
 
 

@@ -1,12 +1,13 @@
-"""``vs-gym tune``: grid-search an analytic policy's gains on the tuning seeds (its parser: :mod:`agents.tune`)."""
+"""``vs-gym tune``: grid-search an analytic policy's gains on the tuning seeds (its parser:
+:mod:`agents.bench.tune`)."""
 
 from __future__ import annotations
 
 import argparse
 from typing import Any
 
+from agents.bench.tune import add_parser
 from agents.cli.common import check_robot, note
-from agents.tune import add_parser
 
 NAME = "tune"
 

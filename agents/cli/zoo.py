@@ -1,14 +1,14 @@
 """``vs-gym zoo ship|convert``: ship a training run's model into ``agents/zoo/``, or convert a trusted SB3 zip to
-a pickle-free agent (:func:`agents.zoo.main`, also ``python -m agents.zoo``)."""
+a pickle-free agent (:func:`agents.learn.zoo.main`, also ``python -m agents.learn.zoo``)."""
 
 from __future__ import annotations
 
 import argparse
 from typing import Any
 
-from agents import zoo
 from agents.cli.common import unpickling_warning
 from agents.cli.passthrough import passthrough_parser, run_main
+from agents.learn import zoo
 
 NAME = "zoo"
 PASSTHROUGH = True
@@ -16,7 +16,7 @@ PASSTHROUGH = True
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
     return passthrough_parser(subparsers, NAME, "ship a run's model into agents/zoo/, or convert a trusted SB3 zip "
-                                                  "(ship RUN_DIR | convert MODEL.zip)", "agents.zoo")
+                                                  "(ship RUN_DIR | convert MODEL.zip)", "agents.learn.zoo")
 
 
 def run(args: argparse.Namespace) -> int:

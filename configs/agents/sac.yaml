@@ -3,11 +3,11 @@
 #   python -m rl_zoo3.train --algo sac --env vs_gym/PointsFace-v1 --gym-packages vs_gym \
 #       --conf-file configs/agents/sac.yaml --env-kwargs robot:"'free'"
 #   vs-gym train --algo sac --env vs_gym/PointsFace-v1 --env-kwargs robot=free
-# policy: agents.policies.SACErrorPolicy = SB3's MultiInputPolicy with the ErrorFeatures extractor (goal error in
+# policy: agents.learn.policies.SACErrorPolicy = SB3's MultiInputPolicy with the ErrorFeatures extractor (goal error in
 #   px, log zoom; its scale is computed from features_extractor_kwargs' env_id). normalize: false with it (it reads
 #   raw features; the desired goal is constant, so VecNormalize's variance would be zero).
-# env_wrapper: agents.train.ShapedReward, the training-only reward (evaluation uses the env's own reward), and
-#   agents.wrappers.ErrorScaledAction, the agent's action map (velocity = action x clip(error / 50 px, 0.05, 1));
+# env_wrapper: agents.learn.train.ShapedReward, the training-only reward (evaluation uses the env's own reward), and
+#   agents.learn.wrappers.ErrorScaledAction, the agent's action map (velocity = action x clip(error / 50 px, 0.05, 1));
 #   it is part of the agent: a shipped agent records it and zoo:sac applies it (docs/agents.md).
 # Speed (benchmarks/training_speed.py): n_envs 8 (the native batch of free cameras under `vs-gym train`; the Zoo
 #   steps 8 envs of its own) x train_freq 1 with gradient_steps 2 = one gradient step per 4 env steps, on a
@@ -16,7 +16,7 @@
 # Run settings are command-line options, not hyperparameters: --eval-freq, --eval-episodes, --save-freq.
 
 vs_gym/PointsFace-v1:
-  policy: agents.policies.SACErrorPolicy
+  policy: agents.learn.policies.SACErrorPolicy
   n_timesteps: 150000
   n_envs: 8
   normalize: false
@@ -33,12 +33,12 @@ vs_gym/PointsFace-v1:
   ent_coef: auto
   policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v1'))"
   env_wrapper:
-    - agents.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
+    - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
                                   bonus: 10.0, penalty: 100.0}
-    - agents.wrappers.ErrorScaledAction: {ref_px: 50.0, floor: 0.05}
+    - agents.learn.wrappers.ErrorScaledAction: {ref_px: 50.0, floor: 0.05}
 
 vs_gym/CirclePoint-v1:
-  policy: agents.policies.SACErrorPolicy
+  policy: agents.learn.policies.SACErrorPolicy
   n_timesteps: 150000
   n_envs: 8
   normalize: false
@@ -55,12 +55,12 @@ vs_gym/CirclePoint-v1:
   ent_coef: auto
   policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/CirclePoint-v1'))"
   env_wrapper:
-    - agents.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
+    - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
                                   bonus: 10.0, penalty: 100.0}
-    - agents.wrappers.ErrorScaledAction: {ref_px: 50.0, floor: 0.05}
+    - agents.learn.wrappers.ErrorScaledAction: {ref_px: 50.0, floor: 0.05}
 
 vs_gym/ThreeSpheres-v1:
-  policy: agents.policies.SACErrorPolicy
+  policy: agents.learn.policies.SACErrorPolicy
   n_timesteps: 150000
   n_envs: 8
   normalize: false
@@ -77,6 +77,6 @@ vs_gym/ThreeSpheres-v1:
   ent_coef: auto
   policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/ThreeSpheres-v1'))"
   env_wrapper:
-    - agents.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
+    - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
                                   bonus: 10.0, penalty: 100.0}
-    - agents.wrappers.ErrorScaledAction: {ref_px: 50.0, floor: 0.05}
+    - agents.learn.wrappers.ErrorScaledAction: {ref_px: 50.0, floor: 0.05}

@@ -1,5 +1,5 @@
 # Tuned default gains of the analytic policy, per env id and robot: written by `vs-gym tune`
-# (agents/tune.py); baselines.make uses `kwargs` by default (explicit kwargs override).
+# (agents/bench/tune.py); baselines.make uses `kwargs` by default (explicit kwargs override).
 vs_gym/CirclePoint-v1:
   free:
     kwargs:

@@ -9,7 +9,7 @@ run:
   save_freq: 20000
   vec: auto
 hyperparams:
-  policy: agents.policies.SACErrorPolicy
+  policy: agents.learn.policies.SACErrorPolicy
   n_timesteps: 150000
   n_envs: 8
   normalize: false
@@ -26,7 +26,7 @@ hyperparams:
   ent_coef: auto
   policy_kwargs: dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/CirclePoint-v1'))
   env_wrapper:
-  - agents.train.ShapedReward:
+  - agents.learn.train.ShapedReward:
       scale_px: 100.0
       cap: 2.0
       log_weight: 1.0
@@ -34,7 +34,7 @@ hyperparams:
       log_cap_px: 300.0
       bonus: 10.0
       penalty: 100.0
-  - agents.wrappers.ErrorScaledAction:
+  - agents.learn.wrappers.ErrorScaledAction:
       ref_px: 50.0
       floor: 0.05
 versions:

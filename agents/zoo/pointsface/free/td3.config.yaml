@@ -9,7 +9,7 @@ run:
   save_freq: 20000
   vec: auto
 hyperparams:
-  policy: agents.policies.TD3ErrorPolicy
+  policy: agents.learn.policies.TD3ErrorPolicy
   n_timesteps: 100000
   n_envs: 8
   normalize: false
@@ -28,7 +28,7 @@ hyperparams:
   noise_std: 0.1
   policy_kwargs: dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v1'))
   env_wrapper:
-  - agents.train.ShapedReward:
+  - agents.learn.train.ShapedReward:
       scale_px: 100.0
       cap: 2.0
       log_weight: 1.0
@@ -36,7 +36,7 @@ hyperparams:
       log_cap_px: 300.0
       bonus: 10.0
       penalty: 100.0
-  - agents.wrappers.ErrorScaledAction:
+  - agents.learn.wrappers.ErrorScaledAction:
       ref_px: 50.0
       floor: 0.05
 versions:

@@ -30,8 +30,11 @@ from typing import Any
 
 import yaml
 
+import baselines
+import vs_gym
 from agents.atomic import atomic_write
-from agents.evaluate import Suite, evaluate_policy
+from agents.bench.episodes import evaluate_policy
+from agents.bench.suites import Suite
 from agents.seeds import TUNING, check_seed_range
 
 #: ``lambda`` in a grid -> the policy's keyword argument
@@ -81,8 +84,6 @@ def tune(policy: str, env_id: str, robot: str, grid: dict[str, list[Any]], episo
          seed: int = TUNING.start, env_kwargs: dict[str, Any] | None = None,
          log: Callable[[str], None] = print) -> dict[str, Any]:
     """Evaluate every grid point on the tuning starts; ``{"best": kwargs, "best_summary", "points": [...]}``."""
-    import baselines
-    import vs_gym
 
     if policy not in baselines.POLICIES:
         raise ValueError(f"unknown policy {policy!r}; tune handles the analytic ones: {sorted(baselines.POLICIES)}")
@@ -126,7 +127,7 @@ def write_gains(result: dict[str, Any], path: Path) -> Path:
     per_env[result["robot"]] = entry
     data[result["env_id"]] = per_env
     header = ("# Tuned default gains of the analytic policy, per env id and robot: written by `vs-gym tune`\n"
-              "# (agents/tune.py); baselines.make uses `kwargs` by default (explicit kwargs override).\n")
+              "# (agents/bench/tune.py); baselines.make uses `kwargs` by default (explicit kwargs override).\n")
     atomic_write(path, header + yaml.safe_dump(data, sort_keys=True))
     return path
 
@@ -156,8 +157,6 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
 
 
 def _main(a: argparse.Namespace) -> int:
-    import baselines
-
     if a.config_out and a.write_shipped:
         raise ValueError("give --config-out PATH or --write-shipped, not both")
     if a.robot is None:

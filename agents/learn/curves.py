@@ -1,9 +1,9 @@
 """Learning curves: periodic validation success of training runs, one CSV for all runs, and aggregate scores.
 
-* During training, :class:`ValidationCurve` (the ``callback_after_eval`` of ``agents/train.py``'s evaluation)
+* During training, :class:`ValidationCurve` (the ``callback_after_eval`` of ``agents/learn/train.py``'s evaluation)
   appends one row per evaluation to ``<run>/eval/curve.csv``; the evaluation resets on the same validation starts
   every time (seeds ``VALIDATION_SEED + k``, :mod:`agents.seeds`), so two points of a curve differ by the policy only.
-* ``python -m agents.curves collect RUN_DIR ... --out benchmarks/results/learning_curves.csv`` merges the runs'
+* ``python -m agents.learn.curves collect RUN_DIR ... --out benchmarks/results/learning_curves.csv`` merges the runs'
   rows into one CSV (columns :data:`COLUMNS`; rows of a run already in the file are replaced, others kept).
 * :func:`aggregate` is the interquartile mean (IQM) of the final success rate over seeds with a stratified-bootstrap
   95 % confidence interval (Agarwal et al., "Deep RL at the edge of the statistical precipice", NeurIPS 2021, via the
@@ -25,6 +25,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import yaml
+
+from agents.atomic import atomic_write
 
 #: the CSV's columns, in order (``wall_clock_s``: training seconds up to the evaluation, over every session)
 COLUMNS = ("env_id", "robot", "algo", "seed", "timesteps", "success_rate", "episodes", "mean_return",
@@ -81,7 +84,6 @@ def _key(r: dict[str, Any]) -> tuple:
 
 def write_csv(rows: Iterable[dict[str, Any]], path: str | Path) -> Path:
     """Write ``rows`` (sorted by env, robot, algo, seed, timesteps) atomically."""
-    from agents.atomic import atomic_write
 
     rows = sorted(rows, key=lambda r: (*_key(r), int(r["timesteps"])))
     return atomic_write(path, to_csv(rows))
@@ -90,7 +92,6 @@ def write_csv(rows: Iterable[dict[str, Any]], path: str | Path) -> Path:
 def run_rows(run_dir: str | Path) -> list[dict[str, Any]]:
     """The curve of one ``vs-gym train`` output directory: ``eval/curve.csv``, or (runs from before it existed)
     ``eval/evaluations.npz`` without wall clock and final error. ValueError if the run has neither."""
-    import yaml
 
     run_dir = Path(run_dir)
     cfg_path = run_dir / "config.yaml"
@@ -216,7 +217,6 @@ def truncate_curve(path: str | Path, steps: int) -> None:
     path = Path(path)
     if not path.is_file():
         return
-    from agents.atomic import atomic_write
 
     rows = [r for r in read_csv(path) if r["timesteps"] <= steps]
     atomic_write(path, to_csv(rows))
@@ -338,7 +338,7 @@ def plot(rows: Sequence[dict[str, Any]], path: str | Path) -> Path:
 
 # ---------------------------------------------------------------------------------------------- CLI
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m agents.curves", description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m agents.learn.curves", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("collect", help="merge training runs' validation curves into one CSV")
     c.add_argument("runs", nargs="+", help="vs-gym train output directories")

@@ -35,8 +35,10 @@ import shlex
 import shutil
 import signal
 import sys
+import threading
 import time
 import warnings
+from multiprocessing import resource_tracker
 from pathlib import Path
 from typing import Any
 
@@ -44,14 +46,20 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
+import vs_gym  # noqa: F401
 from agents import ALGOS, algo_class, checkpoint_sidecar, checkpoint_steps
 from agents.atomic import atomic_write
 from agents.configfile import env_wrappers, import_dotted  # noqa: F401 (import_dotted: re-exported)
+from agents.learn import curves
+from agents.learn.curves import truncate_curve
+from agents.learn.wrappers import action_maps
+from agents.learn.zoo import env_short
 from agents.seeds import VALIDATION
 from vs_gym.env import failure_mask
+from vs_gym.vector_env import unbatchable
 
 #: hyperparameter YAMLs shipped with the package (agents/configs links to configs/agents in a checkout)
-CONFIG_DIR = Path(__file__).resolve().parent / "configs"
+CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
 #: Zoo keys handled here (everything else goes to the algorithm's constructor)
 SPECIAL_KEYS = ("n_timesteps", "policy", "normalize", "n_envs", "env_kwargs", "env_wrapper", "noise_type",
                 "noise_std", "frame_stack")
@@ -59,7 +67,7 @@ SPECIAL_KEYS = ("n_timesteps", "policy", "normalize", "n_envs", "env_kwargs", "e
 LEGACY_KEYS = {
     "her": "replay_buffer_class: HerReplayBuffer and replay_buffer_kwargs: \"dict(n_sampled_goal=4, "
            "goal_selection_strategy='future')\"",
-    "reward_shaping": "env_wrapper: [{agents.train.ShapedReward: {...}}]",
+    "reward_shaping": "env_wrapper: [{agents.learn.train.ShapedReward: {...}}]",
     "eval_freq": "vs-gym train --eval-freq (python -m rl_zoo3.train --eval-freq)",
     "eval_episodes": "vs-gym train --eval-episodes (python -m rl_zoo3.train --eval-episodes)",
     "checkpoint_freq": "vs-gym train --save-freq (python -m rl_zoo3.train --save-freq)",
@@ -101,7 +109,7 @@ def check_hyperparams(hp: dict[str, Any], source: Any = "config") -> None:
     old = [k for k in hp if k in LEGACY_KEYS]
     if isinstance(pk, dict) and "features_extractor" in pk:
         raise ValueError(f"{source}: policy_kwargs features_extractor is gone; use policy: "
-                         "agents.policies.<SAC|TD3|PPO>ErrorPolicy (ErrorFeatures extractor)")
+                         "agents.learn.policies.<SAC|TD3|PPO>ErrorPolicy (ErrorFeatures extractor)")
     if old:
         raise ValueError(f"{source}: key(s) {old} are not RL Zoo keys; use "
                          + "; ".join(f"{k} -> {LEGACY_KEYS[k]}" for k in old))
@@ -148,11 +156,11 @@ def normalize_kwargs(hp: dict[str, Any]) -> dict[str, Any] | None:
 
 def __getattr__(name: str) -> Any:
     if name == "error_scale":  # lives with the extractor that uses it
-        from agents.policies import error_scale
+        from agents.learn.policies import error_scale
 
         return error_scale
-    if name == "ErrorFeatures":  # older pickles and tests name agents.train.ErrorFeatures
-        from agents.policies import ErrorFeatures
+    if name == "ErrorFeatures":  # older pickles and tests name agents.learn.train.ErrorFeatures
+        from agents.learn.policies import ErrorFeatures
 
         return ErrorFeatures
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
@@ -219,7 +227,6 @@ def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, wrappers: li
     naming it."""
     from stable_baselines3.common.monitor import Monitor
 
-    import vs_gym  # noqa: F401
 
     kw = dict(env_kwargs or {})
     try:
@@ -253,8 +260,6 @@ def resolve_vec(vec: str | None, env_kwargs: dict[str, Any], wrappers: list | No
     every ``env_wrapper`` is a reward wrapper or an action map (what it applies), else ``subproc``; ``native``,
     ``subproc`` and ``dummy`` as given."""
     if vec in (None, "auto"):
-        from vs_gym.vector_env import unbatchable
-
         batchable = all("compute_reward" in vars(c) or "transform" in vars(c) for c, _ in wrappers or [])
         return "native" if batchable and unbatchable({"robot": "free", **env_kwargs}) is None else "subproc"
     if vec not in ("native", "subproc", "dummy"):
@@ -278,7 +283,6 @@ def make_vec(env_id: str, env_kwargs: dict, n_envs: int, seed: int, wrappers: li
     fns = [functools.partial(_worker_env, env_id, env_kwargs, wrappers, seed + i) for i in range(n_envs)]
     if not hasattr(signal, "pthread_sigmask"):
         return SubprocVecEnv(fns, start_method="spawn")
-    from multiprocessing import resource_tracker
 
     resource_tracker.ensure_running()  # starting it unblocks SIGINT/SIGTERM in this thread: start it first
     old = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
@@ -367,7 +371,7 @@ def _callbacks() -> dict[str, Any]:
         """SB3's EvalCallback on the same validation starts every time (the eval env reseeded with
         ``validation_seed`` before each evaluation, so a curve's points differ by the policy only); it also
         keeps each episode's final feature error (``last_final_errors``, px) for
-        :class:`agents.curves.ValidationCurve`. ``evaluations.npz`` is replaced atomically after each evaluation
+        :class:`agents.learn.curves.ValidationCurve`. ``evaluations.npz`` is replaced atomically after each evaluation
         (SB3 writes it in place, so a kill could truncate it); an evaluation under way when a signal arrives
         (``stop_flag``) is dropped and training stops. ``session``: its ``metadata.json`` is written after each
         evaluation."""
@@ -454,8 +458,6 @@ class _SignalGuard:
         signal.signal(signum, self.old.get(signum, signal.SIG_DFL))
 
     def __enter__(self) -> _SignalGuard:
-        import threading
-
         if threading.current_thread() is threading.main_thread():
             for sig in STOP_SIGNALS:
                 self.old[sig] = signal.signal(sig, self._handler)
@@ -620,7 +622,7 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
     one is skipped with a warning) with a new ``n_timesteps`` target, ``save_freq``, ``eval_freq`` or ``vec``
     if given; another ``algo``, ``env_id``, ``config``, ``env_kwargs``, ``n_envs`` or ``eval_episodes`` than the
     run's is refused (ValueError naming the difference). ``vec``: the training envs' vector env
-    (:func:`resolve_vec`): ``"auto"`` (default: the native batch, :func:`agents.vector.make_vec_env`, where it
+    (:func:`resolve_vec`): ``"auto"`` (default: the native batch, :func:`agents.learn.vector.make_vec_env`, where it
     applies, else subprocesses), ``"native"``, ``"subproc"`` or ``"dummy"``.
 
     Prints the final validation success (the last evaluation's success rate) and warns (one line) when no
@@ -630,7 +632,6 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
         raise ValueError(f"vec={vec!r}: choose one of {', '.join(VEC_KINDS)}")
     if algo not in ALGOS:
         raise ValueError(f"unknown algorithm {algo!r}; choose one of {list(ALGOS)}")
-    import vs_gym
 
     if env_id not in gym.registry:
         raise ValueError(f"unknown env id {env_id!r}; known: {list(vs_gym.ENV_IDS)}")
@@ -643,7 +644,6 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
     _count("--seed", seed, minimum=0)
     if env_kwargs is not None and not isinstance(env_kwargs, dict):
         raise ValueError(f"--env-kwargs must be a mapping, got {env_kwargs!r}")
-    from agents.zoo import env_short
 
     out = Path(out) if out else Path("runs") / f"{env_short(env_id)}-{algo}-s{seed}"
     given = {"eval_freq": eval_freq, "eval_episodes": eval_episodes, "save_freq": save_freq}
@@ -675,8 +675,6 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
     wrappers = env_wrappers(hp.get("env_wrapper"))
     kind = resolve_vec(run["run"].get("vec"), run["env_kwargs"], wrappers)
     if kind == "native":
-        from vs_gym.vector_env import unbatchable
-
         why = unbatchable({"robot": "free", **run["env_kwargs"]})
         if why is not None:
             raise ValueError(f"--vec native: {why}")
@@ -724,7 +722,6 @@ def _versions() -> dict[str, str]:
     import stable_baselines3
     import torch
 
-    import vs_gym
 
     return {"vs_gym": vs_gym.__version__, "stable_baselines3": stable_baselines3.__version__,
             "torch": str(torch.__version__), "python": platform.python_version()}
@@ -758,7 +755,7 @@ def schedule(value: Any, key: str) -> Any:
 
 def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env, n_actions: int) -> tuple[Any, dict[str, Any]]:
     """(policy, constructor kwargs) of a Zoo entry: the Python-expression strings evaluated, the dotted policy
-    imported, noise built, and :class:`~agents.policies.ErrorFeatures` given the env's own ``scale``."""
+    imported, noise built, and :class:`~agents.learn.policies.ErrorFeatures` given the env's own ``scale``."""
     ns = _eval_namespace()
     kwargs = {k: v for k, v in hp.items() if k not in SPECIAL_KEYS}
     for key in ("policy_kwargs", "replay_buffer_class", "replay_buffer_kwargs"):
@@ -781,10 +778,10 @@ def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env, n_actions:
     if isinstance(policy, str) and "." in policy:
         policy = import_dotted(policy)
     pk = dict(kwargs.get("policy_kwargs") or {})
-    from agents.policies import ErrorFeatures, error_scale
+    from agents.learn.policies import ErrorFeatures, error_scale
 
     uses_error = pk.get("features_extractor_class") is ErrorFeatures or (
-        isinstance(policy, type) and policy.__module__ == "agents.policies")
+        isinstance(policy, type) and policy.__module__ == "agents.learn.policies")
     if uses_error and pk.get("features_extractor_class", ErrorFeatures) is ErrorFeatures:
         fek = dict(pk.get("features_extractor_kwargs") or {})
         if "scale" not in fek:  # the env actually trained on (its kwargs included), not the config's env_id
@@ -857,7 +854,6 @@ def _restore_history(eval_cb: Any, out: Path, steps: int) -> None:
 
 def _best_from_curve(eval_cb: Any, out: Path, steps: int) -> None:
     """``best_mean_reward`` from ``eval/curve.csv`` (rows up to ``steps``) when ``evaluations.npz`` is lost."""
-    from agents import curves
 
     try:
         rows = [r for r in curves.run_rows(out) if r["timesteps"] <= steps]
@@ -934,8 +930,7 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
     from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from agents.curves import ValidationCurve, truncate_curve
-    from agents.wrappers import action_maps
+    from agents.learn.curves import ValidationCurve  # an SB3 callback: built on first use (imports SB3)
 
     torch.set_num_threads(int(n_threads))
     kind, wrappers, probe, policy, kwargs = prepared
@@ -945,12 +940,12 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         n_envs, seed, total = int(hp["n_envs"]), run["seed"], int(hp["n_timesteps"])
         settings = run["run"]
         if kind == "native":
-            from agents.vector import make_vec_env
+            from agents.learn.vector import make_vec_env
 
             venv = make_vec_env(env_id, n_envs, seed=seed, reward_wrappers=wrappers, **run["env_kwargs"])
         else:
             venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, wrappers, kind=kind)
-        # the env's own reward, with the agent's action map (part of the policy, agents.wrappers)
+        # the env's own reward, with the agent's action map (part of the policy, agents.learn.wrappers)
         eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + VALIDATION.start, action_maps(wrappers))
         norm_kw = normalize_kwargs(hp)
         if norm_kw is not None:

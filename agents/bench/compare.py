@@ -11,15 +11,10 @@ from typing import Any
 import numpy as np
 
 from agents.atomic import atomic_write
-from agents.evaluate import (
-    Suite,
-    check_no_results,
-    policy_label,
-    prepare_out,
-    result_lock,
-    result_paths,
-    write_result,
-)
+from agents.bench.backends import Cell, TasksFailed, evaluate_cells
+from agents.bench.episodes import evaluate_policy, make_policy, policy_label
+from agents.bench.results import check_no_results, jsonable, prepare_out, result_lock, result_paths, write_result
+from agents.bench.suites import Suite, make_suite_env
 from agents.policyspec import PolicySpec
 
 #: the label of the leaderboard's own files (``leaderboard.md``, ``leaderboard.json``): no policy may take it
@@ -250,11 +245,10 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
     """Evaluate every policy on ``suite``; write per-policy JSON/CSV, leaderboard.{md,json} and plots (``episode``
     is the one drawn in the trajectory plots; with ``video``, also filmed: ``video/<policy>_ep<episode>.mp4``).
     Nothing is written, and no folder created, when a check fails. ``backend``: an
-    :class:`agents.backends.BackendSpec` (default local); ``video`` needs the local backend."""
+    :class:`agents.bench.backends.BackendSpec` (default local); ``video`` needs the local backend."""
     labels = check_labels(specs)
     if isinstance(episode, bool) or not isinstance(episode, int) or not 0 <= episode < suite.episodes:
         raise ValueError(f"--plot-episode {episode} is outside the suite's {suite.episodes} episodes")
-    from agents.evaluate import evaluate_policy, make_policy, make_suite_env
 
     out = prepare_out(out, overwrite)
     env = make_suite_env(suite)  # fail early on a bad name or a missing model, before any long run
@@ -282,8 +276,6 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
             results = [evaluate_policy(suite, spec, record=True, video=video, video_episode=episode)
                        for spec in specs]
         else:
-            from agents.backends import Cell, TasksFailed, evaluate_cells
-
             try:
                 results = evaluate_cells([Cell(suite, spec, record=True) for spec in specs], backend)[0]
             except TasksFailed as e:  # write what finished, then name what did not
@@ -293,11 +285,10 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
                 partial = e
         for r in results:
             write_result(r, out, policy_label(r["policy"]), overwrite=overwrite)
-        from agents.evaluate import _jsonable
 
         board = {"suite": results[0]["suite"], "episode_plotted": episode,
                  "policies": {r["policy"]: r["summary"] for r in results}}
-        atomic_write(paths["json"], json.dumps(_jsonable(board), indent=2))
+        atomic_write(paths["json"], json.dumps(jsonable(board), indent=2))
         import matplotlib
 
         matplotlib.use("Agg")

@@ -16,32 +16,36 @@ else is refused before anything is imported or built. Predictions equal the zip'
 from __future__ import annotations
 
 import hashlib
+import importlib
 import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from gymnasium import spaces
+
+from agents.atomic import atomic_write
 
 FORMAT = "vs-gym-agent/1"
 #: policy-class names allowed per algorithm -> (module, attribute)
 POLICY_CLASSES = {
     "sac": {"MultiInputPolicy": ("stable_baselines3.sac.policies", "MultiInputPolicy"),
             "MlpPolicy": ("stable_baselines3.sac.policies", "MlpPolicy"),
-            "SACErrorPolicy": ("agents.policies", "SACErrorPolicy")},
+            "SACErrorPolicy": ("agents.learn.policies", "SACErrorPolicy")},
     "td3": {"MultiInputPolicy": ("stable_baselines3.td3.policies", "MultiInputPolicy"),
             "MlpPolicy": ("stable_baselines3.td3.policies", "MlpPolicy"),
-            "TD3ErrorPolicy": ("agents.policies", "TD3ErrorPolicy")},
+            "TD3ErrorPolicy": ("agents.learn.policies", "TD3ErrorPolicy")},
     "ppo": {"MultiInputPolicy": ("stable_baselines3.common.policies", "MultiInputActorCriticPolicy"),
             "MultiInputActorCriticPolicy": ("stable_baselines3.common.policies", "MultiInputActorCriticPolicy"),
             "MlpPolicy": ("stable_baselines3.common.policies", "ActorCriticPolicy"),
             "ActorCriticPolicy": ("stable_baselines3.common.policies", "ActorCriticPolicy"),
-            "PPOErrorPolicy": ("agents.policies", "PPOErrorPolicy"),
-            "PPOPixelPolicy": ("agents.policies", "PPOPixelPolicy"),
-            "PixelKeypointPolicy": ("agents.policies", "PixelKeypointPolicy")},
+            "PPOErrorPolicy": ("agents.learn.policies", "PPOErrorPolicy"),
+            "PPOPixelPolicy": ("agents.learn.policies", "PPOPixelPolicy"),
+            "PixelKeypointPolicy": ("agents.learn.policies", "PixelKeypointPolicy")},
 }
-EXTRACTORS = {"ErrorFeatures": ("agents.policies", "ErrorFeatures"),
-              "PixelGoalFeatures": ("agents.policies", "PixelGoalFeatures"),
-              "KeypointGoalFeatures": ("agents.policies", "KeypointGoalFeatures"),
+EXTRACTORS = {"ErrorFeatures": ("agents.learn.policies", "ErrorFeatures"),
+              "PixelGoalFeatures": ("agents.learn.policies", "PixelGoalFeatures"),
+              "KeypointGoalFeatures": ("agents.learn.policies", "KeypointGoalFeatures"),
               "CombinedExtractor": ("stable_baselines3.common.torch_layers", "CombinedExtractor"),
               "FlattenExtractor": ("stable_baselines3.common.torch_layers", "FlattenExtractor"),
               "NatureCNN": ("stable_baselines3.common.torch_layers", "NatureCNN")}
@@ -52,8 +56,6 @@ _DROPPED = ("lr_schedule", "optimizer_class", "optimizer_kwargs", "observation_s
 
 # ---------------------------------------------------------------------------------------------- spaces
 def space_to_dict(space: Any) -> dict[str, Any]:
-    from gymnasium import spaces
-
     if isinstance(space, spaces.Dict):
         return {"type": "Dict", "spaces": {k: space_to_dict(s) for k, s in space.spaces.items()}}
     if isinstance(space, spaces.Box):
@@ -67,8 +69,6 @@ def space_to_dict(space: Any) -> dict[str, Any]:
 
 
 def space_from_dict(d: Any, where: str = "space") -> Any:
-    from gymnasium import spaces
-
     if not isinstance(d, dict) or d.get("type") not in ("Dict", "Box"):
         raise ValueError(f"{where}: expected {{'type': 'Dict'|'Box', ...}}, got {d!r:.80}")
     if d["type"] == "Dict":
@@ -105,8 +105,6 @@ def _plain(x: Any, where: str) -> Any:
 
 
 def _import(module: str, attr: str) -> Any:
-    import importlib
-
     return getattr(importlib.import_module(module), attr)
 
 
@@ -163,7 +161,6 @@ def export(model: Any, algo: str, dest: str | Path, obs_rms: Any = None, extra: 
     weights were replaced later fails :func:`load_policy`'s checksum)."""
     from safetensors.torch import save_model
 
-    from agents.atomic import atomic_write
 
     dest = Path(dest)
     desc = describe(model, algo, obs_rms)
@@ -179,7 +176,7 @@ def export(model: Any, algo: str, dest: str | Path, obs_rms: Any = None, extra: 
 
 # ---------------------------------------------------------------------------------------------- load
 class _RMS:
-    """Running mean/variance as plain arrays (what :class:`agents.zoo.AgentPolicy` reads)."""
+    """Running mean/variance as plain arrays (what :class:`agents.learn.zoo.AgentPolicy` reads)."""
 
     def __init__(self, mean: Any, var: Any) -> None:
         self.mean, self.var = np.asarray(mean, dtype=np.float64), np.asarray(var, dtype=np.float64)

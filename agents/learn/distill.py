@@ -1,28 +1,29 @@
 """A pixel agent distilled from a teacher that sees the features, with DAgger (docs/agents.md, "A pixel agent").
 
-The student (:class:`agents.policies.PixelKeypointPolicy`) sees the eye-in-hand image and the goal's features,
+The student (:class:`agents.learn.policies.PixelKeypointPolicy`) sees the eye-in-hand image and the goal's features,
 never the current features. The teacher sees the features: a shipped feature agent (``--teacher zoo:sac``,
-:class:`AgentTeacher`, acting through :class:`agents.wrappers.ErrorScaledAction`) or a reference controller
+:class:`AgentTeacher`, acting through :class:`agents.learn.wrappers.ErrorScaledAction`) or a reference controller
 (``--teacher ibvs``, :class:`AnalyticTeacher`). Its command ``v`` at a state becomes the student's 7-D label
-``[direction, gain code]`` of :class:`agents.wrappers.LearnedGainAction`, so that the student's own action map
+``[direction, gain code]`` of :class:`agents.learn.wrappers.LearnedGainAction`, so that the student's own action map
 gives back ``v``. DAgger (Ross, Gordon and Bagnell, AISTATS 2011): iteration ``k`` runs episodes in which each
 step is the teacher's with probability ``beta_k = beta ** k`` (iteration 0: the teacher's own states) and the
 student's otherwise, labels every visited state with the teacher, adds them to the data of all earlier
 iterations, fits the student to all of it (mean-squared error of its deterministic action, plus a training-only
 read-out of its key points to the current features, ``--aux-weight``), and scores it on fixed validation starts
-with the v1 success test (``eval/curve.csv``, the columns of :mod:`agents.curves`).
+with the v1 success test (``eval/curve.csv``, the columns of :mod:`agents.learn.curves`).
 
-    python -m agents.distill run --teacher ibvs --image-size 84 84 --out runs/pixels-pf
+    python -m agents.learn.distill run --teacher ibvs --image-size 84 84 --out runs/pixels-pf
 
 Every iteration's data (``data/iter_K.npz``) and student (``iter_K/student.json`` + safetensors) are written
 atomically; running the same command again skips finished iterations (a larger ``--iterations`` continues),
-and a different setting is refused naming it. ``python -m agents.distill ship OUT`` puts the student with the best
+and a different setting is refused naming it. ``python -m agents.learn.distill ship OUT`` puts the student with the best
 validation success into ``agents/zoo/<env>/<robot>/pixels.json`` (``zoo:pixels``).
 """
 
 from __future__ import annotations
 
 import argparse
+import io
 import json
 import math
 import time
@@ -31,8 +32,19 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+import yaml
+from gymnasium import spaces
 
+import vs_gym  # noqa: F401
+from agents import set_torch_threads
+from agents.atomic import atomic_write
+from agents.bench.episodes import make_policy
+from agents.learn.curves import COLUMNS, validate, write_csv
+from agents.learn.safemodel import export, load_policy
+from agents.learn.wrappers import ErrorScaledAction, LearnedGainAction
+from agents.learn.zoo import ZOO_DIR, env_short, load_agent, observation_kwargs
 from agents.policyspec import PolicySpec
 from agents.seeds import VALIDATION, check_seed_range
 
@@ -45,9 +57,7 @@ SETTINGS = ("env_id", "robot", "teacher", "image_size", "episodes", "beta", "epo
 # ---------------------------------------------------------------------------------------------- pieces
 def make_env(cfg: dict[str, Any]) -> Any:
     """The student's env: the task of ``env_id`` on ``robot`` with pixel observations at ``image_size``."""
-    import gymnasium as gym
 
-    import vs_gym  # noqa: F401
 
     return gym.make(cfg["env_id"], robot=cfg["robot"], obs_mode="pixels", image_size=tuple(cfg["image_size"]),
                     max_episode_steps=cfg["max_steps"])
@@ -64,13 +74,10 @@ def teacher_observation(obs: dict[str, Any], model: Any) -> dict[str, np.ndarray
 
 
 class AgentTeacher:
-    """A shipped feature agent acting through :class:`agents.wrappers.ErrorScaledAction` (``zoo:sac``): its command
-    is ``a_T g(e)``, its label ``[a_T, code(g(e))]`` (the map's own ``floor``)."""
+    """A shipped feature agent acting through :class:`agents.learn.wrappers.ErrorScaledAction` (``zoo:sac``): its
+    command is ``a_T g(e)``, its label ``[a_T, code(g(e))]`` (the map's own ``floor``)."""
 
     def __init__(self, spec: str, env_id: str, robot: str) -> None:
-        from agents.wrappers import ErrorScaledAction
-        from agents.zoo import load_agent
-
         self.agent = load_agent(spec, env_id, robot=robot)
         if not isinstance(self.agent.action_map, ErrorScaledAction):
             raise ValueError(f"teacher {spec}: an agent teacher must act through ErrorScaledAction, it has "
@@ -100,8 +107,6 @@ class AnalyticTeacher:
     floor = 0.01
 
     def __init__(self, spec: str, env: Any, env_id: str) -> None:
-        from agents.evaluate import make_policy
-
         self.policy = make_policy(spec, env, env_id)
 
     def reset(self) -> None:
@@ -127,12 +132,11 @@ def make_teacher(spec: str | PolicySpec, env: Any, cfg: dict[str, Any]) -> Agent
 
 
 def build_student(env: Any, cfg: dict[str, Any]) -> Any:
-    """A fresh :class:`agents.policies.PixelKeypointPolicy` for ``env`` (pixels channel-first, as SB3 stores
-    images; 7-D actions of :class:`agents.wrappers.LearnedGainAction`)."""
+    """A fresh :class:`agents.learn.policies.PixelKeypointPolicy` for ``env`` (pixels channel-first, as SB3 stores
+    images; 7-D actions of :class:`agents.learn.wrappers.LearnedGainAction`)."""
     import torch
-    from gymnasium import spaces
 
-    from agents.policies import PixelKeypointPolicy
+    from agents.learn.policies import PixelKeypointPolicy
 
     space = env.observation_space
     h, w, c = space["pixels"].shape
@@ -226,9 +230,6 @@ def collect(env: Any, teacher: Any, policy: Any, gain_map: Any, beta: float, see
 
 # ---------------------------------------------------------------------------------------------- files
 def _save_npz(path: Path, data: dict[str, np.ndarray]) -> None:
-    import io
-
-    from agents.atomic import atomic_write
 
     buf = io.BytesIO()
     np.savez(buf, **data)
@@ -236,9 +237,8 @@ def _save_npz(path: Path, data: dict[str, np.ndarray]) -> None:
 
 
 def export_student(policy: Any, dest: Path, cfg: dict[str, Any], extra: dict[str, Any] | None = None) -> Path:
-    """``dest`` (``.json`` + ``.safetensors``, :mod:`agents.safemodel`) with the agent's action map and the
+    """``dest`` (``.json`` + ``.safetensors``, :mod:`agents.learn.safemodel`) with the agent's action map and the
     observation it needs (``observation_kwargs``); the JSON is written last, so its presence means complete."""
-    from agents.safemodel import export
 
     return export(SimpleNamespace(policy=policy), "ppo", dest,
                   extra={"action_map": {"class": "LearnedGainAction", "kwargs": {"floor": float(cfg["floor"])}},
@@ -247,8 +247,6 @@ def export_student(policy: Any, dest: Path, cfg: dict[str, Any], extra: dict[str
 
 
 def load_student(path: Path) -> Any:
-    from agents.safemodel import load_policy
-
     return load_policy(path)[0]
 
 
@@ -262,8 +260,6 @@ def _config(args: argparse.Namespace, floor: float) -> dict[str, Any]:
 
 
 def _check_config(out: Path, cfg: dict[str, Any]) -> None:
-    import yaml
-
     path = out / "config.yaml"
     if path.is_file():
         old = yaml.safe_load(path.read_text()) or {}
@@ -277,11 +273,7 @@ def _check_config(out: Path, cfg: dict[str, Any]) -> None:
 # ---------------------------------------------------------------------------------------------- the loop
 def distill(cfg: dict[str, Any], out: Path, log: Any = print) -> list[dict[str, Any]]:
     """Run (or continue) the distillation of ``cfg`` into ``out``; the validation rows of every iteration."""
-    import yaml
 
-    from agents.atomic import atomic_write
-    from agents.curves import COLUMNS, validate, write_csv
-    from agents.wrappers import LearnedGainAction
 
     iterations, episodes = int(cfg["iterations"]), int(cfg["episodes"])
     check_seed_range(int(cfg["seed"]), iterations * episodes, "training")
@@ -368,10 +360,7 @@ def best_iteration(out: Path) -> int:
 def ship(out: Path, zoo_dir: Path | None = None) -> Path:
     """Copy the best-validation student of ``out`` to ``<zoo>/<env>/<robot>/pixels.json`` (+ safetensors,
     ``pixels.config.yaml``, ``pixels.metadata.json``)."""
-    import yaml
 
-    from agents.atomic import atomic_write
-    from agents.zoo import ZOO_DIR, env_short
 
     out = Path(out)
     cfg = yaml.safe_load((out / "config.yaml").read_text())
@@ -382,7 +371,7 @@ def ship(out: Path, zoo_dir: Path | None = None) -> Path:
     meta = json.loads((out / f"iter_{k}" / "iteration.json").read_text())
     # each file atomic, the agent's JSON last: where it is, the agent is complete
     atomic_write(dest / "pixels.metadata.json", json.dumps(
-        {"method": "DAgger distillation (agents/distill.py)", "teacher": cfg["teacher"], "iteration": k,
+        {"method": "DAgger distillation (agents/learn/distill.py)", "teacher": cfg["teacher"], "iteration": k,
          "samples": meta["samples"], "timesteps": meta["timesteps"], "wall_clock_s": meta["wall_clock_s"],
          "validation": meta["row"], "trained_on_robot": cfg["robot"], "run": out.name}, indent=2))
     atomic_write(dest / "pixels.config.yaml", yaml.safe_dump(
@@ -397,10 +386,7 @@ def ship(out: Path, zoo_dir: Path | None = None) -> Path:
 def record(agent_json: Path, dest: Path, env_id: str, robot: str = "free", n: int = 6) -> Path:
     """Observations of ``n`` validation starts and the shipped agent's raw actions on them (``tests/data``: the
     test that the shipped files still predict what they predicted when shipped)."""
-    import gymnasium as gym
 
-    import vs_gym  # noqa: F401
-    from agents.zoo import load_agent, observation_kwargs
 
     env = gym.make(env_id, robot=robot, **observation_kwargs(str(agent_json), env_id, robot))
     try:
@@ -416,7 +402,7 @@ def record(agent_json: Path, dest: Path, env_id: str, robot: str = "free", n: in
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m agents.distill", description=__doc__.split("\n\n")[0])
+    parser = argparse.ArgumentParser(prog="python -m agents.learn.distill", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command")
     p = sub.add_parser("run", help="distil (or continue distilling) a pixel agent")
     p.add_argument("--env", default="vs_gym/PointsFace-v1")
@@ -450,8 +436,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         path = ship(Path(a.out))
         print(path)
         if a.record:
-            import yaml
-
             cfg = yaml.safe_load((Path(a.out) / "config.yaml").read_text())
             print(record(path, Path(a.record), cfg["env_id"], cfg["robot"]))
         return 0
@@ -467,7 +451,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--beta must lie in [0, 1], got {a.beta}")
     if min(a.image_size) < 16:
         parser.error(f"--image-size sides must be >= 16, got {a.image_size}")
-    from agents import set_torch_threads
 
     set_torch_threads(a.threads)
     probe = make_env({"env_id": a.env, "robot": a.robot, "image_size": a.image_size, "max_steps": a.max_steps})

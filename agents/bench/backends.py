@@ -3,7 +3,7 @@ Ray needed) and ``ray`` (Ray tasks on a local Ray, ``ray.init(num_cpus=N)``, or 
 ``--address auto|HOST:PORT``; ``pip install -e '.[distributed]'``).
 
 Evaluation work is a list of *cells* (suite, policy); with Ray each cell is split into at most ``workers`` chunks
-of consecutive episodes, every chunk one task (a fresh env and policy, as :func:`agents.evaluate.run_episodes`),
+of consecutive episodes, every chunk one task (a fresh env and policy, as :func:`agents.bench.episodes.run_episodes`),
 and the records are put back in episode order: the results are those of ``--backend local`` up to the measured
 timing fields. Every Ray worker pins torch, OpenMP and MKL to one thread, so step times stay honest.
 
@@ -15,14 +15,19 @@ the end and :class:`TasksFailed` carries their results and names the failed ones
 from __future__ import annotations
 
 import contextlib
+import logging
 import os
 import socket
+import tempfile
 import time
 from collections import Counter
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
+
+from agents import set_torch_threads
+from agents.bench.episodes import evaluate_policy, make_result, run_episodes
 
 BACKENDS = ("local", "ray")
 #: seconds to wait for a TCP connection to a Ray cluster's address before calling it unreachable
@@ -145,7 +150,6 @@ def _ray_current_cluster() -> str | None:
     env = os.environ.get("RAY_ADDRESS")
     if env and env != "auto":
         return env
-    import tempfile
 
     for base in {os.environ.get("RAY_TMPDIR") or "", tempfile.gettempdir(), "/tmp"}:
         f = Path(base or "/tmp") / "ray" / "ray_current_cluster"
@@ -182,7 +186,6 @@ def resolve_address(address: str, timeout: float = CONNECT_TIMEOUT_S) -> str:
 def init_ray(spec: BackendSpec) -> bool:
     """``ray.init`` for ``spec`` (a local Ray of ``workers`` CPUs whose workers import this checkout, or the cluster
     at ``spec.address``); every worker gets :data:`WORKER_ENV`. False when Ray was already initialised here."""
-    import logging
 
     import ray
 
@@ -191,7 +194,7 @@ def init_ray(spec: BackendSpec) -> bool:
     env_vars = dict(WORKER_ENV)
     kw: dict[str, Any] = {}
     if spec.address is None:
-        root = str(Path(__file__).resolve().parent.parent)  # local workers import the driver's packages
+        root = str(Path(__file__).resolve().parents[2])  # local workers import the driver's packages
         env_vars["PYTHONPATH"] = os.pathsep.join(p for p in (root, os.environ.get("PYTHONPATH", "")) if p)
         kw["num_cpus"] = spec.workers or os.cpu_count() or 1
         kw["include_dashboard"] = False
@@ -220,7 +223,6 @@ def _prepare_worker(cwd: str) -> None:
     output folders), where this machine has it."""
     for k, v in WORKER_ENV.items():
         os.environ[k] = v
-    from agents import set_torch_threads
 
     set_torch_threads(1)
     if os.path.isdir(cwd):
@@ -231,7 +233,6 @@ def _chunk_task(cwd: str, suite: Any, spec: str, indices: list[int], record: boo
                 policy_kwargs: dict[str, Any] | None) -> tuple[list[dict], list[dict], float]:
     """One Ray task: episodes ``indices`` of a cell, and the task's wall clock."""
     _prepare_worker(cwd)
-    from agents.evaluate import run_episodes
 
     t0 = time.perf_counter()
     eps, trajs = run_episodes(suite, spec, indices, record, policy_kwargs)
@@ -267,11 +268,10 @@ def cell_name(c: Cell) -> str:
 
 def evaluate_cells(cells: Sequence[Cell], backend: BackendSpec | None = None,
                    log: Callable[[str], None] | None = None) -> tuple[list[dict[str, Any]], list[float]]:
-    """Results of ``cells`` in order (as :func:`agents.evaluate.evaluate_policy`), and each cell's seconds of
+    """Results of ``cells`` in order (as :func:`agents.bench.episodes.evaluate_policy`), and each cell's seconds of
     work (local: its wall clock; Ray: the sum of its tasks' wall clocks). A cell that fails (an exception, or a Ray
     worker lost after the retries; Ray: any of its chunks) does not stop the others: :class:`TasksFailed` at the
     end, its tasks the cells (names ``SUITE:POLICY``, ``results`` the cells' results, ``seconds`` theirs)."""
-    from agents.evaluate import evaluate_policy, make_result
 
     backend = backend or BackendSpec()
     names = _unique([cell_name(c) for c in cells])

@@ -18,6 +18,8 @@ import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices, VecEnvObs, VecEnvStepReturn
 
+import vs_gym  # noqa: F401  (registers the ids)
+
 #: the per-env info keys copied into SB3's list of info dicts (the scalars of VisualServoEnv's info)
 INFO_KEYS = ("is_success", "termination_reason", "feature_error_px", "min_fov_margin_px", "hold_steps",
              "pose_error_m", "pose_error_rad", "steps")
@@ -30,14 +32,12 @@ class NativeVecEnv(VecEnv):
 
     def __init__(self, env_id: str, n_envs: int, seed: int | None = None,
                  reward_wrappers: Sequence[tuple[type, dict[str, Any]]] = (), **env_kwargs: Any) -> None:
-        import vs_gym  # noqa: F401  (registers the ids)
-
         self.venv = gym.make_vec(env_id, num_envs=n_envs, vectorization_mode="vector_entry_point", **env_kwargs)
         self.batch = self.venv.unwrapped
         super().__init__(n_envs, self.batch.single_observation_space, self.batch.single_action_space)
         self._reward_fns, self._action_maps = [], []
         for cls, kw in reward_wrappers:
-            if "transform" in vars(cls):  # an agent-side action map (agents.wrappers), vectorised
+            if "transform" in vars(cls):  # an agent-side action map (agents.learn.wrappers), vectorised
                 self._action_maps.append(cls(_BatchView(self.batch), **kw).transform)
             elif "compute_reward" in vars(cls):
                 self._reward_fns.append(cls(_BatchView(self.batch), **kw).compute_reward)
@@ -130,8 +130,8 @@ class NativeVecEnv(VecEnv):
 
 
 class _BatchView(gym.Env):
-    """What a reward wrapper (e.g. :class:`agents.train.ShapedReward`) or an action map
-    (:class:`agents.wrappers.ErrorScaledAction`) reads of its env, for the batch: the single spaces, ``scenario``
+    """What a reward wrapper (e.g. :class:`agents.learn.train.ShapedReward`) or an action map
+    (:class:`agents.learn.wrappers.ErrorScaledAction`) reads of its env, for the batch: the single spaces, ``scenario``
     and the vectorised ``error_px``."""
 
     def __init__(self, batch: Any) -> None:

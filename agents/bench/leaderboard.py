@@ -4,7 +4,7 @@ This module is the one writer of that page and of ``docs/figures/leaderboard/``.
 (:data:`SECTIONS`), each a function of the run (:class:`Board`) that returns Markdown; later material (learning
 curves, per-tier plots, ...) is added by registering a section, never by a second script::
 
-    from agents.leaderboard import register_section
+    from agents.bench.leaderboard import register_section
 
     @register_section("learning-curves", order=200)
     def learning_curves(board):
@@ -24,29 +24,24 @@ import json
 import os
 import platform
 import shlex
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+import baselines
 from agents.atomic import atomic_write
-from agents.compare import COLUMN_NOTE, plot_success, table_rows
-from agents.curves import DEFAULT_CSV
-from agents.evaluate import (
-    SUITE_DIR,
-    TIERS,
-    Suite,
-    _jsonable,
-    available_suites,
-    evaluate_policy,
-    load_suite,
-    make_policy,
-    make_suite_env,
-    policy_label,
-    policy_observation,
-    with_episodes,
-)
+from agents.bench.backends import Cell, TasksFailed, add_backend_arguments, backend_of, evaluate_cells
+from agents.bench.compare import COLUMN_NOTE, plot_success, table_rows
+from agents.bench.episodes import evaluate_policy, make_policy, policy_label, policy_observation
+from agents.bench.results import jsonable
+from agents.bench.suites import SUITE_DIR, TIERS, Suite, available_suites, load_suite, make_suite_env, with_episodes
+from agents.learn.curves import DEFAULT_CSV, aggregate, aggregate_markdown, plot, read_csv
+from agents.learn.zoo import read_run_config, resolve_model_path, zoo_path
 from agents.policyspec import ZOO_NAMES, ZOO_PREFIX, PolicySpec
 
 PAGE = "leaderboard.md"
@@ -75,7 +70,7 @@ class Board:
     date: str
     machine: str
     episodes: int | None = None
-    curves: Path | None = None  # the learning-curve CSV (agents.curves), None: no such section
+    curves: Path | None = None  # the learning-curve CSV (agents.learn.curves), None: no such section
 
     @property
     def figures_dir(self) -> Path:
@@ -111,8 +106,6 @@ def register_section(name: str, order: int = 100) -> Callable[[Callable[[Board],
 
 # ---------------------------------------------------------------------------------------------- policies
 def default_policies() -> list[str]:
-    import baselines
-
     return [*baselines.POLICIES, *(f"{ZOO_PREFIX}{a}" for a in ZOO_NAMES)]
 
 
@@ -122,8 +115,6 @@ def applicability(spec: str | PolicySpec, suite: Suite, target: Any, obs_mode: s
     ``PATH.zip`` is not checked before it is loaded."""
     ps = PolicySpec.parse(spec)
     if ps.has_description:
-        from agents.zoo import read_run_config, resolve_model_path, zoo_path
-
         if ps.kind == "zoo":
             try:
                 path = zoo_path(suite.env_id, ps.name, suite.robot)  # shipped by env, robot: agents/zoo/<env>/<robot>
@@ -144,7 +135,6 @@ def applicability(spec: str | PolicySpec, suite: Suite, target: Any, obs_mode: s
         return None
     if ps.kind == "zip":
         return None
-    import baselines
 
     cls = baselines.policy_class(ps.name)
     if not cls.supports(target):
@@ -202,8 +192,6 @@ def run_suite(suite: Suite, specs: list[str], log: Callable[[str], None] = print
 
 
 def machine_info() -> str:
-    import numpy as np
-
     try:
         from importlib.metadata import version
 
@@ -241,11 +229,10 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
                 backend: Any = None, curves: str | Path | None = None) -> tuple[str, dict[str, Path]]:
     """Run and write the page (``out/leaderboard.md``, figures under ``out/figures/leaderboard/``, optionally the
     JSON of all results, and with ``readme`` the README's summary block); returns (Markdown, written paths). Checks
-    every input before the first episode. ``backend`` (:class:`agents.backends.BackendSpec`, default local): with
+    every input before the first episode. ``backend`` (:class:`agents.bench.backends.BackendSpec`, default local): with
     Ray every (suite, policy) cell's episodes run as parallel tasks, and a suite's wall clock is its applicability
     check plus its tasks' seconds. ``curves``: the learning-curve CSV of the "Learning curves" section (default
     ``benchmarks/results/learning_curves.csv`` where it exists; a given path must exist)."""
-    from agents.backends import Cell, TasksFailed, evaluate_cells
 
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -265,8 +252,6 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
         raise FileNotFoundError(f"--curves {curves}: no such file")
     curves_path = Path(curves) if curves is not None else (DEFAULT_CSV if DEFAULT_CSV.is_file() else None)
     if curves_path is not None:
-        from agents.curves import read_csv
-
         read_csv(curves_path)  # a bad file fails before the first episode
     chosen = resolve_suites(suites)
     chosen = [with_episodes(s, min(episodes, s.episodes)) if episodes is not None else s for s in chosen]
@@ -311,7 +296,7 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
                 "suites": [{"suite": asdict(r.suite),
                             "wall_clock_s": r.wall_s, "skipped": r.skipped,
                             "results": r.results} for r in runs]}
-        atomic_write(paths["json"], json.dumps(_jsonable(body), indent=2))
+        atomic_write(paths["json"], json.dumps(jsonable(body), indent=2))
     if partial is not None:
         raise partial
     return md, paths
@@ -333,7 +318,7 @@ def _header(board: Board) -> str:
     return "\n".join([
         "# vs-gym leaderboard",
         "",
-        "<!-- generated by `vs-gym leaderboard` (agents/leaderboard.py); do not edit by hand -->",
+        "<!-- generated by `vs-gym leaderboard` (agents/bench/leaderboard.py); do not edit by hand -->",
         "",
         f"Produced by `{board.command}` on {board.date}.",
         "",
@@ -445,7 +430,6 @@ def curves_markdown(board: Board, readme_dir: Path | None = None) -> str | None:
     rliable). Links relative to the page, or to ``readme_dir``. None without a CSV."""
     if board.curves is None:
         return None
-    from agents.curves import aggregate, aggregate_markdown, plot, read_csv
 
     rows = read_csv(board.curves)
     if not rows:
@@ -457,7 +441,8 @@ def curves_markdown(board: Board, readme_dir: Path | None = None) -> str | None:
         os.path.relpath(fig, readme_dir).replace(os.sep, "/")
     lines = [f"Validation success (v1 test; the same {rows[0]['episodes']} validation starts at every evaluation, "
              f"seeds of `agents/seeds.py`'s validation range, never a suite's) against environment steps, from "
-             f"`{board.curves.as_posix()}` (written by `python -m agents.curves collect RUN ...`; figure and table "
+             f"`{board.curves.as_posix()}` (written by `python -m agents.learn.curves collect RUN ...`; figure and "
+             "table "
              "also by `python3 benchmarks/plot_learning_curves.py`). Band: 95 % bootstrap interval over seeds.",
              "", f"![learning curves]({link})", "",
              "Final validation success over seeds: interquartile mean (IQM) with a stratified-bootstrap 95 % "
@@ -507,16 +492,12 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
     p.add_argument("--curves", default=None, metavar="CSV",
                    help=f"learning-curve CSV of the 'Learning curves' section (default {DEFAULT_CSV} if present)")
 
-    from agents.backends import add_backend_arguments
 
     add_backend_arguments(p, "every (suite, policy) cell's episodes")
     p.set_defaults(func=lambda a: guard(_main, a))
 
 
 def _main(a: argparse.Namespace) -> int:
-    import sys
-
-    from agents.backends import backend_of
 
     backend = backend_of(a)
     md, paths = leaderboard(_split(a.suites), _split(a.policies), a.episodes, Path(a.out),

@@ -14,6 +14,9 @@ from typing import Any
 
 import numpy as np
 
+from vs_gym.imaging import views
+from vs_gym.imaging.views import VideoRecorder
+
 
 def video_path(folder: str | Path, label: str, episode: int) -> Path:
     """``folder/<label>_ep<episode>.mp4``."""
@@ -21,18 +24,14 @@ def video_path(folder: str | Path, label: str, episode: int) -> Path:
 
 
 class EpisodeVideo:
-    """The ``on_step(env, info)`` hook of :func:`agents.evaluate.run_episode` that films the episode."""
+    """The ``on_step(env, info)`` hook of :func:`agents.bench.episodes.run_episode` that films the episode."""
 
     def __init__(self, path: str | Path, label: str, fps: float) -> None:
-        from vs_gym.imaging.views import VideoRecorder
-
         self.label = label
         self.recorder = VideoRecorder(path, fps)
         self.trail: list[np.ndarray] = []
 
     def __call__(self, env: Any, info: dict[str, Any]) -> None:
-        from vs_gym.imaging import views
-
         self.trail.append(views.current_keypoints_px(env))
         caption = f"{self.label}  step {int(info['steps'])}  error {float(info['feature_error_px']):.1f} px"
         self.recorder.add(views.composite(env, self.trail, caption))

@@ -17,11 +17,11 @@ A sweep config::
     eval_episodes: 10
     save_freq: 5000
 
-Every grid point is a trial trained by :func:`agents.train.train` into ``OUT/<trial>/``, the trial's name a
+Every grid point is a trial trained by :func:`agents.learn.train.train` into ``OUT/<trial>/``, the trial's name a
 deterministic function of its grid point. A failed trial is reported and the others finish; a rerun skips the
 finished trials (``metadata.json`` not interrupted, ``model.zip``) and resumes interrupted ones from their newest
 checkpoint. ``OUT/summary.md`` and ``OUT/summary.json`` list trial, status, final success rate and wall clock. With
-Ray, a trial whose worker is lost is retried (:data:`agents.backends.MAX_RETRIES`); one lost for good is a failed
+Ray, a trial whose worker is lost is retried (:data:`agents.bench.backends.MAX_RETRIES`); one lost for good is a failed
 trial like any other: the finished ones are written, each failed one is named on one line, exit status 1.
 """
 
@@ -40,10 +40,17 @@ from typing import Any
 
 import yaml
 
+import vs_gym
 from agents import ALGOS
+from agents.atomic import atomic_write
+from agents.bench.backends import TasksFailed, add_backend_arguments, backend_of, run_tasks
+from agents.bench.suites import check_name
+from agents.configfile import read_mapping
+from agents.learn.train import TrainingInterrupted, latest_checkpoint, load_hyperparams, train
+from agents.learn.zoo import env_short
 
 #: sweep configs shipped with the package (agents/sweeps links to configs/sweeps in a checkout)
-SWEEP_DIR = Path(__file__).resolve().parent / "sweeps"
+SWEEP_DIR = Path(__file__).resolve().parents[1] / "sweeps"
 AXES = ("algo", "env", "robot", "seed", "n_timesteps")
 SWEEP_KEYS = ("name", "description", *AXES, "env_kwargs", "hyperparams", "grid", "n_envs", "eval_freq",
               "eval_episodes", "save_freq")
@@ -52,7 +59,7 @@ ROBOTS = ("free", "panda")
 
 @dataclass(frozen=True)
 class Trial:
-    """One grid point: what :func:`agents.train.train` gets."""
+    """One grid point: what :func:`agents.learn.train.train` gets."""
 
     name: str
     algo: str
@@ -94,10 +101,6 @@ def _pos_int(v: Any, what: str, zero: bool = False) -> int:
 def load_sweep(path: str | Path) -> Sweep:
     """Read and validate a sweep config (or a shipped sweep by name): every problem, unknown keys included, is a
     ValueError naming the file and key, raised before anything runs."""
-    import vs_gym
-    from agents.configfile import read_mapping
-    from agents.evaluate import check_name
-    from agents.zoo import env_short
 
     path, data = read_mapping(path, SWEEP_DIR, "sweep", "sweep config", SWEEP_KEYS, available_sweeps,
                               "algo, env, seed, ...")
@@ -165,7 +168,6 @@ def load_sweep(path: str | Path) -> Sweep:
 # ---------------------------------------------------------------------------------------------- running
 def trial_state(out: Path) -> str:
     """``done`` (finished), ``interrupted`` (a checkpoint to resume), ``new`` (nothing usable: start afresh)."""
-    from agents.train import latest_checkpoint
 
     meta = out / "metadata.json"
     if (out / "model.zip").is_file() and meta.is_file():
@@ -189,8 +191,6 @@ def _read_meta(out: Path) -> dict[str, Any]:
 def run_trial(trial: Trial, root: str) -> dict[str, Any]:
     """Train one trial into ``root/<name>`` (resume or skip as its state says); a row of the summary, never
     raises (a failure is ``status: failed`` with the error, also written to ``<name>/error.txt``)."""
-    from agents.atomic import atomic_write
-    from agents.train import TrainingInterrupted, load_hyperparams, train
 
     out = Path(root) / trial.name
     state = trial_state(out)
@@ -255,8 +255,6 @@ def sweep(config: str | Path, out: str | Path | None = None, backend: Any = None
           log: Any = print) -> tuple[list[dict[str, Any]], dict[str, Path]]:
     """Run every trial of the sweep ``config`` (local: one after another; Ray: one task per trial, ``n_envs`` CPUs
     each); write ``OUT/summary.{md,json}`` (default ``OUT``: ``runs/sweeps/<name>``). Returns (rows, paths)."""
-    from agents.atomic import atomic_write
-    from agents.backends import TasksFailed, run_tasks
 
     sw = load_sweep(config)
     out = Path(out) if out else Path("runs") / "sweeps" / sw.name
@@ -270,7 +268,6 @@ def sweep(config: str | Path, out: str | Path | None = None, backend: Any = None
     def done(i: int, row: dict[str, Any]) -> None:
         log(f"sweep: {row['trial']}: {row['status']}" + (f" ({row['error']})" if row["error"] else ""))
 
-    from agents.train import TrainingInterrupted
 
     try:
         rows = run_tasks(run_trial, [(t, str(out.resolve())) for t in sw.trials], backend,
@@ -290,8 +287,6 @@ def sweep(config: str | Path, out: str | Path | None = None, backend: Any = None
 
 # ---------------------------------------------------------------------------------------------- CLI
 def add_parser(subparsers: Any, guard: Any) -> None:
-    from agents.backends import add_backend_arguments
-
     p = subparsers.add_parser("sweep", help="a grid of training runs from configs/sweeps/<name>.yaml",
                               description="Train every grid point of a sweep config into OUT/<trial>/; a rerun skips "
                                           "finished trials and resumes interrupted ones; prints a summary table.")
@@ -302,9 +297,6 @@ def add_parser(subparsers: Any, guard: Any) -> None:
 
 
 def _main(a: argparse.Namespace) -> int:
-    from agents.backends import backend_of
-    from agents.train import TrainingInterrupted
-
     backend = backend_of(a)
     load_sweep(a.config)  # refuse a bad config before Ray starts
     try:

@@ -1,27 +1,36 @@
 """Shipped agents and loading saved agents as policies.
 
 The zoo is laid out by env and robot: ``agents/zoo/<env-short>/<robot>/<algo>.json`` + ``<algo>.safetensors``
-(:mod:`agents.safemodel`: loaded without unpickling), with ``<algo>.config.yaml`` and ``<algo>.metadata.json``.
+(:mod:`agents.learn.safemodel`: loaded without unpickling), with ``<algo>.config.yaml`` and ``<algo>.metadata.json``.
 ``zoo:<algo>`` resolves by the env id and the env's robot. A ``PATH.zip`` (SB3) is unpickled on load: it can run
 code, so load only models you trust.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import pickle
 import sys
+import zipfile
 from pathlib import Path
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import yaml
 
+import vs_gym
 from agents import ALGOS, algo_class, checkpoint_sidecar, checkpoint_steps
+from agents.atomic import atomic_write
+from agents.configfile import env_wrappers
+from agents.learn import curves
+from agents.learn.safemodel import export, load_policy, read_description
+from agents.learn.wrappers import action_map_of, build_action_map
 from agents.policyspec import ZOO_NAMES, PolicySpec
 from vs_gym.env import ROBOTS
 
-ZOO_DIR = Path(__file__).resolve().parent / "zoo"
+ZOO_DIR = Path(__file__).resolve().parents[1] / "zoo"
 #: env keyword arguments an agent description may set for what it observes (``observation_kwargs``): they change
 #: the observation only, never the task (starts, dynamics, features, success test)
 OBSERVATION_KWARGS = ("obs_mode", "image_size")
@@ -29,7 +38,6 @@ OBSERVATION_KWARGS = ("obs_mode", "image_size")
 
 def env_short(env_id: str) -> str:
     """Short name of an env id: ``vs_gym/PointsFace-v1`` -> ``pointsface``."""
-    import vs_gym
 
     if env_id in vs_gym.ENV_SCENARIOS:
         return vs_gym.ENV_SCENARIOS[env_id]
@@ -76,7 +84,6 @@ def observation_kwargs(spec: str | PolicySpec, env_id: str, robot: str = "free")
     if not ps.has_description:
         return {}
     path = resolve_model_path(ps, env_id, robot)
-    from agents.safemodel import read_description
 
     kw = read_description(path).get("observation_kwargs") or {}
     if not isinstance(kw, dict) or set(kw) - set(OBSERVATION_KWARGS):
@@ -144,7 +151,7 @@ class AgentPolicy:
         self.model = model
         self.obs_rms = obs_rms
         self.name = name
-        self.action_map = action_map  # agents.wrappers: the agent's own action map (None: actions as they are)
+        self.action_map = action_map  # agents.learn.wrappers: the agent's own action map (None: actions as they are)
 
     def reset(self) -> None:
         """Agents here are stateless (MLP policies)."""
@@ -176,12 +183,8 @@ def _action_map(spec: dict[str, Any] | None, env: Any, env_id: str, robot: str) 
     """The agent's action map around ``env`` (a fresh ``gym.make(env_id, robot=robot)`` when none is given)."""
     if not spec:
         return None
-    from agents.wrappers import build_action_map
 
     if env is None:
-        import gymnasium as gym
-
-        import vs_gym  # noqa: F401
 
         env = gym.make(env_id, robot=robot)
     return build_action_map(spec, env)
@@ -196,8 +199,6 @@ def load_agent(spec: str | PolicySpec, env_id: str, env: Any = None, robot: str 
     spec = ps.text
     path = resolve_model_path(ps, env_id, robot)
     if ps.has_description:
-        from agents.safemodel import load_policy
-
         policy, obs_rms, desc = load_policy(path)
         return AgentPolicy(policy, obs_rms, name=spec, action_map=_action_map(desc.get("action_map"), env, env_id,
                                                                               robot))
@@ -209,7 +210,6 @@ def load_agent(spec: str | PolicySpec, env_id: str, env: Any = None, robot: str 
     kw: dict[str, Any] = {"device": "cpu"}
     if algo in ("sac", "td3"):
         kw["custom_objects"] = {"replay_buffer_class": None, "replay_buffer_kwargs": {}}
-    import zipfile
 
     if not zipfile.is_zipfile(path):
         raise ValueError(f"{path} is not a model: not an SB3 zip file")
@@ -233,8 +233,6 @@ def load_agent(spec: str | PolicySpec, env_id: str, env: Any = None, robot: str 
 
 def run_action_map(cfg: dict[str, Any]) -> dict[str, Any] | None:
     """The action map (``{"class", "kwargs"}``) among a run config's ``env_wrapper`` classes, or None."""
-    from agents.configfile import env_wrappers
-    from agents.wrappers import action_map_of
 
     return action_map_of(env_wrappers((cfg.get("hyperparams") or {}).get("env_wrapper")))
 
@@ -267,8 +265,6 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
     return on the validation starts), or a ``checkpoints/ckpt_<N>_steps.zip``; each with its own VecNormalize
     statistics. ``robot``: ship under another robot than the one trained on (a transferred agent; its metadata says
     ``trained_on_robot``). Returns the model file written."""
-    from agents import curves
-    from agents.atomic import atomic_write
 
     run_dir = Path(run_dir)
     cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
@@ -319,7 +315,6 @@ def convert_zip(model_zip: str | Path, dest: str | Path, algo: str, vecnormalize
     """A trusted SB3 zip (+ its VecNormalize pickle) -> ``dest`` (``<algo>.json`` + ``<algo>.safetensors``), with
     the agent's ``action_map`` (:func:`run_action_map`) recorded. This unpickles the inputs: run it only on your
     own models."""
-    from agents.safemodel import export
 
     kw: dict[str, Any] = {"device": "cpu"}
     if algo in ("sac", "td3"):
@@ -334,11 +329,10 @@ def convert_zip(model_zip: str | Path, dest: str | Path, algo: str, vecnormalize
 
 
 def main(argv: list[str] | None = None) -> int:
-    """``python -m agents.zoo ship RUN_DIR [--checkpoint best|CKPT] [--format safe|zip]`` or
-    ``python -m agents.zoo convert MODEL.zip --algo sac --out DIR/sac.json [--vecnormalize PKL]``."""
-    import argparse
+    """``python -m agents.learn.zoo ship RUN_DIR [--checkpoint best|CKPT] [--format safe|zip]`` or
+    ``python -m agents.learn.zoo convert MODEL.zip --algo sac --out DIR/sac.json [--vecnormalize PKL]``."""
 
-    parser = argparse.ArgumentParser(prog="python -m agents.zoo")
+    parser = argparse.ArgumentParser(prog="python -m agents.learn.zoo")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("ship", help="put a run's model into agents/zoo/<env>/<robot>/")
     p.add_argument("run_dir")

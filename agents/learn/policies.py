@@ -1,7 +1,7 @@
 """Importable SB3 pieces named by dotted path in ``configs/agents/<algo>.yaml`` (RL Baselines3 Zoo format).
 
 The Zoo evaluates ``policy_kwargs`` strings in its own namespace, so a custom feature extractor is reached through
-a policy class named by its dotted path (``policy: agents.policies.SACErrorPolicy``), whose default extractor is
+a policy class named by its dotted path (``policy: agents.learn.policies.SACErrorPolicy``), whose default extractor is
 :class:`ErrorFeatures`. Importing this module imports torch and Stable-Baselines3.
 """
 
@@ -9,12 +9,15 @@ from __future__ import annotations
 
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import torch
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, NatureCNN
 from stable_baselines3.ppo.policies import MultiInputPolicy as _PPOMultiInput
 from stable_baselines3.sac.policies import MultiInputPolicy as _SACMultiInput
 from stable_baselines3.td3.policies import MultiInputPolicy as _TD3MultiInput
+
+import vs_gym  # noqa: F401
 
 
 def error_scale(env: Any) -> list[float]:
@@ -38,9 +41,7 @@ def error_scale(env: Any) -> list[float]:
 
 def env_error_scale(env_id: str, env_kwargs: dict[str, Any] | None = None) -> list[float]:
     """:func:`error_scale` of a fresh ``gym.make(env_id, **env_kwargs)`` (robot ``free`` by default)."""
-    import gymnasium as gym
 
-    import vs_gym  # noqa: F401
 
     env = gym.make(env_id, **{"robot": "free", **(env_kwargs or {})})
     try:
@@ -52,9 +53,7 @@ def env_error_scale(env_id: str, env_kwargs: dict[str, Any] | None = None) -> li
 def env_for_dimension(dim: int) -> str:
     """The registered vs-gym env id whose goal has ``dim`` features (the fallback when neither ``scale`` nor
     ``env_id`` is given, e.g. the RL Zoo's Optuna samplers replace ``policy_kwargs`` wholesale)."""
-    import gymnasium as gym
 
-    import vs_gym
 
     found = []
     for env_id in vs_gym.ENV_IDS:
@@ -175,8 +174,8 @@ class KeypointGoalFeatures(BaseFeaturesExtractor):
 
 class PixelKeypointPolicy(_PPOMultiInput):
     """An actor-critic ``MultiInputPolicy`` with :class:`KeypointGoalFeatures` (image + goal): the pixel agent
-    distilled by :mod:`agents.distill` (its deterministic action is the mean, 7-D with
-    :class:`agents.wrappers.LearnedGainAction`)."""
+    distilled by :mod:`agents.learn.distill` (its deterministic action is the mean, 7-D with
+    :class:`agents.learn.wrappers.LearnedGainAction`)."""
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:
         kwargs.setdefault("features_extractor_class", KeypointGoalFeatures)

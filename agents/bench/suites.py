@@ -1,0 +1,278 @@
+"""Evaluation suites: the suite type, its YAML loader and the starts files it may name.
+
+A suite (``configs/suites/*.yaml``) names ``env_id``, ``env_kwargs`` (which may name a ``scenario``) and either a
+seed range (``seed``, ``episodes``: the starts are the env's own samples after ``reset(seed=seed+i)``) or an explicit
+list of starts (``starts: file.json|file.npz``, relative to the suite file: 4x4 ``initial_pose`` matrices ``cTo``,
+optionally with ``goal_pose``). Either way episode ``i`` resets with ``seed + i`` and
+``options={"initial_pose": cTo}`` (plus ``goal_pose``), so every policy sees the same starts, and every episode
+record carries its ``initial_pose``: it can be replayed alone. :func:`agents.bench.episodes.evaluate_policy` is a pure
+function of (suite, policy): same inputs, same outputs (up to the measured compute time).
+"""
+
+from __future__ import annotations
+
+import difflib
+import functools
+import json
+import re
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+import vs_gym
+from agents.configfile import read_mapping
+from agents.learn.zoo import env_short
+from agents.seeds import SUITE
+from vs_gym.env import ROBOTS
+from vs_gym.geometry import as_rigid_pose
+from vs_gym.scenarios import ScenarioError, load_scenario
+
+#: suite YAMLs shipped with the package (agents/suites links to configs/suites in a checkout)
+SUITE_DIR = Path(__file__).resolve().parents[1] / "suites"
+#: difficulty tiers, in leaderboard order; a suite's tier is its ``tier`` key, else the last ``-`` part of its name
+#: when that is a tier (``pointsface-free-hard``), else ``easy``
+TIERS = ("easy", "hard", "occluded", "rendered")
+_SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
+
+
+@dataclass(frozen=True)
+class Suite:
+    """A fixed evaluation set: env id and kwargs, base seed, episode count, optionally an explicit starts file."""
+
+    name: str
+    env_id: str
+    env_kwargs: dict[str, Any] = field(default_factory=dict)
+    seed: int = 0
+    episodes: int = 50
+    max_steps: int | None = None
+    description: str = ""
+    starts: str | None = None  # resolved path of the starts file (.json/.npz); None: seeded env samples
+    tier: str = ""
+
+    @property
+    def robot(self) -> str:
+        return str(self.env_kwargs.get("robot", "panda"))
+
+    @property
+    def tier_name(self) -> str:
+        if self.tier:
+            return self.tier
+        last = self.name.rsplit("-", 1)[-1]
+        return last if last in TIERS else "easy"
+
+
+SUITE_KEYS = ("name", "description", "env_id", "env_kwargs", "seed", "episodes", "max_steps", "starts", "tier")
+
+
+def available_suites() -> list[str]:
+    """Names of the shipped suites (:data:`SUITE_DIR`)."""
+    return sorted(q.stem for q in SUITE_DIR.glob("*.yaml"))
+
+
+def check_name(name: str, what: str = "suite name") -> str:
+    """``name`` if it is a plain file name (letters, digits, ``_ . + -``; no path components), else ValueError: a
+    name becomes a file or folder name under an output directory and must not escape it."""
+    if not isinstance(name, str) or not _SAFE_NAME.fullmatch(name) or ".." in name:
+        raise ValueError(f"{what} {name!r} must be a plain file name (letters, digits, _ . + -; no '/' or '..')")
+    return name
+
+
+def load_suite(path: str | Path) -> Suite:
+    """Read and validate a suite YAML, or a shipped suite by name (:data:`SUITE_DIR`): FileNotFoundError (naming
+    the shipped suites) when there is no such file or its starts file is missing, ValueError (ScenarioError for a
+    bad scenario) with the file name and the key on any other problem."""
+
+    # a shipped suite by name (e.g. "pointsface-free-easy") or a path
+    path, data = read_mapping(path, SUITE_DIR, "suite", "suite file", sorted(SUITE_KEYS), available_suites,
+                              "env_id, env_kwargs, seed, episodes")
+
+    env_id = data.get("env_id")
+    if not isinstance(env_id, str) or env_id not in gym.registry:
+        raise ValueError(f"suite {path}: env_id {env_id!r} is not a registered env id")
+    kw = data.get("env_kwargs") or {}
+    if not isinstance(kw, dict):
+        raise ValueError(f"suite {path}: env_kwargs must be a mapping, got {kw!r}")
+    if "scenario" in kw:
+        sc = kw["scenario"]
+        if isinstance(sc, str) and Path(sc).suffix in (".yaml", ".yml") and not Path(sc).is_absolute() \
+                and (path.parent / sc).is_file():
+            kw = {**kw, "scenario": str((path.parent / sc).resolve())}  # a scenario file beside the suite
+
+        try:
+            load_scenario(kw["scenario"])
+        except ScenarioError as e:
+            raise ScenarioError(f"suite {path}: env_kwargs.scenario: {e}") from e
+    name = data.get("name", path.stem)
+    try:
+        check_name(name)
+    except ValueError as e:
+        raise ValueError(f"suite {path}: name: {e}") from e
+    tier = data.get("tier", "")
+    if tier and tier not in TIERS:
+        raise ValueError(f"suite {path}: tier {tier!r} is not one of {list(TIERS)}")
+    starts = None
+    n_starts = None
+    if data.get("starts") is not None:
+        if not isinstance(data["starts"], str):
+            raise ValueError(f"suite {path}: starts must be a file name (.json or .npz), got {data['starts']!r}")
+        sp = (path.parent / data["starts"]).resolve()
+        if not sp.is_file():
+            raise FileNotFoundError(f"suite {path}: starts file {sp} does not exist")
+        starts = str(sp)
+        n_starts = len(_load_starts(starts, sp.stat().st_mtime_ns)[0])
+    counts = {}
+    for key in ("seed", "episodes"):
+        default = n_starts if (key == "episodes" and n_starts is not None) else Suite.__dataclass_fields__[key].default
+        v = counts[key] = data.get(key, default)
+        if isinstance(v, bool) or not isinstance(v, int) or v < (1 if key == "episodes" else 0):
+            raise ValueError(f"suite {path}: {key} must be a {'positive' if key == 'episodes' else 'non-negative'}"
+                             f" integer, got {v!r}")
+    if n_starts is not None and counts["episodes"] > n_starts:
+        raise ValueError(f"suite {path}: episodes {counts['episodes']} exceeds the {n_starts} starts in {starts}")
+    ms = data.get("max_steps")
+    if ms is not None and (isinstance(ms, bool) or not isinstance(ms, int) or ms < 1):
+        raise ValueError(f"suite {path}: max_steps must be a positive integer, got {ms!r}")
+    return Suite(name=name, env_id=env_id, env_kwargs=dict(kw), seed=counts["seed"], episodes=counts["episodes"],
+                 max_steps=ms, description=str(data.get("description", "")), starts=starts, tier=str(tier))
+
+
+def _check_pose(p: Any, where: str) -> np.ndarray:
+    """A start's pose, checked like every user-given pose (:func:`vs_gym.geometry.as_rigid_pose`)."""
+
+    return as_rigid_pose(p, where)
+
+
+@functools.lru_cache(maxsize=32)
+def _load_starts(path: str, mtime_ns: int) -> tuple[tuple[np.ndarray, ...], tuple[np.ndarray | None, ...]]:
+    """(initial poses, goal poses or None) of a starts file; ValueError naming the file and entry."""
+    p = Path(path)
+    inits: list[Any]
+    goals: list[Any]
+    if p.suffix == ".npz":
+        try:
+            with np.load(p, allow_pickle=False) as z:
+                arrs = {k: z[k] for k in z.files}
+        except (OSError, ValueError) as e:
+            raise ValueError(f"starts file {p}: cannot read ({e})") from e
+        unknown = set(arrs) - {"initial_pose", "goal_pose"}
+        if "initial_pose" not in arrs or unknown:
+            raise ValueError(f"starts file {p}: expected arrays initial_pose (N,4,4) [and goal_pose (N,4,4)], "
+                             f"got {sorted(arrs)}")
+        inits = list(arrs["initial_pose"]) if arrs["initial_pose"].ndim == 3 else [arrs["initial_pose"]]
+        g = arrs.get("goal_pose")
+        goals = [None] * len(inits) if g is None else (list(g) if g.ndim == 3 else [g] * len(inits))
+        if len(goals) != len(inits):
+            raise ValueError(f"starts file {p}: {len(goals)} goal_pose for {len(inits)} initial_pose")
+    elif p.suffix == ".json":
+        try:
+            data = json.loads(p.read_text())
+        except json.JSONDecodeError as e:
+            raise ValueError(f"starts file {p}: not valid JSON ({e})") from e
+        except RecursionError as e:
+            raise ValueError(f"starts file {p}: nested too deeply to be a list of starts") from e
+        if isinstance(data, dict):
+            data = data.get("starts")
+        if not isinstance(data, list):
+            raise ValueError(f"starts file {p}: expected a list of starts (or {{\"starts\": [...]}})")
+        inits, goals = [], []
+        for i, e in enumerate(data):
+            if isinstance(e, dict):
+                if "initial_pose" not in e:
+                    raise ValueError(f"starts file {p}: start {i} has no initial_pose")
+                inits.append(e["initial_pose"])
+                goals.append(e.get("goal_pose"))
+            else:
+                inits.append(e)
+                goals.append(None)
+    else:
+        raise ValueError(f"starts file {p}: must be .json or .npz")
+    if not inits:
+        raise ValueError(f"starts file {p}: holds no starts")
+    ini = tuple(_check_pose(x, f"starts file {p}: start {i} initial_pose") for i, x in enumerate(inits))
+    gl = tuple(None if x is None else _check_pose(x, f"starts file {p}: start {i} goal_pose")
+               for i, x in enumerate(goals))
+    return ini, gl
+
+
+def with_episodes(suite: Suite, episodes: int | None) -> Suite:
+    """The suite's first ``episodes`` starts (``--episodes N``); the whole suite when None."""
+    if episodes is None:
+        return suite
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or not 1 <= episodes <= suite.episodes:
+        raise ValueError(f"--episodes must be an integer in 1..{suite.episodes} (the suite {suite.name!r} has "
+                         f"{suite.episodes} starts), got {episodes!r}")
+    return replace(suite, episodes=episodes)
+
+
+#: the robot of an ad-hoc suite (``vs-gym evaluate --env``) whose kwargs name none (that of ``vs-gym train``)
+ADHOC_ROBOT = "free"
+
+
+def make_suite(env_id: str, episodes: int = 50, seed: int = SUITE.start, env_kwargs: dict[str, Any] | None = None
+               ) -> Suite:
+    """An ad-hoc suite (``vs-gym evaluate --env ID``): ``episodes`` seeded starts from ``seed`` (default the start
+    of the suites' seed range, :data:`agents.seeds.SUITE`), robot :data:`ADHOC_ROBOT` unless ``env_kwargs`` names
+    one. ValueError for an unregistered env id, a non-positive count, a negative seed or an unknown robot."""
+
+    if not isinstance(env_id, str) or env_id not in gym.registry:
+        close = difflib.get_close_matches(str(env_id), vs_gym.ENV_IDS, n=1)
+        raise ValueError(f"unknown env id {env_id!r}" + (f" (did you mean {close[0]!r}?)" if close else "")
+                         + f"; known: {list(vs_gym.ENV_IDS)}")
+    if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
+        raise ValueError(f"--episodes must be a positive integer, got {episodes!r}")
+    if isinstance(seed, bool) or not isinstance(seed, int) or seed < 0:
+        raise ValueError(f"--seed must be a non-negative integer, got {seed!r}")
+
+    kw = {"robot": ADHOC_ROBOT, **(env_kwargs or {})}
+    if kw["robot"] not in ROBOTS:
+        raise ValueError(f"robot {kw['robot']!r} is not one of {list(ROBOTS)}")
+    return Suite(name=f"{env_short(env_id)}-{kw['robot']}-s{seed}", env_id=env_id, env_kwargs=kw, seed=seed,
+                 episodes=episodes)
+
+
+def make_suite_env(suite: Suite, observation: dict[str, Any] | None = None) -> gym.Env:
+    """The suite's env; ``observation``: what a policy observes through (:func:`agents.learn.zoo.observation_kwargs`,
+    e.g. pixels), over the suite's kwargs (the task stays the suite's)."""
+
+    kw = {} if suite.max_steps is None else {"max_episode_steps": suite.max_steps}
+    return gym.make(suite.env_id, **{**suite.env_kwargs, **(observation or {})}, **kw)
+
+
+def suite_starts(suite: Suite) -> list[np.ndarray]:
+    """Initial poses ``cTo`` of the suite: the starts file's first ``episodes``, or ``info['target_pose_cam']``
+    after ``reset(seed=seed+i)`` of a fresh env."""
+    if suite.starts is not None:
+        return [p.copy() for p in _load_starts(suite.starts, Path(suite.starts).stat().st_mtime_ns)[0][:suite.episodes]]
+    return [p.copy() for p in _starts(suite.env_id, _freeze(suite.env_kwargs), suite.seed, suite.episodes)]
+
+
+def suite_goals(suite: Suite) -> list[np.ndarray | None]:
+    """Goal poses of the suite's episodes (None: the scenario's goal)."""
+    if suite.starts is None:
+        return [None] * suite.episodes
+    goals = _load_starts(suite.starts, Path(suite.starts).stat().st_mtime_ns)[1][:suite.episodes]
+    return [None if g is None else g.copy() for g in goals]
+
+
+def _freeze(d: dict[str, Any]) -> tuple:
+    return tuple(sorted((k, tuple(v) if isinstance(v, list) else v) for k, v in d.items()))
+
+
+@functools.lru_cache(maxsize=32)
+def _starts(env_id: str, kwargs: tuple, seed: int, episodes: int) -> tuple[np.ndarray, ...]:
+
+    env = gym.make(env_id, **{k: list(v) if isinstance(v, tuple) else v for k, v in kwargs})
+    try:
+        poses = []
+        for i in range(episodes):
+            _, info = env.reset(seed=seed + i)
+            poses.append(np.array(info["target_pose_cam"], dtype=float))
+    finally:
+        env.close()
+    for p in poses:
+        p.setflags(write=False)
+    return tuple(poses)
+
