@@ -5,6 +5,8 @@ Stable-Baselines3 and torch are imported lazily (inside functions), so ``import 
 
 from __future__ import annotations
 
+# Lazy (inside the functions that need them; python3 -X importtime on top of `import agents.cli`): stable_baselines3
+# (~2.2 s with torch) and torch (~1.7 s). Every vs-gym command imports this module at start-up.
 import re
 from pathlib import Path
 from typing import Any

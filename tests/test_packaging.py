@@ -44,7 +44,7 @@ def test_an_installed_wheel_finds_its_scenarios_configs_suites_and_agents(unpack
         """
         import gymnasium as gym
         import vs_gym
-        from agents.bench.episodes import load_suite
+        from agents.bench.suites import load_suite
         from agents.learn.train import load_hyperparams
         from agents.learn.zoo import zoo_path
 

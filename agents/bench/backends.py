@@ -14,6 +14,8 @@ the end and :class:`TasksFailed` carries their results and names the failed ones
 
 from __future__ import annotations
 
+# Lazy (inside the functions that need them; python3 -X importtime on top of `import agents.cli`): ray (~0.46 s), only
+# for --backend ray. Every vs-gym command imports this module at start-up.
 import contextlib
 import logging
 import os

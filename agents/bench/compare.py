@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+# Lazy (inside the functions that need them; python3 -X importtime on top of `import agents.cli`): matplotlib.pyplot
+# (~0.5 s), only when plotting. Every vs-gym command imports this module at start-up.
 import contextlib
 import json
 from collections.abc import Sequence

@@ -18,6 +18,8 @@ the suite with the reason. Every number except the timing columns (step time, wa
 
 from __future__ import annotations
 
+# Lazy (inside the functions that need them; python3 -X importtime on top of `import agents.cli`): matplotlib (~0.1 s;
+# pyplot via compare ~0.5 s), only when plotting. Every vs-gym command imports this module at start-up.
 import argparse
 import datetime as _dt
 import json

@@ -13,6 +13,9 @@
 
 from __future__ import annotations
 
+# Lazy (inside the functions that need them; python3 -X importtime on top of `import agents.cli`): stable_baselines3
+# (~2.2 s with torch), rliable.library (seconds: torch, arch, pandas) and matplotlib.pyplot (~0.5 s). Every vs-gym
+# command imports this module at start-up.
 import argparse
 import csv
 import io

@@ -22,6 +22,8 @@ validation success into ``agents/zoo/<env>/<robot>/pixels.json`` (``zoo:pixels``
 
 from __future__ import annotations
 
+# Lazy (inside the functions that need them; python3 -X importtime on top of `import agents.cli`): torch (~1.7 s) and
+# agents.learn.policies (torch + SB3, ~2.2 s). Every vs-gym command imports this module at start-up.
 import argparse
 import io
 import json

@@ -15,6 +15,8 @@ else is refused before anything is imported or built. Predictions equal the zip'
 
 from __future__ import annotations
 
+# Lazy (inside the functions that need them; python3 -X importtime on top of `import agents.cli`): torch (~1.7 s) and
+# safetensors.torch (torch). Every vs-gym command imports this module at start-up.
 import hashlib
 import importlib
 import json

@@ -25,6 +25,9 @@ replaced atomically.
 
 from __future__ import annotations
 
+# Lazy (inside the functions that need them; python3 -X importtime on top of `import agents.cli`): torch (~1.7 s),
+# stable_baselines3 (~2.2 s with torch), agents.learn.policies and agents.learn.vector (SB3),
+# agents.learn.curves.ValidationCurve (an SB3 class). Every vs-gym command imports this module at start-up.
 import copy
 import functools
 import inspect
