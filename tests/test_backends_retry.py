@@ -132,6 +132,7 @@ def test_a_sweep_that_loses_a_trial_writes_the_others_and_names_it(tmp_path, cap
     import yaml
 
     from agents import cli
+    from agents.bench import sweep
 
     def losing_run_tasks(fn, args, backend=None, num_cpus=None, on_done=None, names=None, reraise=()):
         """The local run, but task 1's worker lost for good (what Ray reports after the retries)."""
@@ -139,7 +140,7 @@ def test_a_sweep_that_loses_a_trial_writes_the_others_and_names_it(tmp_path, cap
         raise TasksFailed(names, results, {names[1]: f"worker lost, {MAX_RETRIES} retries spent "
                                                      "(WorkerCrashedError)"}, lost=[names[1]])
 
-    monkeypatch.setattr(backends, "run_tasks", losing_run_tasks)
+    monkeypatch.setattr(sweep, "run_tasks", losing_run_tasks)  # the run_tasks the sweep imported
     data = yaml.safe_load((Path(__file__).resolve().parents[1] / "configs" / "sweeps" / "tiny.yaml").read_text())
     data.update(seed=0, grid={"gamma": [0.98, 0.99]})
     cfg = tmp_path / "sweep.yaml"

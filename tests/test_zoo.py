@@ -82,7 +82,7 @@ def test_zoo_resolves_by_robot_and_names_what_exists(monkeypatch, tmp_path):
     import shutil
 
     monkeypatch.setattr(zoo, "ZOO_DIR", tmp_path / "zoo")  # a zoo with one free-camera agent
-    src = Path(zoo.__file__).parent / "zoo"
+    src = Path(zoo.__file__).parents[1] / "zoo"
     dest = tmp_path / "zoo" / "pointsface" / "free"
     dest.mkdir(parents=True)
     for f in (src / "pointsface" / "free").glob("sac.*"):
