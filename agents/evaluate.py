@@ -145,6 +145,10 @@ def load_suite(path: str | Path) -> Suite:
             raise FileNotFoundError(f"suite {path}: starts file {sp} does not exist")
         starts = str(sp)
         n_starts = len(_load_starts(starts, sp.stat().st_mtime_ns)[0])
+    if starts is not None and "occluded" in (tier or name) and kw.get("robot") == "free":
+        from vs_gym.certificates import validate_suite_starts  # every start certified (docs/visibility-planner.md)
+
+        validate_suite_starts(starts, env_id, kw)
     counts = {}
     for key in ("seed", "episodes"):
         default = n_starts if (key == "episodes" and n_starts is not None) else Suite.__dataclass_fields__[key].default

@@ -25,6 +25,7 @@ POLICIES: dict[str, str] = {
     "image-potential": "baselines.potentials:ImagePotentialPolicy",
     "barrier-potential": "baselines.potentials:BarrierPotentialPolicy",
     "planned-ibvs": "baselines.planned:PlannedIBVSPolicy",
+    "visibility-planner": "baselines.visibility_planner:VisibilityPlannerPolicy",
 }
 
 

@@ -1,25 +1,38 @@
-"""Select the starts of the ThreeSpheres occluded tier: half where the balls hide one another on the direct path.
+"""Select the starts of the free occluded tier v2, with a certificate each (docs/visibility-planner.md, 'Tier').
 
-Candidates are the env's own starts (``reset(seed=s)``, seeds from the suite range in order) of ``threespheres-
-occluded`` (posts between camera and balls) and, for the ball-on-ball half, of the wide ``threespheres-hard``
-distribution (balls line up only in views well off the goal's), each kept only if it is a valid start of the
-occluded scene too (visible, unoccluded, no collision). The *direct path* from a start to the goal moves the camera
-centre on the straight segment and turns it about one fixed axis (``rot_exp(w rot_log(R0^T R1))``, w in [0, 1]); a
-start is a *ball-on-ball* start when some ball hides another along it (``Target.mutual_occlusion``, the visibility
-test the env uses). The suite takes ``--mutual`` ball-on-ball starts (15 shipped) and fills the rest with the
-others, each group in seed order, so both ways of losing the target (behind a post, behind another ball) are in
-the tier. Purely geometric: no controller or planner is consulted.
+Scene (``configs/scenarios/<env>-occluded.yaml``): one cube between camera and target, at ``f = 0.6``
+(ThreeSpheres 0.75) of the goal depth from the target, beside the goal view's lines of sight, so that its
+shadow (the camera centres from which it hides some target point) lies beside the goal and a detour around it
+exists.
 
-Writes ``configs/suites/starts/threespheres-<robot>-occluded.json`` and prints the counts.
+Candidates, seeded (``--seed``, one ``numpy.random.default_rng`` stream per env): camera centres in the goal
+camera's frame, ``x`` in ``[-0.2, 1.6] X``, ``y`` in ``[-0.4, 0.4] X``, ``z`` within 12 % of the goal depth, with
+``X`` the far edge of the shadow plus 4 cm; the orientation the goal's, rolled by up to 0.6 rad about the optical axis
+and turned to look at the target (:func:`baselines.visibility_planner.look_at`), tilted by up to 0.03 rad. A
+candidate is kept when
 
-Usage: ``python3 benchmarks/select_occluded_starts.py [--episodes 50] [--mutual 15] [--robot free|panda]``
+1. it is a valid start of the scene (``reset(options={"initial_pose": ...})``: visible, unoccluded, no collision);
+2. the planner (:func:`baselines.visibility_planner.plan_path`, from the true start pose) certifies a path, and the
+   certificate passes :func:`vs_gym.certificates.check_certificate` with the env's own core;
+3. plain IBVS (shipped gains) ends it with ``occlusion`` (group O) or ``success`` (group S); other endings are
+   dropped.
+
+The tier takes the kept starts in candidate order, three of group O and two of group S in every five (O S O S O),
+so every prefix of five has 60 % starts where IBVS loses the target behind the cube and 40 % it solves.
+
+Writes ``configs/suites/starts/<env>-free-occluded.json`` (the obstacles, the rule, the rates, the starts with their
+certificates) and prints the rule and the rates.
+
+Usage: ``python3 benchmarks/select_occluded_starts.py [--env pointsface circlepoint threespheres] [--episodes 50]``
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -29,68 +42,121 @@ sys.path.insert(0, str(ROOT))
 
 import gymnasium as gym  # noqa: E402
 
+import baselines  # noqa: E402
 import vs_gym  # noqa: E402, F401  (registers the ids)
-from vs_gym.geometry import inv_pose, make_pose, rot_exp, rot_log  # noqa: E402
+from baselines.visibility_planner import look_at, plan_path  # noqa: E402
+from vs_gym.certificates import check_certificate, obstacle_records  # noqa: E402
+from vs_gym.geometry import inv_pose, rot_exp  # noqa: E402
 
-FIRST_SEED = 1000  # the suite seed range (agents/seeds.py)
+ENVS = {"pointsface": "vs_gym/PointsFace-v1", "circlepoint": "vs_gym/CirclePoint-v1",
+        "threespheres": "vs_gym/ThreeSpheres-v1"}
+PATTERN = "OSOSO"
+#: the cube's depth fraction ``f`` (from the target, per env) and the clearance of its shadow to the goal (m)
+DEPTH_FRACTION, GOAL_CLEARANCE = {"pointsface": 0.6, "circlepoint": 0.6, "threespheres": 0.75}, 0.03
 
 
-def direct_path(cTo_start: np.ndarray, cTo_goal: np.ndarray, n: int = 101) -> np.ndarray:
-    """``(n, 4, 4)`` poses ``cTo`` along the direct path (module docstring)."""
-    A, B = inv_pose(cTo_start), inv_pose(cTo_goal)  # oTc
-    w_axis = rot_log(A[:3, :3].T @ B[:3, :3])
-    out = []
-    for w in np.linspace(0.0, 1.0, n):
-        oTc = make_pose(A[:3, :3] @ rot_exp(w * w_axis), (1.0 - w) * A[:3, 3] + w * B[:3, 3])
-        out.append(inv_pose(oTc))
-    return np.array(out)
+def cube_placement(goal_depth: float, extent: float, half: float, f: float = 0.6) -> tuple[float, float, float]:
+    """``(x, z, shadow_far)`` of the cube (goal camera frame, ``z`` from the camera): its shadow at the goal depth is
+    a disc of radius ``R = (half sqrt 2 + extent (1 - f)) / f`` about ``x / f``; ``x`` puts it ``GOAL_CLEARANCE``
+    beside the goal."""
+    R = (half * math.sqrt(2) + extent * (1 - f)) / f
+    c = R + GOAL_CLEARANCE
+    return c * f, (1 - f) * goal_depth, c + R
+
+
+def sample_start(rng: np.random.Generator, G: np.ndarray, far: float) -> np.ndarray:
+    """One candidate start (module docstring)."""
+    oG = inv_pose(G)
+    D = float(G[2, 3])
+    X = far + 0.04
+    c_goal = np.array([rng.uniform(-0.2, 1.6) * X, rng.uniform(-0.4, 0.4) * X, rng.uniform(-0.12, 0.12) * D])
+    center = oG[:3, :3] @ c_goal + oG[:3, 3]
+    look = oG[:3, :3] @ np.array([0.0, 0.0, D]) + oG[:3, 3]
+    R = oG[:3, :3] @ rot_exp([0.0, 0.0, rng.uniform(-0.6, 0.6)])
+    T = look_at(center, R, look)
+    tilt = rot_exp(rng.uniform(-0.03, 0.03, size=3))
+    T[:3, :3] = tilt @ T[:3, :3]
+    return T
+
+
+def run(env: gym.Env, policy: object, T: np.ndarray, seed: int) -> str | None:
+    """Termination reason of one episode from ``T`` (None: truncated)."""
+    obs, info = env.reset(seed=seed, options={"initial_pose": T})
+    policy.reset()
+    while True:
+        action, _ = policy.predict(obs)
+        obs, _, term, trunc, info = env.step(action)
+        if term or trunc:
+            return info.get("termination_reason") if term else None
+
+
+def select(name: str, episodes: int, seed: int, max_candidates: int = 3000) -> dict:
+    env = gym.make(ENVS[name], robot="free", scenario=f"{name}-occluded", disable_env_checker=True)
+    u = env.unwrapped
+    G = np.asarray(u.model.goal_pose, dtype=float)
+    cube = [ob for ob in u.scenario.obstacles if ob.shape == "box"][0]
+    _, _, far = cube_placement(float(G[2, 3]), float(u.scenario.target.extent), float(cube.size[0]) / 2,
+                                DEPTH_FRACTION[name])
+    ibvs = baselines.make("ibvs", env)
+    budget = int(u.model.max_episode_steps - u.model.success_hold_steps)
+    rng = np.random.default_rng([seed, list(ENVS).index(name)])
+    want = [PATTERN[i % len(PATTERN)] for i in range(episodes)]
+    pools: dict[str, list[dict]] = {"O": [], "S": []}
+    starts: list[dict] = []
+    counts = {"candidates": 0, "invalid": 0, "uncertified": 0, "ibvs_other": 0}
+    t0 = time.perf_counter()
+    while len(starts) < episodes and counts["candidates"] < max_candidates:
+        counts["candidates"] += 1
+        T = sample_start(rng, G, far)
+        try:
+            env.reset(seed=seed, options={"initial_pose": T})
+        except ValueError:
+            counts["invalid"] += 1
+            continue
+        plan = plan_path(u.model, T, np.random.default_rng(0))
+        if not plan.certified or not check_certificate(u.core, plan.waypoints, budget).ok:
+            counts["uncertified"] += 1
+            continue
+        reason = run(env, ibvs, T, seed)
+        group = {"occlusion": "O", "success": "S"}.get(reason)
+        if group is None:
+            counts["ibvs_other"] += 1
+            continue
+        pools[group].append({"initial_pose": T.tolist(), "certificate": [w.tolist() for w in plan.waypoints],
+                             "candidate": counts["candidates"], "ibvs": reason})
+        while len(starts) < episodes and pools[want[len(starts)]]:
+            starts.append(pools[want[len(starts)]].pop(0))
+    env.close()
+    if len(starts) < episodes:
+        raise RuntimeError(f"{name}: {counts} gave only {len(starts)} of {episodes} starts")
+    share_o = sum(s["ibvs"] == "occlusion" for s in starts) / episodes
+    return {"env_id": ENVS[name], "scenario": f"{name}-occluded", "robot": "free",
+            "selected_by": f"python3 benchmarks/select_occluded_starts.py --env {name} --episodes {episodes} "
+                           f"--seed {seed}",
+            "rule": "valid start; planner-certified (certificate re-checked with the env's core); plain IBVS ends in "
+                    "occlusion (O) or success (S); pattern " + PATTERN + " in candidate order",
+            "summary": {**counts, "ibvs_occlusion": share_o, "ibvs_success": 1 - share_o,
+                        "seconds": round(time.perf_counter() - t0, 1)},
+            "obstacles": obstacle_records(u.scenario.obstacles), "starts": starts}
 
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--env", nargs="+", choices=sorted(ENVS), default=list(ENVS))
     ap.add_argument("--episodes", type=int, default=50)
-    ap.add_argument("--mutual", type=int, default=15)
-    ap.add_argument("--robot", choices=("free", "panda"), default="free")
+    ap.add_argument("--seed", type=int, default=2026)
     ap.add_argument("--out", type=Path, default=ROOT / "configs" / "suites" / "starts")
     args = ap.parse_args(argv)
-    env = gym.make("vs_gym/ThreeSpheres-v1", robot=args.robot, scenario="threespheres-occluded")
-    wide = gym.make("vs_gym/ThreeSpheres-v1", robot=args.robot, scenario="threespheres-hard")
-    u = env.unwrapped
-    want = {True: args.mutual, False: args.episodes - args.mutual}
-    starts, tried = [], 0
-    for seed in range(FIRST_SEED, FIRST_SEED + 5000):
-        if not any(want.values()):
-            break
-        for source, e in (("occluded", env), ("wide", wide)):
-            _, info = e.reset(seed=seed)
-            tried += 1
-            T = info["target_pose_cam"]
-            hidden = bool(np.any(u.scenario.target.mutual_occlusion(direct_path(T, u.model.goal_pose))))
-            if want[hidden] <= 0 or (source == "wide" and not hidden):
-                continue
-            if source == "wide":
-                try:
-                    env.reset(seed=seed, options={"initial_pose": T})  # a valid start of the occluded scene too
-                except ValueError:
-                    continue
-            want[hidden] -= 1
-            starts.append({"initial_pose": T.tolist(), "seed": seed, "source": source,
-                           "mutual_occlusion_on_direct_path": hidden})
-    if any(want.values()):
-        raise RuntimeError(f"{tried} candidates gave too few starts (still wanted {want})")
-    starts.sort(key=lambda s: (s["seed"], s["source"]))
-    data = {"env_id": "vs_gym/ThreeSpheres-v1", "scenario": "threespheres-occluded", "robot": args.robot,
-            "selected_by": f"python3 benchmarks/select_occluded_starts.py --robot {args.robot} "
-                           f"--episodes {args.episodes} --mutual {args.mutual}",
-            "summary": {"mutual_occlusion_on_direct_path": args.mutual / args.episodes, "candidates_tried": tried},
-            "starts": starts}
-    args.out.mkdir(parents=True, exist_ok=True)
-    dest = args.out / f"threespheres-{args.robot}-occluded.json"
-    tmp = dest.with_suffix(".json.tmp")
-    tmp.write_text(json.dumps(data, indent=1))
-    tmp.replace(dest)
-    print(f"threespheres {args.robot}: {len(starts)} starts from {tried} candidates, {args.mutual} with balls hiding "
-          f"one another on the direct path; wrote {dest}")
+    print("rule: valid start, planner-certified, IBVS ends in occlusion (O) or success (S), "
+          f"pattern {PATTERN} (60 % O) in seeded candidate order")
+    for name in args.env:
+        data = select(name, args.episodes, args.seed)
+        args.out.mkdir(parents=True, exist_ok=True)
+        dest = args.out / f"{name}-free-occluded.json"
+        tmp = dest.with_suffix(".json.tmp")
+        tmp.write_text(json.dumps(data, indent=1))
+        tmp.replace(dest)
+        print(f"{name}: {data['summary']}; wrote {dest}")
 
 
 if __name__ == "__main__":

@@ -97,10 +97,18 @@ def test_recorded_plan_figures_match_a_fresh_plan() -> None:
 
 
 @pytest.mark.parametrize("env_short", list(ENVS))
-def test_occluded_tier_occludes_plain_ibvs(env_short: str) -> None:
+def test_occluded_tier_v2_separates_the_visibility_planner_from_plain_ibvs(env_short: str) -> None:
+    """On the first 10 starts of <env>-free-occluded (docs/visibility-planner.md, 'Tier'): the planner succeeds on
+    >= 9 without an occlusion ending; IBVS ends in occlusion on >= 3 and succeeds >= 3 fewer times."""
+    starts = _starts(f"{env_short}-free-occluded")
+    assert len(starts) == 50 and all("certificate" in s for s in starts)
     env = gym.make(ENVS[env_short], robot="free", scenario=f"{env_short}-occluded")
-    out = _outcomes(env, "ibvs", [{"seed": 1000 + i} for i in range(20)])
-    assert out.count("occlusion") >= 2  # >= 10 % of the starts (30-45 % on the full suites)
+    resets = [{"seed": 1000 + i, "options": {"initial_pose": np.array(s["initial_pose"])}}
+              for i, s in enumerate(starts[:10])]
+    planner = _outcomes(env, "visibility-planner", resets)
+    ibvs = _outcomes(env, "ibvs", resets)
+    assert planner.count("success") >= 9 and "occlusion" not in planner
+    assert ibvs.count("occlusion") >= 3 and ibvs.count("success") <= planner.count("success") - 3
 
 
 def test_scenario_inheritance_replaces_top_level_keys_and_keeps_the_rest() -> None:
@@ -168,11 +176,11 @@ def _look_at_target(c_o: np.ndarray) -> np.ndarray:
     return make_pose(oRc.T, -oRc.T @ c_o)
 
 
-def test_free_camera_collides_with_the_bar_instead_of_flying_through_it() -> None:
+def test_free_camera_collides_with_the_cube_instead_of_flying_through_it() -> None:
     env = gym.make(ENVS["pointsface"], robot="free", scenario="pointsface-occluded")
     u = env.unwrapped
-    bar = u.scenario.obstacles[2]  # along x at y = 0.07, z = -0.18 (target frame), 12 mm thick
-    c0 = np.array([0.0, 0.13, bar.position[2]])  # beside the bar, at its depth, looking at the target
+    cube = u.scenario.obstacles[0]  # 2 cm cube between camera and target (target frame)
+    c0 = cube.position + np.array([0.0, 0.08, 0.0])  # beside the cube, at its depth, looking at the target
     start = _look_at_target(c0)
     env.reset(seed=0, options={"initial_pose": start})
     speed = 0.1  # m/s along -y (target frame), 5 mm per step
@@ -185,10 +193,11 @@ def test_free_camera_collides_with_the_bar_instead_of_flying_through_it() -> Non
         reason = info["termination_reason"]
     assert reason == "collision"
     y = c0[1] - speed * u.model.dt * k  # the camera centre when it stopped
-    near_face = bar.position[1] + 0.5 * bar.size[1]
+    near_face = cube.position[1] + 0.5 * cube.size[1]
     assert y - u.scenario.camera_radius < near_face <= y + speed * u.model.dt - u.scenario.camera_radius
     with pytest.raises(ValueError, match="collides"):  # a start inside the camera ball's reach is refused
-        env.reset(seed=0, options={"initial_pose": _look_at_target(np.array([0.0, near_face + 0.01, c0[2]]))})
+        env.reset(seed=0, options={"initial_pose": _look_at_target(cube.position + np.array([0.0, 0.5 * cube.size[1]
+                                                                                              + 0.01, 0.0]))})
 
 
 def test_samplers_are_deterministic_per_seed() -> None:
@@ -200,18 +209,3 @@ def test_samplers_are_deterministic_per_seed() -> None:
 def test_all_shipped_scenarios_load() -> None:
     for name in vs_gym.scenarios.available_scenarios():
         load_scenario(name)
-
-
-def test_threespheres_occluded_tier_has_starts_where_balls_hide_one_another_on_the_direct_path() -> None:
-    from benchmarks.select_occluded_starts import direct_path
-
-    starts = _starts("threespheres-free-occluded")
-    mutual = [s for s in starts if s["mutual_occlusion_on_direct_path"]]
-    assert len(starts) == 50 and 10 <= len(mutual) <= 25
-    env = gym.make(ENVS["threespheres"], robot="free", scenario="threespheres-occluded")
-    u = env.unwrapped
-    for s in mutual[:3] + [x for x in starts if not x["mutual_occlusion_on_direct_path"]][:3]:
-        T = np.array(s["initial_pose"])
-        env.reset(seed=s["seed"], options={"initial_pose": T})  # a valid start: visible, unoccluded, no collision
-        path = direct_path(T, u.model.goal_pose)
-        assert bool(np.any(u.scenario.target.mutual_occlusion(path))) == s["mutual_occlusion_on_direct_path"]

@@ -1,8 +1,8 @@
-# Occluded tier for ThreeSpheres: the posts of threespheres-occluded, and explicit starts selected by
-# benchmarks/select_occluded_starts.py: 15 of 50 where the balls hide one another on the direct path to the goal (from
-# the wide threespheres-hard distribution), the others the scenario's own starts (posts only).
+# Occluded tier v2 (docs/visibility-planner.md, 'Tier'): one cube between camera and target (scenario threespheres-occluded);
+# 50 explicit starts, each with a certificate (constant-twist waypoints re-checked on load), selected by
+# benchmarks/select_occluded_starts.py: in every five, three where plain IBVS loses the target behind the cube, two it solves.
 name: threespheres-free-occluded
-description: ThreeSpheres, free camera, posts between camera and balls; 15 of 50 starts with balls hiding one another on the direct path.
+description: ThreeSpheres, free camera, a cube between camera and target; 50 certified starts (IBVS occluded on 60 %).
 env_id: vs_gym/ThreeSpheres-v1
 env_kwargs: {robot: free, scenario: threespheres-occluded}
 starts: starts/threespheres-free-occluded.json
