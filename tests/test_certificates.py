@@ -70,7 +70,9 @@ def test_an_occluded_suite_with_a_broken_certificate_refuses_to_load(tmp_path: P
 
     data = json.loads((SUITES / "starts" / "pointsface-free-occluded.json").read_text())
     W = np.array(data["starts"][2]["certificate"])
-    data["starts"][2]["certificate"] = [W[0].tolist(), W[-1].tolist()]  # the straight segment: occluded
+    behind = W[-1].copy()
+    behind[2, 3] = -behind[2, 3]  # the target behind the camera
+    data["starts"][2]["certificate"] = [W[0].tolist(), behind.tolist(), W[-1].tolist()]
     (tmp_path / "s.json").write_text(json.dumps(data))
     (tmp_path / "x-free-occluded.yaml").write_text(
         "name: x-free-occluded\nenv_id: vs_gym/PointsFace-v1\n"
