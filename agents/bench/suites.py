@@ -23,9 +23,10 @@ import gymnasium as gym
 import numpy as np
 
 import vs_gym
-from agents.configfile import read_mapping
+from agents.configfile import env_wrappers, import_dotted, read_mapping
 from agents.learn.zoo import env_short
 from agents.seeds import SUITE
+from vs_gym.certificates import validate_suite_starts
 from vs_gym.env import ROBOTS
 from vs_gym.geometry import as_rigid_pose
 from vs_gym.scenarios import ScenarioError, load_scenario
@@ -34,7 +35,7 @@ from vs_gym.scenarios import ScenarioError, load_scenario
 SUITE_DIR = Path(__file__).resolve().parents[1] / "suites"
 #: difficulty tiers, in leaderboard order; a suite's tier is its ``tier`` key, else the last ``-`` part of its name
 #: when that is a tier (``pointsface-free-hard``), else ``easy``
-TIERS = ("easy", "hard", "occluded", "rendered")
+TIERS = ("easy", "hard", "occluded", "wide", "robust", "rendered")
 _SAFE_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9_.+-]*")
 
 
@@ -51,6 +52,8 @@ class Suite:
     description: str = ""
     starts: str | None = None  # resolved path of the starts file (.json/.npz); None: seeded env samples
     tier: str = ""
+    #: wrappers around the env, innermost first: ``((dotted class, kwargs), ...)`` (the robust tier's gaps)
+    env_wrapper: tuple[tuple[str, tuple[tuple[str, Any], ...]], ...] = ()
 
     @property
     def robot(self) -> str:
@@ -64,7 +67,8 @@ class Suite:
         return last if last in TIERS else "easy"
 
 
-SUITE_KEYS = ("name", "description", "env_id", "env_kwargs", "seed", "episodes", "max_steps", "starts", "tier")
+SUITE_KEYS = ("name", "description", "env_id", "env_kwargs", "seed", "episodes", "max_steps", "starts", "tier",
+              "env_wrapper")
 
 
 def available_suites() -> list[str]:
@@ -135,8 +139,17 @@ def load_suite(path: str | Path) -> Suite:
     ms = data.get("max_steps")
     if ms is not None and (isinstance(ms, bool) or not isinstance(ms, int) or ms < 1):
         raise ValueError(f"suite {path}: max_steps must be a positive integer, got {ms!r}")
-    return Suite(name=name, env_id=env_id, env_kwargs=dict(kw), seed=counts["seed"], episodes=counts["episodes"],
-                 max_steps=ms, description=str(data.get("description", "")), starts=starts, tier=str(tier))
+    try:
+        wrappers = tuple((f"{cls.__module__}.{cls.__qualname__}", tuple(sorted(kwargs.items())))
+                         for cls, kwargs in env_wrappers(data.get("env_wrapper")))
+    except (ValueError, TypeError) as e:
+        raise ValueError(f"suite {path}: env_wrapper: {e}") from None
+    suite = Suite(name=name, env_id=env_id, env_kwargs=dict(kw), seed=counts["seed"], episodes=counts["episodes"],
+                  max_steps=ms, description=str(data.get("description", "")), starts=starts, tier=str(tier),
+                  env_wrapper=wrappers)
+    if starts is not None and suite.tier_name == "occluded" and suite.robot == "free":
+        validate_suite_starts(starts, env_id, kw)  # every start certified (docs/visibility-planner.md)
+    return suite
 
 
 def _check_pose(p: Any, where: str) -> np.ndarray:
@@ -238,7 +251,10 @@ def make_suite_env(suite: Suite, observation: dict[str, Any] | None = None) -> g
     e.g. pixels), over the suite's kwargs (the task stays the suite's)."""
 
     kw = {} if suite.max_steps is None else {"max_episode_steps": suite.max_steps}
-    return gym.make(suite.env_id, **{**suite.env_kwargs, **(observation or {})}, **kw)
+    env = gym.make(suite.env_id, **{**suite.env_kwargs, **(observation or {})}, **kw)
+    for name, kwargs in suite.env_wrapper:  # checked by load_suite
+        env = import_dotted(name)(env, **dict(kwargs))
+    return env
 
 
 def suite_starts(suite: Suite) -> list[np.ndarray]:
