@@ -34,9 +34,15 @@ def read_mapping(path: str | Path, shipped_dir: Path, kind: str, label: str, all
     return path, data
 
 
+#: modules that moved when agents/ was arranged by job: configs written before still name the old paths
+MOVED_MODULES = {f"agents.{m}": f"agents.learn.{m}" for m in ("train", "policies", "wrappers", "vector", "zoo")}
+
+
 def import_dotted(name: str) -> Any:
-    """``package.module.Class`` -> the class (as the Zoo's ``get_class_by_name``)."""
+    """``package.module.Class`` -> the class (as the Zoo's ``get_class_by_name``); a module of
+    :data:`MOVED_MODULES` is read at its new path."""
     module, _, attr = name.rpartition(".")
+    module = MOVED_MODULES.get(module, module)
     if not module:
         raise ValueError(f"{name!r} is not a dotted path module.Class")
     try:

@@ -23,7 +23,7 @@ t0 = time.perf_counter()
 import gymnasium as gym, numpy as np
 import vs_gym
 marks = {"import": time.perf_counter() - t0}
-cases = [(i, {"robot": "free"}) for i in vs_gym.ENV_IDS] + [("vs_gym/PointsFace-v1",
+cases = [(i, {"robot": "free"}) for i in vs_gym.ENV_IDS] + [("vs_gym/PointsFace-v2",
          {"robot": "free", "scenario": "pointsface-occluded"})]
 for env_id, kw in cases:
     e = gym.make(env_id, **kw); e.reset(seed=0); e.step(np.zeros(6))

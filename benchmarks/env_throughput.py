@@ -139,7 +139,7 @@ def main(argv: list[str] | None = None) -> None:
         print("| scenario | robot | median ms | p90 ms | target |")
         print("|---|---|---:|---:|---|")
         for robot in args.robots:
-            ms = hard_reset_ms("vs_gym/PointsFace-v1", "pointsface-hard", robot, args.hard_resets)
+            ms = hard_reset_ms("vs_gym/PointsFace-v2", "pointsface-hard", robot, args.hard_resets)
             med_ms = statistics.median(ms)
             target = f"<= 50 ms: {'met' if med_ms <= 50 else 'NOT met'}" if robot == "free" else "reported"
             print(f"| pointsface-hard | {robot} | {med_ms:.1f} | {float(np.percentile(ms, 90)):.1f} | {target} |")

@@ -3,7 +3,7 @@ size (``VmRSS``) growth per cycle for each robot and observation setting. Each s
 so that one setting's allocations do not hide another's. Prints a Markdown table (``--json``: one JSON line each).
 
     python3 benchmarks/memory_cycles.py [--cycles 40] [--warmup 5] [--robots free panda]
-                                        [--modes features pixels rendered] [--env-id vs_gym/PointsFace-v1]
+                                        [--modes features pixels rendered] [--env-id vs_gym/PointsFace-v2]
 
 Modes: ``features`` (analytic features, no render scene), ``pixels`` (``obs_mode="pixels"``), ``rendered``
 (``feature_source="rendered"``). Growth is measured from the end of the warm-up cycles (imports, caches, the
@@ -89,7 +89,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--warmup", type=int, default=5)
     ap.add_argument("--robots", nargs="+", default=["free", "panda"], choices=["free", "panda"])
     ap.add_argument("--modes", nargs="+", default=list(MODES), choices=list(MODES))
-    ap.add_argument("--env-id", default="vs_gym/PointsFace-v1")
+    ap.add_argument("--env-id", default="vs_gym/PointsFace-v2")
     ap.add_argument("--json", action="store_true", help="one JSON line per setting instead of the table")
     args = ap.parse_args(argv)
     if not args.json:

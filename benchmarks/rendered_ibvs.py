@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> str:
         for robot in ("free", "panda"):
             for source in ("analytic", "rendered"):
                 lines.append(_row(env_id, robot, source, "", run(env_id, robot, source, n, seed)))
-    cp = "vs_gym/CirclePoint-v1"
+    cp = "vs_gym/CirclePoint-v2"
     for rcond in (1e-3, 1e-2):
         s = run(cp, "free", "rendered", n, seed, rcond=rcond)
         lines.append(_row(cp, "free", "rendered", f", rcond={rcond:g}", s))

@@ -7,7 +7,7 @@ centre about 1 cm from the apex of the admissible cone, 18 cm from the camera).
 
 Each controller runs twice from each start:
 
-* through the environment (``vs_gym/PointsFace-v1``, ``robot="free"``): its termination reason ends the episode;
+* through the environment (``vs_gym/PointsFace-v2``, ``robot="free"``): its termination reason ends the episode;
 * in the pure-numpy plant ``cTo <- exp(-xi^ dt) cTo`` with exact features, continued past an FOV exit or a
   self-occlusion (as the paper's simulations were, "of course, we are able to allow the simulation to continue"),
   until convergence, a feature reaching the camera plane, or ``--horizon`` seconds. These runs give the figures.
@@ -248,7 +248,7 @@ def main(argv: list[str] | None = None) -> int:
     import matplotlib
 
     matplotlib.use("Agg")
-    env = gym.make("vs_gym/PointsFace-v1", robot="free")
+    env = gym.make("vs_gym/PointsFace-v2", robot="free")
     m = env.unwrapped.model
     policies = {name: baselines.make(name, env) for name, _ in CONTROLLERS}
     nf = policies["nf"]

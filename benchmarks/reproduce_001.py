@@ -3,12 +3,12 @@
 Everything runs through the environment with the free camera (``robot="free"``), from the paper's initial poses
 (``reset(options={"initial_pose": ...})``):
 
-* Fig. 3, ``vs_gym/CirclePoint-v1`` (the paper's scenario scaled by 10 to metres: circle radius 0.05 m seen from
+* Fig. 3, ``vs_gym/CirclePoint-v2`` (the paper's scenario scaled by 10 to metres: circle radius 0.05 m seen from
   0.2 m, ``F° = {exp([pi/12, pi/4, -pi/6]x), [-0.35, 0.1, 0.1] m}`` in ``F*``, AMB-001-11):
   plain IBVS leaves the straight line; the straight plan with ``b = 0`` (reading II, AMB-001-7) leaves the image;
   the optimised plan keeps the ellipse inside with ``g* > 0``, and tracking it stays on the segment and converges.
   Reading I with ``b = 0`` (already inside the image, SPEC II.11) is shown for completeness.
-* Fig. 5, ``vs_gym/ThreeSpheres-v1``: the experiment's pose ``p° = R p* + t`` (SPEC II.14, AMB-001-13), in metres.
+* Fig. 5, ``vs_gym/ThreeSpheres-v2``: the experiment's pose ``p° = R p* + t`` (SPEC II.14, AMB-001-13), in metres.
 * Random starts of both envs (``--episodes`` seeds): success rate and the largest deviation from the segment.
 
 Writes to ``--out`` (default ``benchmarks/figures/``): ``fig001_circle_paths.png`` (3D camera paths in ``F*``),
@@ -40,7 +40,7 @@ from baselines import planning  # noqa: E402
 from vs_gym.geometry import inv_pose, make_pose, rot_exp  # noqa: E402
 from vs_gym.targets import CircleTarget  # noqa: E402
 
-CIRCLE_ID, BALLS_ID = "vs_gym/CirclePoint-v1", "vs_gym/ThreeSpheres-v1"
+CIRCLE_ID, BALLS_ID = "vs_gym/CirclePoint-v2", "vs_gym/ThreeSpheres-v2"
 RHO = np.array([np.pi / 12, np.pi / 4, -np.pi / 6])
 T0_CIRCLE = make_pose(rot_exp(RHO), [-0.35, 0.1, 0.1])  # F° in F* (SPEC II.14)
 _R = np.array([[0.9399, 0.3415, -0.0000], [-0.3415, 0.9399, 0.0001], [0.0001, -0.0001, 1.0000]])
@@ -249,7 +249,7 @@ def main(argv: list[str] | None = None) -> int:
     env = gym.make(CIRCLE_ID, robot="free")
     goal = env.unwrapped.model.goal_pose
     init = inv_pose(T0_CIRCLE) @ goal
-    print("Fig. 3 (circle + point, SPEC II.14, scaled to metres), through vs_gym/CirclePoint-v1, robot='free'")
+    print("Fig. 3 (circle + point, SPEC II.14, scaled to metres), through vs_gym/CirclePoint-v2, robot='free'")
     specs = [
         ("plain IBVS (6), current L", "ibvs", IBVS_KW),
         ("planned, b = 0 (reading II)", "planned-ibvs", {"optimise": False}),
@@ -296,7 +296,7 @@ def main(argv: list[str] | None = None) -> int:
     env_b = gym.make(BALLS_ID, robot="free")
     goal_b = env_b.unwrapped.model.goal_pose
     init_b = BALLS_POSE @ goal_b
-    print("\nFig. 5 (three balls, SPEC II.14 experiment pose), through vs_gym/ThreeSpheres-v1, robot='free'")
+    print("\nFig. 5 (three balls, SPEC II.14 experiment pose), through vs_gym/ThreeSpheres-v2, robot='free'")
     runs_b = [run_env(env_b, baselines.make("ibvs", env_b, **IBVS_KW), "plain IBVS (6), current L", init_b),
               run_env(env_b, baselines.make("planned-ibvs", env_b), "planned (reading II)", init_b)]
     for r in runs_b:

@@ -37,7 +37,7 @@ from baselines.planning import fov_bounds, plan_path  # noqa: E402
 from benchmarks.reproduce_001 import BALLS_POSE, T0_CIRCLE  # noqa: E402
 from vs_gym.geometry import inv_pose  # noqa: E402
 
-ENVS = {"circlepoint": "vs_gym/CirclePoint-v1", "threespheres": "vs_gym/ThreeSpheres-v1"}
+ENVS = {"circlepoint": "vs_gym/CirclePoint-v2", "threespheres": "vs_gym/ThreeSpheres-v2"}
 FIRST_SEED = 1000  # the suite seed range (agents/seeds.py)
 PLAN_MARGIN_PX = 3.0  # planned IBVS's default plan_margin_px
 

@@ -48,8 +48,8 @@ from baselines.visibility_planner import look_at, plan_path  # noqa: E402
 from vs_gym.certificates import check_certificate, obstacle_records  # noqa: E402
 from vs_gym.geometry import inv_pose, rot_exp  # noqa: E402
 
-ENVS = {"pointsface": "vs_gym/PointsFace-v1", "circlepoint": "vs_gym/CirclePoint-v1",
-        "threespheres": "vs_gym/ThreeSpheres-v1"}
+ENVS = {"pointsface": "vs_gym/PointsFace-v2", "circlepoint": "vs_gym/CirclePoint-v2",
+        "threespheres": "vs_gym/ThreeSpheres-v2"}
 PATTERN = "OSOSO"
 #: the cube's depth fraction ``f`` (from the target, per env) and the clearance of its shadow to the goal (m)
 DEPTH_FRACTION, GOAL_CLEARANCE = {"pointsface": 0.6, "circlepoint": 0.6, "threespheres": 0.75}, 0.03

@@ -13,16 +13,16 @@ mkdir -p "$OUT"
 RUN="--no-progress --eval-freq 10000 --eval-episodes 20 --save-freq 20000"
 jobs=()
 for s in 0 1 2; do
-  jobs+=("--algo sac --env vs_gym/PointsFace-v1 --seed $s --out $OUT/pf-sac-s$s")
-  jobs+=("--algo sac --env vs_gym/CirclePoint-v1 --seed $s --out $OUT/cp-sac-s$s")
-  jobs+=("--algo sac --env vs_gym/ThreeSpheres-v1 --seed $s --out $OUT/ts-sac-s$s")
-  jobs+=("--algo ppo --env vs_gym/PointsFace-v1 --seed $s --out $OUT/pf-ppo-s$s")
-  jobs+=("--algo td3 --env vs_gym/PointsFace-v1 --seed $s --out $OUT/pf-td3-s$s")
+  jobs+=("--algo sac --env vs_gym/PointsFace-v2 --seed $s --out $OUT/pf-sac-s$s")
+  jobs+=("--algo sac --env vs_gym/CirclePoint-v2 --seed $s --out $OUT/cp-sac-s$s")
+  jobs+=("--algo sac --env vs_gym/ThreeSpheres-v2 --seed $s --out $OUT/ts-sac-s$s")
+  jobs+=("--algo ppo --env vs_gym/PointsFace-v2 --seed $s --out $OUT/pf-ppo-s$s")
+  jobs+=("--algo td3 --env vs_gym/PointsFace-v2 --seed $s --out $OUT/pf-td3-s$s")
 done
 # the Panda: one seed per env (steps as shipped: the 2-core budget of the session that trained them)
 for e in PointsFace:pf:100000 CirclePoint:cp:60000 ThreeSpheres:ts:60000; do
   IFS=: read -r name short steps <<< "$e"
-  jobs+=("--algo sac --env vs_gym/$name-v1 --seed 0 --env-kwargs robot=panda --vec dummy -n $steps --out $OUT/$short-sac-panda-s0")
+  jobs+=("--algo sac --env vs_gym/$name-v2 --seed 0 --env-kwargs robot=panda --vec dummy -n $steps --out $OUT/$short-sac-panda-s0")
 done
 run_one() {
   local args="$1" out="${1##*--out }"

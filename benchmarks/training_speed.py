@@ -34,7 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import gymnasium as gym  # noqa: E402
 
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 #: the speed settings of the entry shipped before this round (one env, one gradient step per env step, [128, 128])
 OLD_SPEED = {"n_envs": 1, "gradient_steps": 1, "net_arch": "[128, 128]"}
 

@@ -23,7 +23,7 @@ from agents.learn import zoo  # noqa: E402
 from agents.learn.train import ShapedReward, latest_checkpoint, load_hyperparams  # noqa: E402
 from agents.learn.train import train as _train  # noqa: E402
 
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 TINY = {
     "ppo": {"n_steps": 64, "batch_size": 32, "n_epochs": 1, "policy_kwargs": {"net_arch": [16]}},
     "sac": {"learning_starts": 50, "batch_size": 32, "buffer_size": 2000, "policy_kwargs": {"net_arch": [16]}},
@@ -340,8 +340,8 @@ def test_shipped_suites_load():
     from pathlib import Path
 
     root = Path(__file__).resolve().parent.parent / "configs" / "suites"
-    for name, env_id in [("pointsface-free-easy", ENV), ("circlepoint-free-easy", "vs_gym/CirclePoint-v1"),
-                         ("threespheres-free-easy", "vs_gym/ThreeSpheres-v1")]:
+    for name, env_id in [("pointsface-free-easy", ENV), ("circlepoint-free-easy", "vs_gym/CirclePoint-v2"),
+                         ("threespheres-free-easy", "vs_gym/ThreeSpheres-v2")]:
         s = load_suite(root / f"{name}.yaml")
         assert s.env_id == env_id and s.env_kwargs.get("robot") == "free" and s.episodes >= 20
 

@@ -19,7 +19,7 @@ import vs_gym  # noqa: E402, F401
 from agents import cli  # noqa: E402
 from agents.learn.vector import INFO_KEYS, NativeVecEnv, make_vec_env  # noqa: E402
 
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 
 
 def test_same_step_reset_terminal_observation_equal_dummy_vec_env() -> None:

@@ -14,7 +14,7 @@ from vs_gym.scenarios import SCENARIO_DIR, ScenarioError, load_scenario
 
 @pytest.fixture()
 def env():
-    e = gym.make("vs_gym/PointsFace-v1", robot="free")
+    e = gym.make("vs_gym/PointsFace-v2", robot="free")
     e.reset(seed=0)
     yield e
     e.close()
@@ -37,7 +37,7 @@ def test_bad_actions(env, action, match: str) -> None:
 
 
 def test_step_before_reset() -> None:
-    e = gym.make("vs_gym/PointsFace-v1", robot="free").unwrapped
+    e = gym.make("vs_gym/PointsFace-v2", robot="free").unwrapped
     with pytest.raises(RuntimeError, match="reset"):
         e.step(np.zeros(6))
 
@@ -62,7 +62,7 @@ def test_step_before_reset() -> None:
 )
 def test_bad_env_kwargs(kwargs: dict, match: str) -> None:
     with pytest.raises(ValueError, match=match):
-        gym.make("vs_gym/PointsFace-v1", **{"robot": "free", **kwargs})
+        gym.make("vs_gym/PointsFace-v2", **{"robot": "free", **kwargs})
 
 
 def test_bad_reset_options(env) -> None:
@@ -136,19 +136,19 @@ def test_scenario_error_is_a_value_error_through_gym_make(tmp_path: Path) -> Non
     d = _base()
     d.pop("camera")
     with pytest.raises(ValueError, match="'camera'"):
-        gym.make("vs_gym/PointsFace-v1", robot="free", scenario=str(_write(tmp_path, d)))
+        gym.make("vs_gym/PointsFace-v2", robot="free", scenario=str(_write(tmp_path, d)))
 
 
 def test_custom_scenario_path_is_used(tmp_path: Path) -> None:
     d = _base()
     d["goal_pose"]["translation"] = [0.0, 0.0, 0.5]
-    env = gym.make("vs_gym/PointsFace-v1", robot="free", scenario=str(_write(tmp_path, d)))
+    env = gym.make("vs_gym/PointsFace-v2", robot="free", scenario=str(_write(tmp_path, d)))
     assert env.unwrapped.model.goal_pose[2, 3] == pytest.approx(0.5)
 
 
 # ---------------------------------------------------------------------------------------------- atomic reset
 def test_a_failed_reset_leaves_the_env_needing_a_reset() -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot="free")
+    env = gym.make("vs_gym/PointsFace-v2", robot="free")
     obs, _ = env.reset(seed=0)
     env.step(np.zeros(6, dtype=np.float32))
     behind = np.eye(4)
@@ -166,7 +166,7 @@ def test_a_failed_reset_leaves_the_env_needing_a_reset() -> None:
 def test_an_unreachable_panda_goal_is_a_quick_value_error() -> None:
     import time
 
-    env = gym.make("vs_gym/PointsFace-v1", robot="panda")
+    env = gym.make("vs_gym/PointsFace-v2", robot="panda")
     far = np.eye(4)
     far[:3, 3] = [0.0, 0.0, 1.6]  # 1.6 m above the target: out of the arm's reach, but a visible view
     t0 = time.perf_counter()
@@ -183,11 +183,11 @@ def test_an_unreachable_panda_goal_is_a_quick_value_error() -> None:
 ])
 def test_more_bad_kwargs_name_the_key(kwargs: dict, match: str) -> None:
     with pytest.raises(ValueError, match=match):
-        gym.make("vs_gym/PointsFace-v1", robot="free", **kwargs)
+        gym.make("vs_gym/PointsFace-v2", robot="free", **kwargs)
 
 
 def test_huge_feature_noise_keeps_observations_in_the_space() -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot="free", feature_noise_px=1e6)
+    env = gym.make("vs_gym/PointsFace-v2", robot="free", feature_noise_px=1e6)
     obs, _ = env.reset(seed=0)
     assert env.observation_space.contains(obs)
     obs, *_ = env.step(np.zeros(6, dtype=np.float32))

@@ -14,8 +14,8 @@ import vs_gym  # noqa: F401  (registers the ids)
 from vs_gym.certificates import check_certificate, path_poses, validate_starts
 
 SUITES = Path(__file__).resolve().parent.parent / "configs" / "suites"
-ENVS = {"pointsface": "vs_gym/PointsFace-v1", "circlepoint": "vs_gym/CirclePoint-v1",
-        "threespheres": "vs_gym/ThreeSpheres-v1"}
+ENVS = {"pointsface": "vs_gym/PointsFace-v2", "circlepoint": "vs_gym/CirclePoint-v2",
+        "threespheres": "vs_gym/ThreeSpheres-v2"}
 
 
 def _env(name: str) -> gym.Env:
@@ -75,7 +75,7 @@ def test_an_occluded_suite_with_a_broken_certificate_refuses_to_load(tmp_path: P
     data["starts"][2]["certificate"] = [W[0].tolist(), behind.tolist(), W[-1].tolist()]
     (tmp_path / "s.json").write_text(json.dumps(data))
     (tmp_path / "x-free-occluded.yaml").write_text(
-        "name: x-free-occluded\nenv_id: vs_gym/PointsFace-v1\n"
+        "name: x-free-occluded\nenv_id: vs_gym/PointsFace-v2\n"
         "env_kwargs: {robot: free, scenario: pointsface-occluded}\nstarts: s.json\nseed: 1000\n")
     with pytest.raises(ValueError, match=r"s\.json: start 2: certificate fails"):
         load_suite(tmp_path / "x-free-occluded.yaml")

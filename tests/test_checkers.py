@@ -22,7 +22,7 @@ def test_sb3_check_env_passes_on_the_unwrapped_env(env_id: str) -> None:
 def test_obs_mode_keys_are_as_documented() -> None:
     keys = {}
     for mode in ("features", "pixels", "features+pixels"):
-        env = gym.make("vs_gym/PointsFace-v1", robot="free", obs_mode=mode, image_size=(32, 32))
+        env = gym.make("vs_gym/PointsFace-v2", robot="free", obs_mode=mode, image_size=(32, 32))
         obs, _ = env.reset(seed=0)
         assert set(obs) == set(env.observation_space.spaces)
         keys[mode] = sorted(obs)

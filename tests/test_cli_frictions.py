@@ -13,7 +13,7 @@ import pytest
 from agents.cli import main
 from agents.seeds import SUITE, TRAINING
 
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 
 
 def _err_lines(capsys: pytest.CaptureFixture) -> list[str]:
@@ -34,7 +34,7 @@ def test_evaluate_misspelt_env_id_is_a_one_line_error(tmp_path, capsys, monkeypa
     monkeypatch.chdir(tmp_path)
     assert main(["evaluate", "--env", "vs_gym/PointFace-v1", "--policy", "ibvs"]) == 2
     line = _one_line_error(capsys, "unknown env id 'vs_gym/PointFace-v1'")
-    assert "did you mean 'vs_gym/PointsFace-v1'" in line
+    assert "did you mean 'vs_gym/PointsFace-v2'" in line
     assert list(tmp_path.iterdir()) == []
 
 

@@ -19,7 +19,7 @@ from agents.bench.suites import make_suite
 from agents.cli import main
 
 fcntl = pytest.importorskip("fcntl")
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 ROOT = Path(__file__).resolve().parents[1]
 
 

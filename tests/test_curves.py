@@ -19,7 +19,7 @@ from agents.learn import curves  # noqa: E402
 from agents.learn.train import train  # noqa: E402
 from agents.learn.wrappers import ErrorScaledAction, action_map_of, build_action_map  # noqa: E402
 
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 TINY = {"gamma": 0.98, "learning_starts": 50, "batch_size": 32, "buffer_size": 2000, "policy_kwargs":
         "dict(net_arch=[16])", "env_wrapper": [{"agents.learn.train.ShapedReward": {"bonus": 10.0}},
                                                 {"agents.learn.wrappers.ErrorScaledAction": {"ref_px": 100.0,
@@ -194,7 +194,7 @@ def test_train_to_target_stops_at_the_target_and_excludes_evaluation_time():
 
     from stable_baselines3 import PPO
 
-    model = PPO("MultiInputPolicy", gym.make("vs_gym/PointsFace-v1", robot="free"), n_steps=16, batch_size=16,
+    model = PPO("MultiInputPolicy", gym.make("vs_gym/PointsFace-v2", robot="free"), n_steps=16, batch_size=16,
                 n_epochs=1, device="cpu", seed=0)
     rates = iter([0.0, 0.5, 0.9, 1.0])
 

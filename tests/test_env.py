@@ -41,7 +41,7 @@ def _rollout_digest(env_id: str, robot: str, seed: int, n: int = 40) -> str:
 
 
 def test_ids_registered() -> None:
-    assert set(vs_gym.ENV_IDS) == {"vs_gym/PointsFace-v1", "vs_gym/CirclePoint-v1", "vs_gym/ThreeSpheres-v1"}
+    assert set(vs_gym.ENV_IDS) == {"vs_gym/PointsFace-v2", "vs_gym/CirclePoint-v2", "vs_gym/ThreeSpheres-v2"}
     for env_id in vs_gym.ENV_IDS:
         assert env_id in gym.registry
         assert gym.spec(env_id).max_episode_steps == 200
@@ -73,7 +73,7 @@ def test_equal_seeds_equal_rollouts(env_id: str, robot: str) -> None:
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_rollouts_identical_across_processes(robot: str) -> None:
-    env_id = "vs_gym/PointsFace-v1"
+    env_id = "vs_gym/PointsFace-v2"
     code = textwrap.dedent(
         f"""
         from tests.test_env import _rollout_digest
@@ -104,7 +104,7 @@ def test_env_pickles_and_continues_identically(env_id: str, robot: str) -> None:
 
 
 def test_async_vector_env_steps() -> None:
-    venv = gym.make_vec("vs_gym/PointsFace-v1", num_envs=2, vectorization_mode="async", robot="free")
+    venv = gym.make_vec("vs_gym/PointsFace-v2", num_envs=2, vectorization_mode="async", robot="free")
     obs, _ = venv.reset(seed=0)
     assert obs["achieved_goal"].shape == (2, 8)
     for _ in range(5):
@@ -130,7 +130,7 @@ def test_observation_layout_and_info_keys(env_id: str) -> None:
 
 
 def test_pointsface_features_px_are_u_v_pairs() -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot="free")
+    env = gym.make("vs_gym/PointsFace-v2", robot="free")
     _, info = env.reset(seed=1)
     cam = env.unwrapped.model.camera
     cTo = info["target_pose_cam"]
@@ -160,7 +160,7 @@ def test_compute_reward_is_vectorised_and_matches_step(env_id: str) -> None:
 
 
 def test_twist_action_round_trip_and_saturation() -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot="free").unwrapped
+    env = gym.make("vs_gym/PointsFace-v2", robot="free").unwrapped
     a = np.array([0.5, -0.2, 0.1, 0.3, -1.0, 0.0])
     assert np.allclose(env.twist_to_action(env.action_to_twist(a)), a)
     big = env.twist_to_action(np.array([10.0, 0.0, 0.0, 0.0, 0.0, 5.0]))
@@ -169,7 +169,7 @@ def test_twist_action_round_trip_and_saturation() -> None:
 
 
 def test_initial_and_goal_pose_options() -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot="free")
+    env = gym.make("vs_gym/PointsFace-v2", robot="free")
     goal = np.eye(4)
     goal[:3, 3] = [0.01, 0.0, 0.4]
     start = np.eye(4)
@@ -196,7 +196,7 @@ def test_free_camera_never_touches_pybullet() -> None:
     code = textwrap.dedent(
         """
         import sys, numpy as np, gymnasium as gym, vs_gym
-        env = gym.make("vs_gym/CirclePoint-v1", robot="free")
+        env = gym.make("vs_gym/CirclePoint-v2", robot="free")
         env.reset(seed=0)
         for _ in range(20):
             env.step(np.zeros(6, dtype=np.float32))
@@ -212,7 +212,7 @@ def test_pointsface_starts_lie_in_the_nf_domain() -> None:
     import baselines
     from baselines import nf_math as nm
 
-    env = gym.make("vs_gym/PointsFace-v1", robot="free")
+    env = gym.make("vs_gym/PointsFace-v2", robot="free")
     pol = baselines.make("nf", env)
     for seed in range(100):
         _, info = env.reset(seed=seed)

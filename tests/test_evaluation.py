@@ -25,7 +25,7 @@ from agents.bench.suites import (
 from agents.seeds import RANGES, SUITE, TUNING, VALIDATION, check_seed_range
 from vs_gym.scenarios import ScenarioError
 
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 
 
 def seeded(episodes=3, seed=1000, env_id=ENV):
@@ -147,7 +147,7 @@ def test_records_carry_pose_errors_time_to_success_and_replay(tmp_path):
 
 
 def test_planned_ibvs_records_its_plan():
-    res = evaluate_policy(seeded(1, seed=2000, env_id="vs_gym/CirclePoint-v1"), "planned-ibvs")
+    res = evaluate_policy(seeded(1, seed=2000, env_id="vs_gym/CirclePoint-v2"), "planned-ibvs")
     info = res["episodes"][0]["policy_info"]
     assert set(info) == {"g_star_b0", "g_star", "certified", "b"} and len(info["b"]) == 4
     assert isinstance(info["certified"], bool)

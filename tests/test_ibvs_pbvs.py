@@ -91,10 +91,10 @@ def test_interaction_from_values_and_pose_depths_equals_true_matrix(env_id, off)
 @given(x=st.floats(-0.3, 0.3), y=st.floats(-0.3, 0.3), z=st.floats(0.15, 1.0), r=st.floats(0.005, 0.05))
 def test_constant_depth_sphere_model_is_exact_on_axis_and_points_depth_constant(x, y, z, r):
     """On the optical axis the sphere limb plane is (0, 0, z/(z^2 - r^2)); a constant depth model is fronto-parallel."""
-    sc = SCENARIOS["vs_gym/ThreeSpheres-v1"]
+    sc = SCENARIOS["vs_gym/ThreeSpheres-v2"]
     planes, _ = constant_depth_model(sc.target, z)
     assert planes.shape == (3, 3) and np.allclose(planes, [0.0, 0.0, 1.0 / z])
-    zs, _ = constant_depth_model(SCENARIOS["vs_gym/PointsFace-v1"].target, z)
+    zs, _ = constant_depth_model(SCENARIOS["vs_gym/PointsFace-v2"].target, z)
     assert np.allclose(zs, z) and zs.shape == (4,)
     # a sphere on the axis: the moments-free approximation n20 = n02 = a, n11 = 0 is exact there
     from vs_gym.features import SpheresFeature
@@ -165,7 +165,7 @@ def test_pose_from_image_reproduces_pose(env_id, off):
 @example(off=(np.zeros(3), np.array([0.0, 0.060546875, 2.0])))  # cv2 IPPE returns NaN here (OpenCV 5.1)
 def test_pnp_fallback_estimator_and_vvs_recover_point_poses(off):
     """The PnP fallback (cv2), the estimator and VVS recover a point-target pose."""
-    sc = SCENARIOS["vs_gym/PointsFace-v1"]
+    sc = SCENARIOS["vs_gym/PointsFace-v2"]
     fs = make_feature_set(sc.target)
     cTo = start_pose(sc.goal_pose, *off)
     s = fs.project(cTo)
@@ -185,7 +185,7 @@ def test_pbvs_law_gives_a_straight_camera_path(off, gain):
     The continuous law is exactly straight; one step of a constant twist is a screw, so the discrete path (dt =
     0.01 s) leaves the chord by O(dt) relative to its length.
     """
-    goal = SCENARIOS["vs_gym/PointsFace-v1"].goal_pose
+    goal = SCENARIOS["vs_gym/PointsFace-v2"].goal_pose
     cTo = start_pose(goal, *off)
     p0 = (goal @ inv_pose(cTo))[:3, 3]  # camera position in the goal camera frame
     n0 = float(np.linalg.norm(p0))
@@ -215,7 +215,7 @@ def test_pinv_solve_equals_pseudo_inverse(env_id, off, seed):
 
 def test_truncated_pseudo_inverse_option():
     """``rcond`` cuts small singular values exactly as numpy's pinv does; bad values are refused by name."""
-    sc = SCENARIOS["vs_gym/CirclePoint-v1"]
+    sc = SCENARIOS["vs_gym/CirclePoint-v2"]
     L = make_feature_set(sc.target).interaction(sc.goal_pose)  # rank 4 at the goal
     e = np.random.default_rng(1).normal(size=L.shape[0]) * 0.01
     for rcond in (1e-3, 1e-2, 0.05):
@@ -223,7 +223,7 @@ def test_truncated_pseudo_inverse_option():
     sv = np.linalg.svd(L, compute_uv=False)
     cut = sv[3] / sv[0] * 1.01  # drops the fourth direction too: the solution changes
     assert np.linalg.norm(pinv_solve(L, e, cut) - pinv_solve(L, e)) > 1e-6
-    env = make_env("vs_gym/CirclePoint-v1")
+    env = make_env("vs_gym/CirclePoint-v2")
     for bad in (0.0, 1.5, float("nan"), True, "1e-3"):
         with pytest.raises(ValueError, match="rcond"):
             baselines.make("ibvs", env, rcond=bad)
@@ -241,7 +241,7 @@ def test_adaptive_gain_profile():
 
 def test_circle_goal_interaction_is_rank_deficient():
     """Why interaction='desired' stalls on CirclePoint: at the fronto-parallel centred goal L* has rank 4."""
-    sc = SCENARIOS["vs_gym/CirclePoint-v1"]
+    sc = SCENARIOS["vs_gym/CirclePoint-v2"]
     fs = make_feature_set(sc.target)
     sv = np.linalg.svd(fs.interaction(sc.goal_pose), compute_uv=False)
     assert np.sum(sv > 1e-9 * sv[0]) == 4
@@ -251,7 +251,7 @@ def test_circle_goal_interaction_is_rank_deficient():
 
 
 def test_desired_law_is_constant_pinv_and_matches_definition():
-    env = make_env("vs_gym/PointsFace-v1")
+    env = make_env("vs_gym/PointsFace-v2")
     obs, _ = env.reset(seed=3)
     pol = baselines.make("ibvs", env, interaction="desired", gain=0.7)
     fs = make_feature_set(env.unwrapped.model.target)
@@ -264,7 +264,7 @@ def test_desired_law_is_constant_pinv_and_matches_definition():
 def test_estimated_depth_current_law_first_order_decrease():
     """With depth='estimated' and interaction='current', L is the true L and s_dot = L xi = -lambda P e, where P is
     the projector onto range(L): the error decreases to first order."""
-    env = make_env("vs_gym/ThreeSpheres-v1")
+    env = make_env("vs_gym/ThreeSpheres-v2")
     obs, info = env.reset(seed=1)
     pol = baselines.make("ibvs", env, interaction="current", depth="estimated", gain=1.0)
     xi = pol.twist({k: v.astype(float) for k, v in obs.items()})
@@ -280,7 +280,7 @@ def test_estimated_depth_current_law_first_order_decrease():
         (eid, kw)
         for eid in vs_gym.ENV_IDS
         for kw in ({}, {"interaction": "current"}, {"interaction": "desired"}, {"depth": "estimated"})
-        if not (eid == "vs_gym/CirclePoint-v1" and kw.get("interaction") == "desired")
+        if not (eid == "vs_gym/CirclePoint-v2" and kw.get("interaction") == "desired")
     ],
 )
 def test_ibvs_converges_from_small_offsets(env_id, kw):
@@ -306,7 +306,7 @@ def test_pbvs_converges_from_small_offsets_on_a_straight_path(env_id):
 
 def test_pbvs_circle_resolves_the_pose_ambiguity():
     """A start where VVS from the goal lands on the wrong circle pose: the motion test picks the right branch."""
-    env = make_env("vs_gym/CirclePoint-v1")
+    env = make_env("vs_gym/CirclePoint-v2")
     model = env.unwrapped.model
     fs = make_feature_set(model.target)
     found = None
@@ -329,7 +329,7 @@ def test_pbvs_circle_tracks_the_right_branch_with_noise_and_without_reset(noise_
     policy.reset(): PBVS still converges (the mirrored branch would drive the camera away: self-occlusion). With
     0.5 px of noise the pose estimate wanders along the goal's weak directions, so the camera wanders near the goal
     set without settling (success v2 asks it to): there the episode must end near the set, not in a failure."""
-    env = gym.make("vs_gym/CirclePoint-v1", robot="free", feature_noise_px=noise_px)
+    env = gym.make("vs_gym/CirclePoint-v2", robot="free", feature_noise_px=noise_px)
     pol = baselines.make("pbvs", env, gain=1.0)
     for seed in (3, 5, 12):  # starts that failed before the twin branch was re-tracked near the goal
         obs, info = env.reset(seed=seed)
@@ -354,7 +354,7 @@ def test_180_degree_rotation_current_retreats_mean_converges():
     moves the camera straight back (depth x6 within the episode, no success); the mean of L(s) and L(s*) (Malis)
     turns it in place. At exactly pi the mean matrix has a zero w_z column (the two contributions cancel, a
     singular case), so the mean law is run from 179 degrees."""
-    env = make_env("vs_gym/PointsFace-v1")
+    env = make_env("vs_gym/PointsFace-v2")
     goal = env.unwrapped.model.goal_pose
     z0 = goal[2, 3]
     info, poses = run_episode(env, baselines.make("ibvs", env, interaction="current"), _rotated_about_axis(goal, np.pi))
@@ -380,7 +380,7 @@ def exp_rot_about_z(cTo: np.ndarray) -> float:
 
 
 def test_invalid_options_raise():
-    env = make_env("vs_gym/PointsFace-v1")
+    env = make_env("vs_gym/PointsFace-v2")
     for kw in ({"interaction": "inverse"}, {"depth": "true"}, {"depth": -1.0}, {"gain": 0.0},
                {"adaptive_gain": (1.0, 2.0, 3.0)}, {"adaptive_gain": "fast"}):
         with pytest.raises(ValueError):

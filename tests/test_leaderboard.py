@@ -64,7 +64,7 @@ def test_leaderboard_writes_page_figures_json_and_prints_the_page(board_run, cap
         assert title in page
     # planned IBVS handles circles, not points; td3 is shipped for PointsFace only: both listed as not run
     assert re.search(r"Not run: .*`planned-ibvs` \(supports circle/spheres targets, not points\)", page)
-    assert "`zoo:td3` (no shipped agent for vs_gym/CirclePoint-v1 with robot=free)" in page
+    assert "`zoo:td3` (no shipped agent for vs_gym/CirclePoint-v2 with robot=free)" in page
     rows = tables(page)
     # circlepoint first (sorted), then pointsface, where the shipped td3 agent runs
     assert [r[-1] for r in rows] == ["ibvs", "planned-ibvs", "ibvs", "zoo:td3"]
@@ -135,7 +135,7 @@ def test_learning_curves_section_and_readme_block(tmp_path):
     from agents.learn import curves
 
     csv = tmp_path / "lc.csv"
-    rows = [{"env_id": "vs_gym/PointsFace-v1", "robot": "free", "algo": "sac", "seed": s, "timesteps": t,
+    rows = [{"env_id": "vs_gym/PointsFace-v2", "robot": "free", "algo": "sac", "seed": s, "timesteps": t,
              "success_rate": v, "episodes": 20, "mean_return": -1.0, "median_final_error_px": 1.5,
              "wall_clock_s": 1.0, "run": f"r{s}"}
             for s, vals in enumerate([[0.0, 0.9], [0.1, 1.0], [0.0, 0.8]]) for t, v in zip((1000, 2000), vals)]
@@ -145,7 +145,7 @@ def test_learning_curves_section_and_readme_block(tmp_path):
                       "<!-- leaderboard:curves:start -->\nstale\n<!-- leaderboard:curves:end -->\n")
     md, paths = leaderboard.leaderboard(["pointsface-free-easy"], ["ibvs"], 1, tmp_path / "docs", readme=readme,
                                         curves=csv, log=lambda m: None)
-    assert "## Learning curves" in md and "| vs_gym/PointsFace-v1 | free | sac | 3 | 2,000 | 90, 100, 80 | 90 |" in md
+    assert "## Learning curves" in md and "| vs_gym/PointsFace-v2 | free | sac | 3 | 2,000 | 90, 100, 80 | 90 |" in md
     assert "--curves" in md.split("\n")[4]  # the command that made the page names the CSV
     assert (tmp_path / "docs" / "figures" / "leaderboard" / "learning-curves.png").is_file()
     block = readme.read_text().split("<!-- leaderboard:curves:start -->")[1]

@@ -285,7 +285,7 @@ def test_pose_from_image_rejects_bad_input() -> None:
 
 # ---------------------------------------------------------------------- policies and the closed loop
 def make_env() -> gym.Env:
-    return gym.make("vs_gym/PointsFace-v1", robot="free")
+    return gym.make("vs_gym/PointsFace-v2", robot="free")
 
 
 def run_episode(env: gym.Env, policy: baselines.BasePolicy, cTo: np.ndarray) -> tuple[str | None, int]:

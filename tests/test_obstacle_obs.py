@@ -10,7 +10,7 @@ import vs_gym  # noqa: F401  (registers the ids)
 from vs_gym.geometry import inv_pose
 from vs_gym.obstacles import MAX_OBSTACLES, OBSTACLE_FIELDS
 
-ID = "vs_gym/PointsFace-v1"
+ID = "vs_gym/PointsFace-v2"
 
 
 def _independent(obstacles, cTo: np.ndarray) -> np.ndarray:

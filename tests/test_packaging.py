@@ -51,17 +51,17 @@ def test_an_installed_wheel_finds_its_scenarios_configs_suites_and_agents(unpack
         assert vs_gym.__file__.startswith(SITE), vs_gym.__file__
         for env_id in vs_gym.ENV_IDS:
             gym.make(env_id, robot="free").reset(seed=0)
-        hp = load_hyperparams("sac", "vs_gym/PointsFace-v1")
+        hp = load_hyperparams("sac", "vs_gym/PointsFace-v2")
         assert hp["policy"] == "agents.learn.policies.SACErrorPolicy", hp
         suite = load_suite("pointsface-free-easy")
-        assert suite.env_id == "vs_gym/PointsFace-v1" and suite.episodes >= 20
-        assert zoo_path("vs_gym/PointsFace-v1", "sac").is_file()
+        assert suite.env_id == "vs_gym/PointsFace-v2" and suite.episodes >= 20
+        assert zoo_path("vs_gym/PointsFace-v2", "sac").is_file()
         from agents.bench.sweep import load_sweep
 
         assert len(load_sweep("sac-pointsface-free").trials) == 3
         from agents.learn.zoo import load_agent
 
-        assert load_agent("zoo:sac", "vs_gym/PointsFace-v1", robot="free").model is not None
+        assert load_agent("zoo:sac", "vs_gym/PointsFace-v2", robot="free").model is not None
         print("ok")
         """
     ).replace("SITE", repr(str(unpacked_wheel)))

@@ -31,7 +31,7 @@ def plants():
 
 @pytest.fixture(scope="module")
 def plant(plants):
-    return plants["vs_gym/PointsFace-v1"]
+    return plants["vs_gym/PointsFace-v2"]
 
 
 def _pybullet_q(pl: PandaPlant, q: np.ndarray) -> None:
@@ -118,7 +118,7 @@ def test_camera_mount_is_rigid_and_looks_along_the_approach_axis(plant):
     seed=st.integers(0, 10_000),
 )
 def test_twist_step_moves_the_camera_as_the_exponential(plants, v, w, seed):
-    pl = plants["vs_gym/PointsFace-v1"]
+    pl = plants["vs_gym/PointsFace-v2"]
     xi = np.array(v + w)
     rng = np.random.default_rng(seed)
     pl.reset(_sample_start(pl, rng))
@@ -264,7 +264,7 @@ def test_unreachable_initial_pose_raises(plant):
         plant.reset(far)
     assert "camera at" in str(exc.value)
     assert np.array_equal(plant.joint_positions(), state["q"])  # the failed reset left the arm where it was
-    env = gym.make("vs_gym/PointsFace-v1", robot="panda")
+    env = gym.make("vs_gym/PointsFace-v2", robot="panda")
     try:
         with pytest.raises(ValueError, match="initial pose not reachable by the arm"):
             env.reset(seed=0, options={"initial_pose": far})
@@ -290,9 +290,9 @@ def _look_at(cam: np.ndarray, target: np.ndarray) -> np.ndarray:
 
 #: camera starts (azimuth around the target in degrees, height m, horizontal distance m), looking at the target
 LOW_STARTS = {
-    "vs_gym/PointsFace-v1": (180.0, 0.16, 0.22),
-    "vs_gym/CirclePoint-v1": (180.0, 0.16, 0.21),
-    "vs_gym/ThreeSpheres-v1": (210.0, 0.17, 0.53),
+    "vs_gym/PointsFace-v2": (180.0, 0.16, 0.22),
+    "vs_gym/CirclePoint-v2": (180.0, 0.16, 0.21),
+    "vs_gym/ThreeSpheres-v2": (210.0, 0.17, 0.53),
 }
 
 
@@ -358,7 +358,7 @@ def test_sphere_motion_bound_holds(plant, u, du):
 
 
 def test_in_collision_equals_pybullet_along_trajectories(plants):
-    pl = plants["vs_gym/CirclePoint-v1"]  # the closest target
+    pl = plants["vs_gym/CirclePoint-v2"]  # the closest target
     rng = np.random.default_rng(9)
     for _ in range(4):
         pl.reset(_sample_start(pl, rng))
@@ -422,7 +422,7 @@ def test_equal_seeds_give_bit_identical_rollouts(env_id):
 
 
 def test_pickled_env_continues_identically():
-    env = gym.make("vs_gym/PointsFace-v1", robot="panda").unwrapped
+    env = gym.make("vs_gym/PointsFace-v2", robot="panda").unwrapped
     try:
         env.reset(seed=3)
         rng = np.random.default_rng(0)
@@ -446,7 +446,7 @@ def test_pickled_env_continues_identically():
 
 
 def test_joint_control_through_the_env():
-    env = gym.make("vs_gym/PointsFace-v1", robot="panda", control="joints")
+    env = gym.make("vs_gym/PointsFace-v2", robot="panda", control="joints")
     try:
         obs, _ = env.reset(seed=0)
         assert env.action_space.shape == (N_ARM_JOINTS,)

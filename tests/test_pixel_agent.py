@@ -20,7 +20,7 @@ from agents.learn.policies import KeypointGoalFeatures  # noqa: E402
 from agents.learn.wrappers import LearnedGainAction  # noqa: E402
 from agents.learn.zoo import ZOO_DIR, env_short, load_agent, observation_kwargs  # noqa: E402
 
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 
 
 def tiny_cfg(**kw):

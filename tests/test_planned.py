@@ -283,7 +283,7 @@ def test_circle_pose_candidates_contain_the_true_pose(seed: int) -> None:
 @settings(max_examples=15, deadline=None)
 @given(st.integers(0, 10_000))
 def test_estimate_pose_spheres(seed: int) -> None:
-    env = gym.make("vs_gym/ThreeSpheres-v1", robot="free")
+    env = gym.make("vs_gym/ThreeSpheres-v2", robot="free")
     obs, info = env.reset(seed=seed)
     T, ok = estimate_pose(obs["achieved_goal"], env.unwrapped.model)
     assert T.shape == (4, 4) and ok
@@ -329,8 +329,8 @@ def paper_circle_initial_pose(model) -> np.ndarray:
 
 
 def test_planned_ibvs_paper_circle_through_env() -> None:
-    env = gym.make("vs_gym/CirclePoint-v1", robot="free")
-    r = run_episode("vs_gym/CirclePoint-v1", paper_circle_initial_pose(env.unwrapped.model))
+    env = gym.make("vs_gym/CirclePoint-v2", robot="free")
+    r = run_episode("vs_gym/CirclePoint-v2", paper_circle_initial_pose(env.unwrapped.model))
     pol, info = r["pol"], r["info"]
     assert isinstance(pol, PlannedIBVSPolicy) and pol.vvs_converged
     assert pose_distance(pol.estimated_initial_pose, r["start"])[0] < 1e-5
@@ -350,21 +350,21 @@ def test_planned_ibvs_paper_circle_through_env() -> None:
 
 def test_literal_b0_plan_leaves_the_image_in_env_scenario() -> None:
     """Fig. 3(d): tracking the b = 0 plan (reading II) loses the FOV."""
-    env = gym.make("vs_gym/CirclePoint-v1", robot="free")
-    r = run_episode("vs_gym/CirclePoint-v1", paper_circle_initial_pose(env.unwrapped.model), optimise=False)
+    env = gym.make("vs_gym/CirclePoint-v2", robot="free")
+    r = run_episode("vs_gym/CirclePoint-v2", paper_circle_initial_pose(env.unwrapped.model), optimise=False)
     assert r["info"]["termination_reason"] == "fov"
 
 
 def test_planned_ibvs_three_balls_through_env() -> None:
-    env = gym.make("vs_gym/ThreeSpheres-v1", robot="free")
+    env = gym.make("vs_gym/ThreeSpheres-v2", robot="free")
     start = make_pose(R_EXP, T_EXP_MM / 1000.0) @ env.unwrapped.model.goal_pose  # p° = R p* + t
-    r = run_episode("vs_gym/ThreeSpheres-v1", start)
+    r = run_episode("vs_gym/ThreeSpheres-v2", start)
     assert r["pol"].plan.certified and r["pol"].g_star > 0
     assert r["info"]["termination_reason"] == "success"
     assert np.all(r["margins"] > 0) and r["dev"] < 0.01 and r["t_step"] < 1e-3
 
 
-@pytest.mark.parametrize("env_id", ["vs_gym/CirclePoint-v1", "vs_gym/ThreeSpheres-v1"])
+@pytest.mark.parametrize("env_id", ["vs_gym/CirclePoint-v2", "vs_gym/ThreeSpheres-v2"])
 def test_planned_ibvs_random_starts(env_id: str) -> None:
     for seed in range(4):
         r = run_episode(env_id, seed=seed)
@@ -374,7 +374,7 @@ def test_planned_ibvs_random_starts(env_id: str) -> None:
 
 def test_twin_pose_is_resolved() -> None:
     """A start where VVS from the goal finds the wrong pose of the ambiguity: the probe step corrects it."""
-    env = gym.make("vs_gym/CirclePoint-v1", robot="free")
+    env = gym.make("vs_gym/CirclePoint-v2", robot="free")
     model, fs = env.unwrapped.model, env.unwrapped.features
     rng = np.random.default_rng(0)
     for _ in range(200):
@@ -389,7 +389,7 @@ def test_twin_pose_is_resolved() -> None:
             break
     else:
         pytest.fail("no ambiguous start found")
-    r = run_episode("vs_gym/CirclePoint-v1", start)
+    r = run_episode("vs_gym/CirclePoint-v2", start)
     pol = r["pol"]
     assert pol.replanned
     assert pose_distance(pol.estimated_initial_pose, r["start"])[0] < 1e-5
@@ -398,4 +398,4 @@ def test_twin_pose_is_resolved() -> None:
 
 def test_rejects_points_target() -> None:
     with pytest.raises(ValueError):
-        baselines.make("planned-ibvs", gym.make("vs_gym/PointsFace-v1", robot="free"))
+        baselines.make("planned-ibvs", gym.make("vs_gym/PointsFace-v2", robot="free"))

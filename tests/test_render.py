@@ -208,7 +208,7 @@ def test_background_fill_matches_a_rasterised_table(far: bool) -> None:
 @pytest.mark.parametrize("robot", ["free", "panda"])
 def test_pixel_observations_are_deterministic_and_match_the_space(robot: str) -> None:
     def run(seed: int) -> list[np.ndarray]:
-        env = gym.make("vs_gym/PointsFace-v1", robot=robot, obs_mode="pixels", image_size=(64, 48))
+        env = gym.make("vs_gym/PointsFace-v2", robot=robot, obs_mode="pixels", image_size=(64, 48))
         obs, _ = env.reset(seed=seed)
         assert env.observation_space.contains(obs) and "observation" not in obs
         frames = [obs["pixels"]]
@@ -230,12 +230,12 @@ def test_pixel_env_passes_gymnasium_and_sb3_checkers() -> None:
     from gymnasium.utils.env_checker import check_env as gym_check
     from stable_baselines3.common.env_checker import check_env as sb3_check
 
-    env = gym.make("vs_gym/CirclePoint-v1", robot="free", obs_mode="features+pixels", feature_source="rendered",
+    env = gym.make("vs_gym/CirclePoint-v2", robot="free", obs_mode="features+pixels", feature_source="rendered",
                    image_size=(64, 64), render_mode="rgb_array")
     gym_check(env.unwrapped)
     sb3_check(env.unwrapped)
     env.close()
-    env = gym.make("vs_gym/ThreeSpheres-v1", robot="panda", obs_mode="pixels", image_size=(36, 36))
+    env = gym.make("vs_gym/ThreeSpheres-v2", robot="panda", obs_mode="pixels", image_size=(36, 36))
     gym_check(env.unwrapped, skip_render_check=True)
     sb3_check(env.unwrapped)
     env.close()
@@ -243,7 +243,7 @@ def test_pixel_env_passes_gymnasium_and_sb3_checkers() -> None:
 
 @pytest.mark.parametrize("robot", ["free", "panda"])
 def test_external_view(robot: str) -> None:
-    env = gym.make("vs_gym/ThreeSpheres-v1", robot=robot, render_mode="rgb_array")
+    env = gym.make("vs_gym/ThreeSpheres-v2", robot=robot, render_mode="rgb_array")
     env.reset(seed=0)
     a = env.render()
     for _ in range(5):
@@ -266,7 +266,7 @@ def _point0_at_border(sc, u: float) -> np.ndarray:
 
 @pytest.mark.parametrize("source", ["analytic", "rendered"])
 def test_point_half_outside_the_image_terminates_with_fov(source: str) -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot="free", feature_source=source)
+    env = gym.make("vs_gym/PointsFace-v2", robot="free", feature_source=source)
     sc = env.unwrapped.scenario
     end = _point0_at_border(sc, -1.0)  # centre one pixel outside: half the marker is cut off
     action = np.array([1.0, 0, 0, 0, 0, 0], dtype=np.float32)
@@ -294,7 +294,7 @@ def test_sensor_reports_a_cut_blob_as_fov() -> None:
 
 @pytest.mark.parametrize("source", ["analytic", "rendered"])
 def test_occluder_hiding_a_point_terminates_with_occlusion(source: str) -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot="free", scenario=str(DATA / "occluded_points.yaml"),
+    env = gym.make("vs_gym/PointsFace-v2", robot="free", scenario=str(DATA / "occluded_points.yaml"),
                    feature_source=source)
     u = env.unwrapped
     obs, info = env.reset(options={"initial_pose": u.model.goal_pose})
@@ -358,7 +358,7 @@ def test_a_face_seen_nearly_edge_on_is_lost_as_self_occlusion(name: str) -> None
 
 # ---------------------------------------------------------------------------------------------- Panda
 def test_panda_rendered_features_and_link_stand_ins(pixel_convention_ok: None) -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot="panda", feature_source="rendered", obs_mode="features+pixels")
+    env = gym.make("vs_gym/PointsFace-v2", robot="panda", feature_source="rendered", obs_mode="features+pixels")
     obs, info = env.reset(seed=5)
     for _ in range(5):
         obs, r, terminated, truncated, info = env.step(np.array([0.3, -0.2, 0.1, 0.0, 0.1, 0.2], dtype=np.float32))
@@ -369,7 +369,7 @@ def test_panda_rendered_features_and_link_stand_ins(pixel_convention_ok: None) -
 
 
 def test_panda_link_stand_ins_are_shown_only_in_view() -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot="panda", obs_mode="pixels")
+    env = gym.make("vs_gym/PointsFace-v2", robot="panda", obs_mode="pixels")
     env.reset(seed=5)
     sensor = env.unwrapped._sensor
     arm = sensor.arm

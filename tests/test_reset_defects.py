@@ -11,7 +11,7 @@ import vs_gym  # noqa: F401
 from vs_gym.env import VisualServoEnv
 from vs_gym.geometry import make_pose
 
-ID = "vs_gym/PointsFace-v1"
+ID = "vs_gym/PointsFace-v2"
 
 
 @pytest.mark.parametrize("seed", [-1, 1.5, "a", [1, 2], True])

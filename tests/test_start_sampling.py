@@ -89,9 +89,9 @@ def test_batch_starts_follow_each_generator_across_resets() -> None:
     """Consecutive starts of every sub-env (reset() without a seed, a partial re-seed, SB3-style reset_envs) equal
     those of single envs given the same calls, although the batch samples them ahead."""
     n, scenario = 6, "pointsface-hard"
-    vec = gym.make_vec("vs_gym/PointsFace-v1", num_envs=n, vectorization_mode="vector_entry_point", robot="free",
+    vec = gym.make_vec("vs_gym/PointsFace-v2", num_envs=n, vectorization_mode="vector_entry_point", robot="free",
                        scenario=scenario)
-    singles = [gym.make("vs_gym/PointsFace-v1", robot="free", scenario=scenario) for _ in range(n)]
+    singles = [gym.make("vs_gym/PointsFace-v2", robot="free", scenario=scenario) for _ in range(n)]
 
     def check(info: dict, rows: range | list[int], single_infos: list[dict]) -> None:
         for k in range(len(rows)):  # info arrays run over ``rows``
@@ -115,8 +115,8 @@ def test_unsamplable_starts_raise_and_change_nothing() -> None:
     sc = load_scenario("pointsface")
     sc = dataclasses.replace(sc, sampler=dataclasses.replace(sc.sampler, min_margin_px=1e4))
     with pytest.raises(RuntimeError, match="could not sample a valid initial pose"):
-        gym.make("vs_gym/PointsFace-v1", robot="free", scenario=sc).reset(seed=0)
-    vec = gym.make_vec("vs_gym/PointsFace-v1", num_envs=2, vectorization_mode="vector_entry_point", robot="free",
+        gym.make("vs_gym/PointsFace-v2", robot="free", scenario=sc).reset(seed=0)
+    vec = gym.make_vec("vs_gym/PointsFace-v2", num_envs=2, vectorization_mode="vector_entry_point", robot="free",
                        scenario=sc)
     with pytest.raises(RuntimeError, match=r"sub-envs \[0, 1\] cannot be reset: could not sample a valid initial"):
         vec.reset(seed=0)
@@ -130,10 +130,10 @@ def test_failed_starts_match_single_envs_row_by_row() -> None:
     sc = load_scenario("pointsface")
     sc = dataclasses.replace(sc, sampler=dataclasses.replace(sc.sampler, min_margin_px=80.0))
     n = 8
-    vec = gym.make_vec("vs_gym/PointsFace-v1", num_envs=n, vectorization_mode="vector_entry_point", robot="free",
+    vec = gym.make_vec("vs_gym/PointsFace-v2", num_envs=n, vectorization_mode="vector_entry_point", robot="free",
                        scenario=sc).unwrapped
     vec._starts._sample = functools.partial(vec._sample_starts, max_tries=8)
-    singles = [gym.make("vs_gym/PointsFace-v1", robot="free", scenario=sc).unwrapped for _ in range(n)]
+    singles = [gym.make("vs_gym/PointsFace-v2", robot="free", scenario=sc).unwrapped for _ in range(n)]
     for s in singles:
         s._sample_initial_pose = functools.partial(s._sample_initial_pose, max_tries=8)
 

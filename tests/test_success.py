@@ -74,7 +74,7 @@ def test_settling_in_the_goal_set_succeeds_exactly_at_the_hold_step(env_id: str,
 
 
 def test_leaving_the_set_resets_the_hold_and_reset_clears_it() -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot="free")
+    env = gym.make("vs_gym/PointsFace-v2", robot="free")
     u = env.unwrapped
     start = make_pose(np.eye(3), [0.0, 0.0, 0.004]) @ u.model.goal_pose
     back = u.twist_to_action(np.array([0.0, 0.0, 0.004 / u.model.dt, 0, 0, 0])).astype(np.float32)
@@ -175,7 +175,7 @@ def _walk(env: gym.Env, xi: np.ndarray, steps: int) -> list[dict]:
 
 @pytest.mark.parametrize("robot", ROBOTS)
 def test_a_hold_that_drifts_past_the_settle_bound_starts_over(robot: str) -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot=robot)
+    env = gym.make("vs_gym/PointsFace-v2", robot=robot)
     u = env.unwrapped
     m = u.model
     # along the optical axis at 0.6 mm/step: 2 mm is passed on the 5th step of a hold, under 2 px all along

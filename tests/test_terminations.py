@@ -41,7 +41,7 @@ def _expected_step(cTo0: np.ndarray, xi: np.ndarray, dt: float, predicate, n: in
 
 
 def test_sideways_translation_gives_fov_at_first_step_outside() -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot="free")
+    env = gym.make("vs_gym/PointsFace-v2", robot="free")
     u = env.unwrapped
     goal = u.model.goal_pose
     env.reset(seed=0, options={"initial_pose": goal})
@@ -60,7 +60,7 @@ def test_sideways_translation_gives_fov_at_first_step_outside() -> None:
 
 
 def test_orbit_until_edge_on_gives_self_occlusion() -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot="free")
+    env = gym.make("vs_gym/PointsFace-v2", robot="free")
     u = env.unwrapped
     goal = exp_se3(np.array([0, 0, 0, 0, 0, 0.1])) @ u.model.goal_pose  # 7 px away from the goal image
     env.reset(seed=0, options={"initial_pose": goal})
@@ -81,7 +81,7 @@ def test_orbit_until_edge_on_gives_self_occlusion() -> None:
 
 
 def test_orbit_about_a_ball_until_another_hides_it_gives_occlusion() -> None:
-    env = gym.make("vs_gym/ThreeSpheres-v1", robot="free")
+    env = gym.make("vs_gym/ThreeSpheres-v2", robot="free")
     u = env.unwrapped
     start = exp_se3(np.array([0, 0, 0, 0, 0, 0.05])) @ u.model.goal_pose
     env.reset(seed=0, options={"initial_pose": start})

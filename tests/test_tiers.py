@@ -19,8 +19,8 @@ from vs_gym.geometry import make_pose
 from vs_gym.scenarios import SCENARIO_DIR, ScenarioError, load_scenario
 
 SUITES = Path(__file__).resolve().parent.parent / "configs" / "suites"
-ENVS = {"pointsface": "vs_gym/PointsFace-v1", "circlepoint": "vs_gym/CirclePoint-v1",
-        "threespheres": "vs_gym/ThreeSpheres-v1"}
+ENVS = {"pointsface": "vs_gym/PointsFace-v2", "circlepoint": "vs_gym/CirclePoint-v2",
+        "threespheres": "vs_gym/ThreeSpheres-v2"}
 
 
 def _suite(name: str) -> dict:

@@ -15,7 +15,7 @@ import stable_baselines3.common.vec_env as sb3_vec  # noqa: E402
 import agents.learn.train as tr  # noqa: E402
 from agents.cli import main  # noqa: E402
 
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 TINY = {"normalize": "dict(norm_obs=True, norm_reward=False)", "gamma": 0.98, "learning_starts": 50,
         "batch_size": 32, "buffer_size": 2000, "policy_kwargs": "dict(net_arch=[16])"}
 RUN = {"eval_freq": 100, "eval_episodes": 1, "save_freq": 100, "progress_bar": False}

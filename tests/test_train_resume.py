@@ -22,7 +22,7 @@ from agents.learn import curves  # noqa: E402
 from agents.learn.train import checkpoints, latest_checkpoint, train  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 TINY = {"normalize": "dict(norm_obs=True, norm_reward=False)", "gamma": 0.98, "learning_starts": 50,
         "batch_size": 32, "buffer_size": 2000, "policy_kwargs": "dict(net_arch=[16])"}
 RUN = {"eval_freq": 100, "eval_episodes": 1, "save_freq": 100, "progress_bar": False}
@@ -65,8 +65,8 @@ def test_resume_refuses_only_another_algo_env_config_or_env_kwargs_and_writes_no
     cfg, out = run100
     before = snapshot(out)
     refusals = [
-        ({"algo": "td3"}, "holds a sac run on vs_gym/PointsFace-v1, not td3"),
-        ({"env_id": "vs_gym/CirclePoint-v1"}, "not sac on vs_gym/CirclePoint-v1"),
+        ({"algo": "td3"}, "holds a sac run on vs_gym/PointsFace-v2, not td3"),
+        ({"env_id": "vs_gym/CirclePoint-v2"}, "not sac on vs_gym/CirclePoint-v2"),
         ({"config": tiny(tmp_path, gamma=0.9)}, r"gamma: 0\.98 \(run\) vs 0\.9 \(now\)"),
         ({"env_kwargs": {"feature_noise_px": 1.0}}, r"feature_noise_px: '<unset>' \(run\) vs 1\.0 \(now\)"),
         ({"n_timesteps": 50}, r"-n/--n-timesteps 50 is below the 100 steps the run has already trained"),

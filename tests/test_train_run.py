@@ -21,7 +21,7 @@ from agents.cli import main  # noqa: E402
 from agents.learn.train import checkpoints, latest_checkpoint, train  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 TINY = {"normalize": "dict(norm_obs=True, norm_reward=False)", "gamma": 0.98, "learning_starts": 50,
         "batch_size": 32, "buffer_size": 2000, "policy_kwargs": "dict(net_arch=[16])"}
 

@@ -24,7 +24,7 @@ from agents.bench.suites import Suite  # noqa: E402
 from agents.learn.train import checkpoints, latest_checkpoint, load_hyperparams, train  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 TINY = {"normalize": "dict(norm_obs=True, norm_reward=False)", "gamma": 0.98, "learning_starts": 50,
         "batch_size": 32, "buffer_size": 2000, "policy_kwargs": "dict(net_arch=[16])",
         "env_wrapper": [{"agents.learn.train.ShapedReward": {"scale_px": 100.0, "cap": 3.0, "bonus": 10.0}}]}
@@ -186,7 +186,7 @@ def test_rl_zoo_trains_from_the_shipped_config(tmp_path):
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)
     assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-    model = next((tmp_path / "logs" / "sac").rglob("vs_gym-PointsFace-v1.zip"))
+    model = next((tmp_path / "logs" / "sac").rglob("vs_gym-PointsFace-v2.zip"))
     from stable_baselines3 import SAC
 
     m = SAC.load(model, device="cpu", custom_objects={"replay_buffer_class": None, "replay_buffer_kwargs": {}})

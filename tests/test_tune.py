@@ -12,7 +12,7 @@ from agents import cli
 from agents.bench.tune import objective, parse_grid
 from agents.seeds import TUNING
 
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 
 
 def test_parse_grid_maps_lambda_to_each_policys_gain():
@@ -34,7 +34,7 @@ def test_objective_is_success_first_then_time():
 
 def test_tune_writes_only_its_entry_and_make_uses_it(tmp_path, monkeypatch, capsys):
     cfg = tmp_path / "ibvs.yaml"
-    cfg.write_text(yaml.safe_dump({"vs_gym/CirclePoint-v1": {"free": {"kwargs": {"gain": 3.0}}},
+    cfg.write_text(yaml.safe_dump({"vs_gym/CirclePoint-v2": {"free": {"kwargs": {"gain": 3.0}}},
                                    ENV: {"panda": {"kwargs": {"gain": 0.7}}}}))
     args = ["tune", "--policy", "ibvs", "--env", ENV, "--robot", "free", "--grid", "lambda=0.05,2",
             "--episodes", "3", "--config-out", str(cfg)]
@@ -42,7 +42,7 @@ def test_tune_writes_only_its_entry_and_make_uses_it(tmp_path, monkeypatch, caps
     out = capsys.readouterr().out
     assert "best ibvs" in out and f"{TUNING.start}..{TUNING.start + 2}" in out
     data = yaml.safe_load(cfg.read_text())
-    assert data["vs_gym/CirclePoint-v1"] == {"free": {"kwargs": {"gain": 3.0}}}  # untouched
+    assert data["vs_gym/CirclePoint-v2"] == {"free": {"kwargs": {"gain": 3.0}}}  # untouched
     assert data[ENV]["panda"] == {"kwargs": {"gain": 0.7}}
     entry = data[ENV]["free"]
     assert entry["kwargs"] == {"gain": 2}  # 0.05/s cannot converge within the episode: 2 wins on success
@@ -57,7 +57,7 @@ def test_tune_writes_only_its_entry_and_make_uses_it(tmp_path, monkeypatch, caps
         assert baselines.make("pbvs", env).gain == 1.0  # no pbvs.yaml: the class default
     finally:
         env.close()
-    env = gym.make("vs_gym/CirclePoint-v1", robot="free")
+    env = gym.make("vs_gym/CirclePoint-v2", robot="free")
     try:
         assert baselines.make("ibvs", env).gain == 3.0
     finally:

@@ -93,14 +93,14 @@ def rollout(env_id: str, steps: int, n: int = 8, seed: int = 3, **kw: Any) -> co
 
 
 CASES = [
-    ("vs_gym/PointsFace-v1", {}, {"fov", "success", "truncated"}),
-    ("vs_gym/CirclePoint-v1", {"reward_type": "sparse"}, {"fov", "success", "truncated"}),
-    ("vs_gym/ThreeSpheres-v1", {}, {"fov", "success", "truncated"}),
-    ("vs_gym/ThreeSpheres-v1", {"scenario": "threespheres-hard"}, {"fov", "success", "occlusion", "truncated"}),
-    ("vs_gym/PointsFace-v1", {"scenario": "pointsface-occluded"}, {"fov", "success", "occlusion"}),
-    ("vs_gym/ThreeSpheres-v1", {"scenario": "threespheres-occluded", "reward_type": "sparse"},
+    ("vs_gym/PointsFace-v2", {}, {"fov", "success", "truncated"}),
+    ("vs_gym/CirclePoint-v2", {"reward_type": "sparse"}, {"fov", "success", "truncated"}),
+    ("vs_gym/ThreeSpheres-v2", {}, {"fov", "success", "truncated"}),
+    ("vs_gym/ThreeSpheres-v2", {"scenario": "threespheres-hard"}, {"fov", "success", "occlusion", "truncated"}),
+    ("vs_gym/PointsFace-v2", {"scenario": "pointsface-occluded"}, {"fov", "success", "occlusion"}),
+    ("vs_gym/ThreeSpheres-v2", {"scenario": "threespheres-occluded", "reward_type": "sparse"},
      {"fov", "success", "occlusion"}),
-    ("vs_gym/PointsFace-v1", {"scenario": "pointsface-hard"}, {"fov", "success", "self_occlusion"}),
+    ("vs_gym/PointsFace-v2", {"scenario": "pointsface-hard"}, {"fov", "success", "self_occlusion"}),
 ]
 
 
@@ -111,7 +111,7 @@ def test_equal_to_sync(env_id: str, kw: dict, expect: set) -> None:
 
 
 def test_equal_to_sync_collision_and_default_time_limit() -> None:
-    ends = rollout("vs_gym/PointsFace-v1", 600, scenario=collision_scenario())
+    ends = rollout("vs_gym/PointsFace-v2", 600, scenario=collision_scenario())
     assert {"collision", "fov", "success"} <= set(ends), ends
 
 
@@ -123,7 +123,7 @@ def test_every_reason_is_covered() -> None:
 
 def test_compute_reward_matches_step_reward() -> None:
     for reward_type in ("dense", "sparse"):
-        vec = gym.make_vec("vs_gym/PointsFace-v1", num_envs=64, vectorization_mode="vector_entry_point",
+        vec = gym.make_vec("vs_gym/PointsFace-v2", num_envs=64, vectorization_mode="vector_entry_point",
                            robot="free", reward_type=reward_type)
         vec.reset(seed=0)
         for _ in range(40):
@@ -135,7 +135,7 @@ def test_compute_reward_matches_step_reward() -> None:
 
 
 def test_vector_info_format_and_autoreset() -> None:
-    vec = gym.make_vec("vs_gym/CirclePoint-v1", num_envs=5, vectorization_mode="vector_entry_point", robot="free")
+    vec = gym.make_vec("vs_gym/CirclePoint-v2", num_envs=5, vectorization_mode="vector_entry_point", robot="free")
     obs, info = vec.reset(seed=1)
     assert vec.observation_space.contains(obs)
     for key in ("is_success", "termination_reason", "features_px", "hold_steps", "pose_error_m", "steps"):
@@ -156,7 +156,7 @@ def test_vector_info_format_and_autoreset() -> None:
                                 {"robot": "free", "render_mode": "rgb_array"}])
 def test_unbatchable_options_name_the_alternative(kw: dict) -> None:
     with pytest.raises(ValueError, match="vectorization_mode='async'"):
-        gym.make_vec("vs_gym/PointsFace-v1", num_envs=2, vectorization_mode="vector_entry_point", **kw)
+        gym.make_vec("vs_gym/PointsFace-v2", num_envs=2, vectorization_mode="vector_entry_point", **kw)
 
 
 def test_control_joints_refused() -> None:
@@ -171,7 +171,7 @@ def test_feature_noise_equal_in_distribution_and_deterministic() -> None:
     kw = dict(robot="free", feature_noise_px=sigma)
 
     def residuals(mode: str) -> np.ndarray:
-        env = gym.make_vec("vs_gym/PointsFace-v1", num_envs=n, vectorization_mode=mode, **kw)
+        env = gym.make_vec("vs_gym/PointsFace-v2", num_envs=n, vectorization_mode=mode, **kw)
         _, info = env.reset(seed=5)
         out = [info["features_px"] - info["features_px_true"]]
         for _ in range(3):
@@ -185,7 +185,7 @@ def test_feature_noise_equal_in_distribution_and_deterministic() -> None:
     assert stats.ks_2samp(rv, rs).pvalue > 1e-3
 
     def run(seed: int) -> np.ndarray:
-        env = gym.make_vec("vs_gym/PointsFace-v1", num_envs=16, vectorization_mode="vector_entry_point", **kw)
+        env = gym.make_vec("vs_gym/PointsFace-v2", num_envs=16, vectorization_mode="vector_entry_point", **kw)
         obs, _ = env.reset(seed=seed)
         out = [obs["observation"]]
         for t in range(50):
@@ -198,10 +198,10 @@ def test_feature_noise_equal_in_distribution_and_deterministic() -> None:
 
 def test_starts_equal_single_env_starts() -> None:
     """Sub-env i seeded with seed + i starts where gym.make(...).reset(seed=seed + i) does."""
-    vec = gym.make_vec("vs_gym/PointsFace-v1", num_envs=4, vectorization_mode="vector_entry_point",
+    vec = gym.make_vec("vs_gym/PointsFace-v2", num_envs=4, vectorization_mode="vector_entry_point",
                        robot="free", scenario="pointsface-hard")
     _, info = vec.reset(seed=100)
     for i in range(4):
-        env = gym.make("vs_gym/PointsFace-v1", robot="free", scenario="pointsface-hard")
+        env = gym.make("vs_gym/PointsFace-v2", robot="free", scenario="pointsface-hard")
         _, single = env.reset(seed=100 + i)
         np.testing.assert_allclose(info["target_pose_cam"][i], single["target_pose_cam"], atol=1e-12)

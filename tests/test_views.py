@@ -34,7 +34,7 @@ def windows():
     return [ln.strip() for ln in tree.splitlines() if '"vs-gym' in ln or "Bullet Physics" in ln]
 
 robot = sys.argv[2]
-env = gym.make("vs_gym/PointsFace-v1", robot=robot, render_mode="human")
+env = gym.make("vs_gym/PointsFace-v2", robot=robot, render_mode="human")
 env.reset(seed=0)
 returned = env.render()
 for _ in range(3):
@@ -114,7 +114,7 @@ def test_human_mode_without_a_display_warns_and_shows_nothing(monkeypatch: pytes
         pytest.skip("the display test is for Linux")
     for robot in ("free", "panda"):
         with pytest.warns(UserWarning, match="without a display"):
-            env = gym.make("vs_gym/PointsFace-v1", robot=robot, render_mode="human")
+            env = gym.make("vs_gym/PointsFace-v2", robot=robot, render_mode="human")
         env.reset(seed=0)
         env.step(np.zeros(6, np.float32))
         assert env.render() is None and env.unwrapped not in views._VIEWERS
@@ -123,7 +123,7 @@ def test_human_mode_without_a_display_warns_and_shows_nothing(monkeypatch: pytes
 
 @pytest.mark.parametrize("robot", ["free", "panda"])
 def test_composite_shows_both_views_and_the_features(robot: str) -> None:
-    env = gym.make("vs_gym/PointsFace-v1", robot=robot, render_mode="rgb_array")
+    env = gym.make("vs_gym/PointsFace-v2", robot=robot, render_mode="rgb_array")
     env.reset(seed=1)
     ext = env.render()
     trail = [views.current_keypoints_px(env)]
@@ -172,7 +172,7 @@ def _read_video(path: Path) -> tuple[list[np.ndarray], int, int, int]:
 def test_evaluate_video_films_the_chosen_episode(tmp_path: Path) -> None:
     from agents.cli import main
 
-    rc = main(["evaluate", "--env", "vs_gym/PointsFace-v1", "--policy", "ibvs", "--episodes", "2", "--env-kwargs",
+    rc = main(["evaluate", "--env", "vs_gym/PointsFace-v2", "--policy", "ibvs", "--episodes", "2", "--env-kwargs",
                "robot=free", "--out", str(tmp_path / "res"), "--video", str(tmp_path / "v"), "--video-episode", "1"])
     assert rc == 0
     result = json.loads((tmp_path / "res" / "ibvs.json").read_text())
@@ -180,7 +180,7 @@ def test_evaluate_video_films_the_chosen_episode(tmp_path: Path) -> None:
     assert sorted(p.name for p in (tmp_path / "v").iterdir()) == ["ibvs_ep1.mp4"], "no temporary file is left"
     frames, n, w, h = _read_video(path)
     steps = result["episodes"][1]["steps"]
-    env = gym.make("vs_gym/PointsFace-v1", robot="free")
+    env = gym.make("vs_gym/PointsFace-v2", robot="free")
     cam = env.unwrapped.camera
     env.close()
     ext_w, ext_h = views.EXTERNAL_SIZE

@@ -49,7 +49,7 @@ WRAPPERS = {
 
 
 @pytest.mark.parametrize("name", list(WRAPPERS))
-@pytest.mark.parametrize("env_id", ["vs_gym/PointsFace-v1", "vs_gym/CirclePoint-v1"])
+@pytest.mark.parametrize("env_id", ["vs_gym/PointsFace-v2", "vs_gym/CirclePoint-v2"])
 def test_wrappers_are_deterministic_per_seed(name: str, env_id: str) -> None:
     make = lambda: WRAPPERS[name](gym.make(env_id, robot="free"))  # noqa: E731
     a, b, c = rollout(make(), 7), rollout(make(), 7), rollout(make(), 8)
@@ -59,14 +59,14 @@ def test_wrappers_are_deterministic_per_seed(name: str, env_id: str) -> None:
 
 @pytest.mark.parametrize("name", list(WRAPPERS))
 def test_wrappers_are_deterministic_on_the_panda(name: str) -> None:
-    env = WRAPPERS[name](gym.make("vs_gym/ThreeSpheres-v1", robot="panda"))
+    env = WRAPPERS[name](gym.make("vs_gym/ThreeSpheres-v2", robot="panda"))
     a, b = rollout(env, 7, 5), rollout(env, 7, 5)
     assert same(a[0], b[0]) and a[2] == b[2]
     env.close()
 
 
 def test_feature_noise_has_the_claimed_standard_deviation() -> None:
-    env = FeatureNoise(gym.make("vs_gym/PointsFace-v1", robot="free"), sigma_px=1.5)
+    env = FeatureNoise(gym.make("vs_gym/PointsFace-v2", robot="free"), sigma_px=1.5)
     cam = env.unwrapped.camera
     env.reset(seed=0)
     dev = []
@@ -82,8 +82,8 @@ def test_feature_noise_has_the_claimed_standard_deviation() -> None:
 
 
 def test_zero_noise_is_the_identity() -> None:
-    a = rollout(FeatureNoise(gym.make("vs_gym/ThreeSpheres-v1", robot="free"), sigma_px=0.0), 3)
-    b = rollout(gym.make("vs_gym/ThreeSpheres-v1", robot="free"), 3)
+    a = rollout(FeatureNoise(gym.make("vs_gym/ThreeSpheres-v2", robot="free"), sigma_px=0.0), 3)
+    b = rollout(gym.make("vs_gym/ThreeSpheres-v2", robot="free"), 3)
     assert all(np.allclose(x["achieved_goal"], y["achieved_goal"], atol=1e-6) for x, y in zip(a[0], b[0]))
 
 
@@ -95,7 +95,7 @@ def test_feature_blocks_cover_every_component_once() -> None:
 
 
 def test_dropout_hold_keeps_the_last_value_of_lost_blocks() -> None:
-    env = DetectionDropout(gym.make("vs_gym/PointsFace-v1", robot="free"), p=0.4, mode="hold")
+    env = DetectionDropout(gym.make("vs_gym/PointsFace-v2", robot="free"), p=0.4, mode="hold")
     obs, info = env.reset(seed=1)
     prev = obs["achieved_goal"].copy()
     n_lost, n_all = 0, 0
@@ -117,21 +117,21 @@ def test_dropout_hold_keeps_the_last_value_of_lost_blocks() -> None:
 
 
 def test_dropout_terminate_ends_the_episode_with_occlusion_and_the_penalty() -> None:
-    env = DetectionDropout(gym.make("vs_gym/CirclePoint-v1", robot="free"), p=1.0, mode="terminate")
+    env = DetectionDropout(gym.make("vs_gym/CirclePoint-v2", robot="free"), p=1.0, mode="terminate")
     env.reset(seed=2)
     obs, r, terminated, truncated, info = env.step(np.zeros(6, dtype=np.float32))
     assert terminated and info["termination_reason"] == "occlusion" and not info["is_success"]
     assert r <= -env.unwrapped.scenario.failure_penalty
-    env = DetectionDropout(gym.make("vs_gym/CirclePoint-v1", robot="free"), p=0.0, mode="terminate")
+    env = DetectionDropout(gym.make("vs_gym/CirclePoint-v2", robot="free"), p=0.0, mode="terminate")
     a = rollout(env, 2, 5)
-    b = rollout(gym.make("vs_gym/CirclePoint-v1", robot="free"), 2, 5)
+    b = rollout(gym.make("vs_gym/CirclePoint-v2", robot="free"), 2, 5)
     assert a[2] == b[2]
     with pytest.raises(ValueError):
-        DetectionDropout(gym.make("vs_gym/CirclePoint-v1", robot="free"), mode="sometimes")
+        DetectionDropout(gym.make("vs_gym/CirclePoint-v2", robot="free"), mode="sometimes")
 
 
 def test_renormalize_is_the_pixel_round_trip() -> None:
-    env = gym.make("vs_gym/CirclePoint-v1", robot="free")
+    env = gym.make("vs_gym/CirclePoint-v2", robot="free")
     u = env.unwrapped
     cam = u.camera
     model_cam = perturbed_camera(cam, [0.04, -0.03, 0.02, -0.05])
@@ -151,8 +151,8 @@ def test_renormalize_is_the_pixel_round_trip() -> None:
 
 
 def test_calibration_error_perturbs_the_model_not_the_simulator() -> None:
-    plain = gym.make("vs_gym/PointsFace-v1", robot="free")
-    env = CalibrationError(gym.make("vs_gym/PointsFace-v1", robot="free"), rel_error=0.05)
+    plain = gym.make("vs_gym/PointsFace-v2", robot="free")
+    env = CalibrationError(gym.make("vs_gym/PointsFace-v2", robot="free"), rel_error=0.05)
     a, b = rollout(env, 3, 8), rollout(plain, 3, 8)
     u = env.unwrapped
     true, model = u.camera, u.model.camera
@@ -171,28 +171,28 @@ def test_calibration_error_perturbs_the_model_not_the_simulator() -> None:
 
 
 def test_calibration_error_resampling() -> None:
-    env = CalibrationError(gym.make("vs_gym/PointsFace-v1", robot="free"), rel_error=0.1, resample="once")
+    env = CalibrationError(gym.make("vs_gym/PointsFace-v2", robot="free"), rel_error=0.1, resample="once")
     env.reset(seed=0)
     e0 = env.errors.copy()
     env.reset(seed=1)
     assert np.array_equal(env.errors, e0)
-    env = CalibrationError(gym.make("vs_gym/PointsFace-v1", robot="free"), rel_error=0.1)
+    env = CalibrationError(gym.make("vs_gym/PointsFace-v2", robot="free"), rel_error=0.1)
     env.reset(seed=0)
     e0 = env.errors.copy()
     env.reset()
     assert not np.array_equal(env.errors, e0)
-    env = CalibrationError(gym.make("vs_gym/PointsFace-v1", robot="free"), errors=[0.01, 0.02, 0.03, 0.04])
+    env = CalibrationError(gym.make("vs_gym/PointsFace-v2", robot="free"), errors=[0.01, 0.02, 0.03, 0.04])
     env.reset(seed=5)
     assert np.allclose(env.errors, [0.01, 0.02, 0.03, 0.04])
 
 
 def test_image_noise_is_deterministic_and_has_the_claimed_noise() -> None:
     make = lambda **kw: ImageNoise(  # noqa: E731
-        gym.make("vs_gym/PointsFace-v1", robot="free", obs_mode="pixels", image_size=(64, 48)), **kw
+        gym.make("vs_gym/PointsFace-v2", robot="free", obs_mode="pixels", image_size=(64, 48)), **kw
     )
     a, b, c = rollout(make(), 4, 4), rollout(make(), 4, 4), rollout(make(), 5, 4)
     assert same(a[0], b[0]) and not same(a[0], c[0])
-    clean = rollout(gym.make("vs_gym/PointsFace-v1", robot="free", obs_mode="pixels", image_size=(64, 48)), 4, 4)[0]
+    clean = rollout(gym.make("vs_gym/PointsFace-v2", robot="free", obs_mode="pixels", image_size=(64, 48)), 4, 4)[0]
     noisy = rollout(make(noise_std=6.0, brightness=0.0, color=0.0, gradient=0.0), 4, 4)[0]
     d = np.concatenate([n["pixels"].astype(float) - c["pixels"] for n, c in zip(noisy, clean)])
     mid = d[np.abs(d) < 40]  # values clipped at 255 are excluded by construction (white is rare here)
@@ -204,7 +204,7 @@ def test_image_noise_is_deterministic_and_has_the_claimed_noise() -> None:
 
 def test_image_noise_reaches_rendered_features() -> None:
     def make() -> gym.Env:
-        return gym.make("vs_gym/PointsFace-v1", robot="free", feature_source="rendered", image_size=(320, 240))
+        return gym.make("vs_gym/PointsFace-v2", robot="free", feature_source="rendered", image_size=(320, 240))
 
     env = ImageNoise(make(), noise_std=40.0, brightness=0.2)  # strong: some marker pixels lose their hue
     plain = make()
@@ -215,7 +215,7 @@ def test_image_noise_reaches_rendered_features() -> None:
     assert da != db, "the measured features come from the perturbed image"
     assert max(da) < 5.0, "noisy images still give usable features"
     with pytest.raises(ValueError):
-        ImageNoise(gym.make("vs_gym/PointsFace-v1", robot="free"))
+        ImageNoise(gym.make("vs_gym/PointsFace-v2", robot="free"))
 
 
 def test_action_latency_executes_each_action_one_step_late() -> None:
@@ -223,8 +223,8 @@ def test_action_latency_executes_each_action_one_step_late() -> None:
     shifted by one step (zero first)."""
     rng = np.random.default_rng(0)
     actions = rng.uniform(-0.3, 0.3, (12, 6)).astype(np.float32)
-    late = ActionLatency(gym.make("vs_gym/PointsFace-v1", robot="free"), steps=1)
-    plain = gym.make("vs_gym/PointsFace-v1", robot="free")
+    late = ActionLatency(gym.make("vs_gym/PointsFace-v2", robot="free"), steps=1)
+    plain = gym.make("vs_gym/PointsFace-v2", robot="free")
     late.reset(seed=4)
     plain.reset(seed=4)
     shifted = [np.zeros(6, dtype=np.float32), *actions[:-1]]
@@ -240,4 +240,4 @@ def test_action_latency_executes_each_action_one_step_late() -> None:
 @pytest.mark.parametrize("bad", [0, -1, 1.5, True, "1"])
 def test_action_latency_refuses_a_bad_step_count(bad) -> None:
     with pytest.raises(ValueError, match="latency steps"):
-        ActionLatency(gym.make("vs_gym/PointsFace-v1", robot="free"), steps=bad)
+        ActionLatency(gym.make("vs_gym/PointsFace-v2", robot="free"), steps=bad)

@@ -28,7 +28,7 @@ from agents.learn.safemodel import load_policy, read_description  # noqa: E402
 from agents.learn.train import train  # noqa: E402
 
 DATA = Path(__file__).resolve().parent / "data"
-ENV = "vs_gym/PointsFace-v1"
+ENV = "vs_gym/PointsFace-v2"
 TINY = {"normalize": "dict(norm_obs=True, norm_reward=False)", "gamma": 0.98, "learning_starts": 50,
         "batch_size": 32, "buffer_size": 2000, "policy_kwargs": "dict(net_arch=[16])"}
 
@@ -73,7 +73,7 @@ def test_shipped_agent_predicts_what_its_zip_predicted(env_id, robot, algo):
     desc = read_description(path)
     assert desc["algo"] == algo and desc["policy_kwargs"]["features_extractor_class"] == "ErrorFeatures"
     cfg = yaml.safe_load(path.with_name(f"{algo}.config.yaml").read_text())
-    assert cfg["env_id"] == env_id and cfg["algo"] == algo
+    assert vs_gym.successor_id(cfg["env_id"]) == env_id and cfg["algo"] == algo  # shipped agents trained on v1
     meta = json.loads(path.with_name(f"{algo}.metadata.json").read_text())
     assert meta.get("trained_on_robot", "free") in ("free", robot)
 

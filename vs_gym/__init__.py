@@ -15,9 +15,9 @@ __version__ = "0.1.0"
 
 #: id -> default scenario (``configs/scenarios/<name>.yaml``)
 ENV_SCENARIOS = {
-    "vs_gym/PointsFace-v1": "pointsface",
-    "vs_gym/CirclePoint-v1": "circlepoint",
-    "vs_gym/ThreeSpheres-v1": "threespheres",
+    "vs_gym/PointsFace-v2": "pointsface",
+    "vs_gym/CirclePoint-v2": "circlepoint",
+    "vs_gym/ThreeSpheres-v2": "threespheres",
 }
 ENV_IDS = tuple(ENV_SCENARIOS)
 #: the task version of :data:`ENV_IDS` (docs/conventions.md, 'Success test'); earlier versions are not registered

@@ -14,7 +14,7 @@ import numpy as np
 
 from agents.atomic import atomic_write
 from agents.bench.backends import Cell, TasksFailed, evaluate_cells
-from agents.bench.episodes import evaluate_policy, make_policy, policy_label
+from agents.bench.episodes import display_name, evaluate_policy, make_policy, policy_label
 from agents.bench.results import check_no_results, jsonable, prepare_out, result_lock, result_paths, write_result
 from agents.bench.suites import Suite, make_suite_env
 from agents.policyspec import PolicySpec
@@ -59,7 +59,7 @@ def table_rows(results: list[dict[str, Any]], first: str = "policy") -> list[str
     lines = [f"| {first} | " + " | ".join(c[0] for c in COLUMNS) + " |", "|---|" + "---:|" * len(COLUMNS)]
     for r in results:
         s = r["summary"]
-        lines.append(f"| {r['policy']} | " + " | ".join(_fmt(s.get(k), d) for _, k, d in COLUMNS) + " |")
+        lines.append(f"| {display_name(r)} | " + " | ".join(_fmt(s.get(k), d) for _, k, d in COLUMNS) + " |")
     return lines
 
 

@@ -18,10 +18,11 @@ import gymnasium as gym
 import numpy as np
 
 import baselines
+import vs_gym
 from agents.bench.metrics import camera_position, keypoints_px, summarize
 from agents.bench.results import jsonable
 from agents.bench.suites import Suite, make_suite_env, suite_goals, suite_starts
-from agents.learn.zoo import load_agent, observation_kwargs
+from agents.learn.zoo import load_agent, observation_kwargs, trained_task_version
 from agents.policyspec import PolicySpec, label_of
 
 
@@ -201,10 +202,19 @@ def run_episodes(suite: Suite, spec: str, indices: Any, record: bool = False,
     return episodes, trajs
 
 
+def display_name(result: dict[str, Any]) -> str:
+    """A result's policy as tables show it: ``zoo:sac (trained on v1)`` for an agent trained on an older task."""
+    old = result.get("trained_on_task")
+    return f"{result['policy']} (trained on {old})" if old else str(result["policy"])
+
+
 def make_result(suite: Suite, spec: str, episodes: list[dict[str, Any]], trajs: list[dict[str, Any]],
                 record: bool = False, policy_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """The result dict of :func:`evaluate_policy` from its episode records (in episode order)."""
     result = {"suite": asdict(suite), "policy": str(spec), "summary": summarize(episodes), "episodes": episodes}
+    trained = trained_task_version(spec, suite.env_id, suite.robot)
+    if trained is not None and trained < vs_gym.TASK_VERSION:
+        result["trained_on_task"] = f"v{trained}"  # an agent trained before the task changed (tables mark it)
     if policy_kwargs:
         result["policy_kwargs"] = dict(policy_kwargs)
     if record:

@@ -39,7 +39,7 @@ import baselines
 from agents.atomic import atomic_write
 from agents.bench.backends import Cell, TasksFailed, add_backend_arguments, backend_of, evaluate_cells
 from agents.bench.compare import COLUMN_NOTE, plot_success, table_rows
-from agents.bench.episodes import evaluate_policy, make_policy, policy_label, policy_observation
+from agents.bench.episodes import display_name, evaluate_policy, make_policy, policy_label, policy_observation
 from agents.bench.results import jsonable
 from agents.bench.suites import SUITE_DIR, TIERS, Suite, available_suites, load_suite, make_suite_env, with_episodes
 from agents.learn.curves import DEFAULT_CSV, aggregate, aggregate_markdown, plot, read_csv
@@ -330,8 +330,8 @@ def _header(board: Board) -> str:
 
 #: the block of a README that ``--readme`` rewrites with :func:`summary_markdown`
 README_START, README_END = "<!-- leaderboard:summary:start -->", "<!-- leaderboard:summary:end -->"
-_ENV_SHORT = {"vs_gym/PointsFace-v1": "PointsFace", "vs_gym/CirclePoint-v1": "CirclePoint",
-              "vs_gym/ThreeSpheres-v1": "ThreeSpheres"}
+_ENV_SHORT = {"vs_gym/PointsFace-v2": "PointsFace", "vs_gym/CirclePoint-v2": "CirclePoint",
+              "vs_gym/ThreeSpheres-v2": "ThreeSpheres"}
 
 
 def _cell(summary: dict[str, Any]) -> str:
@@ -358,7 +358,7 @@ def summary_markdown(board: Board) -> str:
             key = "free camera" if r.suite.robot == "free" else "Panda arm"
         groups.setdefault(key, []).append(r)
     lines = ["Success % (median final pose error: camera-centre distance / rotation to the goal pose), "
-             f"from `{board.command}` on {board.date}. A `-` is a policy that does not apply (or did not run)."]
+             f"from `{board.command}`. A `-` is a policy that does not apply (or did not run)."]
     order = {t: i for i, t in enumerate(TIERS)}
     for key in sorted(groups, key=lambda k: ("rendered" in k, "Panda" in k)):
         runs = sorted(groups[key], key=lambda r: (list(_ENV_SHORT).index(r.suite.env_id)
@@ -366,13 +366,13 @@ def summary_markdown(board: Board) -> str:
                                                   order.get(r.suite.tier_name, 9), r.suite.name))
         policies: list[str] = []
         for r in runs:
-            policies += [x["policy"] for x in r.results if x["policy"] not in policies]
+            policies += [display_name(x) for x in r.results if display_name(x) not in policies]
         head = [f"{_ENV_SHORT.get(r.suite.env_id, r.suite.env_id)} {_tier_label(r.suite)}" for r in runs]
         lines += ["", f"**{key}**", "", "| policy | " + " | ".join(head) + " |", "|---|" + "---:|" * len(runs)]
         for pol in policies:
             cells = []
             for r in runs:
-                hit = [x for x in r.results if x["policy"] == pol]
+                hit = [x for x in r.results if display_name(x) == pol]
                 cells.append(_cell(hit[0]["summary"]) if hit else "-")
             lines.append(f"| {pol} | " + " | ".join(cells) + " |")
     return "\n".join(lines)

@@ -5,7 +5,7 @@ A sweep config::
     name: sac-pointsface-free          # default: the file's stem
     description: ...
     algo: sac                          # each of algo, env, robot, seed, n_timesteps: a value or a list (grid axis)
-    env: vs_gym/PointsFace-v1
+    env: vs_gym/PointsFace-v2
     robot: free
     seed: [0, 1, 2]
     n_timesteps: 20000                 # default: the hyperparameter file's

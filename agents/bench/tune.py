@@ -1,13 +1,13 @@
 """``vs-gym tune``: grid search of an analytic policy's gains on the tuning seeds; the winner becomes its default.
 
-``vs-gym tune --policy ibvs --env vs_gym/PointsFace-v1 --robot free --grid lambda=0.5,1,2,4,8 --episodes 20``
+``vs-gym tune --policy ibvs --env vs_gym/PointsFace-v2 --robot free --grid lambda=0.5,1,2,4,8 --episodes 20``
 evaluates every grid point on the same ``episodes`` starts drawn from the tuning seed range (:data:`agents.seeds.
 TUNING`, disjoint from every suite and from training-time validation), ranks them by success rate first, then by
 median time to success (shorter is better; ties keep the grid's order), and writes the winner to
 ``configs/baselines/<policy>.yaml`` (:func:`baselines.gains_path`), creating or updating only the entry of that env
 id and robot::
 
-    vs_gym/PointsFace-v1:
+    vs_gym/PointsFace-v2:
       free:
         kwargs: {gain: 2.0}
         tuned: {grid: {gain: [0.5, 1, 2, 4, 8]}, episodes: 20, seeds: [100000, 100019], success_pct: ...,
@@ -140,7 +140,7 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
                     "--write-shipped to the package's configs/baselines/<policy>.yaml (which every later result "
                     "uses).")
     p.add_argument("--policy", required=True, help="an analytic policy (baselines.POLICIES)")
-    p.add_argument("--env", required=True, help="env id, e.g. vs_gym/PointsFace-v1")
+    p.add_argument("--env", required=True, help="env id, e.g. vs_gym/PointsFace-v2")
     p.add_argument("--robot", default=None, choices=("free", "panda"), help="camera mount (default free)")
     p.add_argument("--grid", nargs="+", required=True, metavar="KEY=V1,V2",
                    help="lambda=0.5,1,2 (lambda: the policy's gain) or any policy keyword; several keys: product")

@@ -40,7 +40,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
 
 
 def default_env_for(policy: str) -> str:
-    """PointsFace-v1, or the first registered id whose target kind the policy supports."""
+    """PointsFace-v2, or the first registered id whose target kind the policy supports."""
     module, cls = baselines.POLICIES[policy].split(":")
     supported = getattr(getattr(importlib.import_module(module), cls), "supported_targets", None)
     for env_id in vs_gym.ENV_IDS:

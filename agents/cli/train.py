@@ -23,7 +23,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser(NAME, help="train a Stable-Baselines3 agent",
                               description="Train PPO/SAC/TD3 with hyperparameters from configs/agents/<algo>.yaml.")
     p.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
-    p.add_argument("--env", required=True, help="env id, e.g. vs_gym/PointsFace-v1")
+    p.add_argument("--env", required=True, help="env id, e.g. vs_gym/PointsFace-v2")
     p.add_argument("-n", "--n-timesteps", type=int, default=None, help="total timesteps (default: from the config)")
     p.add_argument("--seed", type=int, default=0, help="training seed: the envs reset with SEED+i (default 0)")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V",

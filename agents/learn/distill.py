@@ -407,7 +407,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m agents.learn.distill", description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command")
     p = sub.add_parser("run", help="distil (or continue distilling) a pixel agent")
-    p.add_argument("--env", default="vs_gym/PointsFace-v1")
+    p.add_argument("--env", default="vs_gym/PointsFace-v2")
     p.add_argument("--robot", default="free")
     p.add_argument("--teacher", default="zoo:sac",
                    help="zoo:ALGO (a feature agent acting through ErrorScaledAction) or a baseline name (ibvs, ...)")

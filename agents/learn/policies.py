@@ -17,7 +17,7 @@ from stable_baselines3.ppo.policies import MultiInputPolicy as _PPOMultiInput
 from stable_baselines3.sac.policies import MultiInputPolicy as _SACMultiInput
 from stable_baselines3.td3.policies import MultiInputPolicy as _TD3MultiInput
 
-import vs_gym  # noqa: F401
+import vs_gym
 
 
 def error_scale(env: Any) -> list[float]:
@@ -43,7 +43,7 @@ def env_error_scale(env_id: str, env_kwargs: dict[str, Any] | None = None) -> li
     """:func:`error_scale` of a fresh ``gym.make(env_id, **env_kwargs)`` (robot ``free`` by default)."""
 
 
-    env = gym.make(env_id, **{"robot": "free", **(env_kwargs or {})})
+    env = gym.make(vs_gym.successor_id(env_id), **{"robot": "free", **(env_kwargs or {})})
     try:
         return error_scale(env)
     finally:
@@ -77,7 +77,7 @@ class ErrorFeatures(BaseFeaturesExtractor):
     (``cnn_dim`` outputs) is appended, so a goal-conditioned agent also sees the camera image.
 
     ``scale`` (per feature, :func:`error_scale`) may be given, or computed from ``env_id`` and
-    ``env_kwargs`` (the form a Zoo config uses: ``features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v1')``),
+    ``env_kwargs`` (the form a Zoo config uses: ``features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v2')``),
     or, with neither, from the one vs-gym env whose goal has as many features (:func:`env_for_dimension`).
     """
 

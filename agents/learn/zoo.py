@@ -37,7 +37,7 @@ OBSERVATION_KWARGS = ("obs_mode", "image_size")
 
 
 def env_short(env_id: str) -> str:
-    """Short name of an env id: ``vs_gym/PointsFace-v1`` -> ``pointsface``."""
+    """Short name of an env id: ``vs_gym/PointsFace-v2`` -> ``pointsface``."""
 
     if env_id in vs_gym.ENV_SCENARIOS:
         return vs_gym.ENV_SCENARIOS[env_id]
@@ -74,6 +74,27 @@ def resolve_model_path(spec: str | PolicySpec, env_id: str, robot: str = "free")
         raise ValueError(f"policy {ps.text!r} is an analytic policy, not a saved agent (zoo:ALGO, PATH.zip or "
                          "PATH.json)")
     return ps.path
+
+
+def trained_task_version(spec: str | PolicySpec, env_id: str, robot: str = "free") -> int | None:
+    """The task version (the ``-vN`` of the id in its ``<algo>.config.yaml`` sidecar) a saved agent was trained on,
+    or None when it records none (an analytic policy, a file without the sidecar)."""
+    ps = PolicySpec.parse(spec)
+    if not ps.is_agent:
+        return None
+    try:
+        path = resolve_model_path(ps, env_id, robot)
+    except (FileNotFoundError, ValueError):
+        return None
+    side = path.with_name(f"{path.stem}.config.yaml")
+    if not side.is_file():
+        return None
+    try:
+        trained = str((yaml.safe_load(side.read_text()) or {}).get("env_id", ""))
+    except yaml.YAMLError:
+        return None
+    _, sep, version = trained.rpartition("-v")
+    return int(version) if sep and version.isdigit() else None
 
 
 def observation_kwargs(spec: str | PolicySpec, env_id: str, robot: str = "free") -> dict[str, Any]:

@@ -1,8 +1,8 @@
 # SAC hyperparameters in the RL Baselines3 Zoo's own format: one complete entry per env id (the Zoo reads only
 # the env id's entry; 'default' is a fallback for other ids). Read by both
-#   python -m rl_zoo3.train --algo sac --env vs_gym/PointsFace-v1 --gym-packages vs_gym \
+#   python -m rl_zoo3.train --algo sac --env vs_gym/PointsFace-v2 --gym-packages vs_gym \
 #       --conf-file configs/agents/sac.yaml --env-kwargs robot:"'free'"
-#   vs-gym train --algo sac --env vs_gym/PointsFace-v1 --env-kwargs robot=free
+#   vs-gym train --algo sac --env vs_gym/PointsFace-v2 --env-kwargs robot=free
 # policy: agents.learn.policies.SACErrorPolicy = SB3's MultiInputPolicy with the ErrorFeatures extractor (goal error in
 #   px, log zoom; its scale is computed from features_extractor_kwargs' env_id). normalize: false with it (it reads
 #   raw features; the desired goal is constant, so VecNormalize's variance would be zero).
@@ -15,7 +15,7 @@
 # Strings (policy_kwargs, replay_buffer_kwargs) are Python expressions, evaluated as the Zoo does.
 # Run settings are command-line options, not hyperparameters: --eval-freq, --eval-episodes, --save-freq.
 
-vs_gym/PointsFace-v1:
+vs_gym/PointsFace-v2:
   policy: agents.learn.policies.SACErrorPolicy
   n_timesteps: 150000
   n_envs: 8
@@ -31,13 +31,13 @@ vs_gym/PointsFace-v1:
   train_freq: 1
   gradient_steps: 2
   ent_coef: auto
-  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v1'))"
+  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v2'))"
   env_wrapper:
     - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
                                   bonus: 10.0, penalty: 100.0}
     - agents.learn.wrappers.ErrorScaledAction: {ref_px: 50.0, floor: 0.05}
 
-vs_gym/CirclePoint-v1:
+vs_gym/CirclePoint-v2:
   policy: agents.learn.policies.SACErrorPolicy
   n_timesteps: 150000
   n_envs: 8
@@ -53,13 +53,13 @@ vs_gym/CirclePoint-v1:
   train_freq: 1
   gradient_steps: 2
   ent_coef: auto
-  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/CirclePoint-v1'))"
+  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/CirclePoint-v2'))"
   env_wrapper:
     - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
                                   bonus: 10.0, penalty: 100.0}
     - agents.learn.wrappers.ErrorScaledAction: {ref_px: 50.0, floor: 0.05}
 
-vs_gym/ThreeSpheres-v1:
+vs_gym/ThreeSpheres-v2:
   policy: agents.learn.policies.SACErrorPolicy
   n_timesteps: 150000
   n_envs: 8
@@ -75,7 +75,7 @@ vs_gym/ThreeSpheres-v1:
   train_freq: 1
   gradient_steps: 2
   ent_coef: auto
-  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/ThreeSpheres-v1'))"
+  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/ThreeSpheres-v2'))"
   env_wrapper:
     - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
                                   bonus: 10.0, penalty: 100.0}

@@ -1,8 +1,8 @@
 # TD3 hyperparameters in the RL Baselines3 Zoo's own format: one complete entry per env id (the Zoo reads only
 # the env id's entry; 'default' is a fallback for other ids). Read by both
-#   python -m rl_zoo3.train --algo td3 --env vs_gym/PointsFace-v1 --gym-packages vs_gym \
+#   python -m rl_zoo3.train --algo td3 --env vs_gym/PointsFace-v2 --gym-packages vs_gym \
 #       --conf-file configs/agents/td3.yaml --env-kwargs robot:"'free'"
-#   vs-gym train --algo td3 --env vs_gym/PointsFace-v1 --env-kwargs robot=free
+#   vs-gym train --algo td3 --env vs_gym/PointsFace-v2 --env-kwargs robot=free
 # policy: agents.learn.policies.TD3ErrorPolicy = SB3's MultiInputPolicy with the ErrorFeatures extractor (goal error in
 #   px, log zoom; its scale is computed from features_extractor_kwargs' env_id). normalize: false with it (it reads
 #   raw features; the desired goal is constant, so VecNormalize's variance would be zero).
@@ -13,7 +13,7 @@
 # Strings (policy_kwargs, replay_buffer_kwargs) are Python expressions, evaluated as the Zoo does.
 # Run settings are command-line options, not hyperparameters: --eval-freq, --eval-episodes, --save-freq.
 
-vs_gym/PointsFace-v1:
+vs_gym/PointsFace-v2:
   policy: agents.learn.policies.TD3ErrorPolicy
   n_timesteps: 100000
   n_envs: 8
@@ -31,13 +31,13 @@ vs_gym/PointsFace-v1:
   policy_delay: 2
   noise_type: normal
   noise_std: 0.1
-  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v1'))"
+  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v2'))"
   env_wrapper:
     - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
                                   bonus: 10.0, penalty: 100.0}
     - agents.learn.wrappers.ErrorScaledAction: {ref_px: 50.0, floor: 0.05}
 
-vs_gym/CirclePoint-v1:
+vs_gym/CirclePoint-v2:
   policy: agents.learn.policies.TD3ErrorPolicy
   n_timesteps: 100000
   n_envs: 8
@@ -55,13 +55,13 @@ vs_gym/CirclePoint-v1:
   policy_delay: 2
   noise_type: normal
   noise_std: 0.1
-  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/CirclePoint-v1'))"
+  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/CirclePoint-v2'))"
   env_wrapper:
     - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
                                   bonus: 10.0, penalty: 100.0}
     - agents.learn.wrappers.ErrorScaledAction: {ref_px: 50.0, floor: 0.05}
 
-vs_gym/ThreeSpheres-v1:
+vs_gym/ThreeSpheres-v2:
   policy: agents.learn.policies.TD3ErrorPolicy
   n_timesteps: 100000
   n_envs: 8
@@ -79,7 +79,7 @@ vs_gym/ThreeSpheres-v1:
   policy_delay: 2
   noise_type: normal
   noise_std: 0.1
-  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/ThreeSpheres-v1'))"
+  policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/ThreeSpheres-v2'))"
   env_wrapper:
     - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 2.0, log_cap_px: 300.0,
                                   bonus: 10.0, penalty: 100.0}

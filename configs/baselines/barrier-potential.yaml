@@ -1,6 +1,6 @@
 # Tuned default gains of the analytic policy, per env id and robot: written by `vs-gym tune`
 # (agents/bench/tune.py); baselines.make uses `kwargs` by default (explicit kwargs override).
-vs_gym/PointsFace-v1:
+vs_gym/PointsFace-v2:
   free:
     kwargs:
       gain: 24

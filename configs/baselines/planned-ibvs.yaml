@@ -1,6 +1,6 @@
 # Tuned default gains of the analytic policy, per env id and robot: written by `vs-gym tune`
 # (agents/bench/tune.py); baselines.make uses `kwargs` by default (explicit kwargs override).
-vs_gym/CirclePoint-v1:
+vs_gym/CirclePoint-v2:
   free:
     kwargs:
       lambda1: 0.05
@@ -49,7 +49,7 @@ vs_gym/CirclePoint-v1:
       - 100000
       - 100019
       success_pct: 100.0
-vs_gym/ThreeSpheres-v1:
+vs_gym/ThreeSpheres-v2:
   free:
     kwargs:
       lambda1: 0.05

@@ -3,7 +3,7 @@
 # certified in all); the paper's set-up is the first start.
 name: circlepoint-free-hard
 description: CirclePoint, free camera, 50 planner-selected starts (b = 0 leaves the image in 60 %, all certified).
-env_id: vs_gym/CirclePoint-v1
+env_id: vs_gym/CirclePoint-v2
 env_kwargs: {robot: free, scenario: circlepoint-hard}
 starts: starts/circlepoint-free-hard.json
 seed: 1000

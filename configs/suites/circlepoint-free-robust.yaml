@@ -4,7 +4,7 @@
 # value). The success test is the env's own (true pose and true features).
 name: circlepoint-free-robust
 description: CirclePoint, free camera, the easy starts under 3 % calibration error, 1 step of latency, 0.5 px noise and 2 % dropout.
-env_id: vs_gym/CirclePoint-v1
+env_id: vs_gym/CirclePoint-v2
 env_kwargs: {robot: free}
 tier: robust
 seed: 1000

@@ -3,7 +3,7 @@
 # that no selection rule shaped.
 name: circlepoint-free-wide
 description: CirclePoint, free camera, 50 unselected seeded starts of the wide scenario circlepoint-hard.
-env_id: vs_gym/CirclePoint-v1
+env_id: vs_gym/CirclePoint-v2
 env_kwargs: {robot: free, scenario: circlepoint-hard}
 tier: wide
 seed: 1000

@@ -2,7 +2,7 @@
 # collision; the table, the target and the obstacles are collision bodies.
 name: circlepoint-panda-easy
 description: CirclePoint, Panda arm, 50 seeded reachable starts from the scenario's initial ranges.
-env_id: vs_gym/CirclePoint-v1
+env_id: vs_gym/CirclePoint-v2
 env_kwargs: {robot: panda}
 seed: 1000
 episodes: 50

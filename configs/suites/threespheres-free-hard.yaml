@@ -3,7 +3,7 @@
 # certified in all); the paper's set-up is the first start.
 name: threespheres-free-hard
 description: ThreeSpheres, free camera, 50 planner-selected starts (b = 0 leaves the image in 60 %, all certified).
-env_id: vs_gym/ThreeSpheres-v1
+env_id: vs_gym/ThreeSpheres-v2
 env_kwargs: {robot: free, scenario: threespheres-hard}
 starts: starts/threespheres-free-hard.json
 seed: 1000

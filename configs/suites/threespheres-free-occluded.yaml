@@ -3,7 +3,7 @@
 # benchmarks/select_occluded_starts.py: in every five, three where plain IBVS loses the target behind the cube, two it solves.
 name: threespheres-free-occluded
 description: ThreeSpheres, free camera, a cube between camera and target; 50 certified starts (IBVS occluded on 60 %).
-env_id: vs_gym/ThreeSpheres-v1
+env_id: vs_gym/ThreeSpheres-v2
 env_kwargs: {robot: free, scenario: threespheres-occluded}
 starts: starts/threespheres-free-occluded.json
 seed: 1000

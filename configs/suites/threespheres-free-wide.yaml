@@ -3,7 +3,7 @@
 # that no selection rule shaped.
 name: threespheres-free-wide
 description: ThreeSpheres, free camera, 50 unselected seeded starts of the wide scenario threespheres-hard.
-env_id: vs_gym/ThreeSpheres-v1
+env_id: vs_gym/ThreeSpheres-v2
 env_kwargs: {robot: free, scenario: threespheres-hard}
 tier: wide
 seed: 1000
