@@ -14,6 +14,7 @@ from vs_gym.core import view as core_view
 from vs_gym.core.reasons import CODE, REASONS, TERMINATION_REASONS
 from vs_gym.core.task import MIN_ROWS_PER_THREAD, TaskCore, core_threads, obstacle_arrays
 from vs_gym.env import OBS_BOUND, VisualServoEnv
+from vs_gym.features.pointset import PointsFeature
 from vs_gym.geometry import exp_se3, pose_distance, skew
 
 SCENARIOS = ("pointsface", "circlepoint", "threespheres", "pointsface-occluded", "circlepoint-occluded",
@@ -82,7 +83,10 @@ def test_codes_follow_their_definitions(name: str) -> None:
         for p in feats.occlusion_samples(C):
             seg = eye + t[:, None] * (p - eye)
             hidden |= any(bool(np.any(ob.distance(seg) <= 0.0)) for ob in sc.obstacles)
-        assert (REASONS[code] == "occlusion") == hidden, (i, code)
+        if hidden or isinstance(feats, PointsFeature):
+            assert (REASONS[code] == "occlusion") == hidden, (i, code)
+        else:  # outlines: an obstacle may hide an arc between the samples (exact: tests/test_exact_occlusion.py)
+            assert REASONS[code] in (None, "occlusion"), (i, code)
         checked += 1
     assert checked > 50
 

@@ -12,7 +12,17 @@ import math
 import numpy as np
 
 from vs_gym.core.jit import kernel, row
-from vs_gym.core.view import admissible_row, observe_row, quantize_row, view_row
+from vs_gym.core.view import (
+    OUTLINE_WS,
+    admissible_row,
+    circle_frame,
+    eye_of,
+    observe_row,
+    outline_hidden,
+    point_hidden,
+    quantize_row,
+    view_row,
+)
 
 
 @row
@@ -75,13 +85,29 @@ def facing_row(cnm: np.ndarray) -> bool:
 
 
 @row
+def hidden_row(C: np.ndarray, G: np.ndarray, boxes: np.ndarray, balls: np.ndarray, fr: np.ndarray, cor: np.ndarray,
+               wk: np.ndarray) -> bool:
+    """An obstacle meets the line of sight of the marker or of a point of the rim (the whole rim is visible when
+    the face is: docs/conventions.md, 'Occlusion'); ``fr``, ``cor``, ``wk``: :func:`vs_gym.core.view.outline_hidden`'s
+    workspaces."""
+    if boxes.shape[0] + balls.shape[0] == 0:
+        return False
+    e0, e1, e2 = eye_of(C)
+    if point_hidden(e0, e1, e2, G[6:9], boxes, balls):
+        return True
+    if not circle_frame(fr, e0, e1, e2, G[0], G[1], G[2], G[3], G[4], G[5], G[6] - G[0], G[7] - G[1],
+                        G[8] - G[2]) > 0.0:
+        return False
+    return outline_hidden(fr, G[9], boxes, balls, -1, cor, wk)
+
+
+@row
 def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noisy: bool, quantize: bool,
-             G: np.ndarray, samples: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray,
-             collide: bool, initial: np.ndarray, ext_code: np.ndarray, s_true: np.ndarray, kp_true: np.ndarray,
-             s32: np.ndarray, s_obs: np.ndarray, kp_obs: np.ndarray, code: np.ndarray, margin: np.ndarray,
-             altered: np.ndarray, cnm: np.ndarray) -> None:
-    """Row ``i`` of :func:`view`; ``samples``: the marker and contour points whose lines of sight must be free;
-    ``cnm (3, 3)`` a workspace."""
+             G: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
+             initial: np.ndarray, ext_code: np.ndarray, s_true: np.ndarray, kp_true: np.ndarray, s32: np.ndarray,
+             s_obs: np.ndarray, kp_obs: np.ndarray, code: np.ndarray, margin: np.ndarray, altered: np.ndarray,
+             cnm: np.ndarray, fr: np.ndarray, cor: np.ndarray, wk: np.ndarray) -> None:
+    """Row ``i`` of :func:`view`; ``cnm (3, 3)``, ``fr``, ``cor``, ``wk`` workspaces (:func:`hidden_row`)."""
     C = cTo[i]
     camera_frame_row(C, G, cnm)
     front = features_row(cnm, G[9], s_true[i]) > cfg[6]
@@ -90,37 +116,41 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
     elif quantize:
         quantize_row(s_true[i])
     keypoints_row(s_true[i], kp_true[i])
-    c, m = view_row(C, kp_true[i], front, facing_row(cnm), False, samples, cfg, boxes, balls, collide,
-                    initial[i], ext_code[i])
+    facing = facing_row(cnm)
+    hidden = front and facing and hidden_row(C, G, boxes, balls, fr, cor, wk)
+    c, m = view_row(C, kp_true[i], front, facing, False, hidden, cfg, boxes, balls, collide, initial[i],
+                    ext_code[i])
     code[i], margin[i] = c, m
     altered[i] = observe_row(s_true[i], delta[i], noisy, c, cfg[9], s32[i], s_obs[i])
     keypoints_row(s_obs[i], kp_obs[i])
 
 
 @kernel
-def view(cTo, s_prev, delta, noisy, quantize, G, samples, cfg, boxes, balls, collide, initial, ext_code,
+def view(cTo, s_prev, delta, noisy, quantize, G, cfg, boxes, balls, collide, initial, ext_code,
          s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
     """The view of every row (:meth:`vs_gym.core.task.TaskCore.view`)."""
-    cnm = np.empty((3, 3))
+    cnm, fr, cor, wk = np.empty((3, 3)), np.empty((5, 3)), np.empty((8, 4)), np.empty((OUTLINE_WS, 2))
     for i in range(cTo.shape[0]):
-        view_one(i, cTo, s_prev, delta, noisy, quantize, G, samples, cfg, boxes, balls, collide, initial,
-                 ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered, cnm)
+        view_one(i, cTo, s_prev, delta, noisy, quantize, G, cfg, boxes, balls, collide, initial,
+                 ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered, cnm, fr, cor, wk)
 
 
 @kernel
-def accept(cTo: np.ndarray, G: np.ndarray, samples: np.ndarray, cfg: np.ndarray, boxes: np.ndarray,
-           balls: np.ndarray, collide: bool, cone: np.ndarray, ok: np.ndarray) -> None:
+def accept(cTo: np.ndarray, G: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
+           cone: np.ndarray, ok: np.ndarray) -> None:
     """Start candidates that are visible with ``cfg``'s margin, collision-free and, when ``cone[3] > 0``, inside
     seed 000's admissible set."""
     s = np.empty(7)
     kp = np.empty((6, 2))
-    cnm = np.empty((3, 3))
+    cnm, fr, cor, wk = np.empty((3, 3)), np.empty((5, 3)), np.empty((8, 4)), np.empty((OUTLINE_WS, 2))
     for i in range(cTo.shape[0]):
         C = cTo[i]
         camera_frame_row(C, G, cnm)
         front = features_row(cnm, G[9], s) > cfg[6]
         keypoints_row(s, kp)
-        c, _ = view_row(C, kp, front, facing_row(cnm), False, samples, cfg, boxes, balls, collide, False, 0)
+        facing = facing_row(cnm)
+        hidden = front and facing and hidden_row(C, G, boxes, balls, fr, cor, wk)
+        c, _ = view_row(C, kp, front, facing, False, hidden, cfg, boxes, balls, collide, False, 0)
         ok[i] = c == 0 and (cone[3] == 0.0 or admissible_row(C, cone[0], cone[1], cone[2]))
 
 

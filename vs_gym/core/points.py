@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from vs_gym.core.jit import kernel, row
-from vs_gym.core.view import admissible_row, observe_row, quantize_row, view_row
+from vs_gym.core.view import admissible_row, eye_of, observe_row, occluded_from, quantize_row, view_row
 
 
 @row
@@ -41,6 +41,15 @@ def facing_row(C: np.ndarray, planar: bool) -> bool:
 
 
 @row
+def hidden_row(C: np.ndarray, P: np.ndarray, boxes: np.ndarray, balls: np.ndarray) -> bool:
+    """An obstacle meets the line of sight of a point (docs/conventions.md, 'Occlusion')."""
+    if boxes.shape[0] + balls.shape[0] == 0:
+        return False
+    e0, e1, e2 = eye_of(C)
+    return occluded_from(e0, e1, e2, P, boxes, balls)
+
+
+@row
 def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noisy: bool, quantize: bool,
              P: np.ndarray, planar: bool, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
              initial: np.ndarray, ext_code: np.ndarray, s_true: np.ndarray, kp_true: np.ndarray, s32: np.ndarray,
@@ -54,8 +63,10 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
     elif quantize:
         quantize_row(s_true[i])
     keypoints_row(s_true[i], kp_true[i])
-    c, m = view_row(C, kp_true[i], front, facing_row(C, planar), False, P, cfg, boxes, balls, collide,
-                    initial[i], ext_code[i])
+    facing = facing_row(C, planar)
+    hidden = front and facing and hidden_row(C, P, boxes, balls)
+    c, m = view_row(C, kp_true[i], front, facing, False, hidden, cfg, boxes, balls, collide, initial[i],
+                    ext_code[i])
     code[i], margin[i] = c, m
     altered[i] = observe_row(s_true[i], delta[i], noisy, c, cfg[9], s32[i], s_obs[i])
     keypoints_row(s_obs[i], kp_obs[i])
@@ -81,7 +92,9 @@ def accept(cTo: np.ndarray, P: np.ndarray, planar: bool, cfg: np.ndarray, boxes:
         C = cTo[i]
         front = project_row(C, P, s) > cfg[6]
         keypoints_row(s, kp)
-        c, _ = view_row(C, kp, front, facing_row(C, planar), False, P, cfg, boxes, balls, collide, False, 0)
+        facing = facing_row(C, planar)
+        hidden = front and facing and hidden_row(C, P, boxes, balls)
+        c, _ = view_row(C, kp, front, facing, False, hidden, cfg, boxes, balls, collide, False, 0)
         ok[i] = c == 0 and (cone[3] == 0.0 or admissible_row(C, cone[0], cone[1], cone[2]))
 
 

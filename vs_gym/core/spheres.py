@@ -1,6 +1,7 @@
 """Balls as kernels: per ball ``(xg, yg, a)``, ``a = (n20 + n02) / 2`` (seed 001 eq. (9), AMB-001-5), from the
-closed forms of SPEC II.4; mutual occlusion when two image discs overlap (exact cone test); each ball's occlusion
-sample is its surface point nearest to the camera. Used by :class:`vs_gym.features.spheres.SpheresFeature`.
+closed forms of SPEC II.4; mutual occlusion when two image discs overlap (exact cone test); occlusion by
+obstacles from each ball's outline (docs/conventions.md, 'Occlusion'). Used by
+:class:`vs_gym.features.spheres.SpheresFeature`.
 
 ``B`` packs the balls (target frame): one row ``(x, y, z, r)`` each.
 """
@@ -12,7 +13,16 @@ import math
 import numpy as np
 
 from vs_gym.core.jit import kernel, row
-from vs_gym.core.view import admissible_row, eye_of, observe_row, quantize_row, view_row
+from vs_gym.core.view import (
+    OUTLINE_WS,
+    admissible_row,
+    circle_frame,
+    eye_of,
+    observe_row,
+    outline_hidden,
+    quantize_row,
+    view_row,
+)
 
 
 @row
@@ -79,14 +89,34 @@ def mutual_row(cc: np.ndarray, B: np.ndarray) -> bool:
 
 
 @row
-def samples_row(C: np.ndarray, B: np.ndarray, out: np.ndarray) -> None:
-    """Each ball's surface point nearest to the camera (target frame), ``out (k, 3)``."""
+def hidden_row(C: np.ndarray, B: np.ndarray, boxes: np.ndarray, balls: np.ndarray, fr: np.ndarray, cor: np.ndarray,
+               wk: np.ndarray) -> bool:
+    """An obstacle meets a line of sight to a point of a ball's outline: the circle where the cone from the eye
+    touches the ball, centre ``b + (r^2 / D^2) (e - b)``, radius ``r sqrt(D^2 - r^2) / D`` (``D = |e - b|``;
+    docs/conventions.md, 'Occlusion'); ``fr``, ``cor``, ``wk``: :func:`vs_gym.core.view.outline_hidden`'s
+    workspaces."""
+    if boxes.shape[0] + balls.shape[0] == 0:
+        return False
     e0, e1, e2 = eye_of(C)
     for j in range(B.shape[0]):
-        d0, d1, d2 = e0 - B[j, 0], e1 - B[j, 1], e2 - B[j, 2]
-        n = math.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+        w0, w1, w2 = e0 - B[j, 0], e1 - B[j, 1], e2 - B[j, 2]
+        D2 = w0 * w0 + w1 * w1 + w2 * w2
         r = B[j, 3]
-        out[j, 0], out[j, 1], out[j, 2] = B[j, 0] + r * d0 / n, B[j, 1] + r * d1 / n, B[j, 2] + r * d2 / n
+        if not D2 > r * r:
+            continue
+        k = r * r / D2
+        # an in-plane axis: the coordinate axis least aligned with e - b, less its normal part
+        a0, a1, a2 = 0.0, 0.0, 0.0
+        if abs(w0) <= abs(w1) and abs(w0) <= abs(w2):
+            a0 = 1.0
+        elif abs(w1) <= abs(w2):
+            a1 = 1.0
+        else:
+            a2 = 1.0
+        circle_frame(fr, e0, e1, e2, B[j, 0] + k * w0, B[j, 1] + k * w1, B[j, 2] + k * w2, w0, w1, w2, a0, a1, a2)
+        if outline_hidden(fr, r * math.sqrt(D2 - r * r) / math.sqrt(D2), boxes, balls, -1, cor, wk):
+            return True
+    return False
 
 
 @row
@@ -94,8 +124,8 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
              B: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
              initial: np.ndarray, ext_code: np.ndarray, s_true: np.ndarray, kp_true: np.ndarray, s32: np.ndarray,
              s_obs: np.ndarray, kp_obs: np.ndarray, code: np.ndarray, margin: np.ndarray,
-             altered: np.ndarray, cc: np.ndarray, samples: np.ndarray) -> None:
-    """Row ``i`` of :func:`view`; ``cc``, ``samples`` ``(k, 3)`` workspaces."""
+             altered: np.ndarray, cc: np.ndarray, fr: np.ndarray, cor: np.ndarray, wk: np.ndarray) -> None:
+    """Row ``i`` of :func:`view`; ``cc (k, 3)``, ``fr``, ``cor``, ``wk`` workspaces (:func:`hidden_row`)."""
     C = cTo[i]
     centres_row(C, B, cc)
     front = features_row(cc, B, s_true[i]) > cfg[6]
@@ -104,10 +134,10 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
     elif quantize:
         quantize_row(s_true[i])
     keypoints_row(s_true[i], kp_true[i])
-    if boxes.shape[0] + balls.shape[0] > 0:
-        samples_row(C, B, samples)
-    c, m = view_row(C, kp_true[i], front, True, mutual_row(cc, B), samples, cfg, boxes, balls, collide,
-                    initial[i], ext_code[i])
+    mutual = mutual_row(cc, B)
+    hidden = front and not mutual and hidden_row(C, B, boxes, balls, fr, cor, wk)
+    c, m = view_row(C, kp_true[i], front, True, mutual, hidden, cfg, boxes, balls, collide, initial[i],
+                    ext_code[i])
     code[i], margin[i] = c, m
     altered[i] = observe_row(s_true[i], delta[i], noisy, c, cfg[9], s32[i], s_obs[i])
     keypoints_row(s_obs[i], kp_obs[i])
@@ -117,10 +147,10 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
 def view(cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial, ext_code,
          s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
     """The view of every row (:meth:`vs_gym.core.task.TaskCore.view`)."""
-    cc, samples = np.empty((B.shape[0], 3)), np.empty((B.shape[0], 3))
+    cc, fr, cor, wk = np.empty((B.shape[0], 3)), np.empty((5, 3)), np.empty((8, 4)), np.empty((OUTLINE_WS, 2))
     for i in range(cTo.shape[0]):
         view_one(i, cTo, s_prev, delta, noisy, quantize, B, cfg, boxes, balls, collide, initial, ext_code,
-                 s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered, cc, samples)
+                 s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered, cc, fr, cor, wk)
 
 
 @kernel
@@ -132,15 +162,15 @@ def accept(cTo: np.ndarray, B: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, b
     s = np.empty(3 * k)
     kp = np.empty((5 * k, 2))
     cc = np.empty((k, 3))
-    samples = np.empty((k, 3))
+    fr, cor, wk = np.empty((5, 3)), np.empty((8, 4)), np.empty((OUTLINE_WS, 2))
     for i in range(cTo.shape[0]):
         C = cTo[i]
         centres_row(C, B, cc)
         front = features_row(cc, B, s) > cfg[6]
         keypoints_row(s, kp)
-        if boxes.shape[0] + balls.shape[0] > 0:
-            samples_row(C, B, samples)
-        c, _ = view_row(C, kp, front, True, mutual_row(cc, B), samples, cfg, boxes, balls, collide, False, 0)
+        mutual = mutual_row(cc, B)
+        hidden = front and not mutual and hidden_row(C, B, boxes, balls, fr, cor, wk)
+        c, _ = view_row(C, kp, front, True, mutual, hidden, cfg, boxes, balls, collide, False, 0)
         ok[i] = c == 0 and (cone[3] == 0.0 or admissible_row(C, cone[0], cone[1], cone[2]))
 
 

@@ -97,17 +97,234 @@ def eye_of(C: np.ndarray) -> tuple[float, float, float]:
 
 
 @row
+def point_hidden(e0: float, e1: float, e2: float, p: np.ndarray, boxes: np.ndarray, balls: np.ndarray) -> bool:
+    """An obstacle meets the open line of sight from the camera centre ``(e0, e1, e2)`` to the point ``p`` (target
+    frame; exact segment tests, docs/conventions.md, 'Occlusion')."""
+    for b in range(boxes.shape[0]):
+        if hits_box(e0, e1, e2, p, boxes[b]):
+            return True
+    for b in range(balls.shape[0]):
+        if hits_ball(e0, e1, e2, p, balls[b]):
+            return True
+    return False
+
+
+@row
 def occluded_from(e0: float, e1: float, e2: float, samples: np.ndarray, boxes: np.ndarray,
                   balls: np.ndarray) -> bool:
-    """An obstacle lies between the camera centre ``(e0, e1, e2)`` and a target sample point (target frame)."""
+    """An obstacle lies between the camera centre ``(e0, e1, e2)`` and one of the points ``samples`` (target
+    frame)."""
+    for j in range(samples.shape[0]):
+        if point_hidden(e0, e1, e2, samples[j], boxes, balls):
+            return True
+    return False
+
+
+#: rows of the workspace ``wk`` of :func:`outline_hidden` (projected vertices, then their hull)
+OUTLINE_WS = 104
+#: the plane that clips a box's part between the eye and the outline's plane lies this fraction of the eye's
+#: height below the eye (points above it project beyond ~1e6 outline radii: outside the outline)
+_EYE_CLIP = 1e-6
+#: arcs of an outline shorter than this (radians) may go unnoticed behind a ball (the bisection's end)
+ARC_TOL = 1e-9
+
+
+@row
+def _hull_dist2(wk: np.ndarray, m: int) -> float:
+    """Squared distance from the origin to the convex hull of the 2-D points ``wk[:m]`` (0 inside); sorts them and
+    writes the hull to ``wk[40:]`` (Andrew's monotone chain)."""
+    for i in range(1, m):  # insertion sort by (x, y)
+        x, y = wk[i, 0], wk[i, 1]
+        j = i - 1
+        while j >= 0 and (wk[j, 0] > x or (wk[j, 0] == x and wk[j, 1] > y)):
+            wk[j + 1, 0], wk[j + 1, 1] = wk[j, 0], wk[j, 1]
+            j -= 1
+        wk[j + 1, 0], wk[j + 1, 1] = x, y
+    h = 40
+    k = 0
+    for pass_ in range(2):
+        lo = k
+        for ii in range(m):
+            i = ii if pass_ == 0 else m - 1 - ii
+            x, y = wk[i, 0], wk[i, 1]
+            while k >= lo + 2:
+                ax, ay = wk[h + k - 2, 0], wk[h + k - 2, 1]
+                bx, by = wk[h + k - 1, 0], wk[h + k - 1, 1]
+                if (bx - ax) * (y - ay) - (by - ay) * (x - ax) <= 0.0:
+                    k -= 1
+                else:
+                    break
+            wk[h + k, 0], wk[h + k, 1] = x, y
+            k += 1
+        k -= 1  # the last point of a chain is the first of the other
+    if k < 1:
+        k = 1
+    inside = k >= 3
+    best = math.inf
+    for i in range(k):
+        ax, ay = wk[h + i, 0], wk[h + i, 1]
+        j = i + 1 if i + 1 < k else 0
+        bx, by = wk[h + j, 0], wk[h + j, 1]
+        dx, dy = bx - ax, by - ay
+        if dx * (-ay) - dy * (-ax) < 0.0:  # the origin right of a counter-clockwise edge: outside
+            inside = False
+        dd = dx * dx + dy * dy
+        t = 0.0 if dd == 0.0 else min(max(-(ax * dx + ay * dy) / dd, 0.0), 1.0)
+        qx, qy = ax + t * dx, ay + t * dy
+        best = min(best, qx * qx + qy * qy)
+    return 0.0 if inside else best
+
+
+@row
+def _project_to(fr: np.ndarray, he: float, x0: float, x1: float, x2: float, hk: float, wk: np.ndarray,
+                m: int) -> float:
+    """Write to ``wk[m]`` the in-plane coordinates of the point ``x`` (height ``hk`` above the circle's plane)
+    projected from the eye (height ``he``) onto that plane; return their squared norm."""
+    g = he / (he - hk)  # the ray from the eye through x meets the plane at e + g (x - e)
+    p0 = fr[0, 0] + g * (x0 - fr[0, 0]) - fr[1, 0]
+    p1 = fr[0, 1] + g * (x1 - fr[0, 1]) - fr[1, 1]
+    p2 = fr[0, 2] + g * (x2 - fr[0, 2]) - fr[1, 2]
+    u = p0 * fr[2, 0] + p1 * fr[2, 1] + p2 * fr[2, 2]
+    v = p0 * fr[3, 0] + p1 * fr[3, 1] + p2 * fr[3, 2]
+    wk[m, 0], wk[m, 1] = u, v
+    return u * u + v * v
+
+
+@row
+def _box_hides(fr: np.ndarray, r: float, box: np.ndarray, cor: np.ndarray, wk: np.ndarray) -> bool:
+    """The box meets a line of sight from the eye ``fr[0]`` to the circle (centre ``fr[1]``, orthonormal in-plane
+    axes ``fr[2]``, ``fr[3]``, normal ``fr[4]`` towards the eye, radius ``r``): the part of the box between the
+    eye's height and the circle's plane, projected from the eye onto that plane (a convex polygon), meets the
+    circle, i.e. its distance to the centre is <= r <= its farthest vertex's (docs/conventions.md, 'Occlusion')."""
+    he = (fr[0, 0] - fr[1, 0]) * fr[4, 0] + (fr[0, 1] - fr[1, 1]) * fr[4, 1] + (fr[0, 2] - fr[1, 2]) * fr[4, 2]
+    top = he * (1.0 - _EYE_CLIP)
+    lo_h, hi_h = math.inf, -math.inf
+    for k in range(8):
+        for a in range(3):
+            sgn = 1.0 if (k >> a) & 1 else -1.0
+            cor[k, a] = box[a] + sgn * box[3 + a]
+        cor[k, 3] = ((cor[k, 0] - fr[1, 0]) * fr[4, 0] + (cor[k, 1] - fr[1, 1]) * fr[4, 1]
+                     + (cor[k, 2] - fr[1, 2]) * fr[4, 2])
+        lo_h, hi_h = min(lo_h, cor[k, 3]), max(hi_h, cor[k, 3])
+    if hi_h <= 0.0 or lo_h >= he:
+        return False
+    m = 0
+    far2 = 0.0
+    r2 = r * r
+    for k in range(8):  # the box's corners between the two planes
+        if 0.0 <= cor[k, 3] <= top:
+            far2 = max(far2, _project_to(fr, he, cor[k, 0], cor[k, 1], cor[k, 2], cor[k, 3], wk, m))
+            m += 1
+    for a in range(8):  # its edges' crossings of the two planes
+        for bit in (1, 2, 4):
+            if a & bit:
+                continue
+            b = a | bit
+            ha, hb = cor[a, 3], cor[b, 3]
+            for lev in (0.0, top):
+                if (ha - lev) * (hb - lev) < 0.0:
+                    s = (lev - ha) / (hb - ha)
+                    far2 = max(far2, _project_to(fr, he, cor[a, 0] + s * (cor[b, 0] - cor[a, 0]),
+                                                 cor[a, 1] + s * (cor[b, 1] - cor[a, 1]),
+                                                 cor[a, 2] + s * (cor[b, 2] - cor[a, 2]), lev, wk, m))
+                    m += 1
+    if hi_h > top:  # the box reaches the eye's height: part of it projects beyond any circle
+        far2 = math.inf
+    if m == 0 or not far2 > r2:
+        return False
+    return _hull_dist2(wk, m) < r2
+
+
+@row
+def _ball_gap(fr: np.ndarray, r: float, ball: np.ndarray, th: float) -> float:
+    """Distance from the ball's centre to the segment from the eye to the circle's point at angle ``th``, less the
+    ball's radius (negative: the line of sight enters the ball)."""
+    ct, st = math.cos(th), math.sin(th)
+    d0 = fr[1, 0] + r * (ct * fr[2, 0] + st * fr[3, 0]) - fr[0, 0]
+    d1 = fr[1, 1] + r * (ct * fr[2, 1] + st * fr[3, 1]) - fr[0, 1]
+    d2 = fr[1, 2] + r * (ct * fr[2, 2] + st * fr[3, 2]) - fr[0, 2]
+    a0, a1, a2 = ball[0] - fr[0, 0], ball[1] - fr[0, 1], ball[2] - fr[0, 2]
+    t = min(max((a0 * d0 + a1 * d1 + a2 * d2) / (d0 * d0 + d1 * d1 + d2 * d2), 0.0), 1.0)
+    q0, q1, q2 = a0 - t * d0, a1 - t * d1, a2 - t * d2
+    return math.sqrt(q0 * q0 + q1 * q1 + q2 * q2) - ball[3]
+
+
+@row
+def _ball_hides(fr: np.ndarray, r: float, ball: np.ndarray, stack: np.ndarray) -> bool:
+    """The ball meets a line of sight from the eye to the circle (the frame of :func:`_box_hides`): the gap of
+    :func:`_ball_gap` is negative somewhere. Branch and bound over the angle: the gap is ``r``-Lipschitz in it (a
+    segment's points move by at most ``r dth``), so an interval whose end gaps ``g_a``, ``g_b`` satisfy
+    ``(g_a + g_b) / 2 >= r (b - a) / 2`` holds no hit; others are halved down to :data:`ARC_TOL`."""
+    a0, a1, a2 = ball[0] - fr[0, 0], ball[1] - fr[0, 1], ball[2] - fr[0, 2]
+    c0, c1, c2 = fr[1, 0] - fr[0, 0], fr[1, 1] - fr[0, 1], fr[1, 2] - fr[0, 2]
+    reach = math.sqrt(c0 * c0 + c1 * c1 + c2 * c2) + r  # every segment lies in the ball of this radius at the eye
+    if math.sqrt(a0 * a0 + a1 * a1 + a2 * a2) - ball[3] >= reach:
+        return False
+    n0 = 16
+    step = 2.0 * math.pi / n0
+    g_first = _ball_gap(fr, r, ball, 0.0)
+    if g_first < 0.0:
+        return True
+    ga = g_first
+    for i in range(n0):
+        a = i * step
+        b = a + step
+        gb = g_first if i == n0 - 1 else _ball_gap(fr, r, ball, b)
+        if gb < 0.0:
+            return True
+        stack[0, 0], stack[0, 1], stack[0, 2], stack[0, 3] = a, ga, b, gb
+        top = 1
+        while top > 0:
+            top -= 1
+            lo, glo, hi, ghi = stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3]
+            if 0.5 * (glo + ghi) >= 0.5 * r * (hi - lo) or hi - lo < ARC_TOL or top + 2 > stack.shape[0]:
+                continue
+            mid = 0.5 * (lo + hi)
+            gm = _ball_gap(fr, r, ball, mid)
+            if gm < 0.0:
+                return True
+            stack[top, 0], stack[top, 1], stack[top, 2], stack[top, 3] = mid, gm, hi, ghi
+            stack[top + 1, 0], stack[top + 1, 1], stack[top + 1, 2], stack[top + 1, 3] = lo, glo, mid, gm
+            top += 2
+        ga = gb
+    return False
+
+
+@row
+def circle_frame(fr: np.ndarray, e0: float, e1: float, e2: float, c0: float, c1: float, c2: float, n0: float,
+                 n1: float, n2: float, a0: float, a1: float, a2: float) -> float:
+    """Fill ``fr (5, 3)`` for :func:`outline_hidden`: the eye, the circle's centre, two in-plane unit axes (the
+    first along ``a`` less its normal part), the unit normal ``n`` turned towards the eye; returns the eye's height
+    above the plane (<= 0: the eye is not on the normal's side)."""
+    nn = math.sqrt(n0 * n0 + n1 * n1 + n2 * n2)
+    n0, n1, n2 = n0 / nn, n1 / nn, n2 / nn
+    he = (e0 - c0) * n0 + (e1 - c1) * n1 + (e2 - c2) * n2
+    if he < 0.0:
+        n0, n1, n2, he = -n0, -n1, -n2, -he
+    k = a0 * n0 + a1 * n1 + a2 * n2
+    a0, a1, a2 = a0 - k * n0, a1 - k * n1, a2 - k * n2
+    na = math.sqrt(a0 * a0 + a1 * a1 + a2 * a2)
+    a0, a1, a2 = a0 / na, a1 / na, a2 / na
+    fr[0, 0], fr[0, 1], fr[0, 2] = e0, e1, e2
+    fr[1, 0], fr[1, 1], fr[1, 2] = c0, c1, c2
+    fr[2, 0], fr[2, 1], fr[2, 2] = a0, a1, a2
+    fr[3, 0], fr[3, 1], fr[3, 2] = n1 * a2 - n2 * a1, n2 * a0 - n0 * a2, n0 * a1 - n1 * a0
+    fr[4, 0], fr[4, 1], fr[4, 2] = n0, n1, n2
+    return he
+
+
+@row
+def outline_hidden(fr: np.ndarray, r: float, boxes: np.ndarray, balls: np.ndarray, skip: int, cor: np.ndarray,
+                   wk: np.ndarray) -> bool:
+    """Some line of sight from the eye ``fr[0]`` to the circle ``(fr[1:], r)`` (frame of :func:`_box_hides`) meets
+    one of the boxes or balls (ball ``skip`` left out: the outline's own; -1 for none). ``cor (8, 4)``, ``wk
+    (OUTLINE_WS, 2)`` workspaces (``wk`` also the bisection's stack)."""
     for b in range(boxes.shape[0]):
-        for j in range(samples.shape[0]):
-            if hits_box(e0, e1, e2, samples[j], boxes[b]):
-                return True
+        if _box_hides(fr, r, boxes[b], cor, wk):
+            return True
     for b in range(balls.shape[0]):
-        for j in range(samples.shape[0]):
-            if hits_ball(e0, e1, e2, samples[j], balls[b]):
-                return True
+        if b != skip and _ball_hides(fr, r, balls[b], wk.reshape(-1, 4)):
+            return True
     return False
 
 
@@ -129,12 +346,13 @@ def collides_from(e0: float, e1: float, e2: float, radius: float, boxes: np.ndar
 
 
 @row
-def view_row(C: np.ndarray, kp: np.ndarray, front: bool, facing: bool, mutual: bool, samples: np.ndarray,
+def view_row(C: np.ndarray, kp: np.ndarray, front: bool, facing: bool, mutual: bool, hidden: bool,
              cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool, initial: bool,
              ext_code: int) -> tuple[int, float]:
     """``(code, margin_px)`` of one view; the first failed check wins: a plant's own code ``ext_code`` (e.g. the
     arm's collision), the camera ball's collision (``collide``; never at a reset), in front of the camera and
-    inside the image with ``margin_px``, facing, self-occlusion, occlusion by obstacles."""
+    inside the image with ``margin_px``, facing, self-occlusion (``mutual``), occlusion by obstacles (``hidden``: the
+    kind's exact test, docs/conventions.md, 'Occlusion')."""
     margin = min_margin_row(kp, cfg) if front else -math.inf
     code = NONE
     if not front or margin < cfg[7]:
@@ -143,10 +361,8 @@ def view_row(C: np.ndarray, kp: np.ndarray, front: bool, facing: bool, mutual: b
         code = SELF_OCCLUSION
     elif mutual:
         code = OCCLUSION
-    elif boxes.shape[0] + balls.shape[0] > 0:
-        e0, e1, e2 = eye_of(C)
-        if occluded_from(e0, e1, e2, samples, boxes, balls):
-            code = OCCLUSION
+    elif hidden:
+        code = OCCLUSION
     if not initial:
         if ext_code != NONE:
             code = ext_code

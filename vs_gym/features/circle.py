@@ -98,12 +98,12 @@ class CircleFeature(FeatureSet):
     # --------------------------------------------------------------- the task core's kernels (vs_gym.core.circle)
     def core_view(self, cTo: Array, s_prev: Array, delta: Array, noisy: bool, quantize: bool, cfg: Array,
                   boxes: Array, balls: Array, collide: bool, initial: Any, ext_code: Any, *out: Any) -> None:
-        kernels.view(cTo, s_prev, delta, noisy, quantize, self._core_G, self._samples, cfg, boxes, balls, collide,
-                     initial, ext_code, *out)
+        kernels.view(cTo, s_prev, delta, noisy, quantize, self._core_G, cfg, boxes, balls, collide, initial, ext_code,
+                     *out)
 
     def core_accept(self, cTo: Array, cfg: Array, boxes: Array, balls: Array, collide: bool, cone: Array,
                     ok: Any) -> None:
-        kernels.accept(cTo, self._core_G, self._samples, cfg, boxes, balls, collide, cone, ok)
+        kernels.accept(cTo, self._core_G, cfg, boxes, balls, collide, cone, ok)
 
     def core_keypoints(self, s: Array, kp: Array) -> None:
         kernels.keypoints(s, kp)
