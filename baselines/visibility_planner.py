@@ -50,7 +50,8 @@ def planning_core(model: Any, clearance_m: float = 0.0, clearance_px: float = 0.
                          max_angular_speed=model.max_angular_speed, dt=model.dt,
                          camera_radius=camera_radius + clearance_m, fov_margin_px=model.fov_margin_px + clearance_px,
                          success_threshold_px=model.success_threshold_px,
-                         success_hold_steps=model.success_hold_steps, reward_scale_px=1.0, failure_penalty=0.0)
+                         success_hold_steps=model.success_hold_steps, reward_scale_px=1.0, failure_penalty=0.0,
+                         success_settle_m=model.success_settle_m, success_settle_rad=model.success_settle_rad)
     goal_kp = features.keypoints(np.asarray(model.desired_features, dtype=float))
     core = TaskCore(features, model.camera, sc, model.goal_pose, goal_kp, "sparse", collide=True, obs_bound=math.inf)
     if clearance_m > 0:

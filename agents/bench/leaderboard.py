@@ -45,6 +45,7 @@ from agents.bench.suites import SUITE_DIR, TIERS, Suite, available_suites, load_
 from agents.learn.curves import DEFAULT_CSV, aggregate, aggregate_markdown, plot, read_csv
 from agents.learn.zoo import read_run_config, resolve_model_path, zoo_path
 from agents.policyspec import ZOO_NAMES, ZOO_PREFIX, PolicySpec
+from vs_gym.success_set import success_set_size
 
 PAGE = "leaderboard.md"
 FIGURES = Path("figures") / "leaderboard"
@@ -396,6 +397,60 @@ def _summary(board: Board) -> str:
 def _suite_line(s: Suite) -> str:
     src = f"starts `{Path(s.starts).name}`" if s.starts else f"seeds {s.seed}..{s.seed + s.episodes - 1}"
     return f"`{s.env_id}` `{s.env_kwargs}`, {s.episodes} episodes ({src})"
+
+
+#: every tier's start distribution and selection rule, in full (the README has one line per tier)
+TIER_RULES = {
+    "easy": "seeded starts (`reset(seed=1000 + k)`) from the base scenario's ranges (camera offset from the goal "
+            "camera: PointsFace +-8 cm laterally, -10..+15 cm in depth, tilts up to 0.25 rad, 0.8 rad about the "
+            "optical axis; CirclePoint +-6 cm, -5..+12 cm, 0.25 / 0.8 rad; ThreeSpheres +-5 cm, -5..+10 cm, "
+            "0.15 / 0.6 rad), every feature 10 px inside the image (PointsFace also inside seed 000's V'). No "
+            "selection.",
+    "hard": "PointsFace: seeded starts anywhere in seed 000's V' (0.2-0.45 m, any rotation, uniform on SO(3)), no "
+            "selection. CirclePoint / ThreeSpheres: `python3 benchmarks/select_hard_starts.py`: candidates are the "
+            "seeded starts of the wide scenario `<env>-hard` in seed order; kept when seed 001's optimised straight "
+            "plan is certified (g* > 0), 30 of 50 where the plan with b = 0 leaves the image and 20 where it does "
+            "not, the paper's set-up first; ThreeSpheres also drops candidates where a ball hides another along the "
+            "planned path (those belong to the occluded tier). The unselected candidates are the `wide` tier.",
+    "occluded": "`python3 benchmarks/select_occluded_starts.py`: one cube per scene beside the goal view's lines of "
+                "sight; seeded candidate camera poses pointed at the target beyond and around the cube's shadow; "
+                "kept when the start is valid, the visibility planner certifies a path from the true pose "
+                "(re-checked with the env's exact tests at every dt), and IBVS ends in occlusion or success, in the "
+                "pattern occlusion-success-occlusion-success-occlusion (IBVS loses the target on 60 %). Every start "
+                "ships its certificate; the suite refuses to load without valid ones. Panda occluded suites: seeded "
+                "starts in the same scene, uncertified.",
+    "wide": "the first 50 seeded starts of the wide scenarios `circlepoint-hard` / `threespheres-hard` (circle or "
+            "balls anywhere in the image at 0.15-0.45 m, rotations up to 70 deg), no selection: the numbers beside "
+            "the hard tier's that no selection shaped.",
+    "robust": "the easy starts (same seeds) under calibration error (fx, fy, cx, cy each off by up to 3 %), one step "
+              "of action latency, 0.5 px feature noise and 2 % detection dropout (a lost block keeps its last "
+              "value), each drawn per episode from the episode's seed (`vs_gym.wrappers`).",
+    "rendered": "the easy and hard starts with features measured from the rendered image (OpenCV); free camera.",
+}
+
+
+@register_section("tier-rules", order=7)
+def _tier_rules(board: Board) -> str:
+    tiers = [t for t in TIERS if any(r.suite.tier_name == t for r in board.runs)]
+    lines = ["## Tier rules", "", "How each tier's starts are drawn or selected (the commands regenerate them).", ""]
+    lines += [f"* **{t}**: {TIER_RULES[t]}" for t in tiers if t in TIER_RULES]
+    return "\n".join(lines)
+
+
+@register_section("success-set", order=8)
+def _success_set(board: Board) -> str:
+    ids = sorted({r.suite.env_id for r in board.runs if r.suite.env_id in _ENV_SHORT},
+                 key=list(_ENV_SHORT).index)
+    lines = ["## How far from the goal pose a success may end", "",
+             "The largest camera pose error inside the 2 px success set, along the two weakest image directions at "
+             "the goal, both signs (`vs_gym.success_set.success_set_size`, free camera): a success (v2, settled) "
+             "may end this far from the goal pose, which is why the tables also give `precise success %` (final "
+             "pose error <= 5 mm and <= 1 deg).", "", "| env | largest pose error inside the success set |",
+             "|---|---|"]
+    for env_id in ids:
+        mm, deg = success_set_size(env_id)
+        lines.append(f"| {_ENV_SHORT[env_id]} | {mm:.1f} mm / {deg:.2f} deg |")
+    return "\n".join(lines)
 
 
 @register_section("headline", order=10)
