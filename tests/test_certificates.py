@@ -66,7 +66,7 @@ def test_a_bad_certificate_or_obstacle_is_refused_naming_the_file_and_entry(tmp_
 
 
 def test_an_occluded_suite_with_a_broken_certificate_refuses_to_load(tmp_path: Path) -> None:
-    from agents.evaluate import load_suite
+    from agents.bench.suites import load_suite
 
     data = json.loads((SUITES / "starts" / "pointsface-free-occluded.json").read_text())
     W = np.array(data["starts"][2]["certificate"])
