@@ -236,3 +236,20 @@ def test_visible_set_starts_follow_their_definition() -> None:
     angle = np.linalg.norm(scipy.spatial.transform.Rotation.from_matrix(Q).as_rotvec(), axis=-1)
     decided = np.abs(angle - sm.max_rotation) > 1e-9
     assert np.array_equal(ok[decided], (angle <= sm.max_rotation)[decided])
+
+
+def test_a_changed_core_source_empties_the_kernel_cache(tmp_path) -> None:
+    """numba keys a cached kernel on its own file only: an edit of a module it inlines must drop the cache."""
+    from vs_gym.core.jit import drop_stale_cache
+
+    (tmp_path / "a.py").write_text("x = 1\n")
+    cache = tmp_path / "__pycache__"
+    cache.mkdir()
+    drop_stale_cache(tmp_path)  # first use: stamp written
+    (cache / "a.k-1.py311.nbi").write_text("index")
+    (cache / "a.k-1.py311.1.nbc").write_text("code")
+    drop_stale_cache(tmp_path)  # sources unchanged: the cache stays
+    assert len(list(cache.glob("*.nb?"))) == 2
+    (tmp_path / "b.py").write_text("y = 2\n")  # another core module changed
+    drop_stale_cache(tmp_path)
+    assert not list(cache.glob("*.nb?")) and (cache / "vs_gym_core.stamp").is_file()

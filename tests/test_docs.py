@@ -270,3 +270,15 @@ def test_relative_markdown_links_resolve(md: str) -> None:
     targets = LINK_RE.findall(text) + IMAGE_RE.findall(text)
     bad = [why for t in targets if (why := link_problem(src, t))]
     assert not bad, f"{src.relative_to(ROOT)}:\n" + "\n".join(bad)
+
+
+def test_the_readme_headline_is_the_leaderboard_page_summary() -> None:
+    """The README's leaderboard block and the page's Summary come from one `vs-gym leaderboard --out docs --readme
+    README.md` run: a stale copy on either side fails here."""
+    readme = (ROOT / "README.md").read_text()
+    start, end = "<!-- leaderboard:summary:start -->", "<!-- leaderboard:summary:end -->"
+    block = readme[readme.index(start) + len(start):readme.index(end)].strip()
+    page = (DOCS / "leaderboard.md").read_text()
+    summary = page[page.index("## Summary") + len("## Summary"):]
+    summary = summary[:summary.index("\n## ")].strip()
+    assert block == summary

@@ -67,7 +67,8 @@ def test_leaderboard_writes_page_figures_json_and_prints_the_page(board_run, cap
     assert "`zoo:td3` (no shipped agent for vs_gym/CirclePoint-v2 with robot=free)" in page
     rows = tables(page)
     # circlepoint first (sorted), then pointsface, where the shipped td3 agent runs
-    assert [r[-1] for r in rows] == ["ibvs", "planned-ibvs", "ibvs", "zoo:td3"]
+    # the shipped agents were trained on the v1 task: every table says so
+    assert [r[-1] for r in rows] == ["ibvs", "planned-ibvs", "ibvs", "zoo:td3 (trained on v1)"]
     for s in SUITES:
         fig = tmp / "docs" / "figures" / "leaderboard" / f"{s}-success.png"
         assert fig.is_file() and f"figures/leaderboard/{s}-success.png" in page

@@ -171,7 +171,8 @@ def test_bad_samplers_are_refused_naming_the_key(tmp_path: Path, initial: str, k
 def _look_at_target(c_o: np.ndarray) -> np.ndarray:
     """``cTo`` of a camera at ``c_o`` (target frame) whose optical axis points at the target origin."""
     z = -c_o / np.linalg.norm(c_o)
-    x = np.array([1.0, 0.0, 0.0])
+    x = np.array([1.0, 0.0, 0.0]) - z[0] * z  # the target's x axis, made orthogonal to the optical axis
+    x /= np.linalg.norm(x)
     oRc = np.column_stack([x, np.cross(z, x), z])
     return make_pose(oRc.T, -oRc.T @ c_o)
 
@@ -180,7 +181,7 @@ def test_free_camera_collides_with_the_cube_instead_of_flying_through_it() -> No
     env = gym.make(ENVS["pointsface"], robot="free", scenario="pointsface-occluded")
     u = env.unwrapped
     cube = u.scenario.obstacles[0]  # 2 cm cube between camera and target (target frame)
-    c0 = cube.position + np.array([0.0, 0.08, 0.0])  # beside the cube, at its depth, looking at the target
+    c0 = cube.position + np.array([0.0, 0.05, 0.0])  # beside the cube, at its depth, looking at the target
     start = _look_at_target(c0)
     env.reset(seed=0, options={"initial_pose": start})
     speed = 0.1  # m/s along -y (target frame), 5 mm per step
