@@ -313,17 +313,100 @@ def circle_frame(fr: np.ndarray, e0: float, e1: float, e2: float, c0: float, c1:
     return he
 
 
+#: a separating plane must clear the cone's hull by this fraction of the frame's size for :func:`_apart` to skip
+#: the exact test (far above the exact tests' rounding, so that no decision of theirs changes)
+_APART_TOL = 1e-9
+
+
+@row
+def _apart(fr: np.ndarray, r: float, he: float, eu: float, ev: float, q0: float, q1: float, q2: float, h0: float,
+           h1: float, h2: float, rho: float, tol: float) -> bool:
+    """A plane separates the obstacle (centre ``q``, the box of half extents ``h`` grown by the ball of radius
+    ``rho``: a box with ``rho = 0``, a ball with ``h = 0``) from ``H``, the convex hull of the eye and the disc of the
+    circle (frame of :func:`_box_hides`; ``he`` the eye's height, ``(eu, ev)`` its in-plane coordinates), with room
+    ``tol`` to spare. Every line of sight from the eye to the circle lies in ``H``: an obstacle apart from ``H``
+    hides nothing, and the exact tests need not run (a conservative rejection; the room keeps it clear of their
+    rounding). The obstacle's support along a unit ``a`` is ``a . q + sum_k |a_k| h_k + rho``. Planes tried:
+
+    * the circle's plane and the plane parallel to it through the eye (``H`` spans heights ``[0, he]``);
+    * the coordinate planes (``H``'s extent along axis ``k``: the eye's coordinate and the disc's, ``c_k +- r
+      sqrt(1 - n_k^2)``);
+    * the plane through the eye and the circle's tangent at an angle ``th`` (any angle is sound; the one towards
+      the obstacle's spine as seen from the eye separates most): it holds the eye and the tangent line, and the disc
+      lies on one side of that line in its plane, so ``H`` lies on one side of the plane. In the frame ``(u, v,
+      n)`` at the centre, its outward normal is ``(he cos th, he sin th, r - eu cos th - ev sin th)`` and ``H``'s
+      support along it is ``he r``."""
+    d0, d1, d2 = q0 - fr[1, 0], q1 - fr[1, 1], q2 - fr[1, 2]
+    # the height axis
+    n0, n1, n2 = fr[4, 0], fr[4, 1], fr[4, 2]
+    ext = abs(n0) * h0 + abs(n1) * h1 + abs(n2) * h2 + rho
+    qh = d0 * n0 + d1 * n1 + d2 * n2
+    if qh + ext <= -tol or qh - ext >= he + tol:
+        return True
+    # the coordinate axes
+    for k in range(3):
+        nk = fr[4, k]
+        sk = r * math.sqrt(max(0.0, 1.0 - nk * nk))
+        lo, hi = min(fr[0, k], fr[1, k] - sk), max(fr[0, k], fr[1, k] + sk)
+        qk = q0 if k == 0 else (q1 if k == 1 else q2)
+        hk = h0 if k == 0 else (h1 if k == 1 else h2)
+        if qk + hk + rho <= lo - tol or qk - hk - rho >= hi + tol:
+            return True
+    # the tangent plane towards the obstacle as seen from the eye: the point nearest the centre of its spine (the
+    # segment along the box's longest axis; its centre for a ball) projected from the eye onto the circle's plane
+    qu = d0 * fr[2, 0] + d1 * fr[2, 1] + d2 * fr[2, 2]
+    qv = d0 * fr[3, 0] + d1 * fr[3, 1] + d2 * fr[3, 2]
+    k = 0 if h0 >= h1 and h0 >= h2 else (1 if h1 >= h2 else 2)
+    hk = h0 if k == 0 else (h1 if k == 1 else h2)
+    su, sv, sh = hk * fr[2, k], hk * fr[3, k], hk * fr[4, k]
+    if qh + abs(sh) < he:
+        g = he / (he - qh - sh)
+        pu, pv = eu + g * (qu + su - eu), ev + g * (qv + sv - ev)
+        g = he / (he - qh + sh)
+        tu, tv = eu + g * (qu - su - eu) - pu, ev + g * (qv - sv - ev) - pv
+        tt = tu * tu + tv * tv
+        s = 0.0 if not tt > 0.0 else min(max(-(pu * tu + pv * tv) / tt, 0.0), 1.0)
+        pu, pv = pu + s * tu, pv + s * tv
+    else:
+        pu, pv = qu - eu, qv - ev
+    pn = math.sqrt(pu * pu + pv * pv)
+    if not pn > 0.0:
+        return False
+    ct, st = pu / pn, pv / pn
+    au, av, an = he * ct, he * st, r - eu * ct - ev * st
+    na = math.sqrt(au * au + av * av + an * an)
+    a0 = au * fr[2, 0] + av * fr[3, 0] + an * n0
+    a1 = au * fr[2, 1] + av * fr[3, 1] + an * n1
+    a2 = au * fr[2, 2] + av * fr[3, 2] + an * n2
+    low = a0 * d0 + a1 * d1 + a2 * d2 - (abs(a0) * h0 + abs(a1) * h1 + abs(a2) * h2) - rho * na
+    return low >= he * r + tol * na
+
+
 @row
 def outline_hidden(fr: np.ndarray, r: float, boxes: np.ndarray, balls: np.ndarray, skip: int, cor: np.ndarray,
                    wk: np.ndarray) -> bool:
     """Some line of sight from the eye ``fr[0]`` to the circle ``(fr[1:], r)`` (frame of :func:`_box_hides`) meets
     one of the boxes or balls (ball ``skip`` left out: the outline's own; -1 for none). ``cor (8, 4)``, ``wk
-    (OUTLINE_WS, 2)`` workspaces (``wk`` also the bisection's stack)."""
+    (OUTLINE_WS, 2)`` workspaces (``wk`` also the bisection's stack). An obstacle that a plane keeps apart from the
+    lines of sight (:func:`_apart`) is skipped before the exact test."""
+    w0, w1, w2 = fr[0, 0] - fr[1, 0], fr[0, 1] - fr[1, 1], fr[0, 2] - fr[1, 2]
+    he = w0 * fr[4, 0] + w1 * fr[4, 1] + w2 * fr[4, 2]
+    eu = w0 * fr[2, 0] + w1 * fr[2, 1] + w2 * fr[2, 2]
+    ev = w0 * fr[3, 0] + w1 * fr[3, 1] + w2 * fr[3, 2]
+    tol = _APART_TOL * (math.sqrt(w0 * w0 + w1 * w1 + w2 * w2) + r)
     for b in range(boxes.shape[0]):
-        if _box_hides(fr, r, boxes[b], cor, wk):
+        bx = boxes[b]
+        if _apart(fr, r, he, eu, ev, bx[0], bx[1], bx[2], bx[3], bx[4], bx[5], 0.0, tol):
+            continue
+        if _box_hides(fr, r, bx, cor, wk):
             return True
     for b in range(balls.shape[0]):
-        if b != skip and _ball_hides(fr, r, balls[b], wk.reshape(-1, 4)):
+        if b == skip:
+            continue
+        bl = balls[b]
+        if _apart(fr, r, he, eu, ev, bl[0], bl[1], bl[2], 0.0, 0.0, 0.0, bl[3], tol):
+            continue
+        if _ball_hides(fr, r, bl, wk.reshape(-1, 4)):
             return True
     return False
 
