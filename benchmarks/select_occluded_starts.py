@@ -23,7 +23,13 @@ so every prefix of five has 60 % starts where IBVS loses the target behind the c
 Writes ``configs/suites/starts/<env>-free-occluded.json`` (the obstacles, the rule, the rates, the starts with their
 certificates) and prints the rule and the rates.
 
-Usage: ``python3 benchmarks/select_occluded_starts.py [--env pointsface circlepoint threespheres] [--episodes 50]``
+``--split train`` / ``--split validation``: the same rule, the candidate stream seeded from the training seed range
+(default ``--seed 0``; validation: ``10000``; agents/seeds.py), written to
+``configs/splits/starts/<env>-free-occluded-<split>.json``: the pool ``vs-gym train --tier occluded`` draws from
+(docs/agents.md, "Training protocol").
+
+Usage: ``python3 benchmarks/select_occluded_starts.py [--env pointsface circlepoint threespheres] [--episodes 50]
+[--split suite|train|validation] [--seed S]``
 """
 
 from __future__ import annotations
@@ -44,6 +50,7 @@ import gymnasium as gym  # noqa: E402
 
 import baselines  # noqa: E402
 import vs_gym  # noqa: E402, F401  (registers the ids)
+from agents.seeds import RANGES, check_seed_range  # noqa: E402
 from baselines.visibility_planner import look_at, plan_path  # noqa: E402
 from vs_gym.certificates import check_certificate, obstacle_records  # noqa: E402
 from vs_gym.geometry import inv_pose, rot_exp  # noqa: E402
@@ -53,6 +60,10 @@ ENVS = {"pointsface": "vs_gym/PointsFace-v2", "circlepoint": "vs_gym/CirclePoint
 PATTERN = "OSOSO"
 #: the cube's depth fraction ``f`` (from the target, per env) and the clearance of its shadow to the goal (m)
 DEPTH_FRACTION, GOAL_CLEARANCE = {"pointsface": 0.6, "circlepoint": 0.6, "threespheres": 0.75}, 0.03
+#: ``--split``: the seed range of the candidate stream's seed (agents/seeds.py) and the default seed
+SPLIT_RANGES = {"suite": "suite", "train": "training", "validation": "validation"}
+DEFAULT_SEEDS = {"suite": 2026, "train": RANGES["training"].start, "validation": RANGES["validation"].start}
+SPLIT_DIR = ROOT / "configs" / "splits" / "starts"
 
 
 def cube_placement(goal_depth: float, extent: float, half: float, f: float = 0.6) -> tuple[float, float, float]:
@@ -90,7 +101,7 @@ def run(env: gym.Env, policy: object, T: np.ndarray, seed: int) -> str | None:
             return info.get("termination_reason") if term else None
 
 
-def select(name: str, episodes: int, seed: int, max_candidates: int = 3000) -> dict:
+def select(name: str, episodes: int, seed: int, max_candidates: int = 3000, split: str = "suite") -> dict:
     env = gym.make(ENVS[name], robot="free", scenario=f"{name}-occluded", disable_env_checker=True)
     u = env.unwrapped
     G = np.asarray(u.model.goal_pose, dtype=float)
@@ -130,9 +141,9 @@ def select(name: str, episodes: int, seed: int, max_candidates: int = 3000) -> d
     if len(starts) < episodes:
         raise RuntimeError(f"{name}: {counts} gave only {len(starts)} of {episodes} starts")
     share_o = sum(s["ibvs"] == "occlusion" for s in starts) / episodes
-    return {"env_id": ENVS[name], "scenario": f"{name}-occluded", "robot": "free",
+    return {"env_id": ENVS[name], "scenario": f"{name}-occluded", "robot": "free", "split": split,
             "selected_by": f"python3 benchmarks/select_occluded_starts.py --env {name} --episodes {episodes} "
-                           f"--seed {seed}",
+                           f"--seed {seed}" + ("" if split == "suite" else f" --split {split}"),
             "rule": "valid start; planner-certified (certificate re-checked with the env's core); plain IBVS ends in "
                     "occlusion (O) or success (S); pattern " + PATTERN + " in candidate order",
             "summary": {**counts, "ibvs_occlusion": share_o, "ibvs_success": 1 - share_o,
@@ -144,15 +155,28 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--env", nargs="+", choices=sorted(ENVS), default=list(ENVS))
     ap.add_argument("--episodes", type=int, default=50)
-    ap.add_argument("--seed", type=int, default=2026)
-    ap.add_argument("--out", type=Path, default=ROOT / "configs" / "suites" / "starts")
+    ap.add_argument("--split", choices=sorted(SPLIT_RANGES), default="suite",
+                    help="suite (default): the suite's starts; train / validation: a training or validation pool "
+                         "from that seed range, into configs/splits/starts/")
+    ap.add_argument("--seed", type=int, default=None,
+                    help="the candidate stream's seed (default 2026; --split train 0, validation 10000)")
+    ap.add_argument("--out", type=Path, default=None,
+                    help="output folder (default configs/suites/starts, or configs/splits/starts for --split)")
     args = ap.parse_args(argv)
+    seed = DEFAULT_SEEDS[args.split] if args.seed is None else args.seed
+    if args.split != "suite":
+        try:
+            check_seed_range(seed, 1, SPLIT_RANGES[args.split])
+        except ValueError as e:
+            ap.error(str(e))
+    out = args.out or (ROOT / "configs" / "suites" / "starts" if args.split == "suite" else SPLIT_DIR)
     print("rule: valid start, planner-certified, IBVS ends in occlusion (O) or success (S), "
           f"pattern {PATTERN} (60 % O) in seeded candidate order")
     for name in args.env:
-        data = select(name, args.episodes, args.seed)
-        args.out.mkdir(parents=True, exist_ok=True)
-        dest = args.out / f"{name}-free-occluded.json"
+        data = select(name, args.episodes, seed, split=args.split)
+        out.mkdir(parents=True, exist_ok=True)
+        dest = out / (f"{name}-free-occluded.json" if args.split == "suite" else
+                      f"{name}-free-occluded-{args.split}.json")
         tmp = dest.with_suffix(".json.tmp")
         tmp.write_text(json.dumps(data, indent=1))
         tmp.replace(dest)

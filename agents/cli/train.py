@@ -11,6 +11,7 @@ import yaml
 
 from agents import ALGOS
 from agents.cli.common import note, parse_env_kwargs
+from agents.learn.splits import DEFAULT_TIER, TRAIN_TIERS
 from agents.learn.train import TrainingInterrupted, load_hyperparams, train
 from agents.learn.zoo import env_short
 
@@ -36,6 +37,10 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                    help="vector env: native (one numpy batch: free camera, features), subproc (one process per env), "
                         "dummy (the envs in turn, in this process), or auto (default: native where it applies, else "
                         "subproc)")
+    p.add_argument("--tier", default=None, metavar="TIER",
+                   help=f"training split: {', '.join(TRAIN_TIERS)} (default {DEFAULT_TIER}): the tier's env kwargs and "
+                        "wrappers with starts from the training seed range (docs/agents.md, 'Training protocol'); "
+                        "with --resume, the run's")
     p.add_argument("--resume", action="store_true", help="continue an interrupted run from its last checkpoint")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (e.g. for logs)")
@@ -73,7 +78,7 @@ def run(a: argparse.Namespace) -> int:
         path = train(a.algo, a.env, n_timesteps=a.n_timesteps, seed=a.seed, env_kwargs=env_kwargs,
                      config=a.config, out=a.out, n_envs=a.n_envs, resume=a.resume, overwrite=a.overwrite,
                      progress_bar=not a.no_progress, verbose=a.verbose, n_threads=a.threads, eval_freq=a.eval_freq,
-                     eval_episodes=a.eval_episodes, save_freq=a.save_freq, vec=a.vec)
+                     eval_episodes=a.eval_episodes, save_freq=a.save_freq, vec=a.vec, tier=a.tier)
     except TrainingInterrupted as e:
         print(f"vs-gym train: {e}", file=sys.stderr)
         return e.exit_status

@@ -70,7 +70,7 @@ def env_for_dimension(dim: int) -> str:
 class ErrorFeatures(BaseFeaturesExtractor):
     """Goal-error features computed inside the network (so HER relabelling stays consistent)::
 
-        [sign(e) log(1 + |e| / zoom_px), 3 s, 3 s*, extra observation, CNN(pixels)],  e = (s - s*) * scale
+        [sign(e) log(1 + |e| / zoom_px), 3 s, 3 s*, extra observation, obstacles, CNN(pixels)],  e = (s - s*) * scale
 
     (``e`` in px). The log zoom makes a 2 px error an O(1) input change; raw normalised features are ~0.01 per
     pixel. With pixel observations (``obs_mode="pixels"`` / ``"features+pixels"``), SB3's NatureCNN on the image
@@ -79,6 +79,9 @@ class ErrorFeatures(BaseFeaturesExtractor):
     ``scale`` (per feature, :func:`error_scale`) may be given, or computed from ``env_id`` and
     ``env_kwargs`` (the form a Zoo config uses: ``features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v2')``),
     or, with neither, from the one vs-gym env whose goal has as many features (:func:`env_for_dimension`).
+
+    With ``obstacle_obs=True`` (the privileged ``obstacles`` key, ``(8, 14)`` rows in metres,
+    docs/conventions.md), the rows are appended flattened; any other key is ignored.
     """
 
     def __init__(self, observation_space: Any, scale: list[float] | None = None, zoom_px: float = 2.0,
@@ -91,7 +94,10 @@ class ErrorFeatures(BaseFeaturesExtractor):
         has_obs = "observation" in observation_space.spaces
         self._extra = observation_space["observation"].shape[0] - dim if has_obs else 0
         has_pixels = "pixels" in observation_space.spaces
-        super().__init__(observation_space, features_dim=3 * dim + self._extra + (cnn_dim if has_pixels else 0))
+        self._obstacles = int(np.prod(observation_space["obstacles"].shape)) \
+            if "obstacles" in observation_space.spaces else 0
+        super().__init__(observation_space, features_dim=3 * dim + self._extra + self._obstacles
+                         + (cnn_dim if has_pixels else 0))
         self.register_buffer("scale", torch.as_tensor(scale, dtype=torch.float32))
         self.zoom_px = float(zoom_px)
         if has_pixels and min(observation_space["pixels"].shape[-2:]) < 36:
@@ -105,6 +111,8 @@ class ErrorFeatures(BaseFeaturesExtractor):
         parts = [torch.sign(e) * torch.log1p(e.abs() / self.zoom_px), 3.0 * s, 3.0 * g]
         if self._extra:
             parts.append(obs["observation"][:, -self._extra:])
+        if self._obstacles:
+            parts.append(obs["obstacles"].flatten(1))
         if self.cnn is not None:
             parts.append(self.cnn(obs["pixels"]))
         return torch.cat(parts, dim=1)

@@ -55,6 +55,7 @@ from agents.atomic import atomic_write
 from agents.configfile import env_wrappers, import_dotted  # noqa: F401 (import_dotted: re-exported)
 from agents.learn import curves
 from agents.learn.curves import truncate_curve
+from agents.learn.splits import DEFAULT_TIER, check_tier, train_split
 from agents.learn.wrappers import action_maps
 from agents.learn.zoo import env_short
 from agents.seeds import VALIDATION
@@ -224,10 +225,11 @@ def _ignore_stop_signals() -> None:
 
 
 def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, wrappers: list | None = None,
-             seed: int | None = None) -> gym.Env:
-    """One env: ``gym.make``, Monitor, then the ``env_wrapper`` classes (the Zoo's order). ``import vs_gym`` first
-    so the ids are registered in subprocesses too. A bad env kwarg or wrapper kwarg is a one-line ValueError
-    naming it."""
+             seed: int | None = None, task_wrappers: list | None = None) -> gym.Env:
+    """One env: ``gym.make``, the task wrappers of the tier's training split (``task_wrappers``:
+    :meth:`agents.learn.splits.TrainSplit.task_wrappers`, the start pool and the robust tier's gaps), Monitor, then
+    the ``env_wrapper`` classes (the Zoo's order). ``import vs_gym`` first so the ids are registered in subprocesses
+    too. A bad env kwarg or wrapper kwarg is a one-line ValueError naming it."""
     from stable_baselines3.common.monitor import Monitor
 
 
@@ -236,6 +238,12 @@ def make_env(env_id: str, env_kwargs: dict[str, Any] | None = None, wrappers: li
         env = gym.make(env_id, **kw)
     except (ValueError, TypeError) as e:
         raise ValueError(f"{env_id} refuses env kwargs {kw}: {_one_line(e)}") from None
+    for cls, wkw in task_wrappers or []:
+        try:
+            env = cls(env, **wkw)
+        except (ValueError, TypeError) as e:
+            raise ValueError(f"training split wrapper {cls.__module__}.{cls.__qualname__} {wkw}: "
+                             f"{_one_line(e)}") from None
     env = Monitor(env, info_keywords=("is_success",))
     for cls, wkw in wrappers or []:
         try:
@@ -271,7 +279,7 @@ def resolve_vec(vec: str | None, env_kwargs: dict[str, Any], wrappers: list | No
 
 
 def make_vec(env_id: str, env_kwargs: dict, n_envs: int, seed: int, wrappers: list | None = None,
-             kind: str = "subproc") -> Any:
+             kind: str = "subproc", task_wrappers: list | None = None) -> Any:
     """SB3's ``SubprocVecEnv`` (``kind="subproc"``, more than one env) or ``DummyVecEnv`` (``"dummy"``: the envs
     stepped in turn in this process) of :func:`make_env` envs seeded ``seed + i``.
 
@@ -282,8 +290,9 @@ def make_vec(env_id: str, env_kwargs: dict, n_envs: int, seed: int, wrappers: li
     from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
     if not (n_envs > 1 and kind == "subproc"):
-        return DummyVecEnv([functools.partial(make_env, env_id, env_kwargs, wrappers, seed + i) for i in range(n_envs)])
-    fns = [functools.partial(_worker_env, env_id, env_kwargs, wrappers, seed + i) for i in range(n_envs)]
+        return DummyVecEnv([functools.partial(make_env, env_id, env_kwargs, wrappers, seed + i, task_wrappers)
+                            for i in range(n_envs)])
+    fns = [functools.partial(_worker_env, env_id, env_kwargs, wrappers, seed + i, task_wrappers) for i in range(n_envs)]
     if not hasattr(signal, "pthread_sigmask"):
         return SubprocVecEnv(fns, start_method="spawn")
 
@@ -541,9 +550,9 @@ def _read_metadata(path: Path) -> dict[str, Any]:
 
 def _resume_settings(out: Path, algo: str, env_id: str, config: str | Path | None, env_kwargs: dict[str, Any] | None,
                      n_envs: int | None, n_timesteps: int | None, given: dict[str, int | None],
-                     vec: str | None) -> tuple[dict[str, Any], dict[str, Any]]:
+                     vec: str | None, tier: str | None = None) -> tuple[dict[str, Any], dict[str, Any]]:
     """(run config, metadata) of the run in ``out`` with this call's new target and run settings; refuses (one-line
-    errors, nothing written) another algo, env, config, env kwargs or n_envs, a corrupt config.yaml or
+    errors, nothing written) another algo, env, tier, config, env kwargs or n_envs, a corrupt config.yaml or
     metadata.json, a run without a checkpoint and a target below the steps already trained."""
     cfg_path = out / "config.yaml"
     if not cfg_path.is_file():
@@ -559,6 +568,10 @@ def _resume_settings(out: Path, algo: str, env_id: str, config: str | Path | Non
     if run.get("algo") != algo or run.get("env_id") != env_id:
         raise ValueError(f"--resume: {out} holds a {run.get('algo')} run on {run.get('env_id')}, not {algo} on "
                          f"{env_id}")
+    run_tier = run.get("tier", DEFAULT_TIER)  # a run of an older vs-gym trained on the easy tier
+    if tier is not None and tier != run_tier:
+        raise ValueError(f"--resume: --tier {tier} differs from the run's tier {run_tier} (one run trains on one "
+                         "training split)")
     latest = latest_checkpoint(out)
     if latest is None:
         raise FileNotFoundError(f"--resume: no checkpoint in {out / 'checkpoints'}")
@@ -571,7 +584,8 @@ def _resume_settings(out: Path, algo: str, env_id: str, config: str | Path | Non
         if diff:
             raise ValueError(f"--resume: the hyperparameters of {config} differ from the run's: {'; '.join(diff)}")
     if env_kwargs:
-        kw = {"robot": "free", **hp_run.get("env_kwargs", {}), **env_kwargs}
+        split_kw = (run.get("split") or {}).get("env_kwargs") or {}
+        kw = {"robot": "free", **hp_run.get("env_kwargs", {}), **split_kw, **env_kwargs}
         diff = _differences(run["env_kwargs"], kw)
         if diff:
             raise ValueError(f"--resume: --env-kwargs differ from the run's: {'; '.join(diff)}")
@@ -612,7 +626,7 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
           env_kwargs: dict[str, Any] | None = None, config: str | Path | None = None, out: str | Path | None = None,
           n_envs: int | None = None, resume: bool = False, overwrite: bool = False, progress_bar: bool = True,
           verbose: int = 0, n_threads: int = 1, eval_freq: int | None = None, eval_episodes: int | None = None,
-          save_freq: int | None = None, vec: str | None = None) -> Path:
+          save_freq: int | None = None, vec: str | None = None, tier: str | None = None) -> Path:
     """Train ``algo`` on ``env_id``; return the path of the saved ``model.zip``.
 
     Everything is checked before anything is written (numbers, config, env kwargs and wrappers: one env is built
@@ -628,6 +642,11 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
     (:func:`resolve_vec`): ``"auto"`` (default: the native batch, :func:`agents.learn.vector.make_vec_env`, where it
     applies, else subprocesses), ``"native"``, ``"subproc"`` or ``"dummy"``.
 
+    ``tier``: the training split (:func:`agents.learn.splits.train_split`; default ``easy``, the scenario's seeded
+    starts as before): its env kwargs and task wrappers, its starts from the training seed range (a start pool for
+    the explicit-start tiers), the validation curve on the same tier's validation split; recorded as ``tier`` (and
+    ``split``) in ``config.yaml`` and ``metadata.json``. Env kwargs that contradict the split's are refused.
+
     Prints the final validation success (the last evaluation's success rate) and warns (one line) when no
     gradient step was taken (``n_timesteps`` not past ``learning_starts``).
     """
@@ -635,6 +654,8 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
         raise ValueError(f"vec={vec!r}: choose one of {', '.join(VEC_KINDS)}")
     if algo not in ALGOS:
         raise ValueError(f"unknown algorithm {algo!r}; choose one of {list(ALGOS)}")
+    if tier is not None:
+        check_tier(tier)
 
     if env_id not in gym.registry:
         raise ValueError(f"unknown env id {env_id!r}; known: {list(vs_gym.ENV_IDS)}")
@@ -652,8 +673,9 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
     given = {"eval_freq": eval_freq, "eval_episodes": eval_episodes, "save_freq": save_freq}
     meta: dict[str, Any] = {}
     if resume:
-        run, meta = _resume_settings(out, algo, env_id, config, env_kwargs, n_envs, n_timesteps, given, vec)
+        run, meta = _resume_settings(out, algo, env_id, config, env_kwargs, n_envs, n_timesteps, given, vec, tier)
         source: Any = out / "config.yaml"
+        split = train_split(env_id, run.get("tier", DEFAULT_TIER), run["env_kwargs"].get("robot", "free"))
     else:
         _check_out(out, overwrite)
         source = config or CONFIG_DIR / f"{algo}.yaml"
@@ -664,9 +686,18 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
                               n_envs if n_envs is not None else hp.get("n_envs", 1))
         if not isinstance(hp.get("env_kwargs", {}), dict):
             raise ValueError(f"{source}: env_kwargs must be a mapping, got {hp['env_kwargs']!r}")
+        base_kw = {"robot": "free", **hp.get("env_kwargs", {}), **(env_kwargs or {})}
+        split = train_split(env_id, tier or DEFAULT_TIER, base_kw["robot"])
+        clash = sorted(k for k, v in split.env_kwargs.items() if k in base_kw and base_kw[k] != v)
+        if clash:
+            given = ", ".join(f"{k}={base_kw[k]!r}" for k in clash)
+            theirs = ", ".join(f"{k}={split.env_kwargs[k]!r}" for k in clash)
+            raise ValueError(f"--tier {split.tier}: env kwargs {given} contradict the training split's ({theirs}, "
+                             f"suite {split.suite})")
         run = {
-            "algo": algo, "env_id": env_id,
-            "env_kwargs": {"robot": "free", **hp.get("env_kwargs", {}), **(env_kwargs or {})},
+            "algo": algo, "env_id": env_id, "tier": split.tier,
+            "split": {**split.record(), "env_kwargs": dict(split.env_kwargs)},
+            "env_kwargs": {**base_kw, **split.env_kwargs, **(env_kwargs or {})},
             "seed": int(seed),
             "run": {"eval_freq": int(EVAL_FREQ if eval_freq is None else eval_freq),
                     "eval_episodes": int(EVAL_EPISODES if eval_episodes is None else eval_episodes),
@@ -676,7 +707,13 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
         }
     hp = run["hyperparams"]
     wrappers = env_wrappers(hp.get("env_wrapper"))
+    task = split.task_wrappers()
     kind = resolve_vec(run["run"].get("vec"), run["env_kwargs"], wrappers)
+    if kind == "native" and task:
+        if run["run"].get("vec") == "native":
+            raise ValueError(f"--vec native: the {split.tier} tier's training split needs wrappers around the single "
+                             f"env ({', '.join(c.__name__ for c, _ in task)}); use --vec subproc or dummy")
+        kind = "subproc"
     if kind == "native":
         why = unbatchable({"robot": "free", **run["env_kwargs"]})
         if why is not None:
@@ -684,7 +721,7 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
     # from here on a SIGINT/SIGTERM stops the run at its first step, with a checkpoint
     with _SignalGuard() as guard:
         # one env built here, before anything is written or any worker starts: a bad env kwarg is one line
-        probe = make_env(env_id, run["env_kwargs"], wrappers)
+        probe = make_env(env_id, run["env_kwargs"], wrappers, task_wrappers=task)
         try:
             cls = algo_class(algo)
             policy, kwargs = build_model_kwargs(algo, hp, probe, probe.action_space.shape[0])
@@ -693,7 +730,7 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
             state = {"stepping": False}
             try:
                 return _run(run, out, resume, progress_bar, verbose, n_threads, guard,
-                            (kind, wrappers, probe, policy, kwargs), meta, state)
+                            (kind, wrappers, probe, policy, kwargs, split), meta, state)
             except Exception:
                 if not resume and not state["stepping"]:
                     _discard(out, created)
@@ -915,7 +952,8 @@ class _Session:
         now = time.time()  # one reading for both clocks; the total never falls below this run's own clock (a
         wall = self.wall_before + now - self.t0  # resume starts from the checkpoint's, the total from the last write)
         total = max(self.total_before + now - self.t0, wall)
-        meta.update({"algo": self.run["algo"], "env_id": self.run["env_id"], "timesteps": int(steps),
+        meta.update({"algo": self.run["algo"], "env_id": self.run["env_id"],
+                     "tier": self.run.get("tier", DEFAULT_TIER), "timesteps": int(steps),
                      "wall_clock_s": round(wall, 2), "wall_clock_total_s": round(total, 2),
                      "checkpoint_wall_clock_s": {str(k): self.walls[k] for k in sorted(self.walls)},
                      "seed": self.run["seed"], "n_envs": int(self.run["hyperparams"]["n_envs"]),
@@ -936,7 +974,7 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
     from agents.learn.curves import ValidationCurve  # an SB3 callback: built on first use (imports SB3)
 
     torch.set_num_threads(int(n_threads))
-    kind, wrappers, probe, policy, kwargs = prepared
+    kind, wrappers, probe, policy, kwargs, split = prepared
     venv = eval_env = None
     try:
         algo, env_id, hp = run["algo"], run["env_id"], dict(run["hyperparams"])
@@ -947,9 +985,12 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
 
             venv = make_vec_env(env_id, n_envs, seed=seed, reward_wrappers=wrappers, **run["env_kwargs"])
         else:
-            venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, wrappers, kind=kind)
-        # the env's own reward, with the agent's action map (part of the policy, agents.learn.wrappers)
-        eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + VALIDATION.start, action_maps(wrappers))
+            venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, wrappers, kind=kind,
+                            task_wrappers=split.task_wrappers())
+        # the env's own reward, with the agent's action map (part of the policy, agents.learn.wrappers), on the
+        # tier's validation split (validation seeds; the validation pool of an explicit-start tier)
+        eval_env = make_vec(env_id, run["env_kwargs"], 1, seed + VALIDATION.start, action_maps(wrappers),
+                            task_wrappers=split.task_wrappers(validation=True))
         norm_kw = normalize_kwargs(hp)
         if norm_kw is not None:
             norm_kw.setdefault("norm_obs_keys", [k for k in venv.observation_space.spaces if k != "pixels"])

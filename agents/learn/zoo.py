@@ -33,7 +33,7 @@ from vs_gym.env import ROBOTS
 ZOO_DIR = Path(__file__).resolve().parents[1] / "zoo"
 #: env keyword arguments an agent description may set for what it observes (``observation_kwargs``): they change
 #: the observation only, never the task (starts, dynamics, features, success test)
-OBSERVATION_KWARGS = ("obs_mode", "image_size")
+OBSERVATION_KWARGS = ("obs_mode", "image_size", "obstacle_obs")
 
 
 def env_short(env_id: str) -> str:
@@ -325,17 +325,24 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
     atomic_write(dest / f"{algo}.metadata.json", json.dumps(meta, indent=2))
     if fmt == "safe":
         return convert_zip(src, dest / f"{algo}.json", algo, norm if norm.is_file() else None,
-                           action_map=run_action_map(cfg))
+                           action_map=run_action_map(cfg), observation=run_observation_kwargs(cfg))
     if norm.is_file():
         atomic_write(dest / f"{algo}.vecnormalize.pkl", norm.read_bytes())
     return atomic_write(dest / f"{algo}.zip", src.read_bytes())
 
 
+def run_observation_kwargs(cfg: dict[str, Any]) -> dict[str, Any]:
+    """The env kwargs of a run's ``config.yaml`` that set what its agent observes (:data:`OBSERVATION_KWARGS`, e.g.
+    ``obstacle_obs: true``): its description's ``observation_kwargs``, so evaluation observes the same."""
+    kw = cfg.get("env_kwargs") or {}
+    return {k: list(v) if isinstance(v, tuple) else v for k, v in kw.items() if k in OBSERVATION_KWARGS}
+
+
 def convert_zip(model_zip: str | Path, dest: str | Path, algo: str, vecnormalize: str | Path | None = None,
-                action_map: dict[str, Any] | None = None) -> Path:
+                action_map: dict[str, Any] | None = None, observation: dict[str, Any] | None = None) -> Path:
     """A trusted SB3 zip (+ its VecNormalize pickle) -> ``dest`` (``<algo>.json`` + ``<algo>.safetensors``), with
-    the agent's ``action_map`` (:func:`run_action_map`) recorded. This unpickles the inputs: run it only on your
-    own models."""
+    the agent's ``action_map`` (:func:`run_action_map`) and ``observation_kwargs`` (``observation``:
+    :func:`run_observation_kwargs`) recorded. This unpickles the inputs: run it only on your own models."""
 
     kw: dict[str, Any] = {"device": "cpu"}
     if algo in ("sac", "td3"):
@@ -346,7 +353,9 @@ def convert_zip(model_zip: str | Path, dest: str | Path, algo: str, vecnormalize
         with open(vecnormalize, "rb") as f:
             vn = pickle.load(f)
         obs_rms = (vn.obs_rms, vn.clip_obs, vn.epsilon)
-    return export(model, algo, dest, obs_rms, extra={"action_map": action_map} if action_map else None)
+    extra = {**({"action_map": action_map} if action_map else {}),
+             **({"observation_kwargs": observation} if observation else {})}
+    return export(model, algo, dest, obs_rms, extra=extra or None)
 
 
 def main(argv: list[str] | None = None) -> int:
