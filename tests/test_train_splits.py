@@ -58,10 +58,10 @@ def test_pools_hold_no_suite_start_and_come_from_their_seed_range(env, tier):
 
 
 def test_seeded_tiers_mirror_their_suite():
-    for tier in ("easy", "robust"):
-        split = train_split("vs_gym/PointsFace-v2", tier)
-        suite = load_suite(f"pointsface-free-{tier}")
-        assert split.seeded and split.env_kwargs == suite.env_kwargs and split.env_wrapper == suite.env_wrapper
+    split, suite = train_split("vs_gym/PointsFace-v2", "robust"), load_suite("pointsface-free-robust")
+    assert split.seeded and split.env_kwargs == suite.env_kwargs and split.env_wrapper == suite.env_wrapper
+    assert train_split("vs_gym/PointsFace-v2").env_kwargs == {} and load_suite("pointsface-free-easy").env_kwargs == {
+        "robot": "free"}  # easy: the scenario's seeded starts, the robot as given
     assert train_split("vs_gym/PointsFace-v2", "hard").env_kwargs["scenario"] == "pointsface-hard"
     assert train_split("vs_gym/PointsFace-v2", "occluded", "panda").seeded
     with pytest.raises(ValueError, match="unknown tier 'wide'"):

@@ -90,6 +90,8 @@ def train_split(env_id: str, tier: str = DEFAULT_TIER, robot: str = "free") -> T
 
     check_tier(tier)
     name = f"{env_short(env_id)}-{robot}-{tier}"
+    if tier == DEFAULT_TIER:  # the scenario's own seeded starts, whatever the kwargs (vs-gym train as before)
+        return TrainSplit(tier=tier, suite=name, env_id=env_id, env_kwargs={})
     if not (SUITE_DIR / f"{name}.yaml").is_file():
         have = sorted(p.stem.rsplit("-", 1)[-1] for p in SUITE_DIR.glob(f"{env_short(env_id)}-{robot}-*.yaml")
                       if p.stem.rsplit("-", 1)[-1] in TRAIN_TIERS)
