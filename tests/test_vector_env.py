@@ -82,7 +82,10 @@ def rollout(env_id: str, steps: int, n: int = 8, seed: int = 3, **kw: Any) -> co
         o1, r1, te1, tr1, i1 = sync.step(acts)
         o2, r2, te2, tr2, i2 = vec.step(acts)
         np.testing.assert_allclose(r1, r2, rtol=0, atol=1e-5)
-        assert (te1 == te2).all() and (tr1 == tr2).all()
+        # truncation is compared where the episode did not also terminate at the time limit: importing rl_zoo3
+        # (another test does) patches Gymnasium's TimeLimit to report truncated=False there, the batch keeps
+        # Gymnasium's own rule (truncated whenever the limit is reached)
+        assert (te1 == te2).all() and (tr1[~te1] == tr2[~te1]).all()
         compare()
         for k in np.flatnonzero(te1 | tr1):
             ends[i1["termination_reason"][k] if te1[k] else "truncated"] += 1
