@@ -180,6 +180,20 @@ def test_log_shaped_reward_is_bounded_monotone_and_keeps_failure_worst():
     assert -sum(0.98 ** k for k in range(200)) > -u.scenario.failure_penalty
 
 
+def test_pose_terms_of_the_shaped_reward_pay_a_precise_success_and_are_vectorised():
+    env = ShapedReward(gym.make(ENV, robot="free"), linear_weight=0.0, pose_weight=2.0, precise_bonus=50.0,
+                       imprecise_bonus=-20.0)
+    d = env.unwrapped.model.desired_features
+    infos = [{"termination_reason": "success", "pose_error_m": 0.001, "pose_error_rad": 0.001},
+             {"termination_reason": "success", "pose_error_m": 0.02, "pose_error_rad": 0.001},
+             {"termination_reason": None, "pose_error_m": 0.001, "pose_error_rad": 0.05},
+             {"termination_reason": None, "pose_error_m": 1.0, "pose_error_rad": 0.0}]
+    r = env.compute_reward(np.tile(d, (4, 1)), np.tile(d, (4, 1)), np.array(infos))
+    np.testing.assert_allclose(r, [env.compute_reward(d, d, i) for i in infos])
+    assert r[0] > 40 and -30 < r[1] < -20 and -2 < r[2] < 0 and r[3] == pytest.approx(-2.0)
+    assert ShapedReward(gym.make(ENV, robot="free")).compute_reward(d, d, infos[1]) == 0.0  # off by default
+
+
 def test_error_features_measure_pixels_and_are_zero_at_the_goal():
     import torch
 

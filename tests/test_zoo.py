@@ -73,7 +73,7 @@ def test_shipped_agent_predicts_what_its_zip_predicted(env_id, robot, algo):
     desc = read_description(path)
     assert desc["algo"] == algo and desc["policy_kwargs"]["features_extractor_class"] == "ErrorFeatures"
     cfg = yaml.safe_load(path.with_name(f"{algo}.config.yaml").read_text())
-    assert vs_gym.successor_id(cfg["env_id"]) == env_id and cfg["algo"] == algo  # shipped agents trained on v1
+    assert vs_gym.successor_id(cfg["env_id"]) == env_id and cfg["algo"] == algo  # v1-trained, or trained on v2 (ppo)
     meta = json.loads(path.with_name(f"{algo}.metadata.json").read_text())
     assert meta.get("trained_on_robot", "free") in ("free", robot)
 

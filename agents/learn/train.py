@@ -176,6 +176,11 @@ class ShapedReward(gym.Wrapper):
 
         -linear_weight*min(err/scale_px, cap) - log_weight*min(log(1 + err/log_px) / log(1 + log_cap_px/log_px), 1)
         - penalty*failed + bonus*success
+        - pose_weight*min(log(1 + q/0.1) / log(1 + 100), 1) + (precise_bonus if q <= 1 else imprecise_bonus)*succeeded
+
+    with ``q = max(pose_error_m / precise_m, pose_error_rad / precise_rad)`` the simulator's pose error (``info``)
+    over the precision bounds (q <= 1: precise) and ``succeeded`` the success termination: optional terms (default
+    off) for agents that must stop settled and precise (success v2), not just inside the 2 px set.
 
     The log term is bounded by 1 per step (so a failure, ``penalty``, stays worse than a slow episode) and is
     steep near the goal (2 px vs 10 px: 0.22 per step, against 0.08 for the linear term), which the strict 2 px
@@ -187,12 +192,17 @@ class ShapedReward(gym.Wrapper):
 
     def __init__(self, env: gym.Env, scale_px: float = 100.0, cap: float = 3.0, bonus: float = 0.0,
                  penalty: float | None = None, log_weight: float = 0.0, log_px: float = 2.0,
-                 log_cap_px: float = 300.0, linear_weight: float = 1.0) -> None:
+                 log_cap_px: float = 300.0, linear_weight: float = 1.0, pose_weight: float = 0.0,
+                 precise_bonus: float = 0.0, imprecise_bonus: float = 0.0, precise_m: float = 0.005,
+                 precise_rad: float = 0.017453292519943295) -> None:
         super().__init__(env)
         u = env.unwrapped
         self.scale_px, self.cap, self.bonus = float(scale_px), float(cap), float(bonus)
         self.log_weight, self.log_px, self.log_cap_px = float(log_weight), float(log_px), float(log_cap_px)
         self.linear_weight = float(linear_weight)
+        self.pose_weight, self.precise_bonus, self.imprecise_bonus = (float(pose_weight), float(precise_bonus),
+                                                                      float(imprecise_bonus))
+        self.precise_m, self.precise_rad = float(precise_m), float(precise_rad)
         self.penalty = float(u.scenario.failure_penalty if penalty is None else penalty)
 
     def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
@@ -203,11 +213,34 @@ class ShapedReward(gym.Wrapper):
         if self.log_weight:
             log_err = np.log1p(err / self.log_px) / np.log1p(self.log_cap_px / self.log_px)
             r = r - self.log_weight * np.minimum(log_err, 1.0)
+        if self.pose_weight or self.precise_bonus or self.imprecise_bonus:
+            q = np.maximum(info_values(info, "pose_error_m", np.shape(err)) / self.precise_m,
+                           info_values(info, "pose_error_rad", np.shape(err)) / self.precise_rad)
+            r = r - self.pose_weight * np.minimum(np.log1p(q / 0.1) / np.log1p(100.0), 1.0)
+            r = r + success_mask(info, np.shape(err)) * np.where(q <= 1.0, self.precise_bonus, self.imprecise_bonus)
         return r + self.bonus * ((err < thr) & (failed == 0))
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict]:
         obs, _, term, trunc, info = self.env.step(action)
         return obs, float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)), term, trunc, info
+
+
+def success_mask(info: Any, shape: tuple[int, ...]) -> np.ndarray:
+    """1.0 where ``info`` reports a success termination (dict, or a sequence/array of dicts)."""
+    def one(d: Any) -> float:
+        return float(isinstance(d, dict) and d.get("termination_reason") == "success")
+
+    if isinstance(info, dict) or info is None:
+        return np.full(shape, one(info) if info else 0.0)
+    return np.array([one(d) for d in np.asarray(info, dtype=object).ravel()]).reshape(shape)
+
+
+def info_values(info: Any, key: str, shape: tuple[int, ...]) -> np.ndarray:
+    """``info[key]`` as floats of ``shape`` (dict, or a sequence/array of dicts; 0 where absent)."""
+    if isinstance(info, dict) or info is None:
+        return np.full(shape, float((info or {}).get(key, 0.0)))
+    return np.array([float(d.get(key, 0.0)) if isinstance(d, dict) else 0.0
+                     for d in np.asarray(info, dtype=object).ravel()]).reshape(shape)
 
 
 #: the signals a training run handles (:class:`_SignalGuard`) and its subprocess workers ignore
