@@ -281,4 +281,4 @@ def test_the_readme_headline_is_the_leaderboard_page_summary() -> None:
     page = (DOCS / "leaderboard.md").read_text()
     summary = page[page.index("## Summary") + len("## Summary"):]
     summary = summary[:summary.index("\n## ")].strip()
-    assert block == summary
+    assert block.split("\n\nAll tables and figures:")[0].strip() == summary

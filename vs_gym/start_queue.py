@@ -7,7 +7,7 @@ noise, which single envs draw from the same generator). So starts can be sampled
 many sub-envs at once: one sampling call costs about a millisecond of fixed numpy overhead plus a few microseconds
 per start, and with random actions ~4 % of 4096 sub-envs reset at every step (``benchmarks/vector_throughput.py
 --profile`` prints both). Sampling each step's few resets
-alone was most of the batch's step time (issue #11); sampled ahead, the fixed cost is paid every few steps instead.
+alone was most of the batch's step time; sampled ahead, the fixed cost is paid every few steps instead.
 """
 
 from __future__ import annotations

@@ -1,5 +1,5 @@
 """Stable-Baselines3 on the native batch: :func:`make_vec_env` wraps :class:`vs_gym.vector_env.VisualServoVectorEnv`
-in a ``stable_baselines3.common.vec_env.VecEnv`` (issue #11 item 3).
+in a ``stable_baselines3.common.vec_env.VecEnv``.
 
 SB3's semantics: a finished sub-env is reset in the same ``step`` (its last observation in
 ``infos[i]["terminal_observation"]``, ``infos[i]["TimeLimit.truncated"]`` for a time-out), Monitor's

@@ -1,4 +1,4 @@
-"""The abstract target: one subclass per target kind (issue #12 section 1).
+"""The abstract target: one subclass per target kind.
 
 A :class:`Target` owns everything that depends on what the target is:
 
