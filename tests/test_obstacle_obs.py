@@ -14,14 +14,15 @@ ID = "vs_gym/PointsFace-v2"
 
 
 def _independent(obstacles, cTo: np.ndarray) -> np.ndarray:
-    """Row by row from the camera's pose in the target frame: a target point p is ``inv(oTc) p`` in the camera."""
+    """Row by row from the camera's pose in the target frame ``oTc = [Rc, c]``: a target point ``p`` is
+    ``Rc^T (p - c)`` in the camera frame, a target axis ``e`` is ``Rc^T e`` (no use of ``cTo`` itself)."""
     oTc = inv_pose(cTo)
-    cTo_again = inv_pose(oTc)
+    Rc, c = oTc[:3, :3], oTc[:3, 3]
     rows = np.zeros((MAX_OBSTACLES, len(OBSTACLE_FIELDS)))
     for k, ob in enumerate(obstacles):
-        centre = cTo_again[:3, :3] @ ob.position + cTo_again[:3, 3]
+        centre = Rc.T @ (ob.position - c)
         half = 0.5 * ob.size if ob.shape == "box" else np.full(3, ob.radius)
-        rows[k] = [1, ob.shape != "box", *centre, *half, *cTo[:3, 0], *cTo[:3, 1]]
+        rows[k] = [1, ob.shape != "box", *centre, *half, *(Rc.T @ [1.0, 0, 0]), *(Rc.T @ [0, 1.0, 0])]
     return rows
 
 
