@@ -2,14 +2,23 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
+from hypothesis import settings
 from hypothesis import strategies as st
 
 import vs_gym
 from vs_gym.geometry import make_pose, rpy_to_matrix
 
 ROBOTS = ("free", "panda")
+
+# CI draws the same examples on every run (a red CI is reproducible, and never a new random draw); local runs keep
+# exploring. `.ci/run` sets CI.
+settings.register_profile("ci", derandomize=True, print_blob=True)
+if os.environ.get("CI"):
+    settings.load_profile("ci")
 
 
 def panda_available() -> bool:

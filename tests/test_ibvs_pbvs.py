@@ -202,13 +202,25 @@ def test_pbvs_law_gives_a_straight_camera_path(off, gain):
 @pytest.mark.parametrize("env_id", vs_gym.ENV_IDS)
 @settings(max_examples=20, deadline=None)
 @given(off=offsets(lateral=0.05, depth=0.08, tilt=0.25, yaw=1.0), seed=st.integers(0, 100))
+@example(off=(np.array([0.0, 5.24784035e-14, 0.0]), np.zeros(3)), seed=0)  # the undetermined band, found by CI
 def test_pinv_solve_equals_pseudo_inverse(env_id, off, seed):
-    """The fast L^+ e (Cholesky normal equations) = pinv(L) e, also at the rank-4 CirclePoint goal (SVD fallback)."""
+    """The fast L^+ e (Cholesky normal equations) = pinv(L) e, also at the rank-4 CirclePoint goal (SVD fallback).
+
+    Where a singular value lies between rounding level and ``1e-9 sigma_max`` (a pose within ~1e-9 m of the rank-4
+    CirclePoint goal) the pseudo-inverse is not determined by the data: two backward-stable SVDs disagree there by
+    ``eps / (sigma / sigma_max)`` relative, and near ``eps`` they truncate differently (numpy's pinv cuts at 1e-15,
+    lstsq at ``max(M, N) eps``). Those poses are skipped; the exact goal (rounding-level singular values, truncated
+    by both) and every pose farther out are compared.
+    """
     sc = SCENARIOS[env_id]
     fs = make_feature_set(sc.target)
     e = np.random.default_rng(seed).normal(size=fs.dim) * 0.01
     for cTo in (start_pose(sc.goal_pose, *off), sc.goal_pose):
         L = fs.interaction(cTo)
+        sv = np.linalg.svd(L, compute_uv=False)
+        if np.any((sv > 1e-16 * sv[0]) & (sv < 1e-9 * sv[0])):
+            assert cTo is not sc.goal_pose  # the goal itself is always compared
+            continue  # numerically undetermined pseudo-inverse (see the docstring)
         want = np.linalg.pinv(L) @ e
         assert np.linalg.norm(pinv_solve(L, e) - want) <= 1e-6 * np.linalg.norm(want) + 1e-10  # normwise
 
