@@ -2,14 +2,15 @@
 
     python3 benchmarks/ship_agents.py RUN_DIR [RUN_DIR ...] [--robot panda] [--checkpoint best|final]
 
-Per (env, robot, algo) among the runs: the run whose shipped checkpoint has the best validation success
+Per (env, robot, algo, tier) among the runs: the run whose shipped checkpoint has the best validation success
 (``eval/curve.csv``; ties: higher mean return) is shipped with ``agents.learn.zoo.ship_agent`` (safe format: JSON +
-safetensors, its action map recorded): its ``best_model.zip`` by default (the evaluation with the best mean return
-on the validation starts, never a suite), or ``--checkpoint final``. ``tests/data/zoo_<env>_<robot>_<algo>.npz``
-then records observations of a few validation episodes and the zip's deterministic actions on them, which
-``tests/test_zoo.py`` compares with the shipped agent. Every run given is also merged into
-``benchmarks/results/learning_curves.csv`` (``--no-curves``: not). ``--robot`` ships a run for another robot than
-it was trained on (a transferred agent; its metadata says so).
+safetensors, its action map recorded; ``<algo>-<tier>.json`` for a run on the hard, occluded or robust tier): its
+``best_model.zip`` by default (the evaluation with the best mean return on the validation starts, never a suite),
+or ``--checkpoint final``. ``tests/data/zoo_<env>_<robot>_<algo>[-<tier>].npz`` then records observations of a
+few validation episodes in the run's own env kwargs (the tier's scenario, ``obstacle_obs``) and the zip's
+deterministic actions on them, which ``tests/test_zoo.py`` compares with the shipped agent. Every run given is
+also merged into ``benchmarks/results/learning_curves.csv`` (``--no-curves``: not). ``--robot`` ships a run for
+another robot than it was trained on (a transferred agent; its metadata says so).
 """
 
 from __future__ import annotations
@@ -29,8 +30,9 @@ DATA = ROOT / "tests" / "data"
 
 
 def record(model_zip: Path, env_id: str, robot: str, algo: str, out: Path, episodes: int = 3,
-           steps: int = 20) -> Path:
-    """Observations of ``episodes`` validation episodes (``steps`` each) and the zip's deterministic actions."""
+           steps: int = 20, env_kwargs: dict | None = None) -> Path:
+    """Observations of ``episodes`` validation episodes (``steps`` each; env kwargs ``env_kwargs`` with ``robot``)
+    and the zip's deterministic actions."""
     import vs_gym  # noqa: F401
     from agents import algo_class
     from agents.seeds import VALIDATION
@@ -39,7 +41,7 @@ def record(model_zip: Path, env_id: str, robot: str, algo: str, out: Path, episo
     if algo in ("sac", "td3"):
         kw["custom_objects"] = {"replay_buffer_class": None, "replay_buffer_kwargs": {}}
     model = algo_class(algo).load(str(model_zip), **kw)
-    env = gym.make(env_id, robot=robot)
+    env = gym.make(env_id, **{**(env_kwargs or {}), "robot": robot})
     obs_l = []
     for k in range(episodes):
         obs, _ = env.reset(seed=VALIDATION.start + 500 + k)
@@ -75,21 +77,23 @@ def main(argv: list[str] | None = None) -> int:
         # the evaluation of the checkpoint shipped: best_model.zip is the first with the best mean return
         best = max(rows, key=lambda r: r["mean_return"]) if a.checkpoint == "best" else \
             max(rows, key=lambda r: r["timesteps"])
-        key = (cfg["env_id"], cfg["env_kwargs"].get("robot", "free"), cfg["algo"])
+        key = (cfg["env_id"], cfg["env_kwargs"].get("robot", "free"), cfg["algo"], str(cfg.get("tier") or "easy"))
         groups.setdefault(key, []).append((best["success_rate"], best["mean_return"], d))
     if not a.no_curves:
         old = curves.read_csv(curves.DEFAULT_CSV) if curves.DEFAULT_CSV.is_file() else []
         curves.write_csv(curves.merge(old, all_rows), ROOT / curves.DEFAULT_CSV)
         print(f"updated {curves.DEFAULT_CSV}")
-    for (env_id, trained_robot, algo), cands in sorted(groups.items()):
+    for (env_id, trained_robot, algo, tier), cands in sorted(groups.items()):
         success, ret, run = max(cands, key=lambda c: (c[0], c[1]))
         robot = a.robot or trained_robot
         src = run / ("best_model.zip" if a.checkpoint == "best" else "model.zip")
         extra = {"shipped_from": f"{run.name}/{src.name}", "validation_success_shipped": success,
                  "runs_considered": sorted(c[2].name for c in cands)}
         out = ship_agent(run, checkpoint="best" if a.checkpoint == "best" else None, extra=extra, robot=robot)
-        rec = record(src, env_id, robot, algo, DATA / f"zoo_{env_short(env_id)}_{robot}_{algo}.npz")
-        print(f"{env_id} {robot} {algo}: shipped {run.name}/{src.name} (validation success {success:.0%}) "
+        name = algo if tier == "easy" else f"{algo}-{tier}"
+        rec = record(src, env_id, robot, algo, DATA / f"zoo_{env_short(env_id)}_{robot}_{name}.npz",
+                     env_kwargs=yaml.safe_load((run / "config.yaml").read_text())["env_kwargs"])
+        print(f"{env_id} {robot} {name}: shipped {run.name}/{src.name} (validation success {success:.0%}) "
               f"-> {out}; recorded {rec.relative_to(ROOT)}")
     return 0
 

@@ -153,3 +153,29 @@ def test_obstacle_obs_trains_and_ships_in_observation_kwargs(tmp_path, tiny_cfg,
     action, _ = policy.predict(obs)
     assert np.shape(action) == env.action_space.shape
     env.close()
+
+
+@pytest.mark.parametrize("env,tier", [("circlepoint", "hard"), ("pointsface", "occluded")])
+def test_native_start_pool_draws_what_start_pool_draws(env, tier):
+    """The native batch's ``start_pool`` gives each sub-env the starts StartPool gives a single env on its seed,
+    bit for bit, through seeded and unseeded resets; a bad pool entry is refused by index."""
+    split = train_split(ENV_IDS[env], tier)
+    n, seed = 4, 123
+    batch = gym.make_vec(ENV_IDS[env], num_envs=n, vectorization_mode="vector_entry_point",
+                         **split.batch_kwargs(), **split.env_kwargs)
+    singles = [StartPool(gym.make(ENV_IDS[env], **split.env_kwargs), split.train_starts) for _ in range(n)]
+    obs, _ = batch.reset(seed=seed)
+    want = [e.reset(seed=seed + i)[0] for i, e in enumerate(singles)]
+    for _ in range(3):
+        for i in range(n):
+            np.testing.assert_array_equal(obs["observation"][i], want[i]["observation"])
+        rows = np.arange(n)
+        obs, _ = batch.unwrapped.reset_envs(rows)
+        want = [e.reset()[0] for e in singles]
+    batch.close()
+    for e in singles:
+        e.close()
+    bad = load_pool(split.train_starts)[:3] + [np.diag([1.0, 1.0, 1.0, 1.0])]  # the target in the camera centre
+    with pytest.raises(ValueError, match="start_pool entry 3"):
+        gym.make_vec(ENV_IDS[env], num_envs=1, vectorization_mode="vector_entry_point", start_pool=bad,
+                     **split.env_kwargs)

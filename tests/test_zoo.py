@@ -59,23 +59,64 @@ def test_every_env_has_a_shipped_sac_agent_for_the_free_camera():
     assert {e for e, r, a in SHIPPED if (r, a) == ("free", "sac")} == set(vs_gym.ENV_IDS)
 
 
-@pytest.mark.parametrize(("env_id", "robot", "algo"), SHIPPED)
-def test_shipped_agent_predicts_what_its_zip_predicted(env_id, robot, algo):
-    """The zip's actions on recorded observations (tests/data, recorded when shipped) are reproduced exactly."""
+@pytest.mark.parametrize(("env_id", "robot", "name"), SHIPPED)
+def test_shipped_agent_predicts_what_its_zip_predicted(env_id, robot, name):
+    """The zip's actions on recorded observations (tests/data, recorded when shipped) are reproduced exactly; a
+    tier's agent (``<algo>-<tier>.json``) is what ``zoo:<algo>`` loads on that tier, and records its tier."""
     short = zoo.env_short(env_id)
-    path = zoo.zoo_path(env_id, algo, robot)
-    assert path == zoo.ZOO_DIR / short / robot / f"{algo}.json" and path.with_suffix(".safetensors").is_file()
+    algo, _, tier = name.partition("-")
+    path = zoo.zoo_path(env_id, algo, robot, tier or None)
+    assert path == zoo.ZOO_DIR / short / robot / f"{name}.json" and path.with_suffix(".safetensors").is_file()
     assert not list((zoo.ZOO_DIR / short).rglob("*.zip")) and not list((zoo.ZOO_DIR / short).rglob("*.pkl"))
-    obs, actions = recorded(short, robot, algo)
-    agent = zoo.load_agent(f"zoo:{algo}", env_id, robot=robot)
+    obs, actions = recorded(short, robot, name)
+    agent = zoo.load_agent(f"zoo:{algo}", env_id, robot=robot, tier=tier or None)
+    assert agent.path == path
     got, _ = agent.model.predict(obs, deterministic=True)
     np.testing.assert_allclose(got, actions, rtol=0, atol=1e-6)
     desc = read_description(path)
     assert desc["algo"] == algo and desc["policy_kwargs"]["features_extractor_class"] == "ErrorFeatures"
-    cfg = yaml.safe_load(path.with_name(f"{algo}.config.yaml").read_text())
+    cfg = yaml.safe_load(path.with_name(f"{name}.config.yaml").read_text())
     assert vs_gym.successor_id(cfg["env_id"]) == env_id and cfg["algo"] == algo  # v1-trained, or trained on v2 (ppo)
-    meta = json.loads(path.with_name(f"{algo}.metadata.json").read_text())
+    assert cfg.get("tier", "easy") == (tier or "easy")
+    meta = json.loads(path.with_name(f"{name}.metadata.json").read_text())
     assert meta.get("trained_on_robot", "free") in ("free", robot)
+
+
+def test_zoo_files_follow_the_naming_rules():
+    """Every algo with a file in ``agents/zoo/<env>/<robot>/`` ships its plain ``<algo>.json``; tier agents are
+    ``<algo>-<tier>.json`` of a known tier; no sidecar is a ``*.json`` with a dot in its stem but ``.metadata``."""
+    for d in {p.parent for p in zoo.ZOO_DIR.glob("*/*/*")}:
+        algos = {p.name.split(".")[0].partition("-")[0] for p in d.iterdir()}
+        for algo in algos:
+            assert (d / f"{algo}.json").is_file(), f"{d}: {algo} files but no {algo}.json"
+        for p in d.glob("*.json"):
+            stem = p.name[:-len(".json")]
+            assert "." not in stem or stem.endswith(".metadata") and "." not in stem[:-len(".metadata")], p
+            algo, _, tier = stem.removesuffix(".metadata").partition("-")
+            assert algo in zoo.ZOO_NAMES and (not tier or tier in zoo.TIER_AGENTS), p
+
+
+def test_zoo_picks_the_tier_agent_where_one_is_shipped(monkeypatch, tmp_path):
+    """``zoo:ALGO`` on a suite loads ``<algo>-<tier>.json`` for the suite's tier if shipped, else ``<algo>.json``;
+    rendered suites use their base tier, wide suites and --env suites the plain file."""
+    from agents.bench.suites import load_suite
+
+    src = zoo.ZOO_DIR / "pointsface" / "free"
+    dest = tmp_path / "zoo" / "pointsface" / "free"
+    dest.mkdir(parents=True)
+    for f in src.glob("sac.*"):
+        shutil.copyfile(f, dest / f.name)
+        shutil.copyfile(f, dest / f.name.replace("sac", "sac-hard", 1))
+    monkeypatch.setattr(zoo, "ZOO_DIR", tmp_path / "zoo")
+    want = {"pointsface-free-easy": "sac.json", "pointsface-free-hard": "sac-hard.json",
+            "pointsface-free-hard-rendered": "sac-hard.json", "pointsface-free-easy-rendered": "sac.json",
+            "pointsface-free-occluded": "sac.json", "pointsface-free-robust": "sac.json"}
+    for name, file in want.items():
+        suite = load_suite(name)
+        assert zoo.zoo_path(suite.env_id, "sac", suite.robot, suite.agent_tier).name == file, name
+    assert load_suite("circlepoint-free-wide").agent_tier is None
+    assert zoo.resolve_model_path("zoo:sac", ENV, "free", "hard").name == "sac-hard.json"
+    assert zoo.resolve_model_path("zoo:sac", ENV, "free").name == "sac.json"
 
 
 def test_zoo_resolves_by_robot_and_names_what_exists(monkeypatch, tmp_path):
@@ -227,3 +268,10 @@ def test_evaluate_and_compare_pin_torch_threads(tmp_path):
             set_torch_threads(0)
     finally:
         torch.set_num_threads(before)
+
+
+def test_evaluate_prints_the_agent_file_it_loads(tmp_path, capsys):
+    rc = cli.main(["evaluate", "--suite", "pointsface-free-easy", "--policy", "zoo:ppo", "--episodes", "1", "--out",
+                   str(tmp_path)])
+    out = capsys.readouterr().out
+    assert rc == 0 and f"zoo:ppo: {zoo.ZOO_DIR / 'pointsface' / 'free' / 'ppo.json'}" in out.splitlines()

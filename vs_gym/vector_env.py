@@ -50,12 +50,18 @@ def unbatchable(env_kwargs: dict[str, Any]) -> str | None:
 
 
 class VisualServoVectorEnv(VectorEnv):
-    """The native batch (module docstring). Keyword arguments are :class:`VisualServoEnv`'s plus ``num_envs`` and
-    ``max_episode_steps`` (the id's TimeLimit, passed by ``gym.make_vec``)."""
+    """The native batch (module docstring). Keyword arguments are :class:`VisualServoEnv`'s plus ``num_envs``,
+    ``max_episode_steps`` (the id's TimeLimit, passed by ``gym.make_vec``) and ``start_pool``.
+
+    ``start_pool``: a sequence of start poses ``cTo`` (e.g. a training split's pool, :mod:`agents.learn.splits`);
+    each start is then one of them, drawn uniformly by the sub-env's own generator (``np_random.integers(len)``,
+    the draws of ``agents.learn.splits.StartPool`` around a single env on the same seeds) instead of the
+    scenario's sampler. Every pose is checked once here as ``reset(options={"initial_pose": ...})`` checks it."""
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None, **env_kwargs: Any) -> None:
+    def __init__(self, num_envs: int = 1, max_episode_steps: int | None = None,
+                 start_pool: Any = None, **env_kwargs: Any) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs={num_envs!r} must be an integer >= 1")
         if max_episode_steps is not None and (isinstance(max_episode_steps, bool) or not isinstance(
@@ -84,7 +90,8 @@ class VisualServoVectorEnv(VectorEnv):
         self._noise_rng = np.random.default_rng()
         self._rngs: list[np.random.Generator | None] = [None] * n
         self._rng_list: Any = None  # numba.typed.List mirror of _rngs (the compiled draws), made at the first reset
-        self._starts = StartQueue(n, self._sample_starts,
+        self._pool = None if start_pool is None else self._check_pool(start_pool)
+        self._starts = StartQueue(n, self._sample_starts if self._pool is None else self._draw_pool,
                                   failure=f"could not sample a valid initial pose in {MAX_START_TRIES} tries")
         self._cTo = np.tile(np.eye(4), (n, 1, 1))
         self._s_obs = np.tile(self._goal32.astype(np.float64), (n, 1))
@@ -263,6 +270,28 @@ class VisualServoVectorEnv(VectorEnv):
             pending, first = pending[rows], False
             pending = pending[tries[pending] < max_tries]  # the rest failed after max_tries candidates
         return out, found_any
+
+    def _check_pool(self, start_pool: Any) -> Array:
+        """``start_pool`` as ``(P, 4, 4)``, each pose accepted by the template env's ``reset(initial_pose=...)``;
+        ValueError naming the entry otherwise."""
+        try:
+            pool = np.array([np.asarray(p, dtype=float) for p in start_pool])
+        except (TypeError, ValueError) as e:
+            raise ValueError(f"start_pool must be a sequence of 4x4 poses: {e}") from None
+        if pool.ndim != 3 or pool.shape[1:] != (4, 4) or len(pool) == 0:
+            raise ValueError(f"start_pool must be a non-empty sequence of 4x4 poses, got shape {pool.shape}")
+        for i, cTo in enumerate(pool):
+            try:
+                self._env.reset(options={"initial_pose": cTo})
+            except ValueError as e:
+                raise ValueError(f"start_pool entry {i}: {e}") from None
+        return pool
+
+    def _draw_pool(self, idx: NDArray[np.int64]) -> tuple[Array, NDArray[np.bool_]]:
+        """The next start of each sub-env in ``idx`` from ``start_pool``: one uniform index from its generator."""
+        pool = self._pool
+        k = np.array([self._rngs[i].integers(len(pool)) for i in idx], dtype=np.int64)
+        return pool[k].copy(), np.ones(len(idx), dtype=bool)
 
     def _acceptable(self, cTo: Array) -> NDArray[np.bool_]:
         """Start candidates ``(M, 4, 4)`` that the single env accepts (:meth:`vs_gym.core.task.TaskCore.accept`)."""

@@ -256,7 +256,7 @@ def compare(suite: Suite, specs: list[str], out: Path, episode: int = 0, overwri
     env = make_suite_env(suite)  # fail early on a bad name or a missing model, before any long run
     try:
         for spec in specs:
-            make_policy(spec, env, suite.env_id)
+            make_policy(spec, env, suite.env_id, tier=suite.agent_tier)
         cam = env.unwrapped.camera
     finally:
         env.close()

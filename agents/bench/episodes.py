@@ -30,7 +30,7 @@ def policy_observation(spec: str, suite: Suite) -> dict[str, Any]:
     """The env keyword arguments the policy ``spec`` observes through (``{}`` for most). ValueError where they
     would change the suite's task: an ``image_size`` on a suite that measures its features in the rendered image."""
 
-    kw = observation_kwargs(spec, suite.env_id, suite.robot)
+    kw = observation_kwargs(spec, suite.env_id, suite.robot, suite.agent_tier)
     size = kw.get("image_size")
     if size is not None and suite.env_kwargs.get("feature_source") == "rendered" \
             and tuple(suite.env_kwargs.get("image_size") or ()) != tuple(size):
@@ -48,15 +48,16 @@ def policy_label(spec: str | PolicySpec) -> str:
     return spec.label if isinstance(spec, PolicySpec) else label_of(spec)
 
 
-def make_policy(spec: str | PolicySpec, env: gym.Env, env_id: str, policy_kwargs: dict[str, Any] | None = None
-                ) -> Any:
+def make_policy(spec: str | PolicySpec, env: gym.Env, env_id: str, policy_kwargs: dict[str, Any] | None = None,
+                tier: str | None = None) -> Any:
     """``NAME`` (``baselines.make``, with ``policy_kwargs``), ``PATH.zip``, ``PATH.json`` (a safe agent) or
-    ``zoo:ALGO`` (:meth:`agents.policyspec.PolicySpec.parse`) -> an object with ``reset`` and ``predict``."""
+    ``zoo:ALGO`` (:meth:`agents.policyspec.PolicySpec.parse`; the agent of ``tier``, see
+    :func:`agents.learn.zoo.zoo_path`) -> an object with ``reset`` and ``predict``."""
     ps = PolicySpec.parse(spec)
     if ps.is_agent:
         if policy_kwargs:
             raise ValueError(f"policy options {sorted(policy_kwargs)} apply to analytic policies, not {ps.text!r}")
-        return load_agent(ps, env_id, env)
+        return load_agent(ps, env_id, env, tier=tier)
 
     try:
         return baselines.make(ps.name, env, **(policy_kwargs or {}))
@@ -173,7 +174,7 @@ def run_episodes(suite: Suite, spec: str, indices: Any, record: bool = False,
     env = make_suite_env(suite, policy_observation(spec, suite))
     film = None
     try:
-        policy = make_policy(spec, env, suite.env_id, policy_kwargs)
+        policy = make_policy(spec, env, suite.env_id, policy_kwargs, suite.agent_tier)
         episodes, trajs = [], []
         for i in indices:
             on_step = None
@@ -212,7 +213,7 @@ def make_result(suite: Suite, spec: str, episodes: list[dict[str, Any]], trajs: 
                 record: bool = False, policy_kwargs: dict[str, Any] | None = None) -> dict[str, Any]:
     """The result dict of :func:`evaluate_policy` from its episode records (in episode order)."""
     result = {"suite": asdict(suite), "policy": str(spec), "summary": summarize(episodes), "episodes": episodes}
-    trained = trained_task_version(spec, suite.env_id, suite.robot)
+    trained = trained_task_version(spec, suite.env_id, suite.robot, suite.agent_tier)
     if trained is not None and trained < vs_gym.TASK_VERSION:
         result["trained_on_task"] = f"v{trained}"  # an agent trained before the task changed (tables mark it)
     if policy_kwargs:

@@ -120,13 +120,14 @@ def applicability(spec: str | PolicySpec, suite: Suite, target: Any, obs_mode: s
     if ps.has_description:
         if ps.kind == "zoo":
             try:
-                path = zoo_path(suite.env_id, ps.name, suite.robot)  # shipped by env, robot: agents/zoo/<env>/<robot>
+                # shipped by env, robot (and tier): agents/zoo/<env>/<robot>/<algo>[-<tier>].json
+                path = zoo_path(suite.env_id, ps.name, suite.robot, suite.agent_tier)
             except ValueError as e:
                 return str(e)
             if not path.is_file():
                 return f"no shipped agent for {suite.env_id} with robot={suite.robot}"
         else:
-            path = resolve_model_path(ps, suite.env_id, suite.robot)
+            path = resolve_model_path(ps, suite.env_id, suite.robot, suite.agent_tier)
         try:
             if policy_observation(ps, suite):
                 return None  # the agent brings its own observation (e.g. pixels) to the suite's task
@@ -176,7 +177,7 @@ def run_suite(suite: Suite, specs: list[str], log: Callable[[str], None] = print
             why = applicability(spec, suite, target, obs_mode)
             if why is None:
                 try:
-                    make_policy(spec, env, suite.env_id)
+                    make_policy(spec, env, suite.env_id, tier=suite.agent_tier)
                 except (ValueError, FileNotFoundError, ImportError) as e:
                     why = str(e)
             if why is None:

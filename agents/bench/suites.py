@@ -66,6 +66,17 @@ class Suite:
         last = self.name.rsplit("-", 1)[-1]
         return last if last in TIERS else "easy"
 
+    @property
+    def agent_tier(self) -> str | None:
+        """The tier whose shipped agent ``zoo:ALGO`` plays here (:func:`agents.learn.zoo.zoo_path`): the suite's
+        tier; a rendered suite's base tier (``pointsface-free-hard-rendered``: hard); None (the plain agent) for
+        the easy and wide tiers."""
+        tier = self.tier_name
+        if tier == "rendered":
+            parts = self.name.rsplit("-", 2)
+            tier = parts[-2] if len(parts) == 3 and parts[-2] in TIERS else "easy"
+        return None if tier in ("easy", "wide") else tier
+
 
 SUITE_KEYS = ("name", "description", "env_id", "env_kwargs", "seed", "episodes", "max_steps", "starts", "tier",
               "env_wrapper")

@@ -12,6 +12,7 @@ from agents.bench.episodes import evaluate_policy
 from agents.bench.results import check_no_results, result_lock, result_paths, write_result
 from agents.bench.suites import ADHOC_ROBOT, Suite, load_suite, make_suite, with_episodes
 from agents.cli.common import note, parse_env_kwargs, suite_robot_note, unpickling_warning, warn
+from agents.learn.zoo import resolve_model_path
 from agents.policyspec import PolicySpec
 from agents.seeds import RANGES, SUITE
 
@@ -76,7 +77,10 @@ def run(a: argparse.Namespace) -> int:
     set_torch_threads(a.threads)
     backend = backend_of(a)
     suite = suite_of(a)
-    label = PolicySpec.parse(a.policy).label  # a bad spec is refused before anything is written
+    spec = PolicySpec.parse(a.policy)  # a bad spec is refused before anything is written
+    label = spec.label
+    if spec.is_agent:  # the file it loads (zoo:ALGO: the suite's tier agent where one is shipped)
+        print(f"{a.policy}: {resolve_model_path(spec, suite.env_id, suite.robot, suite.agent_tier)}")
     out = Path(a.out) if a.out else Path("results") / suite.name
     if out.exists() and not out.is_dir():
         raise FileExistsError(f"--out {out} exists and is not a directory")

@@ -10,7 +10,7 @@ replaced by starts from the same distribution or the same selection procedure, d
 * an **explicit-start** suite (hard CirclePoint/ThreeSpheres, the free occluded tier): a pool of starts selected by
   the suite's own script run on training candidates (``benchmarks/select_hard_starts.py --split train``,
   ``benchmarks/select_occluded_starts.py --split train``), ``configs/splits/starts/<suite>-train.json``; each reset
-  draws one (:class:`StartPool`).
+  draws one (:class:`StartPool` around single envs; the native batch's ``start_pool``, the same draws).
 
 The validation curve of a run uses the validation split of the same tier: the validation seeds (``S + 10000``) and,
 for an explicit-start tier, the pool ``configs/splits/starts/<suite>-validation.json`` (``--split validation``).
@@ -60,6 +60,17 @@ class TrainSplit:
             return None if p is None else f"configs/splits/starts/{Path(p).name}"
         return {"tier": self.tier, "suite": self.suite, "starts": "seeded" if self.seeded else "pool",
                 "train_starts": rel(self.train_starts), "validation_starts": rel(self.validation_starts)}
+
+    @property
+    def batchable(self) -> bool:
+        """Whether the native batch runs this split: no single-env wrappers (a pool is its ``start_pool``)."""
+        return not self.env_wrapper
+
+    def batch_kwargs(self, validation: bool = False) -> dict[str, Any]:
+        """The native batch's keyword arguments for this split: ``start_pool`` (the pool's poses) for an
+        explicit-start tier, else none (:class:`vs_gym.vector_env.VisualServoVectorEnv`)."""
+        pool = self.validation_starts if validation else self.train_starts
+        return {} if pool is None else {"start_pool": load_pool(pool)}
 
     def task_wrappers(self, validation: bool = False) -> list[tuple[type, dict[str, Any]]]:
         """``[(class, kwargs), ...]`` around ``gym.make``, innermost first: the start pool, then the suite's

@@ -742,10 +742,11 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
     wrappers = env_wrappers(hp.get("env_wrapper"))
     task = split.task_wrappers()
     kind = resolve_vec(run["run"].get("vec"), run["env_kwargs"], wrappers)
-    if kind == "native" and task:
+    if kind == "native" and not split.batchable:
         if run["run"].get("vec") == "native":
+            names = ", ".join(n.rsplit(".", 1)[-1] for n, _ in split.env_wrapper)
             raise ValueError(f"--vec native: the {split.tier} tier's training split needs wrappers around the single "
-                             f"env ({', '.join(c.__name__ for c, _ in task)}); use --vec subproc or dummy")
+                             f"env ({names}); use --vec subproc or dummy")
         kind = "subproc"
     if kind == "native":
         why = unbatchable({"robot": "free", **run["env_kwargs"]})
@@ -1016,7 +1017,8 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         if kind == "native":
             from agents.learn.vector import make_vec_env
 
-            venv = make_vec_env(env_id, n_envs, seed=seed, reward_wrappers=wrappers, **run["env_kwargs"])
+            venv = make_vec_env(env_id, n_envs, seed=seed, reward_wrappers=wrappers, **split.batch_kwargs(),
+                                **run["env_kwargs"])
         else:
             venv = make_vec(env_id, run["env_kwargs"], n_envs, seed, wrappers, kind=kind,
                             task_wrappers=split.task_wrappers())

@@ -44,12 +44,22 @@ def env_short(env_id: str) -> str:
     return env_id.split("/")[-1].split("-v")[0].lower()
 
 
-def zoo_path(env_id: str, algo: str, robot: str = "free") -> Path:
+#: the tiers with agents of their own: ``agents/zoo/<env>/<robot>/<algo>-<tier>.json`` (the training splits of
+#: :mod:`agents.learn.splits` other than easy, whose agent is the plain ``<algo>.json``)
+TIER_AGENTS = ("hard", "occluded", "robust")
+
+
+def zoo_path(env_id: str, algo: str, robot: str = "free", tier: str | None = None) -> Path:
     """Path of the shipped ``algo`` agent description for ``env_id`` and ``robot`` (``algo``: one of
-    :data:`ZOO_NAMES`)."""
+    :data:`ZOO_NAMES`): ``<algo>-<tier>.json`` where ``tier`` is one of :data:`TIER_AGENTS` and that file is
+    shipped, else the plain ``<algo>.json`` (``tier`` None: the plain file; see
+    :attr:`agents.bench.suites.Suite.agent_tier`)."""
     if algo not in ZOO_NAMES:
         raise ValueError(f"unknown algorithm {algo!r} in zoo:{algo}; choose one of {list(ZOO_NAMES)}")
-    return ZOO_DIR / env_short(env_id) / robot / f"{algo}.json"
+    base = ZOO_DIR / env_short(env_id) / robot
+    if tier in TIER_AGENTS and (base / f"{algo}-{tier}.json").is_file():
+        return base / f"{algo}-{tier}.json"
+    return base / f"{algo}.json"
 
 
 def shipped_agents(env_id: str) -> list[str]:
@@ -59,12 +69,13 @@ def shipped_agents(env_id: str) -> list[str]:
                   if not p.name.endswith(".metadata.json")) if base.is_dir() else []
 
 
-def resolve_model_path(spec: str | PolicySpec, env_id: str, robot: str = "free") -> Path:
-    """``zoo:ALGO``, ``PATH.json`` or ``PATH.zip`` -> an existing model file (FileNotFoundError with a clear
-    message if not, naming what the zoo has for this env; ValueError for a spec that names no agent)."""
+def resolve_model_path(spec: str | PolicySpec, env_id: str, robot: str = "free", tier: str | None = None) -> Path:
+    """``zoo:ALGO`` (for ``tier``: :func:`zoo_path`), ``PATH.json`` or ``PATH.zip`` -> an existing model file
+    (FileNotFoundError with a clear message if not, naming what the zoo has for this env; ValueError for a spec
+    that names no agent)."""
     ps = PolicySpec.parse(spec)
     if ps.kind == "zoo":
-        path = zoo_path(env_id, ps.name, robot)
+        path = zoo_path(env_id, ps.name, robot, tier)
         if not path.is_file():
             have = shipped_agents(env_id)
             raise FileNotFoundError(f"no shipped agent {ps.text!r} for {env_id} with robot {robot!r} ({path} does "
@@ -76,14 +87,15 @@ def resolve_model_path(spec: str | PolicySpec, env_id: str, robot: str = "free")
     return ps.path
 
 
-def trained_task_version(spec: str | PolicySpec, env_id: str, robot: str = "free") -> int | None:
+def trained_task_version(spec: str | PolicySpec, env_id: str, robot: str = "free",
+                         tier: str | None = None) -> int | None:
     """The task version (the ``-vN`` of the id in its ``<algo>.config.yaml`` sidecar) a saved agent was trained on,
     or None when it records none (an analytic policy, a file without the sidecar)."""
     ps = PolicySpec.parse(spec)
     if not ps.is_agent:
         return None
     try:
-        path = resolve_model_path(ps, env_id, robot)
+        path = resolve_model_path(ps, env_id, robot, tier)
     except (FileNotFoundError, ValueError):
         return None
     side = path.with_name(f"{path.stem}.config.yaml")
@@ -97,14 +109,15 @@ def trained_task_version(spec: str | PolicySpec, env_id: str, robot: str = "free
     return int(version) if sep and version.isdigit() else None
 
 
-def observation_kwargs(spec: str | PolicySpec, env_id: str, robot: str = "free") -> dict[str, Any]:
+def observation_kwargs(spec: str | PolicySpec, env_id: str, robot: str = "free",
+                       tier: str | None = None) -> dict[str, Any]:
     """The env keyword arguments the agent ``spec`` observes through (its description's ``observation_kwargs``,
     e.g. the pixel agent's ``obs_mode="pixels"`` and ``image_size``); ``{}`` for analytic policies, ``.zip``
     models and agents without. ValueError for a key outside :data:`OBSERVATION_KWARGS` (and for a bad spec)."""
     ps = PolicySpec.parse(spec)
     if not ps.has_description:
         return {}
-    path = resolve_model_path(ps, env_id, robot)
+    path = resolve_model_path(ps, env_id, robot, tier)
 
     kw = read_description(path).get("observation_kwargs") or {}
     if not isinstance(kw, dict) or set(kw) - set(OBSERVATION_KWARGS):
@@ -168,8 +181,10 @@ def read_run_config(model_path: Path) -> dict[str, Any]:
 class AgentPolicy:
     """A saved SB3 agent with the common policy interface (``reset``, ``observe_info``, ``predict``)."""
 
-    def __init__(self, model: Any, obs_rms: Any = None, name: str = "agent", action_map: Any = None) -> None:
+    def __init__(self, model: Any, obs_rms: Any = None, name: str = "agent", action_map: Any = None,
+                 path: Path | None = None) -> None:
         self.model = model
+        self.path = path  # the file it was loaded from
         self.obs_rms = obs_rms
         self.name = name
         self.action_map = action_map  # agents.learn.wrappers: the agent's own action map (None: actions as they are)
@@ -211,18 +226,20 @@ def _action_map(spec: dict[str, Any] | None, env: Any, env_id: str, robot: str) 
     return build_action_map(spec, env)
 
 
-def load_agent(spec: str | PolicySpec, env_id: str, env: Any = None, robot: str | None = None) -> AgentPolicy:
-    """Load ``zoo:ALGO`` (for the env's robot), an agent description ``PATH.json`` (no unpickling) or a ``.zip``
-    saved by ``vs-gym train`` (unpickled: trusted files only). A file that is not a model: ValueError naming it."""
+def load_agent(spec: str | PolicySpec, env_id: str, env: Any = None, robot: str | None = None,
+               tier: str | None = None) -> AgentPolicy:
+    """Load ``zoo:ALGO`` (for the env's robot and ``tier``: :func:`zoo_path`), an agent description ``PATH.json``
+    (no unpickling) or a ``.zip`` saved by ``vs-gym train`` (unpickled: trusted files only). A file that is not a
+    model: ValueError naming it. The policy's ``path`` is the file it loaded."""
     if robot is None:
         robot = getattr(getattr(env, "unwrapped", None), "robot", None) or "free"
     ps = PolicySpec.parse(spec)
     spec = ps.text
-    path = resolve_model_path(ps, env_id, robot)
+    path = resolve_model_path(ps, env_id, robot, tier)
     if ps.has_description:
         policy, obs_rms, desc = load_policy(path)
-        return AgentPolicy(policy, obs_rms, name=spec, action_map=_action_map(desc.get("action_map"), env, env_id,
-                                                                              robot))
+        return AgentPolicy(policy, obs_rms, name=spec, path=path,
+                           action_map=_action_map(desc.get("action_map"), env, env_id, robot))
     cfg = read_run_config(path)
     algo = cfg.get("algo") or _guess_algo(path)
     if algo not in ALGOS:
@@ -249,7 +266,8 @@ def load_agent(spec: str | PolicySpec, env_id: str, env: Any = None, robot: str 
         with open(norm, "rb") as f:
             vn = pickle.load(f)
         obs_rms = (vn.obs_rms, vn.clip_obs, vn.epsilon)
-    return AgentPolicy(model, obs_rms, name=spec, action_map=_action_map(run_action_map(cfg), env, env_id, robot))
+    return AgentPolicy(model, obs_rms, name=spec, path=path,
+                       action_map=_action_map(run_action_map(cfg), env, env_id, robot))
 
 
 def run_action_map(cfg: dict[str, Any]) -> dict[str, Any] | None:
@@ -278,8 +296,11 @@ def _robot_of(cfg: dict[str, Any]) -> str:
 
 
 def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra: dict[str, Any] | None = None,
-               zoo_dir: Path | None = None, fmt: str = "safe", robot: str | None = None) -> Path:
-    """Put a run's model into the zoo as ``<zoo>/<env-short>/<robot>/<algo>.json`` + ``.safetensors``
+               zoo_dir: Path | None = None, fmt: str = "safe", robot: str | None = None,
+               tier: str | None = None) -> Path:
+    """Put a run's model into the zoo as ``<zoo>/<env-short>/<robot>/<name>.json`` + ``.safetensors``, ``name``
+    ``<algo>`` for a run on the easy tier and ``<algo>-<tier>`` for one on a tier of :data:`TIER_AGENTS` (the
+    run's ``tier``, or ``tier`` given: ``"easy"`` ships as the plain ``<algo>``, e.g. a generalist)
     (``fmt="safe"``; ``fmt="zip"``: the SB3 zip and ``.vecnormalize.pkl`` instead, for SB3/RL Zoo users; ``zoo:``
     never loads those), with ``<algo>.config.yaml`` and ``<algo>.metadata.json`` beside it. ``checkpoint``: None
     for the final ``model.zip``, ``"best"`` for the run's ``best_model.zip`` (the evaluation with the best mean
@@ -290,6 +311,10 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
     run_dir = Path(run_dir)
     cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
     algo, env_id = cfg["algo"], cfg["env_id"]
+    tier = str(cfg.get("tier") or "easy") if tier is None else tier
+    if tier != "easy" and tier not in TIER_AGENTS:
+        raise ValueError(f"unknown tier {tier!r} to ship for; one of {['easy', *TIER_AGENTS]}")
+    name = algo if tier == "easy" else f"{algo}-{tier}"
     trained_on = _robot_of(cfg)
     if robot is not None and robot not in ROBOTS:
         raise ValueError(f"unknown robot {robot!r}; one of {list(ROBOTS)}")
@@ -321,14 +346,14 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
         raise ValueError(f"unknown format {fmt!r}; 'safe' or 'zip'")
     meta.update(extra or {})
     # sidecars first, the model last (each file atomic): where the model is, the agent is complete
-    atomic_write(dest / f"{algo}.config.yaml", (run_dir / "config.yaml").read_bytes())
-    atomic_write(dest / f"{algo}.metadata.json", json.dumps(meta, indent=2))
+    atomic_write(dest / f"{name}.config.yaml", (run_dir / "config.yaml").read_bytes())
+    atomic_write(dest / f"{name}.metadata.json", json.dumps(meta, indent=2))
     if fmt == "safe":
-        return convert_zip(src, dest / f"{algo}.json", algo, norm if norm.is_file() else None,
+        return convert_zip(src, dest / f"{name}.json", algo, norm if norm.is_file() else None,
                            action_map=run_action_map(cfg), observation=run_observation_kwargs(cfg))
     if norm.is_file():
-        atomic_write(dest / f"{algo}.vecnormalize.pkl", norm.read_bytes())
-    return atomic_write(dest / f"{algo}.zip", src.read_bytes())
+        atomic_write(dest / f"{name}.vecnormalize.pkl", norm.read_bytes())
+    return atomic_write(dest / f"{name}.zip", src.read_bytes())
 
 
 def run_observation_kwargs(cfg: dict[str, Any]) -> dict[str, Any]:
@@ -370,6 +395,8 @@ def main(argv: list[str] | None = None) -> int:
                    help="'best' (the run's best_model.zip) or checkpoints/ckpt_<N>_steps.zip (default: model.zip)")
     p.add_argument("--format", choices=("safe", "zip"), default="safe")
     p.add_argument("--robot", default=None, help="ship for this robot (a transferred agent; default: the run's)")
+    p.add_argument("--tier", default=None, help="ship as this tier's agent (<algo>-<tier>.json; 'easy': the plain "
+                                                "<algo>.json, e.g. a generalist; default: the run's tier)")
     p = sub.add_parser("convert", help="a trusted SB3 zip -> JSON description + safetensors")
     p.add_argument("model_zip")
     p.add_argument("--algo", required=True, choices=ALGOS)
@@ -377,7 +404,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--vecnormalize", default=None)
     a = parser.parse_args(argv)
     if a.command == "ship":
-        print(ship_agent(a.run_dir, a.checkpoint, fmt=a.format, robot=a.robot))
+        print(ship_agent(a.run_dir, a.checkpoint, fmt=a.format, robot=a.robot, tier=a.tier))
     else:
         print(convert_zip(a.model_zip, a.out, a.algo, a.vecnormalize))
     return 0

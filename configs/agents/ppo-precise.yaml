@@ -9,6 +9,7 @@
 #   10-step hold at full action: no settle) and stays large enough below 2 px to reach the pose (ref 50 px: gain 0.04 at
 #   2 px, the agent settled at the edge, ~50 mm off).
 #   vs-gym train --algo ppo --env vs_gym/PointsFace-v2 --env-kwargs robot=free --config configs/agents/ppo-precise.yaml
+# (one entry per id, the same settings; CirclePoint and ThreeSpheres as PointsFace)
 
 vs_gym/PointsFace-v2:
   policy: agents.learn.policies.PPOErrorPolicy
@@ -24,6 +25,46 @@ vs_gym/PointsFace-v2:
   clip_range: 0.2
   ent_coef: 0.0
   policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-1.0, features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v2'))"
+  env_wrapper:
+    - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 0.1, log_cap_px: 300.0,
+                                  bonus: 0.0, penalty: 100.0, pose_weight: 2.0, precise_bonus: 100.0,
+                                  imprecise_bonus: -50.0}
+    - agents.learn.wrappers.ErrorScaledAction: {ref_px: 5.0, floor: 0.005}
+
+vs_gym/CirclePoint-v2:
+  policy: agents.learn.policies.PPOErrorPolicy
+  n_timesteps: 1000000
+  n_envs: 64
+  normalize: false
+  n_steps: 64
+  batch_size: 512
+  n_epochs: 5
+  gamma: 0.98
+  gae_lambda: 0.95
+  learning_rate: 0.0003
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-1.0, features_extractor_kwargs=dict(env_id='vs_gym/CirclePoint-v2'))"
+  env_wrapper:
+    - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 0.1, log_cap_px: 300.0,
+                                  bonus: 0.0, penalty: 100.0, pose_weight: 2.0, precise_bonus: 100.0,
+                                  imprecise_bonus: -50.0}
+    - agents.learn.wrappers.ErrorScaledAction: {ref_px: 5.0, floor: 0.005}
+
+vs_gym/ThreeSpheres-v2:
+  policy: agents.learn.policies.PPOErrorPolicy
+  n_timesteps: 1000000
+  n_envs: 64
+  normalize: false
+  n_steps: 64
+  batch_size: 512
+  n_epochs: 5
+  gamma: 0.98
+  gae_lambda: 0.95
+  learning_rate: 0.0003
+  clip_range: 0.2
+  ent_coef: 0.0
+  policy_kwargs: "dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-1.0, features_extractor_kwargs=dict(env_id='vs_gym/ThreeSpheres-v2'))"
   env_wrapper:
     - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 0.1, log_cap_px: 300.0,
                                   bonus: 0.0, penalty: 100.0, pose_weight: 2.0, precise_bonus: 100.0,
