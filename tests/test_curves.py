@@ -207,3 +207,19 @@ def test_train_to_target_stops_at_the_target_and_excludes_evaluation_time():
     times = [t for t, _, _ in log]
     assert times == sorted(times) and times[-1] < 2.0  # not the 2 s of sleeps before it
     assert [s for _, s, _ in log] == sorted(s for _, s, _ in log) and log[-1][1] >= log[0][1]
+
+
+def test_tier_column_groups_and_reads_files_without_it(tmp_path):
+    """Rows of a run on another tier are another group (IQM per env x tier); a CSV written before the column
+    existed reads as the easy tier."""
+    rows = [{**row(s, 1000, 0.5 + 0.1 * s), "tier": tier, "run": f"r{s}-{tier}"} for s in range(3)
+            for tier in ("easy", "occluded")]
+    path = curves.write_csv(rows, tmp_path / "lc.csv")
+    back = curves.read_csv(path)
+    assert {r["tier"] for r in back} == {"easy", "occluded"}
+    agg = curves.aggregate(back, reps=200)
+    assert [(a["tier"], a["seeds"]) for a in agg] == [("easy", 3), ("occluded", 3)]
+    old = tmp_path / "old.csv"
+    old.write_text(",".join(c for c in curves.COLUMNS if c != "tier")
+                   + "\nvs_gym/PointsFace-v2,free,sac,0,1000,0.5,20,-1,2,1.0,r0\n")
+    assert curves.read_csv(old)[0]["tier"] == "easy"

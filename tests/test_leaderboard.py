@@ -146,7 +146,8 @@ def test_learning_curves_section_and_readme_block(tmp_path):
                       "<!-- leaderboard:curves:start -->\nstale\n<!-- leaderboard:curves:end -->\n")
     md, paths = leaderboard.leaderboard(["pointsface-free-easy"], ["ibvs"], 1, tmp_path / "docs", readme=readme,
                                         curves=csv, log=lambda m: None)
-    assert "## Learning curves" in md and "| vs_gym/PointsFace-v2 | free | sac | 3 | 2,000 | 90, 100, 80 | 90 |" in md
+    assert "## Learning curves" in md
+    assert "| vs_gym/PointsFace-v2 | free | easy | sac | 3 | 2,000 | 90, 100, 80 | 90 |" in md
     assert "--curves" in md.split("\n")[4]  # the command that made the page names the CSV
     assert (tmp_path / "docs" / "figures" / "leaderboard" / "learning-curves.png").is_file()
     block = readme.read_text().split("<!-- leaderboard:curves:start -->")[1]

@@ -32,9 +32,12 @@ import yaml
 
 from agents.atomic import atomic_write
 
-#: the CSV's columns, in order (``wall_clock_s``: training seconds up to the evaluation, over every session)
-COLUMNS = ("env_id", "robot", "algo", "seed", "timesteps", "success_rate", "episodes", "mean_return",
+#: the CSV's columns, in order (``tier``: the training split's tier, whose validation split the row scores,
+#: :mod:`agents.learn.splits`; ``wall_clock_s``: training seconds up to the evaluation, over every session)
+COLUMNS = ("env_id", "robot", "tier", "algo", "seed", "timesteps", "success_rate", "episodes", "mean_return",
            "median_final_error_px", "wall_clock_s", "run")
+#: the tier of a row from a file written before the column existed (every run then trained on the easy tier)
+LEGACY_TIER = "easy"
 #: the default CSV of a checkout
 DEFAULT_CSV = Path("benchmarks") / "results" / "learning_curves.csv"
 _INT = ("seed", "timesteps", "episodes")
@@ -43,6 +46,8 @@ _FLOAT = ("success_rate", "mean_return", "median_final_error_px", "wall_clock_s"
 
 # ---------------------------------------------------------------------------------------------- rows
 def _typed(row: dict[str, str], source: Any) -> dict[str, Any]:
+    if "tier" not in row:
+        row = {**row, "tier": LEGACY_TIER}
     missing = [c for c in COLUMNS if c not in row]
     if missing:
         raise ValueError(f"{source}: missing column(s) {missing}; expected {list(COLUMNS)}")
@@ -77,16 +82,16 @@ def to_csv(rows: Iterable[dict[str, Any]]) -> str:
     w = csv.writer(buf, lineterminator="\n")
     w.writerow(COLUMNS)
     for r in rows:
-        w.writerow([_format(r[c]) for c in COLUMNS])
+        w.writerow([_format(r.get(c, LEGACY_TIER) if c == "tier" else r[c]) for c in COLUMNS])
     return buf.getvalue()
 
 
 def _key(r: dict[str, Any]) -> tuple:
-    return (r["env_id"], r["robot"], r["algo"], int(r["seed"]), r["run"])
+    return (r["env_id"], r["robot"], r.get("tier", LEGACY_TIER), r["algo"], int(r["seed"]), r["run"])
 
 
 def write_csv(rows: Iterable[dict[str, Any]], path: str | Path) -> Path:
-    """Write ``rows`` (sorted by env, robot, algo, seed, timesteps) atomically."""
+    """Write ``rows`` (sorted by env, robot, tier, algo, seed, timesteps) atomically."""
 
     rows = sorted(rows, key=lambda r: (*_key(r), int(r["timesteps"])))
     return atomic_write(path, to_csv(rows))
@@ -110,8 +115,9 @@ def run_rows(run_dir: str | Path) -> list[dict[str, Any]]:
     d = np.load(npz)
     if "successes" not in d:
         raise ValueError(f"{npz} records no successes")
-    base = {"env_id": cfg["env_id"], "robot": cfg["env_kwargs"].get("robot", "free"), "algo": cfg["algo"],
-            "seed": int(cfg["seed"]), "run": run_dir.name}
+    base = {"env_id": cfg["env_id"], "robot": cfg["env_kwargs"].get("robot", "free"),
+            "tier": str(cfg.get("tier") or LEGACY_TIER), "algo": cfg["algo"], "seed": int(cfg["seed"]),
+            "run": run_dir.name}
     return [{**base, "timesteps": int(t), "success_rate": float(np.mean(s)), "episodes": len(s),
              "mean_return": float(np.mean(r)), "median_final_error_px": math.nan, "wall_clock_s": math.nan}
             for t, s, r in zip(d["timesteps"], d["successes"], d["results"])]
@@ -226,11 +232,11 @@ def truncate_curve(path: str | Path, steps: int) -> None:
 
 
 # ---------------------------------------------------------------------------------------------- statistics
-def groups(rows: Iterable[dict[str, Any]]) -> dict[tuple[str, str, str], list[dict[str, Any]]]:
-    """(env_id, robot, algo) -> rows."""
-    out: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
+def groups(rows: Iterable[dict[str, Any]]) -> dict[tuple[str, str, str, str], list[dict[str, Any]]]:
+    """(env_id, robot, tier, algo) -> rows."""
+    out: dict[tuple[str, str, str, str], list[dict[str, Any]]] = {}
     for r in rows:
-        out.setdefault((r["env_id"], r["robot"], r["algo"]), []).append(r)
+        out.setdefault((r["env_id"], r["robot"], r.get("tier", LEGACY_TIER), r["algo"]), []).append(r)
     return out
 
 
@@ -244,14 +250,14 @@ def final_success(rows: Sequence[dict[str, Any]]) -> dict[int, float]:
 
 
 def aggregate(rows: Iterable[dict[str, Any]], reps: int = 2000, seed: int = 0) -> list[dict[str, Any]]:
-    """Per (env, robot, algo): seeds, mean and IQM of the final success rate, with the stratified-bootstrap 95 %
+    """Per (env, robot, tier, algo): seeds, mean and IQM of the final success rate, with the stratified-bootstrap 95 %
     interval of the IQM (``rliable.library.get_interval_estimates``; one task per group, so the bootstrap
     resamples its seeds)."""
     from rliable import library as rly
     from rliable import metrics
 
     out = []
-    for (env_id, robot, algo), rs in sorted(groups(rows).items()):
+    for (env_id, robot, tier, algo), rs in sorted(groups(rows).items()):
         fin = final_success(rs)
         scores = np.array(list(fin.values()), dtype=float)[:, None]  # (runs, tasks=1)
         with warnings.catch_warnings():  # arch 7 deprecates the RandomState that rliable 1.2 passes
@@ -260,7 +266,7 @@ def aggregate(rows: Iterable[dict[str, Any]], reps: int = 2000, seed: int = 0) -
                 {"x": scores}, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps,
                 random_state=np.random.RandomState(seed))
         steps = max(r["timesteps"] for r in rs)
-        out.append({"env_id": env_id, "robot": robot, "algo": algo, "seeds": len(fin), "timesteps": steps,
+        out.append({"env_id": env_id, "robot": robot, "tier": tier, "algo": algo, "seeds": len(fin), "timesteps": steps,
                     "mean": float(scores.mean()), "iqm": float(point["x"][0]), "ci_low": float(ci["x"][0][0]),
                     "ci_high": float(ci["x"][1][0]), "final": fin})
     return out
@@ -285,19 +291,20 @@ def curve_band(rows: Sequence[dict[str, Any]], reps: int = 2000, seed: int = 0) 
 
 def aggregate_markdown(agg: Sequence[dict[str, Any]]) -> list[str]:
     """The aggregate table (percent)."""
-    lines = ["| env | robot | algo | seeds | env steps | final success per seed % | mean % | IQM % [95 % CI] |",
-             "|---|---|---|---:|---:|---|---:|---|"]
+    lines = ["| env | robot | tier | algo | seeds | env steps | final success per seed % | mean % | IQM % [95 % CI] |",
+             "|---|---|---|---|---:|---:|---|---:|---|"]
     for a in agg:
         per = ", ".join(f"{100 * v:.0f}" for v in a["final"].values())
-        lines.append(f"| {a['env_id']} | {a['robot']} | {a['algo']} | {a['seeds']} | {a['timesteps']:,} | {per} | "
+        lines.append(f"| {a['env_id']} | {a['robot']} | {a['tier']} | {a['algo']} | {a['seeds']} | "
+                     f"{a['timesteps']:,} | {per} | "
                      f"{100 * a['mean']:.0f} | {100 * a['iqm']:.0f} [{100 * a['ci_low']:.0f}, "
                      f"{100 * a['ci_high']:.0f}] |")
     return lines
 
 
 def plot(rows: Sequence[dict[str, Any]], path: str | Path) -> Path:
-    """Success vs environment steps, one panel per (env, robot) (a row per robot), one line per algorithm (mean
-    over seeds, shaded 95 % bootstrap interval)."""
+    """Success vs environment steps, one panel per (env, robot) (a row per robot), one line per algorithm and
+    tier (mean over seeds, shaded 95 % bootstrap interval; the tier named unless easy)."""
     import matplotlib
     import matplotlib.ticker
 
@@ -305,8 +312,8 @@ def plot(rows: Sequence[dict[str, Any]], path: str | Path) -> Path:
     import matplotlib.pyplot as plt
 
     panels: dict[tuple[str, str], dict[str, list[dict[str, Any]]]] = {}
-    for (env_id, robot, algo), rs in groups(rows).items():
-        panels.setdefault((env_id, robot), {})[algo] = rs
+    for (env_id, robot, tier, algo), rs in groups(rows).items():
+        panels.setdefault((env_id, robot), {})[algo if tier == "easy" else f"{algo} {tier}"] = rs
     envs = sorted({e for e, _ in panels})
     robots = sorted({r for _, r in panels}, key=lambda r: (r != "free", r))  # one row per robot, free first
     fig, axes = plt.subplots(len(robots), len(envs), figsize=(4.4 * len(envs), 3.3 * len(robots)), squeeze=False)

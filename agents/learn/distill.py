@@ -325,7 +325,8 @@ def distill(cfg: dict[str, Any], out: Path, log: Any = print) -> list[dict[str, 
                            range(val_seed, val_seed + int(cfg["validation_episodes"])))
             steps += n_new
             clock += time.perf_counter() - t0
-            row = {"env_id": cfg["env_id"], "robot": cfg["robot"], "algo": "dagger-pixels", "seed": int(cfg["seed"]),
+            row = {"env_id": cfg["env_id"], "robot": cfg["robot"], "tier": "easy", "algo": "dagger-pixels",
+                   "seed": int(cfg["seed"]),
                    "timesteps": steps, "episodes": int(cfg["validation_episodes"]), "wall_clock_s": round(clock, 1),
                    "run": out.name, **val}
             rows.append({c: row[c] for c in COLUMNS})

@@ -1055,8 +1055,8 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
             curve_path.unlink(missing_ok=True)
         (out / "eval").mkdir(parents=True, exist_ok=True)
         curve_cb = ValidationCurve(curve_path, {
-            "env_id": env_id, "robot": run["env_kwargs"].get("robot", "free"), "algo": algo, "seed": seed,
-            "run": out.name}, wall_offset_s=session.wall_before)
+            "env_id": env_id, "robot": run["env_kwargs"].get("robot", "free"), "tier": run.get("tier", DEFAULT_TIER),
+            "algo": algo, "seed": seed, "run": out.name}, wall_offset_s=session.wall_before)
         # SB3 warns when the eval env is not the training env's class: here it never is (native batch vs one env)
         warnings.filterwarnings("ignore", message="Training and eval env are not of the same type")
         eval_cb = cb["ValidationEval"](
