@@ -16,8 +16,10 @@ from agents.cli import COMMANDS, build_parser, main
 
 ROOT = Path(__file__).resolve().parents[1]
 CLI_DIR = ROOT / "agents" / "cli"
-EXPECTED = ("demo", "train", "evaluate", "compare", "leaderboard", "tune", "sweep", "zoo", "distill", "curves")
-PASSTHROUGH = {"zoo": "agents.learn.zoo", "distill": "agents.learn.distill", "curves": "agents.learn.curves"}
+EXPECTED = ("demo", "train", "evaluate", "compare", "leaderboard", "tune", "sweep", "zoo", "distill", "imitate",
+            "curves")
+PASSTHROUGH = {"zoo": "agents.learn.zoo", "distill": "agents.learn.distill", "imitate": "agents.learn.imitate",
+               "curves": "agents.learn.curves"}
 
 
 def _module_name(path: Path) -> str:

@@ -241,3 +241,23 @@ def test_action_latency_executes_each_action_one_step_late() -> None:
 def test_action_latency_refuses_a_bad_step_count(bad) -> None:
     with pytest.raises(ValueError, match="latency steps"):
         ActionLatency(gym.make("vs_gym/PointsFace-v2", robot="free"), steps=bad)
+
+
+def test_error_scaled_action_inverse_gives_back_the_command():
+    """``transform(inverse(v))`` is ``v`` wherever ``|v| <= g(e)`` (the gain), and saturates at ``g(e)`` beyond."""
+    from agents.learn.wrappers import ErrorScaledAction
+
+    env = gym.make("vs_gym/PointsFace-v2", robot="free")
+    m = ErrorScaledAction(env, ref_px=5.0, floor=0.005)
+    rng = np.random.default_rng(0)
+    for seed in range(5):
+        obs, _ = env.reset(seed=seed)
+        for _ in range(3):
+            e = float(env.unwrapped.error_px(obs["achieved_goal"], obs["desired_goal"]))
+            g = float(m.gain(e, 5.0, 0.005))
+            v = rng.uniform(-1, 1, 6) * g
+            np.testing.assert_allclose(m.transform(m.inverse(v, obs), obs), v, rtol=1e-5, atol=1e-7)
+            w = np.sign(v) * np.minimum(1.0, 2.0 * g)  # beyond the gain: saturates at g
+            np.testing.assert_allclose(np.abs(m.transform(m.inverse(w, obs), obs)), g, rtol=1e-5)
+            obs = env.step(v * 0.5)[0]
+    env.close()

@@ -1,10 +1,11 @@
 """The ``vs-gym`` console script (also ``python -m agents.cli``): one registry of commands, one module each.
 
 ``demo`` needs only the base install; ``train``, ``evaluate``, ``compare``, ``leaderboard``, ``tune``, ``sweep``,
-``zoo``, ``distill`` and ``curves`` are the ``[train]`` extra's (Stable-Baselines3 and torch are imported when a
-command needs them). Each command module has ``NAME``, ``register(subparsers)`` and ``run(args) -> int``; a
-``PASSTHROUGH`` one (``zoo``, ``distill``, ``curves``) hands its arguments to the ``main`` of the module that does the
-work, as ``python -m agents.learn.zoo`` does. User errors are one line on stderr and exit status 2, with no traceback.
+``zoo``, ``distill``, ``imitate`` and ``curves`` are the ``[train]`` extra's (Stable-Baselines3 and torch are
+imported when a command needs them). Each command module has ``NAME``, ``register(subparsers)`` and ``run(args) ->
+int``; a ``PASSTHROUGH`` one (``zoo``, ``distill``, ``imitate``, ``curves``) hands its arguments to the ``main`` of
+the module that does the work, as ``python -m agents.learn.zoo`` does. User errors are one line on stderr and exit
+status 2, with no traceback.
 
 It lives outside :mod:`vs_gym` so that the environment package never imports :mod:`agents` or :mod:`baselines`.
 The command modules never import this package (no import cycle); what they share is :mod:`agents.cli.common`.
@@ -21,12 +22,12 @@ import gymnasium as gym
 
 from agents.bench.backends import TasksFailed
 
-from . import compare, curves, demo, distill, evaluate, leaderboard, sweep, train, tune, zoo
+from . import compare, curves, demo, distill, evaluate, imitate, leaderboard, sweep, train, tune, zoo
 from .common import EXIT_USAGE, OneLineParser, one_line
 
 #: the commands, in ``vs-gym --help`` order: name -> module (``register``, ``run``)
 COMMANDS: dict[str, ModuleType] = {m.NAME: m for m in (demo, train, evaluate, compare, leaderboard, tune, sweep, zoo,
-                                                       distill, curves)}
+                                                       distill, imitate, curves)}
 #: the exceptions that are a user's error: one line, exit status 2
 USER_ERRORS = (ValueError, OSError, gym.error.Error)
 

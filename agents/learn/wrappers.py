@@ -55,6 +55,16 @@ class ErrorScaledAction(gym.Wrapper):
         a = np.asarray(action, dtype=np.float32)
         return (a * np.asarray(g, dtype=np.float32)[..., None]).astype(np.float32)
 
+    def inverse(self, velocity: Any, obs: dict[str, Any], error_px: Any = None) -> np.ndarray:
+        """The action in ``[-1, 1]`` whose :meth:`transform` at ``obs`` is ``velocity`` (clipped where the gain
+        is below ``|velocity|``): ``clip(v / g(e), -1, 1)``, the label of an imitated command
+        (:mod:`agents.learn.imitate`)."""
+        if error_px is None:
+            error_px = self.env.unwrapped.error_px(obs["achieved_goal"], obs["desired_goal"])
+        g = self.gain(error_px, self.ref_px, self.floor)
+        v = np.asarray(velocity, dtype=np.float64)
+        return np.clip(v / np.asarray(g, dtype=np.float64)[..., None], -1.0, 1.0).astype(np.float32)
+
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
         obs, info = self.env.reset(**kwargs)
         self._obs = obs

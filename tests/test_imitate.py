@@ -1,0 +1,53 @@
+"""Behaviour cloning with DART noise (agents.learn.imitate): a run in vs-gym train's layout, resumable, shippable."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import yaml
+
+import vs_gym  # noqa: F401
+from agents.learn import imitate
+from agents.learn.zoo import load_agent, ship_agent
+from agents.seeds import VALIDATION
+
+ARGS = ["--teacher", "visibility-planner", "--env", "vs_gym/PointsFace-v2", "--tier", "occluded", "--env-kwargs",
+        "obstacle_obs=true", "--episodes", "2", "--epochs", "2", "--validation-episodes", "1"]
+
+
+def test_imitation_run_ships_resumes_and_refuses_other_settings(tmp_path, capsys):
+    out = tmp_path / "bc"
+    assert imitate.main([*ARGS, "--noise", "0", "--out", str(out)]) == 0
+    data = np.load(out / "data" / "iter_0.npz")
+    assert float(data["teacher_success"]) == 1.0 and np.all(np.abs(data["labels"]) <= 1.0)
+    assert "obs_obstacles" in data.files  # the student observes the obstacles
+    cfg = yaml.safe_load((out / "config.yaml").read_text())
+    assert cfg["tier"] == "occluded" and cfg["env_kwargs"]["obstacle_obs"] is True
+    first = (out / "data" / "iter_0.npz").read_bytes()
+    # a longer noise list continues: iteration 0's data is kept, iteration 1 added
+    assert imitate.main([*ARGS, "--noise", "0", "0.05", "--out", str(out)]) == 0
+    assert (out / "data" / "iter_0.npz").read_bytes() == first and (out / "iter_1" / "model.zip").is_file()
+    rows = (out / "eval" / "curve.csv").read_text().splitlines()
+    assert len(rows) == 3 and rows[1].split(",")[2] == "occluded"  # the tier column
+    capsys.readouterr()
+    assert imitate.main([*ARGS[:-1], "3", "--noise", "0", "--out", str(out)]) == 2
+    assert "other settings (validation_episodes)" in capsys.readouterr().err
+    shipped = ship_agent(out, "best", zoo_dir=tmp_path / "zoo")
+    assert shipped.name == "ppo-occluded.json"
+    assert json.loads(shipped.read_text())["observation_kwargs"] == {"obstacle_obs": True}
+    env = gym.make("vs_gym/PointsFace-v2", robot="free", scenario="pointsface-occluded", obstacle_obs=True)
+    agent = load_agent(str(shipped), "vs_gym/PointsFace-v2", env)
+    obs, _ = env.reset(seed=VALIDATION.start)
+    assert np.shape(agent.predict(obs)[0]) == (6,)
+    env.close()
+
+
+def test_bad_imitation_settings_are_one_line(tmp_path, capsys):
+    for extra, match in ((["--noise", "2"], "--noise values"), (["--epochs", "0"], "--epochs must be >= 1")):
+        assert imitate.main([*ARGS, *extra, "--out", str(tmp_path / "x")]) == 2
+        assert match in capsys.readouterr().err
+        assert not (tmp_path / "x").exists()
+    assert imitate.main(["--teacher", "nope", "--env", "vs_gym/PointsFace-v2", "--out", str(tmp_path / "y")]) == 2
+    assert "unknown teacher 'nope'" in capsys.readouterr().err
