@@ -210,3 +210,17 @@ def test_samplers_are_deterministic_per_seed() -> None:
 def test_all_shipped_scenarios_load() -> None:
     for name in vs_gym.scenarios.available_scenarios():
         load_scenario(name)
+
+
+def test_panda_occluded_suites_are_marked_uncertified_in_the_tables():
+    """The free occluded suites carry checked certificates; the Panda's seeded ones do not, and the leaderboard's
+    column heads and the suites' descriptions say so."""
+    from agents.bench.leaderboard import _tier_label
+    from agents.bench.suites import load_suite
+
+    for env in ("pointsface", "circlepoint", "threespheres"):
+        free, panda = load_suite(f"{env}-free-occluded"), load_suite(f"{env}-panda-occluded")
+        assert free.certified is True and _tier_label(free) == "occluded"
+        assert panda.certified is False and _tier_label(panda) == "occluded (uncertified)"
+        assert "uncertified" in panda.description
+        assert load_suite(f"{env}-free-easy").certified is None

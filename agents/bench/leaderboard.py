@@ -344,9 +344,11 @@ def _cell(summary: dict[str, Any]) -> str:
 
 
 def _tier_label(s: Suite) -> str:
-    """``easy`` of ``pointsface-free-easy``; ``hard`` of ``pointsface-free-hard-rendered``."""
+    """``easy`` of ``pointsface-free-easy``; ``hard`` of ``pointsface-free-hard-rendered``; ``occluded
+    (uncertified)`` of an occluded suite without certificates (:attr:`Suite.certified`)."""
     parts = s.name.split("-")
-    return parts[-2] if s.tier_name == "rendered" and len(parts) > 1 else s.tier_name
+    label = parts[-2] if s.tier_name == "rendered" and len(parts) > 1 else s.tier_name
+    return f"{label} (uncertified)" if s.certified is False else label
 
 
 def summary_markdown(board: Board) -> str:

@@ -67,6 +67,15 @@ class Suite:
         return last if last in TIERS else "easy"
 
     @property
+    def certified(self) -> bool | None:
+        """For an occluded suite, whether every start carries a checked certificate (the free camera's explicit
+        starts, validated on load); False for the Panda's seeded occluded starts (no certificate covers the arm's
+        reachability and link occlusion); None for other tiers."""
+        if self.tier_name != "occluded":
+            return None
+        return self.starts is not None and self.robot == "free"
+
+    @property
     def agent_tier(self) -> str | None:
         """The tier whose shipped agent ``zoo:ALGO`` plays here (:func:`agents.learn.zoo.zoo_path`): the suite's
         tier; a rendered suite's base tier (``pointsface-free-hard-rendered``: hard); None (the plain agent) for
