@@ -14,7 +14,7 @@ env_kwargs:
   robot: free
   scenario: pointsface-occluded
   obstacle_obs: true
-seed: 0
+seed: 1
 imitation:
   algo: ppo
   env_id: vs_gym/PointsFace-v2
@@ -22,18 +22,17 @@ imitation:
   teacher: visibility-planner
   env_kwargs:
     obstacle_obs: true
-  config: configs/agents/ppo-precise.yaml
-  episodes: 200
+  config: configs/agents/ppo-imitate.yaml
+  episodes: 300
   epochs: 30
   batch_size: 256
   lr: 0.001
   validation_episodes: 25
-  seed: 0
+  seed: 1
   noise:
   - 0.0
   - 0.05
   - 0.1
-  - 0.15
 hyperparams:
   policy: agents.learn.policies.PPOErrorPolicy
   n_timesteps: 1000000
@@ -47,7 +46,7 @@ hyperparams:
   learning_rate: 0.0003
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-1.0,
+  policy_kwargs: dict(net_arch=[256, 256], activation_fn=nn.Tanh, log_std_init=-1.0,
     features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v2'))
   env_wrapper:
   - agents.learn.train.ShapedReward:
