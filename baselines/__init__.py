@@ -2,7 +2,7 @@
 
 ``policy = baselines.make(name, env, **kwargs)``; ``action, state = policy.predict(obs)``.
 
-Default gains: ``configs/baselines/<name>.yaml`` (written by ``vs-gym tune``; shipped as ``baselines/configs``)
+Default gains: ``baselines/configs/<name>.yaml`` (written by ``vs-gym tune``; shipped as ``baselines/configs``)
 maps env id -> robot -> ``{kwargs: {...}, tuned: {...}}``; :func:`make` passes that ``kwargs`` for the env's id and
 robot, under any explicit keyword arguments.
 """
@@ -37,7 +37,7 @@ def policy_class(name: str) -> type[BasePolicy]:
     return getattr(importlib.import_module(module), cls)
 
 
-#: tuned gains, ``<name>.yaml`` (a link to configs/baselines in a checkout)
+#: tuned gains, ``<name>.yaml`` (a link to baselines/configs in a checkout)
 CONFIG_DIR = Path(__file__).resolve().parent / "configs"
 
 

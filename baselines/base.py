@@ -39,6 +39,12 @@ class BasePolicy(ABC):
         self._info: dict[str, Any] | None = None
 
     @property
+    def memoryless(self) -> bool:
+        """Whether :meth:`twist` depends on the current observation only (no plan, filter or history), so the
+        policy can label any state it did not visit itself (DAgger, :mod:`agents.learn.imitate`)."""
+        return False
+
+    @property
     def model(self) -> Any:
         """The env's ``model`` (read live: a ``goal_pose`` reset option replaces it)."""
         return self.unwrapped.model

@@ -144,6 +144,12 @@ class IBVSPolicy(BasePolicy):
         self._cache_key: tuple[Any, bytes] | None = None
         self._estimator: PoseEstimator | None = None
 
+    @property
+    def memoryless(self) -> bool:
+        """Without ``depth="estimated"`` (a pose estimator that may track the circle's pose branch) the twist is a
+        function of the current features alone."""
+        return self.depth != "estimated"
+
     # ------------------------------------------------------------------ goal-dependent precomputation
     def reset(self) -> None:
         super().reset()

@@ -138,6 +138,11 @@ class ChartGradientPolicy(BasePolicy):
         self._qdot = np.zeros(6)
         self.last = {}
 
+    @property
+    def memoryless(self) -> bool:
+        """First order (``order=1``): the twist is the chart gradient at the current pose estimate only."""
+        return self.order == 1
+
     def goal_in_v_prime(self) -> bool:
         """Whether the goal pose lies in ``V'`` (it must for the NF's guarantees)."""
         return nm.in_v_prime(self.goal_pose, self.alpha, self.beta, self.d)

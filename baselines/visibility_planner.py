@@ -164,7 +164,7 @@ class VisibilityPlannerPolicy(BasePolicy):
         self.gain, self.speed_fraction = float(gain), float(speed_fraction)
         self.clearance_m, self.clearance_px = float(clearance_m), float(clearance_px)
         self.n_candidates, self.camera_radius, self.seed = int(n_candidates), float(camera_radius), int(seed)
-        if ibvs is None:  # the shipped IBVS gains of this env (configs/baselines/ibvs.yaml)
+        if ibvs is None:  # the shipped IBVS gains of this env (baselines/configs/ibvs.yaml)
             from baselines import tuned_gains
 
             ibvs = tuned_gains("ibvs", getattr(getattr(env, "spec", None), "id", None), "free") or {"gain": 16.0}

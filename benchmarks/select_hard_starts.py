@@ -10,11 +10,11 @@ all certified and, for balls, with no ball hiding another along the planned path
 the image border only; starts where balls hide one another belong to the occluded tier). The selection lives
 here, not in the env's reset (``vs_gym`` never imports ``baselines``).
 
-Writes ``configs/suites/starts/<env>-<robot>-hard.json`` (poses and each start's plan figures) and prints the counts.
+Writes ``agents/suites/starts/<env>-<robot>-hard.json`` (poses and each start's plan figures) and prints the counts.
 
 ``--split train`` / ``--split validation``: the same rule on candidates from the training seed range ``[0, 1000)``
 (or the validation range, from ``10000``; agents/seeds.py), without the paper's start (a suite start), written to
-``configs/splits/starts/<env>-<robot>-hard-<split>.json``: the pool ``vs-gym train --tier hard`` draws from
+``agents/splits/starts/<env>-<robot>-hard-<split>.json``: the pool ``vs-gym train --tier hard`` draws from
 (docs/agents.md, "Training protocol").
 
 Usage: ``python3 benchmarks/select_hard_starts.py [--episodes 50] [--b0-fails 30] [--env circlepoint|threespheres]
@@ -48,7 +48,7 @@ ENVS = {"circlepoint": "vs_gym/CirclePoint-v2", "threespheres": "vs_gym/ThreeSph
 FIRST_SEED = 1000  # the suite seed range (agents/seeds.py)
 #: ``--split``: the seed range the candidates come from (agents/seeds.py)
 SPLIT_RANGES = {"suite": "suite", "train": "training", "validation": "validation"}
-SPLIT_DIR = ROOT / "configs" / "splits" / "starts"
+SPLIT_DIR = ROOT / "agents" / "splits" / "starts"
 PLAN_MARGIN_PX = 3.0  # planned IBVS's default plan_margin_px
 
 
@@ -123,11 +123,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--robot", choices=("free", "panda"), default="free")
     ap.add_argument("--split", choices=sorted(SPLIT_RANGES), default="suite",
                     help="suite (default): the suite's starts; train / validation: a training or validation pool "
-                         "from that seed range, into configs/splits/starts/")
+                         "from that seed range, into agents/splits/starts/")
     ap.add_argument("--out", type=Path, default=None,
-                    help="output folder (default configs/suites/starts, or configs/splits/starts for --split)")
+                    help="output folder (default agents/suites/starts, or agents/splits/starts for --split)")
     args = ap.parse_args(argv)
-    out = args.out or (ROOT / "configs" / "suites" / "starts" if args.split == "suite" else SPLIT_DIR)
+    out = args.out or (ROOT / "agents" / "suites" / "starts" if args.split == "suite" else SPLIT_DIR)
     for e in args.env or sorted(ENVS):
         data = select(e, args.episodes, args.b0_fails, args.robot, split=args.split)
         out.mkdir(parents=True, exist_ok=True)

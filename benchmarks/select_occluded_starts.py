@@ -1,6 +1,6 @@
 """Select the starts of the free occluded tier v2, with a certificate each (docs/visibility-planner.md, 'Tier').
 
-Scene (``configs/scenarios/<env>-occluded.yaml``): one cube between camera and target, at ``f = 0.6``
+Scene (``vs_gym/scenarios/<env>-occluded.yaml``): one cube between camera and target, at ``f = 0.6``
 (ThreeSpheres 0.75) of the goal depth from the target, beside the goal view's lines of sight, so that its
 shadow (the camera centres from which it hides some target point) lies beside the goal and a detour around it
 exists.
@@ -20,12 +20,12 @@ candidate is kept when
 The tier takes the kept starts in candidate order, three of group O and two of group S in every five (O S O S O),
 so every prefix of five has 60 % starts where IBVS loses the target behind the cube and 40 % it solves.
 
-Writes ``configs/suites/starts/<env>-free-occluded.json`` (the obstacles, the rule, the rates, the starts with their
+Writes ``agents/suites/starts/<env>-free-occluded.json`` (the obstacles, the rule, the rates, the starts with their
 certificates) and prints the rule and the rates.
 
 ``--split train`` / ``--split validation``: the same rule, the candidate stream seeded from the training seed range
 (default ``--seed 0``; validation: ``10000``; agents/seeds.py), written to
-``configs/splits/starts/<env>-free-occluded-<split>.json``: the pool ``vs-gym train --tier occluded`` draws from
+``agents/splits/starts/<env>-free-occluded-<split>.json``: the pool ``vs-gym train --tier occluded`` draws from
 (docs/agents.md, "Training protocol").
 
 Usage: ``python3 benchmarks/select_occluded_starts.py [--env pointsface circlepoint threespheres] [--episodes 50]
@@ -63,7 +63,7 @@ DEPTH_FRACTION, GOAL_CLEARANCE = {"pointsface": 0.6, "circlepoint": 0.6, "threes
 #: ``--split``: the seed range of the candidate stream's seed (agents/seeds.py) and the default seed
 SPLIT_RANGES = {"suite": "suite", "train": "training", "validation": "validation"}
 DEFAULT_SEEDS = {"suite": 2026, "train": RANGES["training"].start, "validation": RANGES["validation"].start}
-SPLIT_DIR = ROOT / "configs" / "splits" / "starts"
+SPLIT_DIR = ROOT / "agents" / "splits" / "starts"
 
 
 def cube_placement(goal_depth: float, extent: float, half: float, f: float = 0.6) -> tuple[float, float, float]:
@@ -157,11 +157,11 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--episodes", type=int, default=50)
     ap.add_argument("--split", choices=sorted(SPLIT_RANGES), default="suite",
                     help="suite (default): the suite's starts; train / validation: a training or validation pool "
-                         "from that seed range, into configs/splits/starts/")
+                         "from that seed range, into agents/splits/starts/")
     ap.add_argument("--seed", type=int, default=None,
                     help="the candidate stream's seed (default 2026; --split train 0, validation 10000)")
     ap.add_argument("--out", type=Path, default=None,
-                    help="output folder (default configs/suites/starts, or configs/splits/starts for --split)")
+                    help="output folder (default agents/suites/starts, or agents/splits/starts for --split)")
     args = ap.parse_args(argv)
     seed = DEFAULT_SEEDS[args.split] if args.seed is None else args.seed
     if args.split != "suite":
@@ -169,7 +169,7 @@ def main(argv: list[str] | None = None) -> None:
             check_seed_range(seed, 1, SPLIT_RANGES[args.split])
         except ValueError as e:
             ap.error(str(e))
-    out = args.out or (ROOT / "configs" / "suites" / "starts" if args.split == "suite" else SPLIT_DIR)
+    out = args.out or (ROOT / "agents" / "suites" / "starts" if args.split == "suite" else SPLIT_DIR)
     print("rule: valid start, planner-certified, IBVS ends in occlusion (O) or success (S), "
           f"pattern {PATTERN} (60 % O) in seeded candidate order")
     for name in args.env:

@@ -7,7 +7,7 @@ with the shipped learning design (ShapedReward, the agent's action map, SAC + HE
 
 * ``old``: the speed settings of the entry shipped before this round: one env (DummyVecEnv), one gradient step per
   env step, net [128, 128];
-* ``new``: ``configs/agents/sac.yaml`` as shipped: the native batch of 8 free cameras, 2 gradient steps per batch
+* ``new``: ``agents/configs/sac.yaml`` as shipped: the native batch of 8 free cameras, 2 gradient steps per batch
   step (one per 4 env steps), net [64, 64].
 
 (The pre-round entry itself, without the action map, does not learn the v1 task at all: docs/agents.md; comparing
@@ -41,7 +41,7 @@ OLD_SPEED = {"n_envs": 1, "gradient_steps": 1, "net_arch": "[128, 128]"}
 
 def settings() -> dict[str, tuple[dict, str]]:
     """``old``: the shipped learning design (reward, action map, HER, learning rate) with the pre-round speed
-    settings; ``new``: ``configs/agents/sac.yaml`` as shipped."""
+    settings; ``new``: ``agents/configs/sac.yaml`` as shipped."""
     from agents.learn.train import load_hyperparams
 
     new = load_hyperparams("sac", ENV)

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The command behind configs/baselines/*.yaml: every analytic policy x env x robot tuned with `vs-gym tune` on the
+# The command behind baselines/configs/*.yaml: every analytic policy x env x robot tuned with `vs-gym tune` on the
 # tuning seeds (agents/seeds.py: 100000..100019, disjoint from every suite), objective "success first, then median
 # time to success". Grids reach past the winners (gains of 16-48 saturate the speed limits in the first steps).
 # Usage: bash benchmarks/tune_baselines.sh   (about 40 min on 2 cores)

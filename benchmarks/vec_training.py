@@ -3,12 +3,18 @@
 
     OMP_NUM_THREADS=1 python3 benchmarks/vec_training.py --budget 120
 
-The shipped PPO entry (``configs/agents/ppo.yaml``: PPOErrorPolicy, ShapedReward) with the same samples per update
+The shipped PPO entry (``agents/configs/ppo.yaml``: PPOErrorPolicy, ShapedReward) with the same samples per update
 for every setup (``n_steps = 4096 / n_envs``, ``batch_size`` 512, ``n_epochs`` 5), torch on one thread, seed 0.
 Per setup: raw env steps/s (random actions, no learning), then training for ``--budget`` seconds of wall-clock
 (evaluation time excluded) with the deterministic policy's success rate on ``--episodes`` validation starts
 (single env, validation seeds, with the agent's action map) every ``--eval-every`` seconds; a run stops early at
 ``--target`` success. One run each.
+
+``--part settings`` instead trains the shipped PPO agent (``agents/configs/ppo-precise.yaml``: its network, reward
+and action map) on the native batch under several rollout and update settings (envs x steps per update, minibatch,
+epochs, torch threads), to find what buys env steps/s without losing sample efficiency::
+
+    OMP_NUM_THREADS=1 python3 benchmarks/vec_training.py --part settings --budget 300 --target 0.9
 """
 
 from __future__ import annotations
@@ -28,6 +34,13 @@ import numpy as np  # noqa: E402
 
 ENV = "vs_gym/PointsFace-v2"
 SETUPS = (("native", 256), ("subproc", 2), ("dummy", 256))
+#: rollout / update settings of ``--part settings``: (label, n_envs, n_steps, batch_size, n_epochs, torch threads)
+SETTINGS = (("shipped: 64 envs x 64 steps, minibatch 512, 5 epochs", 64, 64, 512, 5, 1),
+            ("256 x 16, minibatch 512, 5 epochs", 256, 16, 512, 5, 1),
+            ("1024 x 8, minibatch 2048, 3 epochs", 1024, 8, 2048, 3, 1),
+            ("1024 x 8, minibatch 2048, 3 epochs, 2 threads", 1024, 8, 2048, 3, 2),
+            ("2048 x 8, minibatch 4096, 2 epochs, 2 threads", 2048, 8, 4096, 2, 2))
+PRECISE = Path(__file__).resolve().parents[1] / "agents" / "configs" / "ppo-precise.yaml"
 
 
 def make_venv(kind: str, n: int, wrappers: list, seed: int = 0):  # noqa: ANN201 - an SB3 VecEnv
@@ -89,13 +102,48 @@ def run(kind: str, n: int, a: argparse.Namespace) -> dict:
             "reached": reached}
 
 
+def run_setting(label: str, n: int, n_steps: int, batch: int, epochs: int, threads: int,
+                a: argparse.Namespace) -> dict:
+    """The shipped PPO agent (``ppo-precise.yaml``) on the native batch with one rollout / update setting."""
+    import torch
+    from stable_baselines3 import PPO
+
+    from agents.learn.curves import train_to_target
+    from agents.learn.train import build_model_kwargs, env_wrappers, load_hyperparams
+
+    torch.set_num_threads(threads)
+    hp = load_hyperparams("ppo", ENV, PRECISE)
+    hp.update(n_envs=n, n_steps=n_steps, batch_size=batch, n_epochs=epochs)
+    wrappers = env_wrappers(hp.get("env_wrapper"))
+    venv = make_venv("native", n, wrappers)
+    policy, kwargs = build_model_kwargs("ppo", hp, gym.make(ENV, robot="free"), 6)
+    model = PPO(policy, venv, seed=0, device="cpu", **kwargs)
+    log = train_to_target(model, lambda: success_rate(model, a.episodes, wrappers), a.budget, a.eval_every,
+                          a.target, label[:24])
+    venv.close()
+    t, steps, rate = log[-1]
+    reached = next((x for x in log if x[2] >= a.target), None)
+    return {"label": label, "train_rate": steps / t, "steps": steps, "t": t, "success": rate, "reached": reached}
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--part", choices=("kinds", "settings"), default="kinds",
+                   help="kinds: native / subproc / dummy vector envs; settings: rollout and update settings")
     p.add_argument("--budget", type=float, default=120.0, help="training wall-clock per setup (s)")
     p.add_argument("--eval-every", type=float, default=30.0)
     p.add_argument("--episodes", type=int, default=10)
     p.add_argument("--target", type=float, default=0.8, help="stop at this validation success rate")
     a = p.parse_args(argv)
+    if a.part == "settings":
+        rows = [run_setting(*cfg, a) for cfg in SETTINGS]
+        print(f"\n| PPO setting (native batch, PointsFace free, ppo-precise.yaml) | env steps/s (collection + "
+              f"updates) | steps in {a.budget:.0f} s | success ({a.episodes} episodes) | time to {a.target:.0%} |")
+        print("|---|---|---|---|---|")
+        for r in rows:
+            reach = f"{r['reached'][0]:.0f} s ({r['reached'][1]:,} steps)" if r["reached"] else "not reached"
+            print(f"| {r['label']} | {r['train_rate']:,.0f} | {r['steps']:,} | {r['success']:.0%} | {reach} |")
+        return 0
     rows = [run(kind, n, a) for kind, n in SETUPS]
     print(f"\n| vector env | env steps/s (random actions) | PPO env steps/s | steps in {a.budget:.0f} s | "
           f"success ({a.episodes} episodes) | time to {a.target:.0%} |")

@@ -353,7 +353,7 @@ def test_existing_out_dir_is_never_overwritten_silently(tmp_path, capsys):
 def test_shipped_suites_load():
     from pathlib import Path
 
-    root = Path(__file__).resolve().parent.parent / "configs" / "suites"
+    root = Path(__file__).resolve().parent.parent / "agents" / "suites"
     for name, env_id in [("pointsface-free-easy", ENV), ("circlepoint-free-easy", "vs_gym/CirclePoint-v2"),
                          ("threespheres-free-easy", "vs_gym/ThreeSpheres-v2")]:
         s = load_suite(root / f"{name}.yaml")

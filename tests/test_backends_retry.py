@@ -141,7 +141,7 @@ def test_a_sweep_that_loses_a_trial_writes_the_others_and_names_it(tmp_path, cap
                                                      "(WorkerCrashedError)"}, lost=[names[1]])
 
     monkeypatch.setattr(sweep, "run_tasks", losing_run_tasks)  # the run_tasks the sweep imported
-    data = yaml.safe_load((Path(__file__).resolve().parents[1] / "configs" / "sweeps" / "tiny.yaml").read_text())
+    data = yaml.safe_load((Path(__file__).resolve().parents[1] / "agents" / "sweeps" / "tiny.yaml").read_text())
     data.update(seed=0, grid={"gamma": [0.98, 0.99]})
     cfg = tmp_path / "sweep.yaml"
     cfg.write_text(yaml.safe_dump(data))

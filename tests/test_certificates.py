@@ -13,7 +13,7 @@ import baselines
 import vs_gym  # noqa: F401  (registers the ids)
 from vs_gym.certificates import check_certificate, path_poses, validate_starts
 
-SUITES = Path(__file__).resolve().parent.parent / "configs" / "suites"
+SUITES = Path(__file__).resolve().parent.parent / "agents" / "suites"
 ENVS = {"pointsface": "vs_gym/PointsFace-v2", "circlepoint": "vs_gym/CirclePoint-v2",
         "threespheres": "vs_gym/ThreeSpheres-v2"}
 

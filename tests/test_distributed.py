@@ -139,5 +139,5 @@ def test_shipped_sweeps_are_in_the_package():
     from agents.bench.sweep import SWEEP_DIR, available_sweeps, load_sweep
 
     assert {"tiny", "sac-pointsface-free"} <= set(available_sweeps())
-    assert Path(SWEEP_DIR).resolve() == (Path(__file__).resolve().parents[1] / "configs" / "sweeps")
+    assert Path(SWEEP_DIR).resolve() == (Path(__file__).resolve().parents[1] / "agents" / "sweeps")
     assert [t.seed for t in load_sweep("sac-pointsface-free").trials] == [0, 1, 2]

@@ -19,7 +19,7 @@ from vs_gym.camera import Camera
 from vs_gym.geometry import rot_log
 from vs_gym.visibility import admissible_cone
 
-# PointsFace numbers (configs/scenarios/pointsface.yaml)
+# PointsFace numbers (vs_gym/scenarios/pointsface.yaml)
 CAM = Camera(663.6, 663.6, 319.5, 239.5, 640, 480)
 POINTS = np.array([[-0.04, -0.04, 0.0], [0.04, -0.04, 0.0], [0.04, 0.04, 0.0], [-0.04, 0.04, 0.0]])
 RHO = float(np.max(np.linalg.norm(POINTS, axis=1)))

@@ -293,7 +293,7 @@ def test_estimate_pose_spheres(seed: int) -> None:
 
 # ----------------------------------------------------------------------------- closed loop through the env
 #: the paper's gains (SPEC II.12): the closed-loop properties below are seed 001's claims at these gains; the
-#: benchmark's tuned defaults (configs/baselines/planned-ibvs.yaml) trade some path fidelity for speed
+#: benchmark's tuned defaults (baselines/configs/planned-ibvs.yaml) trade some path fidelity for speed
 PAPER_GAINS = {"lambda1": 0.3, "lambda2": None}
 
 

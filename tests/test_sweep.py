@@ -15,7 +15,7 @@ pytest.importorskip("stable_baselines3")
 from agents import cli  # noqa: E402
 from agents.bench.sweep import load_sweep, trial_state  # noqa: E402
 
-TINY = Path(__file__).resolve().parents[1] / "configs" / "sweeps" / "tiny.yaml"
+TINY = Path(__file__).resolve().parents[1] / "agents" / "sweeps" / "tiny.yaml"
 
 
 def config(tmp_path: Path, **changes) -> Path:

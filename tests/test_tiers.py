@@ -18,7 +18,7 @@ import vs_gym
 from vs_gym.geometry import make_pose
 from vs_gym.scenarios import SCENARIO_DIR, ScenarioError, load_scenario
 
-SUITES = Path(__file__).resolve().parent.parent / "configs" / "suites"
+SUITES = Path(__file__).resolve().parent.parent / "agents" / "suites"
 ENVS = {"pointsface": "vs_gym/PointsFace-v2", "circlepoint": "vs_gym/CirclePoint-v2",
         "threespheres": "vs_gym/ThreeSpheres-v2"}
 

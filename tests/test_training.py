@@ -165,7 +165,7 @@ def test_old_vs_gym_only_keys_name_their_replacement(tmp_path):
 # ---------------------------------------------------------------------------------------------- RL Zoo
 @pytest.mark.parametrize("algo", ["sac", "td3", "ppo"])
 def test_shipped_configs_are_complete_zoo_entries(algo):
-    data = yaml.safe_load((ROOT / "configs" / "agents" / f"{algo}.yaml").read_text())
+    data = yaml.safe_load((ROOT / "agents" / "configs" / f"{algo}.yaml").read_text())
     import vs_gym
 
     assert set(vs_gym.ENV_IDS) <= set(data)
@@ -181,7 +181,7 @@ def test_shipped_configs_are_complete_zoo_entries(algo):
 def test_rl_zoo_trains_from_the_shipped_config(tmp_path):
     pytest.importorskip("rl_zoo3")
     cmd = [sys.executable, "-m", "rl_zoo3.train", "--algo", "sac", "--env", ENV, "--gym-packages", "vs_gym",
-           "--conf-file", "configs/agents/sac.yaml", "--env-kwargs", "robot:'free'", "-n", "300",
+           "--conf-file", "agents/configs/sac.yaml", "--env-kwargs", "robot:'free'", "-n", "300",
            "--eval-freq", "-1", "-f", str(tmp_path / "logs"), "--seed", "1", "--log-interval", "-1"]
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     r = subprocess.run(cmd, cwd=ROOT, capture_output=True, text=True, timeout=300, env=env)

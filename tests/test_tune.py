@@ -90,12 +90,19 @@ def test_shipped_gain_files_are_well_formed():
 
 
 def test_gain_files_ship_like_every_config():
+    """Every config lives in the package that ships it, as a real folder (no symlinks anywhere in the checkout's
+    tracked files), and the package data globs name them."""
+    import subprocess
     from pathlib import Path
 
     root = Path(__file__).resolve().parent.parent
-    link = root / "baselines" / "configs"
-    assert link.is_symlink() and link.resolve() == (root / "configs" / "baselines").resolve()
-    assert baselines.CONFIG_DIR.resolve() == link.resolve()
+    for folder in ("vs_gym/scenarios", "baselines/configs", "agents/configs", "agents/suites", "agents/splits",
+                   "agents/sweeps"):
+        assert (root / folder).is_dir() and not (root / folder).is_symlink(), folder
+    assert not (root / "configs").exists()
+    tracked = subprocess.run(["git", "ls-files", "-s"], cwd=root, capture_output=True, text=True).stdout
+    assert not [line for line in tracked.splitlines() if line.startswith("120000")]  # git's mode of a symlink
+    assert baselines.CONFIG_DIR.resolve() == (root / "baselines" / "configs").resolve()
     text = (root / "pyproject.toml").read_text()
     assert 'baselines = ["configs/*.yaml"]' in text
     assert '"suites/*.json", "suites/*.npz"' in text  # explicit-start files of the suites

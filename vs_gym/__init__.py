@@ -13,7 +13,7 @@ from vs_gym.scenarios import load_scenario
 
 __version__ = "0.1.0"
 
-#: id -> default scenario (``configs/scenarios/<name>.yaml``)
+#: id -> default scenario (``vs_gym/scenarios/<name>.yaml``)
 ENV_SCENARIOS = {
     "vs_gym/PointsFace-v2": "pointsface",
     "vs_gym/CirclePoint-v2": "circlepoint",

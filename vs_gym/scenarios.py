@@ -1,4 +1,4 @@
-"""Scenarios: YAML files in ``configs/scenarios/`` turned into validated, frozen dataclasses."""
+"""Scenarios: YAML files in ``vs_gym/scenarios/`` turned into validated, frozen dataclasses."""
 
 from __future__ import annotations
 
@@ -16,7 +16,7 @@ from vs_gym.obstacles import Obstacle
 from vs_gym.samplers import StartSampler, make_sampler
 from vs_gym.targets import CircleTarget, PointsTarget, SpheresTarget, Target
 
-# ``vs_gym/scenarios`` links to ``configs/scenarios`` in a checkout and holds a copy in an installed wheel.
+# ``vs_gym/scenarios`` links to ``vs_gym/scenarios`` in a checkout and holds a copy in an installed wheel.
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 #: consecutive steps inside ``success_threshold_px`` that count as success (success test v1): a camera crossing the
 #: goal at half the speed limit along one axis stays inside 2 px for at most 3 steps (``tests/test_success.py``)
@@ -63,7 +63,7 @@ def make_target(spec: dict[str, Any], body: dict[str, Any] | None = None) -> Tar
 
 @dataclass(frozen=True, eq=False)
 class Scenario:
-    """Everything that defines a task instance (see ``configs/scenarios/*.yaml`` for the documented keys)."""
+    """Everything that defines a task instance (see ``vs_gym/scenarios/*.yaml`` for the documented keys)."""
 
     name: str
     path: str
@@ -118,12 +118,12 @@ _TOP_KEYS = {
 
 
 def available_scenarios() -> list[str]:
-    """Names of the scenarios shipped in ``configs/scenarios``."""
+    """Names of the scenarios shipped in ``vs_gym/scenarios``."""
     return sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
 
 def resolve_scenario_path(name_or_path: str | Path) -> Path:
-    """A scenario name (``configs/scenarios/<name>.yaml``) or a path to a YAML file."""
+    """A scenario name (``vs_gym/scenarios/<name>.yaml``) or a path to a YAML file."""
     p = Path(name_or_path)
     if p.suffix in (".yaml", ".yml"):
         if not p.is_file():

@@ -1,6 +1,6 @@
 """Evaluation suites: the suite type, its YAML loader and the starts files it may name.
 
-A suite (``configs/suites/*.yaml``) names ``env_id``, ``env_kwargs`` (which may name a ``scenario``) and either a
+A suite (``agents/suites/*.yaml``) names ``env_id``, ``env_kwargs`` (which may name a ``scenario``) and either a
 seed range (``seed``, ``episodes``: the starts are the env's own samples after ``reset(seed=seed+i)``) or an explicit
 list of starts (``starts: file.json|file.npz``, relative to the suite file: 4x4 ``initial_pose`` matrices ``cTo``,
 optionally with ``goal_pose``). Either way episode ``i`` resets with ``seed + i`` and
@@ -31,7 +31,7 @@ from vs_gym.env import ROBOTS
 from vs_gym.geometry import as_rigid_pose
 from vs_gym.scenarios import ScenarioError, load_scenario
 
-#: suite YAMLs shipped with the package (agents/suites links to configs/suites in a checkout)
+#: suite YAMLs shipped with the package (agents/suites links to agents/suites in a checkout)
 SUITE_DIR = Path(__file__).resolve().parents[1] / "suites"
 #: difficulty tiers, in leaderboard order; a suite's tier is its ``tier`` key, else the last ``-`` part of its name
 #: when that is a tier (``pointsface-free-hard``), else ``easy``

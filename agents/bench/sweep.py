@@ -1,4 +1,4 @@
-"""``vs-gym sweep``: a grid of training runs from ``configs/sweeps/<name>.yaml``.
+"""``vs-gym sweep``: a grid of training runs from ``agents/sweeps/<name>.yaml``.
 
 A sweep config::
 
@@ -10,7 +10,7 @@ A sweep config::
     seed: [0, 1, 2]
     n_timesteps: 20000                 # default: the hyperparameter file's
     env_kwargs: {}                     # extra env kwargs of every trial
-    hyperparams: {learning_rate: 0.001}  # fixed overrides of configs/agents/<algo>.yaml's entry
+    hyperparams: {learning_rate: 0.001}  # fixed overrides of agents/configs/<algo>.yaml's entry
     grid: {batch_size: [128, 256]}       # hyperparameter axes: every combination is a trial
     n_envs: 1
     eval_freq: 5000
@@ -49,7 +49,7 @@ from agents.configfile import read_mapping
 from agents.learn.train import TrainingInterrupted, latest_checkpoint, load_hyperparams, train
 from agents.learn.zoo import env_short
 
-#: sweep configs shipped with the package (agents/sweeps links to configs/sweeps in a checkout)
+#: sweep configs shipped with the package (agents/sweeps links to agents/sweeps in a checkout)
 SWEEP_DIR = Path(__file__).resolve().parents[1] / "sweeps"
 AXES = ("algo", "env", "robot", "seed", "n_timesteps")
 SWEEP_KEYS = ("name", "description", *AXES, "env_kwargs", "hyperparams", "grid", "n_envs", "eval_freq",
@@ -287,10 +287,10 @@ def sweep(config: str | Path, out: str | Path | None = None, backend: Any = None
 
 # ---------------------------------------------------------------------------------------------- CLI
 def add_parser(subparsers: Any, guard: Any) -> None:
-    p = subparsers.add_parser("sweep", help="a grid of training runs from configs/sweeps/<name>.yaml",
+    p = subparsers.add_parser("sweep", help="a grid of training runs from agents/sweeps/<name>.yaml",
                               description="Train every grid point of a sweep config into OUT/<trial>/; a rerun skips "
                                           "finished trials and resumes interrupted ones; prints a summary table.")
-    p.add_argument("--config", required=True, help="sweep YAML or a shipped sweep's name (configs/sweeps/)")
+    p.add_argument("--config", required=True, help="sweep YAML or a shipped sweep's name (agents/sweeps/)")
     p.add_argument("--out", default=None, help="folder of the trial directories (default runs/sweeps/<name>)")
     add_backend_arguments(p, "trials")
     p.set_defaults(func=lambda a: guard(_main, a))

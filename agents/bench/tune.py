@@ -4,7 +4,7 @@
 evaluates every grid point on the same ``episodes`` starts drawn from the tuning seed range (:data:`agents.seeds.
 TUNING`, disjoint from every suite and from training-time validation), ranks them by success rate first, then by
 median time to success (shorter is better; ties keep the grid's order), and writes the winner to
-``configs/baselines/<policy>.yaml`` (:func:`baselines.gains_path`), creating or updating only the entry of that env
+``baselines/configs/<policy>.yaml`` (:func:`baselines.gains_path`), creating or updating only the entry of that env
 id and robot::
 
     vs_gym/PointsFace-v2:
@@ -137,7 +137,7 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
         "tune", help="grid-search an analytic policy's gains on the tuning seeds",
         description="Evaluate each grid point on tuning seeds disjoint from every suite (success rate first, then "
                     "median time to success) and print the winner; --config-out PATH writes it to a gains file, "
-                    "--write-shipped to the package's configs/baselines/<policy>.yaml (which every later result "
+                    "--write-shipped to the package's baselines/configs/<policy>.yaml (which every later result "
                     "uses).")
     p.add_argument("--policy", required=True, help="an analytic policy (baselines.POLICIES)")
     p.add_argument("--env", required=True, help="env id, e.g. vs_gym/PointsFace-v2")
@@ -149,7 +149,7 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
                    help=f"first tuning seed (default {TUNING.start}; must stay in [{TUNING.start}, {TUNING.stop}))")
     p.add_argument("--config-out", default=None, metavar="PATH", help="gains file to create or update")
     p.add_argument("--write-shipped", action="store_true",
-                   help="update the package's shipped gains (configs/baselines/<policy>.yaml): changes every later "
+                   help="update the package's shipped gains (baselines/configs/<policy>.yaml): changes every later "
                         "result of this policy")
     p.add_argument("--dry-run", action="store_true", help="print the winner, write nothing (the default unless "
                                                           "--config-out or --write-shipped is given)")

@@ -27,7 +27,7 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     g = p.add_mutually_exclusive_group(required=True)
     g.add_argument("--env", help=f"env id (an ad-hoc suite with --episodes/--seed/--env-kwargs; robot {ADHOC_ROBOT} "
                                  "unless --env-kwargs robot=...)")
-    g.add_argument("--suite", help="suite YAML or a shipped suite's name (configs/suites/, e.g. pointsface-free-easy)")
+    g.add_argument("--suite", help="suite YAML or a shipped suite's name (agents/suites/, e.g. pointsface-free-easy)")
     p.add_argument("--policy", required=True,
                    help="baseline NAME, PATH.json (a pickle-free agent), PATH.zip (unpickled: trusted files only) "
                         "or zoo:ALGO")

@@ -1,4 +1,4 @@
-"""``vs-gym train``: a Stable-Baselines3 agent with the hyperparameters of ``configs/agents/<algo>.yaml``."""
+"""``vs-gym train``: a Stable-Baselines3 agent with the hyperparameters of ``agents/configs/<algo>.yaml``."""
 
 from __future__ import annotations
 
@@ -22,7 +22,7 @@ DEFAULT_ROBOT = "free"
 
 def register(subparsers: Any) -> argparse.ArgumentParser:
     p = subparsers.add_parser(NAME, help="train a Stable-Baselines3 agent",
-                              description="Train PPO/SAC/TD3 with hyperparameters from configs/agents/<algo>.yaml.")
+                              description="Train PPO/SAC/TD3 with hyperparameters from agents/configs/<algo>.yaml.")
     p.add_argument("--algo", required=True, help=f"one of {', '.join(ALGOS)}")
     p.add_argument("--env", required=True, help="env id, e.g. vs_gym/PointsFace-v2")
     p.add_argument("-n", "--n-timesteps", type=int, default=None, help="total timesteps (default: from the config)")

@@ -102,7 +102,7 @@ class AgentTeacher:
 
 
 class AnalyticTeacher:
-    """A reference controller (``ibvs``, ... with the tuned gains of ``configs/baselines/``) on the env's features:
+    """A reference controller (``ibvs``, ... with the tuned gains of ``baselines/configs/``) on the env's features:
     its command ``v`` (clipped to the action box) is labelled ``[v / g, code(g)]`` with ``g = clip(max |v|, floor,
     1)``, so the label's direction part stays O(1) down to ``floor`` times the speed limits."""
 

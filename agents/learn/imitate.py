@@ -6,8 +6,13 @@ at every step the teacher's action is the label, and the action executed is the 
 standard deviation ``noise`` in the student's action space (DART: Laskey, Lee, Fox, Dragan and Goldberg, CoRL
 2017), so the data covers the states the student's own small errors lead to and the teacher's corrections from
 them. Iteration ``k`` uses ``noise[k]`` and adds its episodes to the data of all earlier iterations; the student
-(an SB3 PPO policy from ``configs/agents/<algo>.yaml``'s entry for the env, action map included) is fitted to all
+(an SB3 PPO policy from ``agents/configs/<algo>.yaml``'s entry for the env, action map included) is fitted to all
 of it (mean-squared error of its deterministic action) and scored alone on the tier's validation split.
+
+With ``--dagger BETA`` and a memoryless teacher (:attr:`baselines.base.BasePolicy.memoryless`: NF, IBVS), iteration
+``k`` acts with the student at each step with probability ``1 - BETA**k`` and labels every state it visits with
+the teacher (DAgger: Ross, Gordon and Bagnell, AISTATS 2011), so the data follows the student's own mistakes;
+planners (a plan made at the first step) can only drive their own episodes.
 
 The label is the teacher's action in the student's action space: through the agent's action map
 (:class:`agents.learn.wrappers.ErrorScaledAction`, :meth:`~agents.learn.wrappers.ErrorScaledAction.inverse`), so the
@@ -51,7 +56,7 @@ from agents.seeds import VALIDATION, check_seed_range
 
 #: settings that define a run (a rerun must repeat them; the ``noise`` list may grow)
 SETTINGS = ("algo", "env_id", "tier", "teacher", "env_kwargs", "config", "episodes", "epochs", "batch_size", "lr",
-            "validation_episodes", "seed")
+            "validation_episodes", "seed", "dagger")
 
 
 # ---------------------------------------------------------------------------------------------- pieces
@@ -60,25 +65,35 @@ def _env_kwargs(cfg: dict[str, Any], split: Any) -> dict[str, Any]:
 
 
 def collect(env: gym.Env, action_map: gym.Wrapper, teacher: str, seeds: Sequence[int], noise: float,
-            rng: np.random.Generator) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
-    """Teacher-driven episodes on ``env`` (reset with each seed), the executed action perturbed by ``noise``
-    (student action space): the observations, the labels (:meth:`ErrorScaledAction.inverse` of the teacher's
-    action) and the teacher's success rate under that noise."""
+            rng: np.random.Generator, student: Any = None, beta: float = 1.0
+            ) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
+    """Episodes on ``env`` (reset with each seed), each step's action the teacher's (probability ``beta``) or the
+    ``student``'s (a DAgger iteration: the teacher must be :attr:`~baselines.base.BasePolicy.memoryless` and
+    labels the state afresh), perturbed by ``noise`` (student action space): the observations, the labels
+    (:meth:`ErrorScaledAction.inverse` of the teacher's action) and the success rate of the executed actions."""
     obs_l: list[dict[str, np.ndarray]] = []
     labels: list[np.ndarray] = []
     succ = []
     for s in seeds:
         obs, info = env.reset(seed=int(s))
         policy = baselines.make(teacher, env)
+        if student is not None and not policy.memoryless:
+            raise ValueError(f"teacher {teacher!r} keeps state (a plan or a filter): it cannot label the student's "
+                             "states (DAgger); use --dagger with a memoryless teacher, e.g. nf or ibvs")
         policy.observe_info(info)
         done = False
         while not done:
+            if student is not None:
+                policy.reset()  # memoryless: a fresh label of this state
             a, _ = policy.predict(obs)
             label = action_map.inverse(a, obs)
             obs_l.append(obs)
             labels.append(label)
-            student = np.clip(label + noise * rng.standard_normal(label.shape), -1.0, 1.0)
-            executed = np.clip(action_map.transform(student, obs), -1.0, 1.0)
+            act = label
+            if student is not None and rng.random() >= beta:
+                act = np.asarray(student.predict(obs, deterministic=True)[0], dtype=np.float32)
+            student_a = np.clip(act + noise * rng.standard_normal(label.shape), -1.0, 1.0)
+            executed = np.clip(action_map.transform(student_a, obs), -1.0, 1.0)
             obs, _, term, trunc, info = env.step(executed)
             policy.observe_info(info)
             done = term or trunc
@@ -168,7 +183,10 @@ def run(cfg: dict[str, Any], noise: Sequence[float], out: Path, threads: int = 1
             batch = {key[4:]: d[key] for key in d.files if key.startswith("obs_")}
             labels, teacher_success = d["labels"], float(d["teacher_success"])
         else:
-            batch, labels, teacher_success = collect(env, action_map, cfg["teacher"], _seeds(cfg, k), sigma, rng)
+            dagger = float(cfg.get("dagger") or 0.0)
+            batch, labels, teacher_success = collect(
+                env, action_map, cfg["teacher"], _seeds(cfg, k), sigma, rng,
+                student=model if dagger and k > 0 else None, beta=dagger ** k if dagger else 1.0)
             buf = io.BytesIO()
             np.savez_compressed(buf, labels=labels, teacher_success=teacher_success,
                                 **{f"obs_{key}": v for key, v in batch.items()})
@@ -225,11 +243,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--env", required=True, help="env id, e.g. vs_gym/PointsFace-v2")
     p.add_argument("--tier", default=DEFAULT_TIER, help="training split: easy, hard, occluded, robust")
     p.add_argument("--algo", default="ppo", help="the student's algorithm (its network and action map)")
-    p.add_argument("--config", default="configs/agents/ppo-precise.yaml", help="hyperparameter YAML")
+    p.add_argument("--config", default="agents/configs/ppo-precise.yaml", help="hyperparameter YAML")
     p.add_argument("--env-kwargs", nargs="*", default=[], metavar="K=V", help="env kwargs, e.g. obstacle_obs=true")
     p.add_argument("--noise", nargs="+", type=float, default=[0.0, 0.1, 0.2, 0.3],
                    help="DART noise of each iteration (student action space)")
     p.add_argument("--episodes", type=int, default=200, help="teacher episodes per iteration")
+    p.add_argument("--dagger", type=float, default=0.0, metavar="BETA",
+                   help="DAgger (Ross, Gordon and Bagnell, AISTATS 2011): iteration k acts with the student at "
+                        "each step with probability 1 - BETA**k and labels every state with a memoryless teacher "
+                        "(default 0: teacher-driven episodes only, DART)")
     p.add_argument("--epochs", type=int, default=30)
     p.add_argument("--batch-size", type=int, default=256)
     p.add_argument("--lr", type=float, default=0.001)
@@ -244,13 +266,15 @@ def main(argv: Sequence[str] | None = None) -> int:
         for name in ("episodes", "epochs", "batch_size", "validation_episodes"):
             if getattr(a, name) < 1:
                 raise ValueError(f"--{name.replace('_', '-')} must be >= 1, got {getattr(a, name)}")
+        if not 0.0 <= a.dagger < 1.0:
+            raise ValueError(f"--dagger must lie in [0, 1), got {a.dagger}")
         if not all(0.0 <= s <= 1.0 for s in a.noise):
             raise ValueError(f"--noise values must lie in [0, 1], got {a.noise}")
         check_seed_range(a.seed, a.episodes * len(a.noise), "training")
         cfg = {"algo": a.algo, "env_id": a.env, "tier": a.tier, "teacher": a.teacher,
                "env_kwargs": _parse_kv(a.env_kwargs), "config": a.config, "episodes": a.episodes,
                "epochs": a.epochs, "batch_size": a.batch_size, "lr": a.lr,
-               "validation_episodes": a.validation_episodes, "seed": a.seed}
+               "validation_episodes": a.validation_episodes, "seed": a.seed, "dagger": a.dagger}
         out = Path(a.out)
         if (out / "config.yaml").is_file():
             old = (yaml.safe_load((out / "config.yaml").read_text()) or {}).get("imitation") or {}

@@ -1,4 +1,4 @@
-"""Importable SB3 pieces named by dotted path in ``configs/agents/<algo>.yaml`` (RL Baselines3 Zoo format).
+"""Importable SB3 pieces named by dotted path in ``agents/configs/<algo>.yaml`` (RL Baselines3 Zoo format).
 
 The Zoo evaluates ``policy_kwargs`` strings in its own namespace, so a custom feature extractor is reached through
 a policy class named by its dotted path (``policy: agents.learn.policies.SACErrorPolicy``), whose default extractor is

@@ -1,6 +1,6 @@
 """Training splits: what ``vs-gym train --tier T`` trains on (docs/agents.md, "Training protocol").
 
-A tier's training split is its suite (``configs/suites/<env>-<robot>-<tier>.yaml``) with the suite's starts
+A tier's training split is its suite (``agents/suites/<env>-<robot>-<tier>.yaml``) with the suite's starts
 replaced by starts from the same distribution or the same selection procedure, drawn from the training seed range
 (:data:`agents.seeds.TRAINING`), never a suite's:
 
@@ -9,11 +9,11 @@ replaced by starts from the same distribution or the same selection procedure, d
   scenario's own samples, as the suite's are with the suite seeds;
 * an **explicit-start** suite (hard CirclePoint/ThreeSpheres, the free occluded tier): a pool of starts selected by
   the suite's own script run on training candidates (``benchmarks/select_hard_starts.py --split train``,
-  ``benchmarks/select_occluded_starts.py --split train``), ``configs/splits/starts/<suite>-train.json``; each reset
+  ``benchmarks/select_occluded_starts.py --split train``), ``agents/splits/starts/<suite>-train.json``; each reset
   draws one (:class:`StartPool` around single envs; the native batch's ``start_pool``, the same draws).
 
 The validation curve of a run uses the validation split of the same tier: the validation seeds (``S + 10000``) and,
-for an explicit-start tier, the pool ``configs/splits/starts/<suite>-validation.json`` (``--split validation``).
+for an explicit-start tier, the pool ``agents/splits/starts/<suite>-validation.json`` (``--split validation``).
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ import numpy as np
 #: wide is the hard scenarios' distribution, rendered the easy/hard starts seen through pixels)
 TRAIN_TIERS = ("easy", "hard", "occluded", "robust")
 DEFAULT_TIER = "easy"
-#: the training and validation pools of the explicit-start tiers (agents/splits links to configs/splits)
+#: the training and validation pools of the explicit-start tiers (``agents/splits/starts/``)
 SPLIT_DIR = Path(__file__).resolve().parents[1] / "splits"
 #: the command that writes a missing pool, per tier
 SELECT_COMMANDS = {"hard": "python3 benchmarks/select_hard_starts.py --env {env} --robot {robot} --split {split}",
@@ -57,7 +57,7 @@ class TrainSplit:
     def record(self) -> dict[str, Any]:
         """What a run's ``config.yaml`` records (``split``), paths relative to the checkout."""
         def rel(p: str | None) -> str | None:
-            return None if p is None else f"configs/splits/starts/{Path(p).name}"
+            return None if p is None else f"agents/splits/starts/{Path(p).name}"
         return {"tier": self.tier, "suite": self.suite, "starts": "seeded" if self.seeded else "pool",
                 "train_starts": rel(self.train_starts), "validation_starts": rel(self.validation_starts)}
 

@@ -1,7 +1,7 @@
 """``vs-gym train``: Stable-Baselines3 training from RL Baselines3 Zoo hyperparameter files.
 
-``configs/agents/<algo>.yaml`` is in the Zoo's own format (one complete entry per env id; ``default`` only a
-fallback), so ``python -m rl_zoo3.train --conf-file configs/agents/sac.yaml ...`` reads the same file. Keys handled
+``agents/configs/<algo>.yaml`` is in the Zoo's own format (one complete entry per env id; ``default`` only a
+fallback), so ``python -m rl_zoo3.train --conf-file agents/configs/sac.yaml ...`` reads the same file. Keys handled
 here (as the Zoo does): ``policy`` (SB3 name or dotted class), ``n_timesteps``, ``n_envs``, ``normalize`` (bool, dict
 or Python-expression string of VecNormalize kwargs), ``env_wrapper`` (dotted class, ``{class: kwargs}`` or a list),
 ``env_kwargs``, ``policy_kwargs`` / ``replay_buffer_class`` / ``replay_buffer_kwargs`` (Python-expression strings),
@@ -62,7 +62,7 @@ from agents.seeds import VALIDATION
 from vs_gym.env import failure_mask
 from vs_gym.vector_env import unbatchable
 
-#: hyperparameter YAMLs shipped with the package (agents/configs links to configs/agents in a checkout)
+#: hyperparameter YAMLs shipped with the package (agents/configs links to agents/configs in a checkout)
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
 #: Zoo keys handled here (everything else goes to the algorithm's constructor)
 SPECIAL_KEYS = ("n_timesteps", "policy", "normalize", "n_envs", "env_kwargs", "env_wrapper", "noise_type",

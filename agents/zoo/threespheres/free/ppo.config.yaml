@@ -17,7 +17,7 @@ imitation:
   tier: easy
   teacher: planned-ibvs
   env_kwargs: {}
-  config: configs/agents/ppo-precise.yaml
+  config: agents/configs/ppo-precise.yaml
   episodes: 200
   epochs: 30
   batch_size: 256

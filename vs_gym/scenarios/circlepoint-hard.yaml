@@ -2,7 +2,7 @@
 # 70 degrees from the goal camera (everything else inherited from circlepoint.yaml). The hard suite does not sample
 # from it at reset: benchmarks/select_hard_starts.py draws candidates from it and keeps those where seed 001's
 # straight plan with b = 0 leaves the image and the optimised plan is certified (g* > 0), shipped as explicit
-# starts (configs/suites/starts/circlepoint-free-hard.json) with seed 001's Fig. 3 set-up first.
+# starts (agents/suites/starts/circlepoint-free-hard.json) with seed 001's Fig. 3 set-up first.
 name: circlepoint-hard
 base: circlepoint
 description: CirclePoint from anywhere in the image, 0.15-0.45 m, rotations up to 70 deg (planner-selected tier).

@@ -1,7 +1,7 @@
 # PPO hyperparameters in the RL Baselines3 Zoo's own format: one complete entry per env id (the Zoo reads only
 # the env id's entry; 'default' is a fallback for other ids). Read by both
 #   python -m rl_zoo3.train --algo ppo --env vs_gym/PointsFace-v2 --gym-packages vs_gym \
-#       --conf-file configs/agents/ppo.yaml --env-kwargs robot:"'free'"
+#       --conf-file agents/configs/ppo.yaml --env-kwargs robot:"'free'"
 #   vs-gym train --algo ppo --env vs_gym/PointsFace-v2 --env-kwargs robot=free
 # policy: agents.learn.policies.PPOErrorPolicy = SB3's MultiInputPolicy with the ErrorFeatures extractor (goal error in
 #   px, log zoom; its scale is computed from features_extractor_kwargs' env_id). normalize: false with it (it reads

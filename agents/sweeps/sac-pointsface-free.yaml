@@ -1,5 +1,5 @@
 # SAC on PointsFace with the free-flying camera, three seeds (the shipped hyperparameters of
-# configs/agents/sac.yaml, 20k steps each): vs-gym sweep --config sac-pointsface-free --backend ray --workers 3
+# agents/configs/sac.yaml, 20k steps each): vs-gym sweep --config sac-pointsface-free --backend ray --workers 3
 description: SAC on PointsFace (robot free), 3 seeds x 20k steps
 algo: sac
 env: vs_gym/PointsFace-v2
