@@ -111,15 +111,14 @@ def test_usage_errors_are_one_line_with_exit_status_2(argv, match, capsys) -> No
 def test_help_of_every_command(name, capsys) -> None:
     assert main([name, "--help"]) == 0
     out = capsys.readouterr().out
-    assert out.startswith("usage:")
-    if name in PASSTHROUGH:
-        assert f"python -m {PASSTHROUGH[name]}" in out
+    assert out.startswith(f"usage: vs-gym {name} ")  # a passthrough command's module parser too
 
 
 def test_python_m_entry_points_still_work() -> None:
     for module in ("agents.cli", *PASSTHROUGH.values()):
         r = subprocess.run([sys.executable, "-m", module, "--help"], capture_output=True, text=True, cwd=ROOT)
-        assert r.returncode == 0 and r.stdout.startswith("usage:"), (module, r.stderr)
+        want = "usage: vs-gym" if module == "agents.cli" else f"usage: python -m {module}"
+        assert r.returncode == 0 and r.stdout.startswith(want), (module, r.stderr)
     r = subprocess.run([sys.executable, "-m", "agents.cli", "demo", "--robot", "free", "--policy", "nf"],
                        capture_output=True, text=True, cwd=ROOT)
     assert r.returncode == 0 and r.stdout.splitlines()[-1] == "success 1/1", r.stderr
@@ -129,7 +128,7 @@ def test_passthrough_commands_call_the_modules_main(monkeypatch) -> None:
     seen = {}
     for name, module in PASSTHROUGH.items():
         target = sys.modules[module]
-        monkeypatch.setattr(target, "main", lambda argv, _n=name: seen.setdefault(_n, list(argv)) and 0)
+        monkeypatch.setattr(target, "main", lambda argv, prog=None, _n=name: seen.setdefault(_n, list(argv)) and 0)
     assert main(["zoo", "ship", "runs/x", "--robot", "free"]) == 0
     assert main(["distill", "--help"]) == 0  # handed over unparsed, its own --help included
     assert main(["curves", "collect", "runs/a", "runs/b", "--out", "c.csv"]) == 0

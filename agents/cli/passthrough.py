@@ -1,5 +1,6 @@
-"""Commands whose parser lives in the module that does the work (``vs-gym zoo|distill|curves ARGS`` run
-``python -m agents.learn.zoo|distill|curves ARGS``): the arguments after the command name are handed over unparsed."""
+"""Commands whose parser lives in the module that does the work (``vs-gym zoo|distill|imitate|curves ARGS`` run
+``python -m agents.learn.zoo|distill|imitate|curves ARGS``): the arguments after the command name are handed over
+unparsed."""
 
 from __future__ import annotations
 
@@ -38,11 +39,12 @@ def one_line_errors(command: str) -> Iterator[None]:
         argparse.ArgumentParser.error = original  # type: ignore[method-assign]
 
 
-def run_main(main: Callable[[Sequence[str]], int], argv: Sequence[str], command: str) -> int:
-    """``main(argv)``'s exit status; a ``SystemExit`` of its parser (``--help``, a usage error) as its code."""
+def run_main(main: Callable[..., int], argv: Sequence[str], command: str) -> int:
+    """``main(argv, prog="vs-gym COMMAND")``'s exit status (its usage and help name the command); a
+    ``SystemExit`` of its parser (``--help``, a usage error) as its code."""
     try:
         with one_line_errors(command):
-            return int(main(list(argv)) or 0)
+            return int(main(list(argv), prog=f"vs-gym {command}") or 0)
     except SystemExit as e:
         if e.code is None or isinstance(e.code, int):
             return int(e.code or 0)

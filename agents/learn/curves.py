@@ -347,8 +347,8 @@ def plot(rows: Sequence[dict[str, Any]], path: str | Path) -> Path:
 
 
 # ---------------------------------------------------------------------------------------------- CLI
-def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m agents.learn.curves", description=__doc__.split("\n\n")[0])
+def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
+    p = argparse.ArgumentParser(prog=prog or "python -m agents.learn.curves", description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="cmd", required=True)
     c = sub.add_parser("collect", help="merge training runs' validation curves into one CSV")
     c.add_argument("runs", nargs="+", help="vs-gym train output directories")

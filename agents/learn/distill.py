@@ -404,8 +404,9 @@ def record(agent_json: Path, dest: Path, env_id: str, robot: str = "free", n: in
     return dest
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m agents.learn.distill", description=__doc__.split("\n\n")[0])
+def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
+    parser = argparse.ArgumentParser(prog=prog or "python -m agents.learn.distill",
+                                     description=__doc__.split("\n\n")[0])
     sub = parser.add_subparsers(dest="command")
     p = sub.add_parser("run", help="distil (or continue distilling) a pixel agent")
     p.add_argument("--env", default="vs_gym/PointsFace-v2")

@@ -52,7 +52,7 @@ from agents.learn.curves import COLUMNS, validate, write_csv
 from agents.learn.splits import DEFAULT_TIER, train_split
 from agents.learn.train import build_model_kwargs, load_hyperparams, make_env
 from agents.learn.wrappers import action_maps
-from agents.seeds import VALIDATION, check_seed_range
+from agents.seeds import TRAINING, VALIDATION, check_seed_range
 
 #: settings that define a run (a rerun must repeat them; the ``noise`` list may grow)
 SETTINGS = ("algo", "env_id", "tier", "teacher", "env_kwargs", "config", "episodes", "epochs", "batch_size", "lr",
@@ -133,8 +133,10 @@ def fit(model: Any, data: dict[str, np.ndarray], labels: np.ndarray, epochs: int
 
 
 def _seeds(cfg: dict[str, Any], k: int) -> list[int]:
-    base = int(cfg["seed"]) + k * int(cfg["episodes"])
-    return list(range(base, base + int(cfg["episodes"])))
+    """Iteration ``k``'s reset seeds: the next ``episodes`` of the training range after ``seed``, wrapping round
+    inside it (a long DAgger run revisits starts; the student's states there differ)."""
+    n, span = int(cfg["episodes"]), TRAINING.stop - TRAINING.start
+    return [TRAINING.start + (int(cfg["seed"]) + k * n + i) % span for i in range(n)]
 
 
 # ---------------------------------------------------------------------------------------------- the run
@@ -237,8 +239,8 @@ def _parse_kv(items: Sequence[str]) -> dict[str, Any]:
     return out
 
 
-def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m agents.learn.imitate", description=__doc__.split("\n\n")[0])
+def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
+    p = argparse.ArgumentParser(prog=prog or "python -m agents.learn.imitate", description=__doc__.split("\n\n")[0])
     p.add_argument("--teacher", required=True, help=f"a reference policy, one of {sorted(baselines.POLICIES)}")
     p.add_argument("--env", required=True, help="env id, e.g. vs_gym/PointsFace-v2")
     p.add_argument("--tier", default=DEFAULT_TIER, help="training split: easy, hard, occluded, robust")
@@ -270,15 +272,22 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise ValueError(f"--dagger must lie in [0, 1), got {a.dagger}")
         if not all(0.0 <= s <= 1.0 for s in a.noise):
             raise ValueError(f"--noise values must lie in [0, 1], got {a.noise}")
-        check_seed_range(a.seed, a.episodes * len(a.noise), "training")
+        check_seed_range(a.seed, 1, "training")
+        if a.episodes > TRAINING.stop - TRAINING.start:
+            raise ValueError(f"--episodes {a.episodes} exceeds the training seed range's "
+                             f"{TRAINING.stop - TRAINING.start} seeds")
         cfg = {"algo": a.algo, "env_id": a.env, "tier": a.tier, "teacher": a.teacher,
                "env_kwargs": _parse_kv(a.env_kwargs), "config": a.config, "episodes": a.episodes,
                "epochs": a.epochs, "batch_size": a.batch_size, "lr": a.lr,
                "validation_episodes": a.validation_episodes, "seed": a.seed, "dagger": a.dagger}
         out = Path(a.out)
         if (out / "config.yaml").is_file():
-            old = (yaml.safe_load((out / "config.yaml").read_text()) or {}).get("imitation") or {}
-            diff = [k for k in SETTINGS if old.get(k) != cfg[k]]
+            saved = yaml.safe_load((out / "config.yaml").read_text()) or {}
+            old = saved.get("imitation") or {}
+            # the config by its content (a moved file is the same config)
+            diff = [k for k in SETTINGS if k != "config" and old.get(k, 0.0 if k == "dagger" else None) != cfg[k]]
+            if saved.get("hyperparams") != load_hyperparams(a.algo, a.env, a.config):
+                diff.append("config")
             prev = list(old.get("noise") or [])
             if diff or prev != list(a.noise[:len(prev)]):
                 raise ValueError(f"{out} holds an imitation run with other settings "

@@ -383,11 +383,11 @@ def convert_zip(model_zip: str | Path, dest: str | Path, algo: str, vecnormalize
     return export(model, algo, dest, obs_rms, extra=extra or None)
 
 
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     """``python -m agents.learn.zoo ship RUN_DIR [--checkpoint best|CKPT] [--format safe|zip]`` or
     ``python -m agents.learn.zoo convert MODEL.zip --algo sac --out DIR/sac.json [--vecnormalize PKL]``."""
 
-    parser = argparse.ArgumentParser(prog="python -m agents.learn.zoo")
+    parser = argparse.ArgumentParser(prog=prog or "python -m agents.learn.zoo")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("ship", help="put a run's model into agents/zoo/<env>/<robot>/")
     p.add_argument("run_dir")
