@@ -51,3 +51,22 @@ def test_bad_imitation_settings_are_one_line(tmp_path, capsys):
         assert not (tmp_path / "x").exists()
     assert imitate.main(["--teacher", "nope", "--env", "vs_gym/PointsFace-v2", "--out", str(tmp_path / "y")]) == 2
     assert "unknown teacher 'nope'" in capsys.readouterr().err
+
+
+def test_dagger_labels_the_students_states_with_a_memoryless_teacher(tmp_path, capsys):
+    """--dagger: iteration 1 acts partly with the student (its episodes differ from the teacher's own), every state
+    labelled by NF afresh; a planner (it keeps a plan) is refused as a DAgger teacher."""
+    base = ["--env", "vs_gym/PointsFace-v2", "--episodes", "2", "--epochs", "2", "--validation-episodes", "1",
+            "--noise", "0", "0"]
+    out = tmp_path / "dagger"
+    assert imitate.main(["--teacher", "nf", "--dagger", "0.5", *base, "--out", str(out)]) == 0
+    d0, d1 = (np.load(out / "data" / f"iter_{k}.npz") for k in (0, 1))
+    assert float(d0["teacher_success"]) == 1.0 and np.all(np.abs(d1["labels"]) <= 1.0)
+    plain = tmp_path / "plain"
+    assert imitate.main(["--teacher", "nf", *base, "--out", str(plain)]) == 0
+    assert not np.array_equal(np.load(plain / "data" / "iter_1.npz")["obs_observation"], d1["obs_observation"])
+    capsys.readouterr()
+    assert imitate.main(["--teacher", "visibility-planner", "--dagger", "0.5", *base, "--out",
+                         str(tmp_path / "vp")]) == 2
+    assert "cannot label the student's states" in capsys.readouterr().err
+    assert not (tmp_path / "vp").exists()  # refused before anything is written

@@ -77,9 +77,6 @@ def collect(env: gym.Env, action_map: gym.Wrapper, teacher: str, seeds: Sequence
     for s in seeds:
         obs, info = env.reset(seed=int(s))
         policy = baselines.make(teacher, env)
-        if student is not None and not policy.memoryless:
-            raise ValueError(f"teacher {teacher!r} keeps state (a plan or a filter): it cannot label the student's "
-                             "states (DAgger); use --dagger with a memoryless teacher, e.g. nf or ibvs")
         policy.observe_info(info)
         done = False
         while not done:
@@ -158,6 +155,9 @@ def run(cfg: dict[str, Any], noise: Sequence[float], out: Path, threads: int = 1
     env = make_env(cfg["env_id"], kw, [], task_wrappers=split.task_wrappers())
     action_map = maps[0][0](env, **maps[0][1])
     val_env = make_env(cfg["env_id"], kw, maps, task_wrappers=split.task_wrappers(validation=True))
+    if cfg.get("dagger") and not baselines.make(cfg["teacher"], env).memoryless:
+        raise ValueError(f"teacher {cfg['teacher']!r} keeps state (a plan or a filter): it cannot label the "
+                         "student's states (DAgger); use --dagger with a memoryless teacher, e.g. nf or ibvs")
     policy, kwargs = build_model_kwargs(cfg["algo"], hp, env, env.action_space.shape[0])
     kwargs = {"policy_kwargs": kwargs.get("policy_kwargs") or {}}  # the network; the RL settings do not apply
     from stable_baselines3.common.vec_env import DummyVecEnv
