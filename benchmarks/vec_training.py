@@ -38,8 +38,9 @@ SETUPS = (("native", 256), ("subproc", 2), ("dummy", 256))
 SETTINGS = (("shipped: 64 envs x 64 steps, minibatch 512, 5 epochs", 64, 64, 512, 5, 1),
             ("256 x 16, minibatch 512, 5 epochs", 256, 16, 512, 5, 1),
             ("1024 x 8, minibatch 2048, 3 epochs", 1024, 8, 2048, 3, 1),
-            ("1024 x 8, minibatch 2048, 3 epochs, 2 threads", 1024, 8, 2048, 3, 2),
-            ("2048 x 8, minibatch 4096, 2 epochs, 2 threads", 2048, 8, 4096, 2, 2))
+            ("2048 x 8, minibatch 4096, 2 epochs", 2048, 8, 4096, 2, 1),
+            ("4096 x 4, minibatch 8192, 2 epochs", 4096, 4, 8192, 2, 1),
+            ("4096 x 4, minibatch 8192, 2 epochs, 2 threads", 4096, 4, 8192, 2, 2))
 PRECISE = Path(__file__).resolve().parents[1] / "agents" / "configs" / "ppo-precise.yaml"
 
 
