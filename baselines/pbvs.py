@@ -270,6 +270,12 @@ class PBVSPolicy(BasePolicy):
         self.gain = float(gain)
         self._estimator = PoseEstimator(self.model)
 
+    @property
+    def memoryless(self) -> bool:
+        """With ``oracle_pose=True`` the twist is the law at the true pose; the estimator otherwise keeps the
+        circle's and the spheres' pose branch across steps."""
+        return self.oracle_pose
+
     def reset(self) -> None:
         super().reset()
         self._estimator = PoseEstimator(self.model)

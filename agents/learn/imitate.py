@@ -55,8 +55,8 @@ from agents.learn.wrappers import action_maps
 from agents.seeds import TRAINING, VALIDATION, check_seed_range
 
 #: settings that define a run (a rerun must repeat them; the ``noise`` list may grow)
-SETTINGS = ("algo", "env_id", "tier", "teacher", "env_kwargs", "config", "episodes", "epochs", "batch_size", "lr",
-            "validation_episodes", "seed", "dagger")
+SETTINGS = ("algo", "env_id", "tier", "teacher", "teacher_kwargs", "env_kwargs", "config", "episodes", "epochs",
+            "batch_size", "lr", "validation_episodes", "seed", "dagger")
 
 
 # ---------------------------------------------------------------------------------------------- pieces
@@ -65,8 +65,8 @@ def _env_kwargs(cfg: dict[str, Any], split: Any) -> dict[str, Any]:
 
 
 def collect(env: gym.Env, action_map: gym.Wrapper, teacher: str, seeds: Sequence[int], noise: float,
-            rng: np.random.Generator, student: Any = None, beta: float = 1.0
-            ) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
+            rng: np.random.Generator, student: Any = None, beta: float = 1.0,
+            teacher_kwargs: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
     """Episodes on ``env`` (reset with each seed), each step's action the teacher's (probability ``beta``) or the
     ``student``'s (a DAgger iteration: the teacher must be :attr:`~baselines.base.BasePolicy.memoryless` and
     labels the state afresh), perturbed by ``noise`` (student action space): the observations, the labels
@@ -76,7 +76,7 @@ def collect(env: gym.Env, action_map: gym.Wrapper, teacher: str, seeds: Sequence
     succ = []
     for s in seeds:
         obs, info = env.reset(seed=int(s))
-        policy = baselines.make(teacher, env)
+        policy = baselines.make(teacher, env, **(teacher_kwargs or {}))
         policy.observe_info(info)
         done = False
         while not done:
@@ -155,7 +155,8 @@ def run(cfg: dict[str, Any], noise: Sequence[float], out: Path, threads: int = 1
     env = make_env(cfg["env_id"], kw, [], task_wrappers=split.task_wrappers())
     action_map = maps[0][0](env, **maps[0][1])
     val_env = make_env(cfg["env_id"], kw, maps, task_wrappers=split.task_wrappers(validation=True))
-    if cfg.get("dagger") and not baselines.make(cfg["teacher"], env).memoryless:
+    teacher = baselines.make(cfg["teacher"], env, **(cfg.get("teacher_kwargs") or {}))  # bad options fail here
+    if cfg.get("dagger") and not teacher.memoryless:
         raise ValueError(f"teacher {cfg['teacher']!r} keeps state (a plan or a filter): it cannot label the "
                          "student's states (DAgger); use --dagger with a memoryless teacher, e.g. nf or ibvs")
     policy, kwargs = build_model_kwargs(cfg["algo"], hp, env, env.action_space.shape[0])
@@ -188,7 +189,8 @@ def run(cfg: dict[str, Any], noise: Sequence[float], out: Path, threads: int = 1
             dagger = float(cfg.get("dagger") or 0.0)
             batch, labels, teacher_success = collect(
                 env, action_map, cfg["teacher"], _seeds(cfg, k), sigma, rng,
-                student=model if dagger and k > 0 else None, beta=dagger ** k if dagger else 1.0)
+                student=model if dagger and k > 0 else None, beta=dagger ** k if dagger else 1.0,
+                teacher_kwargs=cfg.get("teacher_kwargs"))
             buf = io.BytesIO()
             np.savez_compressed(buf, labels=labels, teacher_success=teacher_success,
                                 **{f"obs_{key}": v for key, v in batch.items()})
@@ -229,12 +231,12 @@ def run(cfg: dict[str, Any], noise: Sequence[float], out: Path, threads: int = 1
 
 
 # ---------------------------------------------------------------------------------------------- CLI
-def _parse_kv(items: Sequence[str]) -> dict[str, Any]:
+def _parse_kv(items: Sequence[str], flag: str = "--env-kwargs") -> dict[str, Any]:
     out = {}
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key:
-            raise ValueError(f"--env-kwargs: {item!r} is not K=V")
+            raise ValueError(f"{flag}: {item!r} is not K=V")
         out[key] = yaml.safe_load(value)
     return out
 
@@ -243,6 +245,9 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     p = argparse.ArgumentParser(prog=prog or "python -m agents.learn.imitate", description=__doc__.split("\n\n")[0])
     p.add_argument("--teacher", required=True, help=f"a reference policy, one of {sorted(baselines.POLICIES)}")
     p.add_argument("--env", required=True, help="env id, e.g. vs_gym/PointsFace-v2")
+    p.add_argument("--teacher-kwargs", nargs="*", default=[], metavar="K=V",
+                   help="options of the teacher, values read as YAML (e.g. oracle_pose=true gain=2: a privileged "
+                        "teacher that sees the true pose, as on the robust tier)")
     p.add_argument("--tier", default=DEFAULT_TIER, help="training split: easy, hard, occluded, robust")
     p.add_argument("--algo", default="ppo", help="the student's algorithm (its network and action map)")
     p.add_argument("--config", default="agents/configs/ppo-precise.yaml", help="hyperparameter YAML")
@@ -277,6 +282,7 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
             raise ValueError(f"--episodes {a.episodes} exceeds the training seed range's "
                              f"{TRAINING.stop - TRAINING.start} seeds")
         cfg = {"algo": a.algo, "env_id": a.env, "tier": a.tier, "teacher": a.teacher,
+               "teacher_kwargs": _parse_kv(a.teacher_kwargs, "--teacher-kwargs"),
                "env_kwargs": _parse_kv(a.env_kwargs), "config": a.config, "episodes": a.episodes,
                "epochs": a.epochs, "batch_size": a.batch_size, "lr": a.lr,
                "validation_episodes": a.validation_episodes, "seed": a.seed, "dagger": a.dagger}
@@ -285,7 +291,8 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
             saved = yaml.safe_load((out / "config.yaml").read_text()) or {}
             old = saved.get("imitation") or {}
             # the config by its content (a moved file is the same config)
-            diff = [k for k in SETTINGS if k != "config" and old.get(k, 0.0 if k == "dagger" else None) != cfg[k]]
+            unset = {"dagger": 0.0, "teacher_kwargs": {}}  # runs from before the setting existed
+            diff = [k for k in SETTINGS if k != "config" and old.get(k, unset.get(k)) != cfg[k]]
             if saved.get("hyperparams") != load_hyperparams(a.algo, a.env, a.config):
                 diff.append("config")
             prev = list(old.get("noise") or [])
