@@ -38,7 +38,7 @@ def test_iqm_and_its_stratified_bootstrap_interval():
     rows = [row(s, 100, v) for s, v in enumerate([0.0, 0.4, 0.6, 1.0])] + [row(s, 50, 0.0) for s in range(4)]
     (a,) = curves.aggregate(rows, reps=500)
     assert a["seeds"] == 4 and a["timesteps"] == 100
-    assert a["final"] == {0: 0.0, 1: 0.4, 2: 0.6, 3: 1.0}  # the last evaluation of each seed
+    assert a["final"] == {"r0": 0.0, "r1": 0.4, "r2": 0.6, "r3": 1.0}  # the last evaluation of each run
     assert a["iqm"] == pytest.approx(0.5)  # the mean of the middle two of four
     assert 0.0 <= a["ci_low"] <= a["iqm"] <= a["ci_high"] <= 1.0 and a["ci_high"] - a["ci_low"] > 0.1
     (one,) = curves.aggregate([row(0, 10, 0.7)], reps=100)
@@ -223,3 +223,13 @@ def test_tier_column_groups_and_reads_files_without_it(tmp_path):
     old.write_text(",".join(c for c in curves.COLUMNS if c != "tier")
                    + "\nvs_gym/PointsFace-v2,free,sac,0,1000,0.5,20,-1,2,1.0,r0\n")
     assert curves.read_csv(old)[0]["tier"] == "easy"
+
+
+def test_curve_band_puts_runs_evaluated_at_other_steps_on_one_grid():
+    """Two runs with different evaluation steps: the band spans the steps both cover, each run held at its last
+    evaluation between its own steps."""
+    rows = [{**row(0, t, v), "run": "a"} for t, v in ((100, 0.2), (300, 0.6))]
+    rows += [{**row(1, t, v), "run": "b"} for t, v in ((150, 0.4), (350, 0.8))]
+    band = curves.curve_band(rows, reps=100)
+    assert band["timesteps"].tolist() == [150, 300]
+    np.testing.assert_allclose(band["mean"], [(0.2 + 0.4) / 2, (0.6 + 0.4) / 2])

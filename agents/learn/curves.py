@@ -240,19 +240,20 @@ def groups(rows: Iterable[dict[str, Any]]) -> dict[tuple[str, str, str, str], li
     return out
 
 
-def final_success(rows: Sequence[dict[str, Any]]) -> dict[int, float]:
-    """seed -> the success rate of its last evaluation."""
-    last: dict[int, dict[str, Any]] = {}
+def final_success(rows: Sequence[dict[str, Any]]) -> dict[str, float]:
+    """run -> the success rate of its last evaluation (a run is one sample: two runs of one seed, e.g. with other
+    settings, are two)."""
+    last: dict[str, dict[str, Any]] = {}
     for r in rows:
-        if r["seed"] not in last or r["timesteps"] > last[r["seed"]]["timesteps"]:
-            last[r["seed"]] = r
-    return {s: float(r["success_rate"]) for s, r in sorted(last.items())}
+        if r["run"] not in last or r["timesteps"] > last[r["run"]]["timesteps"]:
+            last[r["run"]] = r
+    return {k: float(r["success_rate"]) for k, r in sorted(last.items())}
 
 
 def aggregate(rows: Iterable[dict[str, Any]], reps: int = 2000, seed: int = 0) -> list[dict[str, Any]]:
-    """Per (env, robot, tier, algo): seeds, mean and IQM of the final success rate, with the stratified-bootstrap 95 %
-    interval of the IQM (``rliable.library.get_interval_estimates``; one task per group, so the bootstrap
-    resamples its seeds)."""
+    """Per (env, robot, tier, algo): runs (``seeds``), mean and IQM of the final success rate, with the
+    stratified-bootstrap 95 % interval of the IQM (``rliable.library.get_interval_estimates``; one task per group,
+    so the bootstrap resamples its runs)."""
     from rliable import library as rly
     from rliable import metrics
 
@@ -273,25 +274,37 @@ def aggregate(rows: Iterable[dict[str, Any]], reps: int = 2000, seed: int = 0) -
 
 
 def curve_band(rows: Sequence[dict[str, Any]], reps: int = 2000, seed: int = 0) -> dict[str, np.ndarray]:
-    """At each evaluation step that every seed reached: mean success across seeds and a percentile-bootstrap 95 %
-    interval over seeds (a single seed: the interval is the point)."""
-    by_seed: dict[int, dict[int, float]] = {}
+    """At each evaluation step inside the span every run covers: mean success across runs and a percentile-bootstrap
+    95 % interval over runs (a single run: the interval is the point). A run's success between two of its
+    evaluations is its last one (a step function), so runs evaluated at other steps (imitation runs count teacher
+    samples) share one grid; runs on one grid are compared at their common steps as they are."""
+    by_run: dict[str, dict[int, float]] = {}  # per run (see final_success)
     for r in rows:
-        by_seed.setdefault(r["seed"], {})[r["timesteps"]] = r["success_rate"]
-    common = sorted(set.intersection(*(set(v) for v in by_seed.values()))) if by_seed else []
-    y = np.array([[by_seed[s][t] for t in common] for s in sorted(by_seed)], dtype=float)  # (seeds, steps)
-    if not common:
+        by_run.setdefault(r["run"], {})[int(r["timesteps"])] = float(r["success_rate"])
+    if not by_run:
+        return {"timesteps": np.zeros(0), "mean": np.zeros(0), "low": np.zeros(0), "high": np.zeros(0)}
+    lo = max(min(v) for v in by_run.values())
+    hi = min(max(v) for v in by_run.values())
+    grid = sorted(t for v in by_run.values() for t in v if lo <= t <= hi)
+    grid = sorted(set(grid))
+    runs = sorted(by_run)
+    y = np.empty((len(runs), len(grid)))
+    for i, k in enumerate(runs):
+        ts = np.array(sorted(by_run[k]))
+        vals = np.array([by_run[k][t] for t in ts])
+        y[i] = vals[np.searchsorted(ts, grid, side="right") - 1]
+    if not grid:
         return {"timesteps": np.zeros(0), "mean": np.zeros(0), "low": np.zeros(0), "high": np.zeros(0)}
     rng = np.random.default_rng(seed)
     idx = rng.integers(0, y.shape[0], size=(reps, y.shape[0]))
     boot = y[idx].mean(axis=1)  # (reps, steps)
-    return {"timesteps": np.array(common), "mean": y.mean(axis=0), "low": np.percentile(boot, 2.5, axis=0),
-            "high": np.percentile(boot, 97.5, axis=0), "seeds": np.array(sorted(by_seed))}
+    return {"timesteps": np.array(grid), "mean": y.mean(axis=0), "low": np.percentile(boot, 2.5, axis=0),
+            "high": np.percentile(boot, 97.5, axis=0), "seeds": np.array(runs)}
 
 
 def aggregate_markdown(agg: Sequence[dict[str, Any]]) -> list[str]:
     """The aggregate table (percent)."""
-    lines = ["| env | robot | tier | algo | seeds | env steps | final success per seed % | mean % | IQM % [95 % CI] |",
+    lines = ["| env | robot | tier | algo | runs | env steps | final success per run % | mean % | IQM % [95 % CI] |",
              "|---|---|---|---|---:|---:|---|---:|---|"]
     for a in agg:
         per = ", ".join(f"{100 * v:.0f}" for v in a["final"].values())
