@@ -70,3 +70,15 @@ def test_dagger_labels_the_students_states_with_a_memoryless_teacher(tmp_path, c
                          str(tmp_path / "vp")]) == 2
     assert "cannot label the student's states" in capsys.readouterr().err
     assert not (tmp_path / "vp").exists()  # refused before anything is written
+
+
+def test_a_privileged_teacher_labels_the_robust_tier(tmp_path):
+    """PBVS with oracle_pose (memoryless: the law at the true pose) labels the student's states under the robust
+    tier's wrappers, DAgger included."""
+    out = tmp_path / "robust"
+    assert imitate.main(["--teacher", "pbvs", "--teacher-kwargs", "oracle_pose=true", "gain=3", "--env",
+                         "vs_gym/PointsFace-v2", "--tier", "robust", "--dagger", "0.5", "--noise", "0", "0",
+                         "--episodes", "2", "--epochs", "1", "--validation-episodes", "1", "--out", str(out)]) == 0
+    cfg = yaml.safe_load((out / "config.yaml").read_text())
+    assert cfg["tier"] == "robust" and cfg["imitation"]["teacher_kwargs"] == {"oracle_pose": True, "gain": 3}
+    assert (out / "data" / "iter_1.npz").is_file()

@@ -82,6 +82,7 @@ def collect(env: gym.Env, action_map: gym.Wrapper, teacher: str, seeds: Sequence
         while not done:
             if student is not None:
                 policy.reset()  # memoryless: a fresh label of this state
+                policy.observe_info(info)  # (an oracle teacher reads the true pose from it)
             a, _ = policy.predict(obs)
             label = action_map.inverse(a, obs)
             obs_l.append(obs)
