@@ -5,8 +5,8 @@ split:
   tier: occluded
   suite: pointsface-free-occluded
   starts: pool
-  train_starts: agents/splits/starts/pointsface-free-occluded-train.json
-  validation_starts: agents/splits/starts/pointsface-free-occluded-validation.json
+  train_starts: configs/splits/starts/pointsface-free-occluded-train.json
+  validation_starts: configs/splits/starts/pointsface-free-occluded-validation.json
   env_kwargs:
     robot: free
     scenario: pointsface-occluded
@@ -22,7 +22,7 @@ imitation:
   teacher: visibility-planner
   env_kwargs:
     obstacle_obs: true
-  config: agents/configs/ppo-imitate.yaml
+  config: configs/agents/ppo-imitate.yaml
   episodes: 300
   epochs: 30
   batch_size: 256

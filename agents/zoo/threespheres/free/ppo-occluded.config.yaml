@@ -5,8 +5,8 @@ split:
   tier: occluded
   suite: threespheres-free-occluded
   starts: pool
-  train_starts: agents/splits/starts/threespheres-free-occluded-train.json
-  validation_starts: agents/splits/starts/threespheres-free-occluded-validation.json
+  train_starts: configs/splits/starts/threespheres-free-occluded-train.json
+  validation_starts: configs/splits/starts/threespheres-free-occluded-validation.json
   env_kwargs:
     robot: free
     scenario: threespheres-occluded
@@ -22,7 +22,7 @@ imitation:
   teacher: visibility-planner
   env_kwargs:
     obstacle_obs: true
-  config: agents/configs/ppo-precise.yaml
+  config: configs/agents/ppo-precise.yaml
   episodes: 200
   epochs: 30
   batch_size: 256
