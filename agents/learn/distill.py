@@ -44,6 +44,7 @@ from agents import set_torch_threads
 from agents.atomic import atomic_write
 from agents.bench.episodes import make_policy
 from agents.learn.curves import COLUMNS, validate, write_csv
+from agents.learn.fitting import fit_minibatches
 from agents.learn.safemodel import export, load_policy
 from agents.learn.wrappers import ErrorScaledAction, LearnedGainAction
 from agents.learn.zoo import ZOO_DIR, env_short, load_agent, observation_kwargs
@@ -183,28 +184,18 @@ def fit(policy: Any, data: dict[str, np.ndarray], cfg: dict[str, Any], seed: int
         head = torch.nn.Linear(k, data["achieved"].shape[1])
         params += list(head.parameters())
         achieved = torch.from_numpy(data["achieved"])
-    opt = torch.optim.Adam(params, lr=float(cfg["lr"]))
     pix, goal, target = (torch.from_numpy(data[k]) for k in ("pixels", "goal", "target"))
-    n, bs = len(target), int(cfg["batch_size"])
-    losses = []
-    policy.set_training_mode(True)
-    for _ in range(int(cfg["epochs"])):
-        order = torch.from_numpy(rng.permutation(n))
-        total = 0.0
-        for i in range(0, n, bs):
-            idx = order[i:i + bs]
-            mean, feats = student_forward(policy, pix[idx], goal[idx])
-            loss = ((mean - target[idx]) ** 2).mean()
-            if head is not None:
-                kp = feats[:, :head.in_features]
-                loss = loss + aux_w * ((head(kp) - 3.0 * achieved[idx]) ** 2).mean()
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            total += float(loss.detach()) * len(idx)
-        losses.append(total / n)
-    policy.set_training_mode(False)
-    return losses
+
+    def loss_of(idx: Any) -> Any:
+        mean, feats = student_forward(policy, pix[idx], goal[idx])
+        loss = ((mean - target[idx]) ** 2).mean()
+        if head is not None:
+            kp = feats[:, :head.in_features]
+            loss = loss + aux_w * ((head(kp) - 3.0 * achieved[idx]) ** 2).mean()
+        return loss
+
+    return fit_minibatches(policy, params, len(target), int(cfg["epochs"]), int(cfg["batch_size"]), float(cfg["lr"]),
+                           loss_of, lambda n: torch.from_numpy(rng.permutation(n)))
 
 
 def collect(env: Any, teacher: Any, policy: Any, gain_map: Any, beta: float, seeds: Sequence[int],

@@ -49,6 +49,7 @@ from agents import algo_class, set_torch_threads
 from agents.atomic import atomic_write
 from agents.configfile import env_wrappers
 from agents.learn.curves import COLUMNS, validate, write_csv
+from agents.learn.fitting import fit_minibatches
 from agents.learn.splits import DEFAULT_TIER, train_split
 from agents.learn.train import build_model_kwargs, load_hyperparams, make_env
 from agents.learn.wrappers import action_maps
@@ -107,27 +108,16 @@ def fit(model: Any, data: dict[str, np.ndarray], labels: np.ndarray, epochs: int
     import torch
 
     policy = model.policy
-    policy.set_training_mode(True)
-    opt = torch.optim.Adam(policy.parameters(), lr=lr)
     g = torch.Generator().manual_seed(seed)
-    n = len(labels)
     y = torch.as_tensor(labels)
     obs = {k: torch.as_tensor(np.asarray(v, dtype=np.float32)) for k, v in data.items()}
-    losses = []
-    for _ in range(epochs):
-        perm = torch.randperm(n, generator=g)
-        total = 0.0
-        for i in range(0, n, batch_size):
-            idx = perm[i:i + batch_size]
-            mean = policy.get_distribution({k: v[idx] for k, v in obs.items()}).distribution.mean
-            loss = torch.nn.functional.mse_loss(mean, y[idx])
-            opt.zero_grad()
-            loss.backward()
-            opt.step()
-            total += float(loss.detach()) * len(idx)
-        losses.append(total / n)
-    policy.set_training_mode(False)
-    return losses
+
+    def loss_of(idx: Any) -> Any:
+        mean = policy.get_distribution({k: v[idx] for k, v in obs.items()}).distribution.mean
+        return torch.nn.functional.mse_loss(mean, y[idx])
+
+    return fit_minibatches(policy, policy.parameters(), len(labels), epochs, batch_size, lr, loss_of,
+                           lambda n: torch.randperm(n, generator=g))
 
 
 def _seeds(cfg: dict[str, Any], k: int) -> list[int]:
