@@ -270,8 +270,12 @@ def test_evaluate_and_compare_pin_torch_threads(tmp_path):
         torch.set_num_threads(before)
 
 
-def test_evaluate_prints_the_agent_file_it_loads(tmp_path, capsys):
-    rc = cli.main(["evaluate", "--suite", "pointsface-free-easy", "--policy", "zoo:ppo", "--episodes", "1", "--out",
-                   str(tmp_path)])
+@pytest.mark.parametrize(("suite", "file"), [("pointsface-free-easy", "ppo.json"),
+                                             ("pointsface-free-occluded", "ppo-occluded.json")])
+def test_evaluate_prints_the_agent_file_it_loads(tmp_path, capsys, suite, file):
+    """The occluded suite's agent observes the obstacles (its observation_kwargs) and plays the certified starts."""
+    rc = cli.main(["evaluate", "--suite", suite, "--policy", "zoo:ppo", "--episodes", "1", "--out", str(tmp_path)])
     out = capsys.readouterr().out
-    assert rc == 0 and f"zoo:ppo: {zoo.ZOO_DIR / 'pointsface' / 'free' / 'ppo.json'}" in out.splitlines()
+    assert rc == 0 and f"zoo:ppo: {zoo.ZOO_DIR / 'pointsface' / 'free' / file}" in out.splitlines()
+    result = json.loads((tmp_path / "zoo_ppo.json").read_text())
+    assert result["suite"]["name"] == suite and len(result["episodes"]) == 1
