@@ -486,8 +486,9 @@ CURVES_FIGURE = "learning-curves.png"
 
 def curves_markdown(board: Board, readme_dir: Path | None = None) -> str | None:
     """The learning curves of ``board.curves``: the figure (success vs env steps, mean and 95 % bootstrap band over
-    seeds) and the aggregate table (IQM of the final validation success over seeds, stratified-bootstrap 95 % CI,
-    rliable). Links relative to the page, or to ``readme_dir``. None without a CSV."""
+    runs) and the aggregate table (IQM of the final validation success over runs, stratified-bootstrap 95 % CI,
+    rliable). Links relative to the page; with ``readme_dir`` (the README's block) relative to it, the figure and a
+    link to the page's table only. None without a CSV."""
     if board.curves is None:
         return None
 
@@ -499,13 +500,18 @@ def curves_markdown(board: Board, readme_dir: Path | None = None) -> str | None:
         plot(rows, fig)
     link = board.figure_link(CURVES_FIGURE) if readme_dir is None else \
         os.path.relpath(fig, readme_dir).replace(os.sep, "/")
-    lines = [f"Validation success (v1 test; the same {rows[0]['episodes']} validation starts at every evaluation, "
-             f"seeds of `agents/seeds.py`'s validation range, never a suite's) against environment steps, from "
-             f"`{board.curves.as_posix()}` (written by `python -m agents.learn.curves collect RUN ...`; figure and "
-             "table "
-             "also by `python3 benchmarks/plot_learning_curves.py`). Band: 95 % bootstrap interval over seeds.",
-             "", f"![learning curves]({link})", "",
-             "Final validation success over seeds: interquartile mean (IQM) with a stratified-bootstrap 95 % "
+    episodes = " or ".join(str(e) for e in sorted({int(r["episodes"]) for r in rows}))
+    text = (f"Validation success (the success test of the run's task version; the same {episodes} validation "
+            "starts at every evaluation of a run, seeds of `agents/seeds.py`'s validation range or the tier's "
+            f"validation pool, never a suite's) against environment steps (imitation runs: teacher samples), from "
+            f"`{board.curves.as_posix()}` (written by `python -m agents.learn.curves collect RUN ...`; figure and "
+            "table also by `python3 benchmarks/plot_learning_curves.py`). Band: 95 % bootstrap interval over runs.")
+    if readme_dir is not None:
+        page = os.path.relpath(board.out / PAGE, readme_dir).replace(os.sep, "/")
+        return "\n".join([text, "", f"![learning curves]({link})", "",
+                          f"The IQM per env x tier with its 95 % interval: [{page}]({page}#learning-curves)."])
+    lines = [text, "", f"![learning curves]({link})", "",
+             "Final validation success over runs: interquartile mean (IQM) with a stratified-bootstrap 95 % "
              "confidence interval (rliable, 2000 resamples).", ""]
     return "\n".join(lines + aggregate_markdown(aggregate(rows)))
 

@@ -197,7 +197,9 @@ def run(cfg: dict[str, Any], noise: Sequence[float], out: Path, threads: int = 1
         t2 = time.perf_counter()
         val = validate(val_env, lambda o: model.predict(o, deterministic=True)[0], val_seeds)
         clock += time.perf_counter() - t0
-        row = {"env_id": cfg["env_id"], "robot": "free", "tier": split.tier, "algo": cfg["algo"],
+        # the curve's algo names the method (as distill's "dagger-pixels"): bc-ppo (DART), dagger-ppo
+        method = f"{'dagger' if cfg.get('dagger') else 'bc'}-{cfg['algo']}"
+        row = {"env_id": cfg["env_id"], "robot": "free", "tier": split.tier, "algo": method,
                "seed": int(cfg["seed"]), "timesteps": steps, "episodes": len(val_seeds),
                "wall_clock_s": round(clock, 1), "run": out.name, **val}
         rows.append({c: row[c] for c in COLUMNS})
