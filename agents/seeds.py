@@ -7,7 +7,7 @@ number reported on a suite was tuned or selected on the same starts:
 range           seeds                 used by
 ==============  ====================  =========================================================================
 ``training``    ``[0, 1000)``         ``vs-gym train --seed S``: the training envs reset with ``S + i``
-``suite``       ``[1000, 10000)``     evaluation suites (``agents/suites/*.yaml``: ``seed`` .. ``seed+episodes-1``)
+``suite``       ``[1000, 10000)``     evaluation suites (``agents/suites/matrix.yaml``: ``seed`` .. ``seed+episodes-1``)
 ``validation``  ``[10000, 20000)``    training-time evaluation (``agents/learn/train.py``: eval env seed ``S + 10000``)
 ``tuning``      ``[100000, 200000)``  ``vs-gym tune`` (gain search of the analytic policies)
 ==============  ====================  =========================================================================

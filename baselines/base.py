@@ -45,6 +45,25 @@ class BasePolicy(ABC):
         return False
 
     @property
+    def can_label(self) -> bool:
+        """Whether :meth:`label` can give the policy's action at a state it did not reach itself (DAgger,
+        :mod:`agents.learn.imitate`): every memoryless policy, and planners that follow their path from the
+        nearest point (:class:`baselines.visibility_planner.VisibilityPlannerPolicy`)."""
+        return self.memoryless
+
+    def label(self, observation: dict[str, Array]) -> Array:
+        """The action this policy would take at ``observation``, a state another policy (a learning student) may
+        have led to: a memoryless policy forgets its state and acts (the ``info`` last handed to
+        :meth:`observe_info` is kept, for ``oracle_pose``)."""
+        if not self.can_label:
+            raise RuntimeError(f"policy {self.name!r} keeps state (a plan or a filter): it cannot label a state it "
+                               "did not reach")
+        info = self._info
+        self.reset()
+        self._info = info
+        return self.predict(observation)[0]
+
+    @property
     def model(self) -> Any:
         """The env's ``model`` (read live: a ``goal_pose`` reset option replaces it)."""
         return self.unwrapped.model
@@ -90,7 +109,11 @@ class BasePolicy(ABC):
                 raise ValueError("analytic policies act on one environment at a time")
             action, _ = self.predict({k: v[0] for k, v in obs.items()}, state, None, deterministic)
             return action[None], state
-        xi = np.asarray(self.twist(obs), dtype=float)
+        return self.action_of(self.twist(obs)), state
+
+    def action_of(self, twist: Array) -> Array:
+        """The env action of a camera twist (saturated at the speed limits; a malformed twist is a stop)."""
+        xi = np.asarray(twist, dtype=float)
         if xi.shape != (6,) or not np.all(np.isfinite(xi)):
             xi = np.zeros(6)
-        return self.unwrapped.twist_to_action(xi).astype(np.float32), state
+        return self.unwrapped.twist_to_action(xi).astype(np.float32)

@@ -15,7 +15,10 @@ At the first step of an episode the policy
 3. tracks the path's reference poses at ``speed_fraction`` of the speed limits: the segment's twist (feed-forward)
    plus the pose error of the estimated pose, ``xi = xi_k - gain log(cTo_ref_k cTo_hat^-1) / dt``;
 4. after the path's last step, converges on the goal and stops with IBVS (:class:`baselines.ibvs.IBVSPolicy`,
-   the mean interaction matrix).
+   the mean interaction matrix);
+5. :meth:`VisibilityPlannerPolicy.label` (DAgger): at a state another policy led to, step 3 from the plan's
+   nearest reference pose, replanning (step 2) from the current estimate when that lies farther than
+   ``replan_m`` / ``replan_rad``.
 
 ``policy_info()`` records the plan: waypoints, certified, planning time, candidates tried.
 """
@@ -155,7 +158,8 @@ class VisibilityPlannerPolicy(BasePolicy):
     def __init__(self, env: gym.Env, oracle_pose: bool = False, gain: float = 0.5, speed_fraction: float = 0.8,
                  clearance_m: float = 0.005, clearance_px: float = 4.0, n_candidates: int = 200,
                  camera_radius: float = DEFAULT_CAMERA_RADIUS, seed: int = 0, ibvs: dict[str, Any] | None = None,
-                 probe_steps: int | None = None, probe_speed: float = 0.1, **kwargs: Any) -> None:
+                 probe_steps: int | None = None, probe_speed: float = 0.1, replan_m: float = 0.02,
+                 replan_rad: float = 0.05, **kwargs: Any) -> None:
         super().__init__(env, oracle_pose=oracle_pose, **kwargs)
         if getattr(self.unwrapped, "robot", "free") != "free":
             raise ValueError("policy 'visibility-planner' drives the free camera (robot='free')")
@@ -175,6 +179,10 @@ class VisibilityPlannerPolicy(BasePolicy):
         self.probe_steps = (4 if isinstance(self.model.target, CircleTarget) else 0) if probe_steps is None \
             else int(probe_steps)
         self.probe_speed = float(probe_speed)
+        #: label(): how far (m, rad) a state may lie from the plan's nearest reference pose before it replans
+        self.replan_m, self.replan_rad = float(replan_m), float(replan_rad)
+        if not (self.replan_m > 0 and self.replan_rad > 0):
+            raise ValueError(f"replan_m and replan_rad must be positive, got {replan_m!r}, {replan_rad!r}")
         self.reset()
 
     def reset(self) -> None:
@@ -216,19 +224,56 @@ class VisibilityPlannerPolicy(BasePolicy):
             return xi
         if self._plan is None:
             self._k = 0
-            self._plan = self.plan(T)
-            poses, self._ff, _ = path_poses(self._plan.waypoints, self.model.speed_limits, self.model.dt,
-                                            self.speed_fraction)
-            self._ref = np.concatenate([self._plan.waypoints[0][None], poses])
+            self._set_plan(T)
         k = self._k
         self._k += 1
-        if k < len(self._ff):
-            xi = self._ff[k] - self.gain * log_se3(self._ref[k] @ inv_pose(T)) / self.model.dt
-        else:
-            xi = self._ibvs.twist(obs)
+        xi = self._follow(k, T, obs)
         if np.all(np.isfinite(xi)):
             self._estimator.note_motion(executed_twist(self.unwrapped, xi), self.model.dt)
         return xi
+
+    def _set_plan(self, T: Array) -> None:
+        self._plan = self.plan(T)
+        poses, self._ff, _ = path_poses(self._plan.waypoints, self.model.speed_limits, self.model.dt,
+                                        self.speed_fraction)
+        self._ref = np.concatenate([self._plan.waypoints[0][None], poses])
+        oTc = np.linalg.inv(self._ref)  # the reference camera poses in the target frame, for nearest()
+        self._ref_c, self._ref_R = oTc[:, :3, 3], oTc[:, :3, :3]
+
+    def _follow(self, k: int, T: Array, obs: dict[str, Array]) -> Array:
+        """Step 3 at reference index ``k`` (the segment twist plus the pose correction), step 4 past the path."""
+        if k < len(self._ff):
+            return self._ff[k] - self.gain * log_se3(self._ref[k] @ inv_pose(T)) / self.model.dt
+        return self._ibvs.twist(obs)
+
+    def nearest(self, T: Array) -> tuple[int, float, float]:
+        """The plan's reference pose nearest the camera pose ``T`` (``cTo``; distance in metres plus
+        ``0.1 m/rad`` times the rotation angle): its index, distance (m) and rotation angle (rad)."""
+        oTc = inv_pose(np.asarray(T, dtype=float))
+        dm = np.linalg.norm(self._ref_c - oTc[:3, 3], axis=1)
+        cos = (np.einsum("kij,ij->k", self._ref_R, oTc[:3, :3]) - 1.0) / 2.0
+        dr = np.arccos(np.clip(cos, -1.0, 1.0))
+        k = int(np.argmin(dm + 0.1 * dr))
+        return k, float(dm[k]), float(dr[k])
+
+    @property
+    def can_label(self) -> bool:
+        return True
+
+    def label(self, observation: dict[str, Array]) -> Array:
+        """The planner's action at a state it may not have reached (DAgger, :mod:`agents.learn.imitate`): follow
+        the current plan from its reference pose nearest the pose estimate (:meth:`nearest`), or, with no plan
+        yet or farther than ``replan_m`` / ``replan_rad`` from it, plan afresh from the estimate. The estimate is
+        that of the current features (use ``oracle_pose=True`` for the circle, whose pose has two branches)."""
+        obs = {k: np.asarray(v, dtype=float) for k, v in observation.items()}
+        T = self._pose(obs["achieved_goal"])
+        k = 0
+        if self._plan is not None:
+            k, dm, dr = self.nearest(T)
+        if self._plan is None or dm > self.replan_m or dr > self.replan_rad:
+            self._set_plan(T)
+            k = 0
+        return self.action_of(self._follow(k, T, obs))
 
     def policy_info(self) -> dict[str, Any]:
         p = self._plan

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import pickle
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -350,14 +351,31 @@ def test_existing_out_dir_is_never_overwritten_silently(tmp_path, capsys):
         train("sac", ENV, out=tmp_path / "fresh", resume=True)
 
 
-def test_shipped_suites_load():
-    from pathlib import Path
+def test_shipped_suites_are_the_cells_of_one_matrix(tmp_path, monkeypatch):
+    """Every shipped suite is a cell ``<env>-<robot>-<tier>`` of agents/suites/matrix.yaml, loadable by name, its
+    robot and scenario those its name says; every shipped starts file is some suite's; a malformed matrix is an error
+    naming the matrix and the key."""
+    from agents.bench import suites as S
 
-    root = Path(__file__).resolve().parent.parent / "agents" / "suites"
-    for name, env_id in [("pointsface-free-easy", ENV), ("circlepoint-free-easy", "vs_gym/CirclePoint-v2"),
-                         ("threespheres-free-easy", "vs_gym/ThreeSpheres-v2")]:
-        s = load_suite(root / f"{name}.yaml")
-        assert s.env_id == env_id and s.env_kwargs.get("robot") == "free" and s.episodes >= 20
+    names = S.available_suites()
+    used = set()
+    for name in names:
+        s = load_suite(name)
+        env, robot, *tier = name.split("-")
+        assert s.env_kwargs["robot"] == robot and s.env_id.lower().startswith(f"vs_gym/{env}")
+        base = tier[0]
+        if base in ("hard", "occluded", "wide"):
+            assert s.env_kwargs["scenario"] == f"{env}-{'hard' if base == 'wide' else base}"
+        assert s.tier_name == ("rendered" if tier[-1] == "rendered" else base)
+        if s.starts:
+            used.add(Path(s.starts).name)
+    assert used == {p.name for p in (S.SUITE_DIR / "starts").glob("*.json")}
+    assert {f"{e}-free-easy" for e in ("pointsface", "circlepoint", "threespheres")} <= set(names)
+    bad = tmp_path / "matrix.yaml"
+    bad.write_text("envs:\n  pointsface: {env_id: vs_gym/PointsFace-v2, suites: [free-nope]}\ncells: {}\n")
+    monkeypatch.setattr(S, "MATRIX", bad)
+    with pytest.raises(ValueError, match=r"matrix.yaml: envs.pointsface.suites: 'free-nope'"):
+        S.available_suites()
 
 
 @pytest.mark.parametrize("name", ["pointsface", "circlepoint", "threespheres"])

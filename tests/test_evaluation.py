@@ -14,7 +14,6 @@ from agents import cli
 from agents.bench.episodes import evaluate_policy, make_policy, policy_label, run_episode
 from agents.bench.metrics import EPISODE_FIELDS, EPISODE_TIMING_FIELDS
 from agents.bench.suites import (
-    SUITE_DIR,
     Suite,
     available_suites,
     load_suite,
@@ -221,8 +220,8 @@ def test_camera_path_axes_have_equal_scales():
 def test_seed_ranges_are_disjoint_and_every_shipped_suite_uses_suite_seeds():
     rs = sorted(RANGES.values(), key=lambda r: r.start)
     assert all(a.stop <= b.start for a, b in zip(rs, rs[1:]))
-    names = sorted(p.stem for p in SUITE_DIR.glob("*.yaml"))
-    assert names
+    names = available_suites()
+    assert len(names) == 29
     for name in names:
         s = load_suite(name)
         check_seed_range(s.seed, s.episodes, "suite")

@@ -8,6 +8,7 @@ import gymnasium as gym
 import numpy as np
 import yaml
 
+import baselines
 import vs_gym  # noqa: F401
 from agents.learn import imitate
 from agents.learn.zoo import load_agent, ship_agent
@@ -66,10 +67,35 @@ def test_dagger_labels_the_students_states_with_a_memoryless_teacher(tmp_path, c
     assert imitate.main(["--teacher", "nf", *base, "--out", str(plain)]) == 0
     assert not np.array_equal(np.load(plain / "data" / "iter_1.npz")["obs_observation"], d1["obs_observation"])
     capsys.readouterr()
-    assert imitate.main(["--teacher", "visibility-planner", "--dagger", "0.5", *base, "--out",
-                         str(tmp_path / "vp")]) == 2
+    assert imitate.main(["--teacher", "pbvs", "--dagger", "0.5", *base, "--out",  # its pose filter keeps state
+                         str(tmp_path / "pi")]) == 2
     assert "cannot label the student's states" in capsys.readouterr().err
-    assert not (tmp_path / "vp").exists()  # refused before anything is written
+    assert not (tmp_path / "pi").exists()  # refused before anything is written
+
+
+def test_the_planner_labels_states_off_its_path():
+    """visibility-planner's label(): on its own path the label is its action (its plan's reference at the nearest
+    point); a state pushed off the path is replanned from, and following the labels from there still reaches the
+    goal without an occlusion on the occluded tier's starts."""
+    env = gym.make("vs_gym/PointsFace-v2", robot="free", scenario="pointsface-occluded")
+    rng = np.random.default_rng(0)
+    for seed in range(3):
+        obs, info = env.reset(seed=seed)
+        own, follower = (baselines.make("visibility-planner", env) for _ in range(2))
+        for _ in range(5):  # along its own path the two agree
+            a = own.predict(obs)[0]
+            np.testing.assert_allclose(follower.label(obs), a, atol=1e-5)
+            obs, *_ = env.step(a)
+        plan = follower._plan
+        for _ in range(15):  # pushed off the path
+            obs, *_ = env.step(np.clip(follower.label(obs) + 0.5 * rng.standard_normal(6), -1, 1))
+        assert follower._plan is not plan  # replanned from where the pushes left it
+        done = False
+        while not done:
+            obs, _, term, trunc, info = env.step(follower.label(obs))
+            done = term or trunc
+        assert info["is_success"], (seed, info["termination_reason"])
+    env.close()
 
 
 def test_a_privileged_teacher_labels_the_robust_tier(tmp_path):

@@ -32,7 +32,8 @@ def unpacked_wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
         names = set(z.namelist())
         z.extractall(site)
     for required in ("vs_gym/scenarios/pointsface.yaml", "agents/configs/sac.yaml",
-                     "agents/suites/pointsface-free-easy.yaml", "agents/zoo/pointsface/free/sac.json",
+                     "agents/suites/matrix.yaml", "agents/suites/starts/pointsface-free-occluded.json",
+                     "agents/zoo/pointsface/free/sac.json",
                      "agents/zoo/pointsface/free/sac.safetensors", "agents/sweeps/sac-pointsface-free.yaml",
                      "agents/sweeps/tiny.yaml"):
         assert required in names, f"{required} missing from the wheel"

@@ -11,7 +11,6 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 import pytest
-import yaml
 
 import baselines
 import vs_gym
@@ -24,7 +23,9 @@ ENVS = {"pointsface": "vs_gym/PointsFace-v2", "circlepoint": "vs_gym/CirclePoint
 
 
 def _suite(name: str) -> dict:
-    return yaml.safe_load((SUITES / f"{name}.yaml").read_text())
+    from agents.bench.suites import suite_matrix
+
+    return suite_matrix()[name]
 
 
 def _starts(name: str) -> list[dict]:
@@ -48,7 +49,9 @@ def _outcomes(env: gym.Env, policy_name: str, resets: list[dict]) -> list[str]:
 
 
 def test_every_tier_suite_exists_for_every_env_and_robot() -> None:
-    names = {p.stem for p in SUITES.glob("*.yaml")}
+    from agents.bench.suites import available_suites
+
+    names = set(available_suites())
     for e in ENVS:
         for robot in ("free", "panda"):
             for tier in ("easy", "hard", "occluded"):

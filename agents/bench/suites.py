@@ -1,12 +1,13 @@
 """Evaluation suites: the suite type, its YAML loader and the starts files it may name.
 
-A suite (``agents/suites/*.yaml``) names ``env_id``, ``env_kwargs`` (which may name a ``scenario``) and either a
-seed range (``seed``, ``episodes``: the starts are the env's own samples after ``reset(seed=seed+i)``) or an explicit
-list of starts (``starts: file.json|file.npz``, relative to the suite file: 4x4 ``initial_pose`` matrices ``cTo``,
-optionally with ``goal_pose``). Either way episode ``i`` resets with ``seed + i`` and
-``options={"initial_pose": cTo}`` (plus ``goal_pose``), so every policy sees the same starts, and every episode
-record carries its ``initial_pose``: it can be replayed alone. :func:`agents.bench.episodes.evaluate_policy` is a pure
-function of (suite, policy): same inputs, same outputs (up to the measured compute time).
+A suite (a YAML file; the shipped ones are the cells of ``agents/suites/matrix.yaml``, :func:`suite_matrix`) names
+``env_id``, ``env_kwargs`` (which may name a ``scenario``) and either a seed range (``seed``, ``episodes``: the starts
+are the env's own samples after ``reset(seed=seed+i)``) or an explicit list of starts (``starts: file.json|file.npz``,
+relative to the suite file: 4x4 ``initial_pose`` matrices ``cTo``, optionally with ``goal_pose``). Either way episode
+``i`` resets with ``seed + i`` and ``options={"initial_pose": cTo}`` (plus ``goal_pose``), so every policy sees the
+same starts, and every episode record carries its ``initial_pose``: it can be replayed alone.
+:func:`agents.bench.episodes.evaluate_policy` is a pure function of (suite, policy): same inputs, same outputs (up to
+the measured compute time).
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from vs_gym.env import ROBOTS
 from vs_gym.geometry import as_rigid_pose
 from vs_gym.scenarios import ScenarioError, load_scenario
 
-#: suite YAMLs shipped with the package (agents/suites links to agents/suites in a checkout)
+#: the shipped suites' folder: their matrix (:data:`MATRIX`) and explicit starts (``starts/``)
 SUITE_DIR = Path(__file__).resolve().parents[1] / "suites"
 #: difficulty tiers, in leaderboard order; a suite's tier is its ``tier`` key, else the last ``-`` part of its name
 #: when that is a tier (``pointsface-free-hard``), else ``easy``
@@ -91,9 +92,66 @@ SUITE_KEYS = ("name", "description", "env_id", "env_kwargs", "seed", "episodes",
               "env_wrapper")
 
 
+#: the shipped suites' matrix (env x robot x tier; :func:`suite_matrix`)
+MATRIX = SUITE_DIR / "matrix.yaml"
+MATRIX_KEYS = ("defaults", "cells", "rendered", "envs")
+ENV_KEYS = ("env_id", "title", "suites", "override")
+
+
+def _fill(value: Any, fields: dict[str, str]) -> Any:
+    """``value`` with ``{env}``, ``{title}``, ``{base}`` filled in its strings (mappings and lists recursed)."""
+    if isinstance(value, str):
+        return value.format(**fields)
+    if isinstance(value, dict):
+        return {k: _fill(v, fields) for k, v in value.items()}
+    if isinstance(value, list):
+        return [_fill(v, fields) for v in value]
+    return value
+
+
+@functools.lru_cache(maxsize=4)
+def _matrix(path: str, mtime_ns: int) -> dict[str, dict[str, Any]]:
+    where = f"suite matrix {path}"
+    _, data = read_mapping(path, SUITE_DIR, "suite matrix", "suite matrix", MATRIX_KEYS, lambda: [],
+                           ", ".join(MATRIX_KEYS))
+    defaults, cells, rendered = data.get("defaults") or {}, data.get("cells") or {}, data.get("rendered") or {}
+    out: dict[str, dict[str, Any]] = {}
+    for env, spec in (data.get("envs") or {}).items():
+        if not isinstance(spec, dict) or set(spec) - set(ENV_KEYS):
+            raise ValueError(f"{where}: envs.{env} must be a mapping with keys {list(ENV_KEYS)}")
+        override = spec.get("override") or {}
+        unknown = sorted(set(override) - set(cells))
+        if unknown:
+            raise ValueError(f"{where}: envs.{env}.override names cells {unknown} not in cells {sorted(cells)}")
+        fields = {"env": env, "title": str(spec.get("title", env))}
+        for cell in spec.get("suites") or []:
+            base, _, variant = str(cell).partition("-rendered")
+            if base not in cells or variant:
+                raise ValueError(f"{where}: envs.{env}.suites: {cell!r} is not a cell of {sorted(cells)} (or "
+                                 "CELL-rendered)")
+            entry = {"env_id": spec.get("env_id"), **_fill({**cells[base], **override.get(base, {})}, fields)}
+            if entry.get("starts") is None:
+                entry.pop("starts", None)
+                entry.setdefault("episodes", defaults.get("episodes"))
+            entry.setdefault("seed", defaults.get("seed"))
+            if cell != base:
+                extra = _fill(rendered, {**fields, "base": entry.get("description", "")})
+                entry = {**entry, **extra, "env_kwargs": {**entry.get("env_kwargs", {}),
+                                                          **extra.get("env_kwargs", {})}}
+            name = f"{env}-{cell}"
+            out[name] = {"name": name, **entry}
+    return out
+
+
+def suite_matrix() -> dict[str, dict[str, Any]]:
+    """The shipped suites (:data:`MATRIX`): name -> its mapping, with the keys of a suite YAML (``starts``
+    relative to :data:`SUITE_DIR`); ValueError naming the matrix file and key on a malformed matrix."""
+    return _matrix(str(MATRIX), MATRIX.stat().st_mtime_ns)
+
+
 def available_suites() -> list[str]:
-    """Names of the shipped suites (:data:`SUITE_DIR`)."""
-    return sorted(q.stem for q in SUITE_DIR.glob("*.yaml"))
+    """Names of the shipped suites (:data:`MATRIX`)."""
+    return sorted(suite_matrix())
 
 
 def check_name(name: str, what: str = "suite name") -> str:
@@ -105,13 +163,16 @@ def check_name(name: str, what: str = "suite name") -> str:
 
 
 def load_suite(path: str | Path) -> Suite:
-    """Read and validate a suite YAML, or a shipped suite by name (:data:`SUITE_DIR`): FileNotFoundError (naming
+    """Read and validate a suite YAML, or a shipped suite by name (:data:`MATRIX`): FileNotFoundError (naming
     the shipped suites) when there is no such file or its starts file is missing, ValueError (ScenarioError for a
     bad scenario) with the file name and the key on any other problem."""
 
-    # a shipped suite by name (e.g. "pointsface-free-easy") or a path
-    path, data = read_mapping(path, SUITE_DIR, "suite", "suite file", sorted(SUITE_KEYS), available_suites,
-                              "env_id, env_kwargs, seed, episodes")
+    # a shipped suite by name (e.g. "pointsface-free-easy": a cell of the matrix) or a path
+    if isinstance(path, str) and not Path(path).is_file() and path in suite_matrix():
+        path, data = MATRIX, dict(suite_matrix()[path])
+    else:
+        path, data = read_mapping(path, SUITE_DIR, "suite", "suite file", sorted(SUITE_KEYS), available_suites,
+                                  "env_id, env_kwargs, seed, episodes")
 
     env_id = data.get("env_id")
     if not isinstance(env_id, str) or env_id not in gym.registry:

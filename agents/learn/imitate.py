@@ -9,10 +9,11 @@ them. Iteration ``k`` uses ``noise[k]`` and adds its episodes to the data of all
 (an SB3 PPO policy from ``agents/configs/<algo>.yaml``'s entry for the env, action map included) is fitted to all
 of it (mean-squared error of its deterministic action) and scored alone on the tier's validation split.
 
-With ``--dagger BETA`` and a memoryless teacher (:attr:`baselines.base.BasePolicy.memoryless`: NF, IBVS), iteration
-``k`` acts with the student at each step with probability ``1 - BETA**k`` and labels every state it visits with
-the teacher (DAgger: Ross, Gordon and Bagnell, AISTATS 2011), so the data follows the student's own mistakes;
-planners (a plan made at the first step) can only drive their own episodes.
+With ``--dagger BETA`` and a teacher that can label any state (:attr:`baselines.base.BasePolicy.can_label`: the
+memoryless NF and IBVS, and ``visibility-planner``, which follows its plan from the nearest path point and replans
+off it), iteration ``k`` acts with the student at each step with probability ``1 - BETA**k`` and labels every state
+it visits with the teacher (DAgger: Ross, Gordon and Bagnell, AISTATS 2011), so the data follows the student's own
+mistakes; planned IBVS (a time-indexed image path) can only drive its own episodes.
 
 The label is the teacher's action in the student's action space: through the agent's action map
 (:class:`agents.learn.wrappers.ErrorScaledAction`, :meth:`~agents.learn.wrappers.ErrorScaledAction.inverse`), so the
@@ -69,9 +70,10 @@ def collect(env: gym.Env, action_map: gym.Wrapper, teacher: str, seeds: Sequence
             rng: np.random.Generator, student: Any = None, beta: float = 1.0,
             teacher_kwargs: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
     """Episodes on ``env`` (reset with each seed), each step's action the teacher's (probability ``beta``) or the
-    ``student``'s (a DAgger iteration: the teacher must be :attr:`~baselines.base.BasePolicy.memoryless` and
-    labels the state afresh), perturbed by ``noise`` (student action space): the observations, the labels
-    (:meth:`ErrorScaledAction.inverse` of the teacher's action) and the success rate of the executed actions."""
+    ``student``'s (a DAgger iteration: the teacher must :attr:`~baselines.base.BasePolicy.can_label`; it
+    labels every state with :meth:`~baselines.base.BasePolicy.label`), perturbed by ``noise`` (student action
+    space): the observations, the labels (:meth:`ErrorScaledAction.inverse` of the teacher's action) and the
+    success rate of the executed actions."""
     obs_l: list[dict[str, np.ndarray]] = []
     labels: list[np.ndarray] = []
     succ = []
@@ -81,10 +83,8 @@ def collect(env: gym.Env, action_map: gym.Wrapper, teacher: str, seeds: Sequence
         policy.observe_info(info)
         done = False
         while not done:
-            if student is not None:
-                policy.reset()  # memoryless: a fresh label of this state
-                policy.observe_info(info)  # (an oracle teacher reads the true pose from it)
-            a, _ = policy.predict(obs)
+            # DAgger: the teacher labels a state the student may have led to (BasePolicy.label)
+            a = policy.label(obs) if student is not None else policy.predict(obs)[0]
             label = action_map.inverse(a, obs)
             obs_l.append(obs)
             labels.append(label)
@@ -147,9 +147,10 @@ def run(cfg: dict[str, Any], noise: Sequence[float], out: Path, threads: int = 1
     action_map = maps[0][0](env, **maps[0][1])
     val_env = make_env(cfg["env_id"], kw, maps, task_wrappers=split.task_wrappers(validation=True))
     teacher = baselines.make(cfg["teacher"], env, **(cfg.get("teacher_kwargs") or {}))  # bad options fail here
-    if cfg.get("dagger") and not teacher.memoryless:
+    if cfg.get("dagger") and not teacher.can_label:
         raise ValueError(f"teacher {cfg['teacher']!r} keeps state (a plan or a filter): it cannot label the "
-                         "student's states (DAgger); use --dagger with a memoryless teacher, e.g. nf or ibvs")
+                         "student's states (DAgger); use --dagger with a teacher that can, e.g. nf, ibvs or "
+                         "visibility-planner")
     policy, kwargs = build_model_kwargs(cfg["algo"], hp, env, env.action_space.shape[0])
     kwargs = {"policy_kwargs": kwargs.get("policy_kwargs") or {}}  # the network; the RL settings do not apply
     from stable_baselines3.common.vec_env import DummyVecEnv
@@ -250,8 +251,8 @@ def main(argv: Sequence[str] | None = None, prog: str | None = None) -> int:
     p.add_argument("--episodes", type=int, default=200, help="teacher episodes per iteration")
     p.add_argument("--dagger", type=float, default=0.0, metavar="BETA",
                    help="DAgger (Ross, Gordon and Bagnell, AISTATS 2011): iteration k acts with the student at "
-                        "each step with probability 1 - BETA**k and labels every state with a memoryless teacher "
-                        "(default 0: teacher-driven episodes only, DART)")
+                        "each step with probability 1 - BETA**k and labels every state with a teacher that can (nf, "
+                        "ibvs, visibility-planner) (default 0: teacher-driven episodes only, DART)")
     p.add_argument("--epochs", type=int, default=30)
     p.add_argument("--batch-size", type=int, default=256)
     p.add_argument("--lr", type=float, default=0.001)

@@ -1,8 +1,8 @@
 """Training splits: what ``vs-gym train --tier T`` trains on (docs/agents.md, "Training protocol").
 
-A tier's training split is its suite (``agents/suites/<env>-<robot>-<tier>.yaml``) with the suite's starts
-replaced by starts from the same distribution or the same selection procedure, drawn from the training seed range
-(:data:`agents.seeds.TRAINING`), never a suite's:
+A tier's training split is its suite (``<env>-<robot>-<tier>``, a cell of ``agents/suites/matrix.yaml``) with the
+suite's starts replaced by starts from the same distribution or the same selection procedure, drawn from the training
+seed range (:data:`agents.seeds.TRAINING`), never a suite's:
 
 * a **seeded** suite (easy, robust, PointsFace hard, the Panda's occluded): the same env kwargs and ``env_wrapper``;
   the training envs reset with the training seeds ``S + i`` (``vs-gym train --seed S``), so their starts are the
@@ -96,16 +96,17 @@ def train_split(env_id: str, tier: str = DEFAULT_TIER, robot: str = "free") -> T
     """The training split of ``tier`` for ``env_id`` and ``robot`` (module docstring). ValueError for an unknown
     tier or a tier without a suite for this robot; FileNotFoundError (naming the command that writes it) for a
     missing pool."""
-    from agents.bench.suites import SUITE_DIR, load_suite
+    from agents.bench.suites import available_suites, load_suite
     from agents.learn.zoo import env_short
 
     check_tier(tier)
     name = f"{env_short(env_id)}-{robot}-{tier}"
     if tier == DEFAULT_TIER:  # the scenario's own seeded starts, whatever the kwargs (vs-gym train as before)
         return TrainSplit(tier=tier, suite=name, env_id=env_id, env_kwargs={})
-    if not (SUITE_DIR / f"{name}.yaml").is_file():
-        have = sorted(p.stem.rsplit("-", 1)[-1] for p in SUITE_DIR.glob(f"{env_short(env_id)}-{robot}-*.yaml")
-                      if p.stem.rsplit("-", 1)[-1] in TRAIN_TIERS)
+    shipped = available_suites()
+    if name not in shipped:
+        prefix = f"{env_short(env_id)}-{robot}-"
+        have = sorted(n[len(prefix):] for n in shipped if n.startswith(prefix) and n[len(prefix):] in TRAIN_TIERS)
         raise ValueError(f"--tier {tier}: no suite {name} to train for ({env_id}, robot {robot}); tiers with one: "
                          f"{', '.join(have) or 'none'}")
     suite = load_suite(name)

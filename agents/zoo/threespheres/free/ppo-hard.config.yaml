@@ -13,28 +13,26 @@ split:
 env_kwargs:
   robot: free
   scenario: threespheres-hard
-seed: 0
+seed: 1
 imitation:
   algo: ppo
   env_id: vs_gym/ThreeSpheres-v2
   tier: hard
-  teacher: ibvs
+  teacher: visibility-planner
+  teacher_kwargs: {}
   env_kwargs: {}
   config: agents/configs/ppo-imitate.yaml
-  episodes: 200
+  episodes: 300
   epochs: 30
   batch_size: 256
   lr: 0.001
   validation_episodes: 25
-  seed: 0
-  dagger: 0.5
+  seed: 1
+  dagger: 0.0
   noise:
   - 0.0
   - 0.05
-  - 0.05
-  - 0.05
-  - 0.05
-  - 0.05
+  - 0.1
 hyperparams:
   policy: agents.learn.policies.PPOErrorPolicy
   n_timesteps: 1000000

@@ -1,8 +1,0 @@
-# Easy tier on the eye-in-hand Panda: the scenario's own starts, reachable by the arm (IK, joint limits) without
-# collision; the table, the target and the obstacles are collision bodies.
-name: threespheres-panda-easy
-description: ThreeSpheres, Panda arm, 50 seeded reachable starts from the scenario's initial ranges.
-env_id: vs_gym/ThreeSpheres-v2
-env_kwargs: {robot: panda}
-seed: 1000
-episodes: 50
