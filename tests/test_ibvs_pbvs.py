@@ -206,11 +206,13 @@ def test_pbvs_law_gives_a_straight_camera_path(off, gain):
 def test_pinv_solve_equals_pseudo_inverse(env_id, off, seed):
     """The fast L^+ e (Cholesky normal equations) = pinv(L) e, also at the rank-4 CirclePoint goal (SVD fallback).
 
-    Where a singular value lies between rounding level and ``1e-9 sigma_max`` (a pose within ~1e-9 m of the rank-4
-    CirclePoint goal) the pseudo-inverse is not determined by the data: two backward-stable SVDs disagree there by
-    ``eps / (sigma / sigma_max)`` relative, and near ``eps`` they truncate differently (numpy's pinv cuts at 1e-15,
-    lstsq at ``max(M, N) eps``). Those poses are skipped; the exact goal (rounding-level singular values, truncated
-    by both) and every pose farther out are compared.
+    Where a singular value lies below ``1e-9 sigma_max`` at a pose other than the goal (within ~1e-9 m of the
+    rank-4 CirclePoint goal) the pseudo-inverse is not determined by the data: two backward-stable SVDs disagree
+    there by ``eps / (sigma / sigma_max)`` relative, and at rounding level they even disagree on the singular value
+    itself, so one truncates it (numpy's pinv cuts at 1e-15, lstsq at ``max(M, N) eps``) and the other inverts it
+    (CI found such a pose 5e-14 m from the goal, whose smallest singular value the two SVDs put on either side of
+    the cut). Those poses are skipped; the exact goal (exact zeros, truncated by both) and every pose farther out
+    are compared.
     """
     sc = SCENARIOS[env_id]
     fs = make_feature_set(sc.target)
@@ -218,8 +220,7 @@ def test_pinv_solve_equals_pseudo_inverse(env_id, off, seed):
     for cTo in (start_pose(sc.goal_pose, *off), sc.goal_pose):
         L = fs.interaction(cTo)
         sv = np.linalg.svd(L, compute_uv=False)
-        if np.any((sv > 1e-16 * sv[0]) & (sv < 1e-9 * sv[0])):
-            assert cTo is not sc.goal_pose  # the goal itself is always compared
+        if cTo is not sc.goal_pose and np.any(sv < 1e-9 * sv[0]):
             continue  # numerically undetermined pseudo-inverse (see the docstring)
         want = np.linalg.pinv(L) @ e
         assert np.linalg.norm(pinv_solve(L, e) - want) <= 1e-6 * np.linalg.norm(want) + 1e-10  # normwise
