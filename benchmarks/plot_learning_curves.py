@@ -22,7 +22,8 @@ from agents.learn import curves  # noqa: E402
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--csv", default=str(curves.DEFAULT_CSV))
-    p.add_argument("--out", default="benchmarks/figures/learning_curves.png")
+    p.add_argument("--out", default="results/figures/learning_curves.png",
+                   help="the PNG (default under results/; the tracked one: benchmarks/figures/learning_curves.png)")
     p.add_argument("--reps", type=int, default=2000, help="bootstrap resamples")
     a = p.parse_args(argv)
     rows = curves.read_csv(a.csv)

@@ -239,7 +239,8 @@ def plot_potentials(env: gym.Env, runs: dict[str, Run], policy: baselines.BasePo
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "figures")
+    ap.add_argument("--out", type=Path, default=Path("results") / "figures",
+                    help="folder of the PNGs (default results/figures; the tracked ones: --out benchmarks/figures)")
     ap.add_argument("--horizon", type=float, default=60.0, help="numpy-plant horizon (s)")
     ap.add_argument("--no-figures", action="store_true")
     ap.add_argument("--timing-steps", type=int, default=3000, help="predict() calls timed")

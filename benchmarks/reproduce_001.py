@@ -231,7 +231,8 @@ def time_planning(env: gym.Env, policy: baselines.BasePolicy, initial_pose: np.n
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--out", type=Path, default=Path(__file__).resolve().parent / "figures")
+    ap.add_argument("--out", type=Path, default=Path("results") / "figures",
+                    help="folder of the PNGs (default results/figures; the tracked ones: --out benchmarks/figures)")
     ap.add_argument("--episodes", type=int, default=20, help="random starts per env")
     ap.add_argument("--repeats", type=int, default=5, help="repeats of the planning-time measurement")
     ap.add_argument("--no-figures", action="store_true")

@@ -16,7 +16,7 @@ from vs_gym.obstacles import Obstacle
 from vs_gym.samplers import StartSampler, make_sampler
 from vs_gym.targets import CircleTarget, PointsTarget, SpheresTarget, Target
 
-# ``vs_gym/scenarios`` links to ``vs_gym/scenarios`` in a checkout and holds a copy in an installed wheel.
+# the scenario YAMLs ship inside the package (package data), in a checkout and in an installed wheel alike.
 SCENARIO_DIR = Path(__file__).resolve().parent / "scenarios"
 #: consecutive steps inside ``success_threshold_px`` that count as success (success test v1): a camera crossing the
 #: goal at half the speed limit along one axis stays inside 2 px for at most 3 steps (``tests/test_success.py``)

@@ -26,6 +26,8 @@ BOARD_LABEL = "leaderboard"
 COLUMNS = (
     ("success %", "success_pct", 1),
     ("precise success %", "precise_success_pct", 1),
+    ("success % (first 20)", "success_first20_pct", 1),
+    ("precise % (first 20)", "precise_success_first20_pct", 1),
     ("FOV-loss %", "fov_pct", 1),
     ("occlusion %", "occlusion_pct", 1),
     ("self-occlusion %", "self_occlusion_pct", 1),
@@ -48,10 +50,12 @@ def _fmt(v: Any, d: int) -> str:
     return "-" if v is None else f"{float(v):.{d}f}"
 
 
-COLUMN_NOTE = ("Rates over all episodes; time to success (steps x dt, the success hold included) and path ratio "
-               "(camera path / straight line) are medians over successes; final errors (pose: camera-centre "
-               "distance and rotation angle to the goal pose; features: px) are medians over all episodes; step time "
-               "is the mean policy compute time.")
+COLUMN_NOTE = ("Rates over all episodes (the first-20 columns: over the suite's first 20 starts); time to success "
+               "(steps x dt, the success hold included) and path ratio (camera path / straight line) are medians "
+               "over successes; final errors (pose: camera-centre distance and rotation angle to the goal pose; "
+               "features: px) are medians over all episodes; first step (planning): the median over episodes of the "
+               "policy's compute time at the first step; step time: the median policy compute time over every later "
+               "step.")
 
 
 def table_rows(results: list[dict[str, Any]], first: str = "policy") -> list[str]:

@@ -337,10 +337,13 @@ _ENV_SHORT = {"vs_gym/PointsFace-v2": "PointsFace", "vs_gym/CirclePoint-v2": "Ci
 
 
 def _cell(summary: dict[str, Any]) -> str:
-    """``success % (median final pose error mm / deg)``."""
+    """``success % / precise success % (median final pose error mm / deg)`` (precise: a success that ends within
+    :data:`agents.bench.metrics.PRECISE_POSE_M` and ``PRECISE_POSE_DEG`` of the goal pose)."""
     mm, deg = summary.get("median_final_pose_error_mm"), summary.get("median_final_pose_error_deg")
     err = "" if mm is None or deg is None else f" ({mm:.1f} mm / {deg:.1f}°)"
-    return f"{summary['success_pct']:.0f}{err}"
+    precise = summary.get("precise_success_pct")
+    both = f"{summary['success_pct']:.0f}" + ("" if precise is None else f" / {precise:.0f}")
+    return both + err
 
 
 def _tier_label(s: Suite) -> str:
@@ -353,7 +356,7 @@ def _tier_label(s: Suite) -> str:
 
 def summary_markdown(board: Board) -> str:
     """The headline: one table per robot (and one for rendered features), rows policies, columns suites, cells
-    ``success % (median final pose error)``; every number is the per-suite tables'."""
+    ``success % / precise success % (median final pose error)``; every number is the per-suite tables'."""
     groups: dict[str, list[SuiteRun]] = {}
     for r in board.runs:
         if r.suite.tier_name == "rendered":
@@ -361,7 +364,8 @@ def summary_markdown(board: Board) -> str:
         else:
             key = "free camera" if r.suite.robot == "free" else "Panda arm"
         groups.setdefault(key, []).append(r)
-    lines = ["Success % (median final pose error: camera-centre distance / rotation to the goal pose), "
+    lines = ["Success % / precise success % (a success ending within 5 mm and 1° of the goal pose), then the "
+             "median final pose error (camera-centre distance / rotation to the goal pose), "
              f"from `{board.command}`. A `-` is a policy that does not apply (or did not run)."]
     order = {t: i for i, t in enumerate(TIERS)}
     for key in sorted(groups, key=lambda k: ("rendered" in k, "Panda" in k)):
@@ -414,7 +418,9 @@ TIER_RULES = {
             "seeded starts of the wide scenario `<env>-hard` in seed order; kept when seed 001's optimised straight "
             "plan is certified (g* > 0), 30 of 50 where the plan with b = 0 leaves the image and 20 where it does "
             "not, the paper's set-up first; ThreeSpheres also drops candidates where a ball hides another along the "
-            "planned path (those belong to the occluded tier). The unselected candidates are the `wide` tier.",
+            "planned path (those belong to the occluded tier). The `wide` tier is the first 50 of the same "
+            "candidates with no selection (so it shares many starts with the hard tier: the kept ones among its "
+            "first 50).",
     "occluded": "`python3 benchmarks/select_occluded_starts.py`: one cube per scene beside the goal view's lines of "
                 "sight; seeded candidate camera poses pointed at the target beyond and around the cube's shadow; "
                 "kept when the start is valid, the visibility planner certifies a path from the true pose "
@@ -539,7 +545,7 @@ def _split(items: list[str] | None) -> list[str] | None:
 
 def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
     p = subparsers.add_parser(
-        "leaderboard", help="rerun the suites with every applicable policy; write docs/leaderboard.md",
+        "leaderboard", help="rerun the suites with every applicable policy; write OUT/leaderboard.md (--out)",
         description="Rerun the shipped suites (or --suites) with every applicable policy (or --policies) and write "
                     "<out>/leaderboard.md and <out>/figures/leaderboard/; prints the page.")
     p.add_argument("--suites", nargs="+", default=None, metavar="SUITE",

@@ -45,18 +45,34 @@ def _median(xs: list[float]) -> float | None:
     return float(np.median(xs)) if xs else None
 
 
+#: the targets of the benchmark hold on a whole suite and on its first this-many starts (a shorter run's figure)
+FIRST_STARTS = 20
+
+
+def is_precise(e: dict[str, Any]) -> bool:
+    """A success that ends within :data:`PRECISE_POSE_M` and :data:`PRECISE_POSE_DEG` of the goal pose."""
+    return bool(e["success"]) and e["final_pose_error_m"] <= PRECISE_POSE_M \
+        and math.degrees(e["final_pose_error_rad"]) <= PRECISE_POSE_DEG
+
+
+def _rate(episodes: list[dict[str, Any]], hit: Any) -> float:
+    return 100.0 * sum(bool(hit(e)) for e in episodes) / len(episodes) if episodes else 0.0
+
+
 def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
-    """Leaderboard numbers of a list of episode metrics (rates in percent)."""
+    """Leaderboard numbers of a list of episode metrics (rates in percent; ``*_first20_pct``: over the first
+    :data:`FIRST_STARTS` episodes, the suite's first starts, where the run has more)."""
     n = len(episodes)
     pct = lambda k: 100.0 * sum(e["outcome"] == k for e in episodes) / n if n else 0.0  # noqa: E731
     succ = [e for e in episodes if e["success"]]
-    precise = [e for e in succ if e["final_pose_error_m"] <= PRECISE_POSE_M
-               and math.degrees(e["final_pose_error_rad"]) <= PRECISE_POSE_DEG]
+    first = sorted(episodes, key=lambda e: e.get("episode", 0))[:FIRST_STARTS]
     later = [t for e in episodes for t in e.get("step_times_ms", ())]
     return {
         "episodes": n,
         **{f"{k}_pct": pct(k) for k in OUTCOMES},
-        "precise_success_pct": 100.0 * len(precise) / n if n else 0.0,
+        "precise_success_pct": _rate(episodes, is_precise),
+        "success_first20_pct": _rate(first, lambda e: e["success"]),
+        "precise_success_first20_pct": _rate(first, is_precise),
         "median_steps_success": _median([e["steps"] for e in succ]),
         "median_time_to_success_s": _median([e["time_to_success_s"] for e in succ]),
         "median_final_error_px": _median([e["final_error_px"] for e in episodes]),

@@ -62,7 +62,7 @@ from agents.seeds import VALIDATION
 from vs_gym.env import failure_mask
 from vs_gym.vector_env import unbatchable
 
-#: hyperparameter YAMLs shipped with the package (agents/configs links to agents/configs in a checkout)
+#: hyperparameter YAMLs shipped with the package (package data: the same folder in a checkout and an installed wheel)
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
 #: Zoo keys handled here (everything else goes to the algorithm's constructor)
 SPECIAL_KEYS = ("n_timesteps", "policy", "normalize", "n_envs", "env_kwargs", "env_wrapper", "noise_type",

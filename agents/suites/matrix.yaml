@@ -57,10 +57,10 @@ cells:
     env_kwargs: {robot: panda, scenario: "{env}-hard"}
     starts: "starts/{env}-panda-hard.json"
     description: "{title}, Panda arm, 50 planner-selected reachable starts."
-  # the posts of <env>-occluded are collision bodies for the arm and the camera; seeded, no certificate
+  # the cube of <env>-occluded is a collision body for the arm and the camera; seeded, no certificate
   panda-occluded:
     env_kwargs: {robot: panda, scenario: "{env}-occluded"}
-    description: "{title}, Panda arm, 50 seeded reachable starts with posts between camera and target (uncertified, no certificate covers the arm)."
+    description: "{title}, Panda arm, 50 seeded reachable starts with a cube between camera and target (uncertified, no certificate covers the arm)."
 
 # `<cell>-rendered`: the base cell's starts (same seeds or file) with features measured from the rendered image
 rendered:

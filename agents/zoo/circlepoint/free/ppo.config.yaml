@@ -11,14 +11,31 @@ split:
 env_kwargs:
   robot: free
 seed: 0
-run:
-  eval_freq: 10000
-  eval_episodes: 20
-  save_freq: 10000
-  vec: auto
+imitation:
+  algo: ppo
+  env_id: vs_gym/CirclePoint-v2
+  tier: easy
+  teacher: ibvs
+  teacher_kwargs: {}
+  env_kwargs: {}
+  config: agents/configs/ppo-imitate-zoom.yaml
+  episodes: 300
+  epochs: 30
+  batch_size: 256
+  lr: 0.001
+  validation_episodes: 25
+  seed: 0
+  dagger: 0.5
+  noise:
+  - 0.0
+  - 0.02
+  - 0.02
+  - 0.02
+  - 0.02
+  - 0.02
 hyperparams:
   policy: agents.learn.policies.PPOErrorPolicy
-  n_timesteps: 2500000
+  n_timesteps: 1000000
   n_envs: 64
   normalize: false
   n_steps: 64
@@ -29,8 +46,8 @@ hyperparams:
   learning_rate: 0.0003
   clip_range: 0.2
   ent_coef: 0.0
-  policy_kwargs: dict(net_arch=[64, 64], activation_fn=nn.Tanh, log_std_init=-1.0,
-    features_extractor_kwargs=dict(env_id='vs_gym/CirclePoint-v2'))
+  policy_kwargs: dict(net_arch=[256, 256], activation_fn=nn.Tanh, log_std_init=-1.0,
+    features_extractor_kwargs=dict(env_id='vs_gym/CirclePoint-v2', zoom_px=0.05))
   env_wrapper:
   - agents.learn.train.ShapedReward:
       scale_px: 100.0
@@ -46,8 +63,3 @@ hyperparams:
   - agents.learn.wrappers.ErrorScaledAction:
       ref_px: 5.0
       floor: 0.005
-versions:
-  vs_gym: 0.1.0
-  stable_baselines3: 2.9.2
-  torch: 2.13.0+cpu
-  python: 3.11.7

@@ -5,8 +5,8 @@ split:
   tier: occluded
   suite: pointsface-free-occluded
   starts: pool
-  train_starts: configs/splits/starts/pointsface-free-occluded-train.json
-  validation_starts: configs/splits/starts/pointsface-free-occluded-validation.json
+  train_starts: agents/splits/starts/pointsface-free-occluded-train.json
+  validation_starts: agents/splits/starts/pointsface-free-occluded-validation.json
   env_kwargs:
     robot: free
     scenario: pointsface-occluded
@@ -14,25 +14,29 @@ env_kwargs:
   robot: free
   scenario: pointsface-occluded
   obstacle_obs: true
-seed: 1
+seed: 0
 imitation:
   algo: ppo
   env_id: vs_gym/PointsFace-v2
   tier: occluded
   teacher: visibility-planner
+  teacher_kwargs: {}
   env_kwargs:
     obstacle_obs: true
-  config: configs/agents/ppo-imitate.yaml
+  config: agents/configs/ppo-imitate.yaml
   episodes: 300
   epochs: 30
   batch_size: 256
   lr: 0.001
   validation_episodes: 25
-  seed: 1
+  seed: 0
+  dagger: 0.5
   noise:
   - 0.0
-  - 0.05
-  - 0.1
+  - 0.02
+  - 0.02
+  - 0.02
+  - 0.02
 hyperparams:
   policy: agents.learn.policies.PPOErrorPolicy
   n_timesteps: 1000000
