@@ -263,3 +263,22 @@ def test_precise_success_and_the_two_timing_figures() -> None:
     s = summarize(eps)
     assert s["success_pct"] == 75.0 and s["precise_success_pct"] == 25.0
     assert s["planning_time_ms"] == 35.0 and s["median_step_time_ms"] == 3.5  # pooled over the later steps
+
+
+def test_first_20_figures_count_the_suites_first_starts_whatever_the_record_order() -> None:
+    from agents.bench.metrics import FIRST_STARTS, summarize
+
+    def ep(i: int, success: bool) -> dict:
+        return {"episode": i, "outcome": "success" if success else "timeout", "success": success, "steps": 10,
+                "time_to_success_s": 1.0 if success else None, "final_error_px": 1.0,
+                "final_pose_error_m": 0.001, "final_pose_error_rad": 0.001, "path_ratio": 1.0, "step_time_ms": 1.0,
+                "min_fov_margin_px": 10.0, "first_step_time_ms": 1.0, "step_times_ms": [1.0]}
+
+    # 50 starts: the first 20 hold 15 successes, the last 30 hold 30; records arrive in reverse order (as a parallel
+    # backend may return them)
+    eps = [ep(i, i >= 5) for i in range(50)][::-1]
+    s = summarize(eps)
+    assert FIRST_STARTS == 20 and s["success_pct"] == 90.0
+    assert s["success_first20_pct"] == 75.0 and s["precise_success_first20_pct"] == 75.0
+    short = summarize(eps[-10:])  # a run shorter than 20 starts: its figure is its whole run's
+    assert short["success_first20_pct"] == short["success_pct"] == 50.0
