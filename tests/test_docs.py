@@ -282,3 +282,13 @@ def test_the_readme_headline_is_the_leaderboard_page_summary() -> None:
     summary = page[page.index("## Summary") + len("## Summary"):]
     summary = summary[:summary.index("\n## ")].strip()
     assert block.split("\n\nAll tables and figures:")[0].strip() == summary
+
+
+def test_the_readme_is_a_front_page() -> None:
+    """The README stays a front page: about 200 lines, no run dates, commit hashes or session words (history lives
+    in CHANGELOG.md, measurements in generated docs/ pages)."""
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 210
+    assert not re.search(r"\b20\d\d-\d\d-\d\d\b", text), "a date in the README"
+    assert not re.search(r"\b[0-9a-f]{7,40}\b", text.replace("0x", "")), "a commit hash in the README"
+    assert not re.search(r"\b(this round|this session|last session|round \d+|session \d+)\b", text, re.I)
