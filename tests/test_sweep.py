@@ -80,3 +80,18 @@ def test_bad_sweep_configs_are_refused_before_anything_runs(tmp_path, capsys, ch
 def test_missing_sweep_config_names_the_shipped_ones(tmp_path, capsys):
     assert cli.main(["sweep", "--config", "nope", "--out", str(tmp_path / "o")]) == 2
     assert "tiny" in capsys.readouterr().err
+
+
+def test_the_budget_flag_sets_every_trials_steps_and_names_them(tmp_path, capsys):
+    """``vs-gym sweep -n N``: the budget of a sweep whose config sets none; the trial names carry it (another budget
+    trains into other folders); refused, before anything is written, where the config sets one or N is not
+    positive."""
+    free = config(tmp_path, n_timesteps=None)
+    assert [t.n_timesteps for t in load_sweep(free).trials] == [None] * 4
+    trials = load_sweep(free, n_timesteps=60).trials
+    assert [t.n_timesteps for t in trials] == [60] * 4 and all("-n60-" in t.name for t in trials)
+    out = tmp_path / "sw"
+    assert cli.main(["sweep", "--config", "tiny", "-n", "60", "--out", str(out)]) == 2
+    assert "sets n_timesteps (120)" in capsys.readouterr().err and not out.exists()
+    assert cli.main(["sweep", "--config", str(free), "--n-timesteps", "0", "--out", str(out)]) == 2
+    assert "--n-timesteps must be a positive integer" in capsys.readouterr().err and not out.exists()

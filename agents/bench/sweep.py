@@ -98,12 +98,20 @@ def _pos_int(v: Any, what: str, zero: bool = False) -> int:
     return v
 
 
-def load_sweep(path: str | Path) -> Sweep:
+def load_sweep(path: str | Path, n_timesteps: int | None = None) -> Sweep:
     """Read and validate a sweep config (or a shipped sweep by name): every problem, unknown keys included, is a
-    ValueError naming the file and key, raised before anything runs."""
+    ValueError naming the file and key, raised before anything runs. ``n_timesteps`` (``vs-gym sweep
+    --n-timesteps``): the budget of every trial of a config that sets none (its trial names then carry it, so
+    another budget trains into other trial folders); refused where the config sets ``n_timesteps`` itself."""
 
     path, data = read_mapping(path, SWEEP_DIR, "sweep", "sweep config", SWEEP_KEYS, available_sweeps,
                               "algo, env, seed, ...")
+    if n_timesteps is not None:
+        _pos_int(n_timesteps, "--n-timesteps")
+        if data.get("n_timesteps") is not None:
+            raise ValueError(f"sweep {path} sets n_timesteps ({data['n_timesteps']!r}); --n-timesteps applies only "
+                             "to a sweep that does not")
+        data = {**data, "n_timesteps": n_timesteps}
     for key in ("algo", "env"):
         if key not in data:
             raise ValueError(f"sweep {path}: missing key {key!r}")
@@ -252,11 +260,11 @@ def summary_markdown(sweep: Sweep, rows: list[dict[str, Any]]) -> str:
 
 
 def sweep(config: str | Path, out: str | Path | None = None, backend: Any = None,
-          log: Any = print) -> tuple[list[dict[str, Any]], dict[str, Path]]:
+          log: Any = print, n_timesteps: int | None = None) -> tuple[list[dict[str, Any]], dict[str, Path]]:
     """Run every trial of the sweep ``config`` (local: one after another; Ray: one task per trial, ``n_envs`` CPUs
     each); write ``OUT/summary.{md,json}`` (default ``OUT``: ``runs/sweeps/<name>``). Returns (rows, paths)."""
 
-    sw = load_sweep(config)
+    sw = load_sweep(config, n_timesteps)
     out = Path(out) if out else Path("runs") / "sweeps" / sw.name
     if out.exists() and not out.is_dir():
         raise FileExistsError(f"--out {out} exists and is not a directory")
@@ -292,15 +300,19 @@ def add_parser(subparsers: Any, guard: Any) -> None:
                                           "finished trials and resumes interrupted ones; prints a summary table.")
     p.add_argument("--config", required=True, help="sweep YAML or a shipped sweep's name (agents/sweeps/)")
     p.add_argument("--out", default=None, help="folder of the trial directories (default runs/sweeps/<name>)")
+    p.add_argument("-n", "--n-timesteps", type=int, default=None,
+                   help="training steps of every trial, for a sweep that sets no n_timesteps (default: each "
+                        "algorithm's hyperparameter file); the trial names carry it")
     add_backend_arguments(p, "trials")
     p.set_defaults(func=lambda a: guard(_main, a))
 
 
 def _main(a: argparse.Namespace) -> int:
     backend = backend_of(a)
-    load_sweep(a.config)  # refuse a bad config before Ray starts
+    load_sweep(a.config, a.n_timesteps)  # refuse a bad config before Ray starts
     try:
-        rows, paths = sweep(a.config, a.out, backend, log=lambda m: print(m, file=sys.stderr))
+        rows, paths = sweep(a.config, a.out, backend, log=lambda m: print(m, file=sys.stderr),
+                            n_timesteps=a.n_timesteps)
     except TrainingInterrupted as e:
         print(f"vs-gym sweep: interrupted ({e}); rerun the same command to resume", file=sys.stderr)
         return e.exit_status
