@@ -150,10 +150,7 @@ def test_a_constant_action_through_the_goal_along_its_weakest_directions_never_s
             for speed in (0.06, 0.1, 0.25, 0.5, 1.0):
                 a = sign * speed * direction
                 start = SUCCESS_SET.start_before_goal(m.goal_pose, a * m.speed_limits, m.dt, SUCCESS_SET.LEAD_STEPS)
-                try:
-                    env.reset(seed=0, options={"initial_pose": start})
-                except ValueError:
-                    continue  # not a valid start (e.g. out of view, or out of the arm's reach)
+                env.reset(seed=0, options={"initial_pose": start})  # every such start is accepted (the rule)
                 tried += 1
                 inside = 0
                 for _ in range(3 * SUCCESS_SET.LEAD_STEPS):
@@ -163,8 +160,9 @@ def test_a_constant_action_through_the_goal_along_its_weakest_directions_never_s
                     if term or trunc:
                         break
                 crossed += inside >= m.success_hold_steps  # v1 would have counted these
-    # the construction is not vacuous: the starts are accepted, slow passes stay in the goal set for a whole hold
-    assert tried >= 16 and crossed >= 4
+    # the construction is not vacuous: all 20 starts (2 directions x 2 signs x 5 speeds) are accepted and stepped,
+    # and slow passes stay in the goal set for a whole hold
+    assert tried == 20 and crossed >= 4
 
 
 def _walk(env: gym.Env, xi: np.ndarray, steps: int) -> list[dict]:
