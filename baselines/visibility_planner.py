@@ -38,7 +38,7 @@ from baselines.ibvs import IBVSPolicy
 from baselines.pbvs import PoseEstimator, executed_twist
 from vs_gym.certificates import check_certificate, path_poses, segment_twist, view_codes
 from vs_gym.core.task import TaskCore
-from vs_gym.geometry import exp_se3, inv_pose, log_se3, make_pose, rot_exp, rot_log
+from vs_gym.geometry import camera_pose_error, exp_se3, inv_pose, log_se3, make_pose, rot_exp, rot_log
 from vs_gym.scenarios import DEFAULT_CAMERA_RADIUS
 from vs_gym.targets import CircleTarget, Target
 
@@ -237,8 +237,6 @@ class VisibilityPlannerPolicy(BasePolicy):
         poses, self._ff, _ = path_poses(self._plan.waypoints, self.model.speed_limits, self.model.dt,
                                         self.speed_fraction)
         self._ref = np.concatenate([self._plan.waypoints[0][None], poses])
-        oTc = np.linalg.inv(self._ref)  # the reference camera poses in the target frame, for nearest()
-        self._ref_c, self._ref_R = oTc[:, :3, 3], oTc[:, :3, :3]
 
     def _follow(self, k: int, T: Array, obs: dict[str, Array]) -> Array:
         """Step 3 at reference index ``k`` (the segment twist plus the pose correction), step 4 past the path."""
@@ -247,12 +245,11 @@ class VisibilityPlannerPolicy(BasePolicy):
         return self._ibvs.twist(obs)
 
     def nearest(self, T: Array) -> tuple[int, float, float]:
-        """The plan's reference pose nearest the camera pose ``T`` (``cTo``; distance in metres plus
-        ``0.1 m/rad`` times the rotation angle): its index, distance (m) and rotation angle (rad)."""
-        oTc = inv_pose(np.asarray(T, dtype=float))
-        dm = np.linalg.norm(self._ref_c - oTc[:3, 3], axis=1)
-        cos = (np.einsum("kij,ij->k", self._ref_R, oTc[:3, :3]) - 1.0) / 2.0
-        dr = np.arccos(np.clip(cos, -1.0, 1.0))
+        """The plan's reference pose nearest the camera pose ``T`` (``cTo``; camera-centre distance in metres plus
+        ``0.1 m/rad`` times the rotation angle, :func:`vs_gym.geometry.camera_pose_error`): its index, distance (m)
+        and rotation angle (rad)."""
+        T = np.asarray(T, dtype=float)
+        dm, dr = camera_pose_error(self._ref, inv_pose(T)[:3, 3], T[:3, :3])
         k = int(np.argmin(dm + 0.1 * dr))
         return k, float(dm[k]), float(dr[k])
 
@@ -267,13 +264,12 @@ class VisibilityPlannerPolicy(BasePolicy):
         that of the current features (use ``oracle_pose=True`` for the circle, whose pose has two branches)."""
         obs = {k: np.asarray(v, dtype=float) for k, v in observation.items()}
         T = self._pose(obs["achieved_goal"])
-        k = 0
         if self._plan is not None:
             k, dm, dr = self.nearest(T)
-        if self._plan is None or dm > self.replan_m or dr > self.replan_rad:
-            self._set_plan(T)
-            k = 0
-        return self.action_of(self._follow(k, T, obs))
+            if dm <= self.replan_m and dr <= self.replan_rad:
+                return self.action_of(self._follow(k, T, obs))
+        self._set_plan(T)
+        return self.action_of(self._follow(0, T, obs))
 
     def policy_info(self) -> dict[str, Any]:
         p = self._plan

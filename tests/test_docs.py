@@ -290,5 +290,6 @@ def test_the_readme_is_a_front_page() -> None:
     text = (ROOT / "README.md").read_text()
     assert len(text.splitlines()) <= 210
     assert not re.search(r"\b20\d\d-\d\d-\d\d\b", text), "a date in the README"
-    assert not re.search(r"\b[0-9a-f]{7,40}\b", text.replace("0x", "")), "a commit hash in the README"
+    # a hash: 7-40 hex digits with a letter and a digit (a plain number such as 1000000 is not one)
+    assert not re.search(r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}\b", text), "a commit hash"
     assert not re.search(r"\b(this round|this session|last session|round \d+|session \d+)\b", text, re.I)

@@ -86,10 +86,10 @@ def test_the_planner_labels_states_off_its_path():
             a = own.predict(obs)[0]
             np.testing.assert_allclose(follower.label(obs), a, atol=1e-5)
             obs, *_ = env.step(a)
-        plan = follower._plan
+        plan = follower.policy_info()["waypoints"]
         for _ in range(15):  # pushed off the path
             obs, *_ = env.step(np.clip(follower.label(obs) + 0.5 * rng.standard_normal(6), -1, 1))
-        assert follower._plan is not plan  # replanned from where the pushes left it
+        assert follower.policy_info()["waypoints"] != plan  # replanned from where the pushes left it
         done = False
         while not done:
             obs, _, term, trunc, info = env.step(follower.label(obs))

@@ -12,6 +12,7 @@ the measured compute time).
 
 from __future__ import annotations
 
+import copy
 import difflib
 import functools
 import json
@@ -145,8 +146,9 @@ def _matrix(path: str, mtime_ns: int) -> dict[str, dict[str, Any]]:
 
 def suite_matrix() -> dict[str, dict[str, Any]]:
     """The shipped suites (:data:`MATRIX`): name -> its mapping, with the keys of a suite YAML (``starts``
-    relative to :data:`SUITE_DIR`); ValueError naming the matrix file and key on a malformed matrix."""
-    return _matrix(str(MATRIX), MATRIX.stat().st_mtime_ns)
+    relative to :data:`SUITE_DIR`; a copy: the parsed matrix is cached); ValueError naming the matrix file and key
+    on a malformed matrix."""
+    return copy.deepcopy(_matrix(str(MATRIX), MATRIX.stat().st_mtime_ns))
 
 
 def available_suites() -> list[str]:
@@ -168,8 +170,9 @@ def load_suite(path: str | Path) -> Suite:
     bad scenario) with the file name and the key on any other problem."""
 
     # a shipped suite by name (e.g. "pointsface-free-easy": a cell of the matrix) or a path
-    if isinstance(path, str) and not Path(path).is_file() and path in suite_matrix():
-        path, data = MATRIX, dict(suite_matrix()[path])
+    shipped = suite_matrix() if isinstance(path, str) and not Path(path).is_file() else {}
+    if path in shipped:
+        path, data = MATRIX, shipped[path]
     else:
         path, data = read_mapping(path, SUITE_DIR, "suite", "suite file", sorted(SUITE_KEYS), available_suites,
                                   "env_id, env_kwargs, seed, episodes")

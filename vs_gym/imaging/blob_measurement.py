@@ -60,9 +60,10 @@ class Blob:
 
 def hue_of(rgb: ArrayLike) -> int:
     """OpenCV hue (0..179) of an RGB colour with components in [0, 1]; ``ValueError`` if it is not saturated."""
+    cv2 = _cv2()
     c = np.clip(np.asarray(rgb, dtype=float)[:3], 0.0, 1.0)
     px = np.round(c * 255.0).astype(np.uint8).reshape(1, 1, 3)
-    h, s, v = _cv2().cvtColor(px, _cv2().COLOR_RGB2HSV)[0, 0]
+    h, s, v = cv2.cvtColor(px, cv2.COLOR_RGB2HSV)[0, 0]
     if s < MIN_SAT + 20 or v < MIN_VAL + 20:
         raise ValueError(f"feature colour {c.tolist()} is not saturated enough to be segmented by hue")
     return int(h)
@@ -70,27 +71,30 @@ def hue_of(rgb: ArrayLike) -> int:
 
 def to_hsv(rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
     """HSV image (OpenCV ranges) of an RGB image."""
-    return _cv2().cvtColor(rgb, _cv2().COLOR_RGB2HSV)
+    cv2 = _cv2()
+    return cv2.cvtColor(rgb, cv2.COLOR_RGB2HSV)
 
 
 def colour_mask(hsv: NDArray[np.uint8], hue: int) -> NDArray[np.uint8]:
     """255 where a pixel has the feature hue (band wraps around red), 0 elsewhere."""
+    cv2 = _cv2()
     lo, hi = hue - HUE_TOL, hue + HUE_TOL
-    mask = _cv2().inRange(hsv, (max(lo, 0), MIN_SAT, MIN_VAL), (min(hi, 179), 255, 255))
+    mask = cv2.inRange(hsv, (max(lo, 0), MIN_SAT, MIN_VAL), (min(hi, 179), 255, 255))
     if lo < 0:
-        mask |= _cv2().inRange(hsv, (180 + lo, MIN_SAT, MIN_VAL), (179, 255, 255))
+        mask |= cv2.inRange(hsv, (180 + lo, MIN_SAT, MIN_VAL), (179, 255, 255))
     if hi > 179:
-        mask |= _cv2().inRange(hsv, (0, MIN_SAT, MIN_VAL), (hi - 180, 255, 255))
+        mask |= cv2.inRange(hsv, (0, MIN_SAT, MIN_VAL), (hi - 180, 255, 255))
     return mask
 
 
 def blob_of(mask: NDArray[np.uint8]) -> Blob | None:
     """Moments of all non-zero pixels of ``mask`` (None if there are none)."""
-    x, y, w, h = _cv2().boundingRect(mask)
+    cv2 = _cv2()
+    x, y, w, h = cv2.boundingRect(mask)
     if w == 0 or h == 0:
         return None
     H, W = mask.shape
-    m = _cv2().moments(mask[y:y + h, x:x + w], binaryImage=True)
+    m = cv2.moments(mask[y:y + h, x:x + w], binaryImage=True)
     a = m["m00"]
     if a <= 0:
         return None
@@ -108,13 +112,14 @@ def blob_of(mask: NDArray[np.uint8]) -> Blob | None:
 def fill_dent(mask: NDArray[np.uint8], other: NDArray[np.uint8]) -> NDArray[np.uint8]:
     """``mask`` plus the pixels of ``other`` inside the convex hull of ``mask``: a marker dot drawn over the rim of
     the circle takes a bite out of the circle's blob; the bite is convex-hull-filled from the dot's own pixels."""
-    pts = _cv2().findNonZero(mask)
+    cv2 = _cv2()
+    pts = cv2.findNonZero(mask)
     if pts is None or len(pts) < 3:
         return mask
-    hull = _cv2().convexHull(pts)
-    x, y, w, h = _cv2().boundingRect(hull)
+    hull = cv2.convexHull(pts)
+    x, y, w, h = cv2.boundingRect(hull)
     inside = np.zeros((h, w), dtype=np.uint8)
-    _cv2().fillConvexPoly(inside, hull - np.array([x, y], dtype=hull.dtype), 255)
+    cv2.fillConvexPoly(inside, hull - np.array([x, y], dtype=hull.dtype), 255)
     out = mask.copy()
     roi = out[y:y + h, x:x + w]
     roi |= other[y:y + h, x:x + w] & inside
