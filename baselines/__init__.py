@@ -3,8 +3,9 @@
 ``policy = baselines.make(name, env, **kwargs)``; ``action, state = policy.predict(obs)``.
 
 Default gains: ``baselines/configs/<name>.yaml`` (written by ``vs-gym tune``; shipped as ``baselines/configs``)
-maps env id -> robot -> ``{kwargs: {...}, tuned: {...}}``; :func:`make` passes that ``kwargs`` for the env's id and
-robot, under any explicit keyword arguments.
+maps env id -> robot -> ``{kwargs: {...}, tuned: {...}, tiers: {<tier>: {kwargs: {...}, tuned: {...}}}}``;
+:func:`make` passes that ``kwargs`` for the env's id and robot (updated by the tier's, for a suite of that tier:
+``vs-gym tune --tier robust``), under any explicit keyword arguments.
 """
 
 from __future__ import annotations
@@ -47,8 +48,9 @@ def gains_path(name: str) -> Path:
     return CONFIG_DIR / f"{name}.yaml"
 
 
-def tuned_gains(name: str, env_id: str | None, robot: str | None) -> dict[str, Any]:
-    """The tuned keyword arguments of ``name`` for ``env_id`` and ``robot`` ({} when none are recorded)."""
+def tuned_gains(name: str, env_id: str | None, robot: str | None, tier: str | None = None) -> dict[str, Any]:
+    """The tuned keyword arguments of ``name`` for ``env_id`` and ``robot`` ({} when none are recorded), updated by
+    those of ``tier`` where the entry has them (``tiers: {robust: {kwargs: ...}}``; other tiers use the plain ones)."""
     import yaml
 
     path = gains_path(name)
@@ -61,15 +63,23 @@ def tuned_gains(name: str, env_id: str | None, robot: str | None) -> dict[str, A
     kw = entry.get("kwargs") if isinstance(entry, dict) else None
     if not isinstance(kw, dict):
         raise ValueError(f"gains file {path}: {env_id} / {robot} needs a mapping 'kwargs'")
+    tiers = entry.get("tiers") or {}
+    if not isinstance(tiers, dict):
+        raise ValueError(f"gains file {path}: {env_id} / {robot}: 'tiers' must map a tier to {{kwargs: ...}}")
+    if tier is not None and tier in tiers:
+        tkw = tiers[tier].get("kwargs") if isinstance(tiers[tier], dict) else None
+        if not isinstance(tkw, dict):
+            raise ValueError(f"gains file {path}: {env_id} / {robot} / tiers / {tier} needs a mapping 'kwargs'")
+        return {**kw, **tkw}
     return dict(kw)
 
 
-def make(name: str, env: gym.Env, **kwargs: Any) -> BasePolicy:
-    """Build the reference policy ``name`` for ``env``, with the tuned gains of the env's id and robot
-    (:func:`tuned_gains`) under the explicit ``kwargs``."""
+def make(name: str, env: gym.Env, *, tier: str | None = None, **kwargs: Any) -> BasePolicy:
+    """Build the reference policy ``name`` for ``env``, with the tuned gains of the env's id, robot and ``tier``
+    (:func:`tuned_gains`; ``tier`` None: the plain ones) under the explicit ``kwargs``."""
     cls = policy_class(name)
     spec = getattr(env, "spec", None)
-    defaults = tuned_gains(name, getattr(spec, "id", None), getattr(env.unwrapped, "robot", None))
+    defaults = tuned_gains(name, getattr(spec, "id", None), getattr(env.unwrapped, "robot", None), tier)
     return cls(env, **{**defaults, **kwargs})
 
 

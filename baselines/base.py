@@ -19,6 +19,8 @@ class BasePolicy(ABC):
 
     It may read only the observation and ``env.unwrapped.model``. With ``oracle_pose=True`` (an explicit ablation,
     off by default) it may also read the true pose ``info["target_pose_cam"]`` handed to :meth:`observe_info`.
+    Every policy takes ``settle_px`` / ``settle_scale``, the settle gain schedule of :meth:`scheduled` (tuned for
+    the robust tier, whose feature noise a full-gain law turns into motion that fails success v2's settle test).
     """
 
     name: str = "base"
@@ -30,12 +32,21 @@ class BasePolicy(ABC):
         """Whether the policy handles ``target`` (an instance of one of :attr:`supported_targets`)."""
         return isinstance(target, cls.supported_targets)
 
-    def __init__(self, env: gym.Env, oracle_pose: bool = False, **kwargs: Any) -> None:
+    def __init__(self, env: gym.Env, oracle_pose: bool = False, settle_px: float | None = None,
+                 settle_scale: float = 1.0, **kwargs: Any) -> None:
         if kwargs:
             raise ValueError(f"unknown option(s) {sorted(kwargs)} for policy {self.name!r}")
+        if settle_px is not None and (isinstance(settle_px, bool) or not isinstance(settle_px, (int, float))
+                                      or not (np.isfinite(settle_px) and settle_px > 0)):
+            raise ValueError(f"settle_px must be a positive number of pixels or None, got {settle_px!r}")
+        if isinstance(settle_scale, bool) or not isinstance(settle_scale, (int, float)) \
+                or not (np.isfinite(settle_scale) and 0.0 < settle_scale <= 1.0):
+            raise ValueError(f"settle_scale must be a number in (0, 1], got {settle_scale!r}")
         self.env = env
         self.unwrapped = env.unwrapped
         self.oracle_pose = bool(oracle_pose)
+        self.settle_px = None if settle_px is None else float(settle_px)
+        self.settle_scale = float(settle_scale)
         self._info: dict[str, Any] | None = None
 
     @property
@@ -109,7 +120,24 @@ class BasePolicy(ABC):
                 raise ValueError("analytic policies act on one environment at a time")
             action, _ = self.predict({k: v[0] for k, v in obs.items()}, state, None, deterministic)
             return action[None], state
-        return self.action_of(self.twist(obs)), state
+        return self.action_of(self.scheduled(self.twist(obs), obs)), state
+
+    def image_error_px(self, obs: dict[str, Array]) -> float:
+        """The largest key-point distance (pixels, through ``model.camera``) between ``obs["achieved_goal"]`` and
+        ``obs["desired_goal"]``: the success test's error (docs/conventions.md, 'Key points') as the controller
+        measures it."""
+        m = self.model
+        kp = m.target.keypoints(np.stack([np.asarray(obs["achieved_goal"], dtype=float),
+                                          np.asarray(obs["desired_goal"], dtype=float)]))
+        d = (kp[0] - kp[1]) * np.array([m.camera.fx, m.camera.fy])
+        return float(np.sqrt(np.max(np.sum(d * d, axis=-1))))
+
+    def scheduled(self, twist: Array, obs: dict[str, Array]) -> Array:
+        """The settle gain schedule (docs/conventions.md, 'Settle gain schedule'): ``twist * settle_scale`` where
+        :meth:`image_error_px` is under ``settle_px``, else ``twist`` (off by default: ``settle_px=None``)."""
+        if self.settle_px is None or self.image_error_px(obs) >= self.settle_px:
+            return twist
+        return np.asarray(twist, dtype=float) * self.settle_scale
 
     def action_of(self, twist: Array) -> Array:
         """The env action of a camera twist (saturated at the speed limits; a malformed twist is a stop)."""

@@ -108,3 +108,17 @@ def test_a_privileged_teacher_labels_the_robust_tier(tmp_path):
     cfg = yaml.safe_load((out / "config.yaml").read_text())
     assert cfg["tier"] == "robust" and cfg["imitation"]["teacher_kwargs"] == {"oracle_pose": True, "gain": 3}
     assert (out / "data" / "iter_1.npz").is_file()
+
+
+def test_the_teacher_plays_with_its_gains_of_the_training_tier(tmp_path):
+    """On the robust tier the IBVS teacher uses its robust-tier gains (the settle gain schedule), recorded with the
+    run; explicit --teacher-kwargs override them."""
+    base = ["--teacher", "ibvs", "--env", "vs_gym/PointsFace-v2", "--tier", "robust", "--episodes", "1",
+            "--epochs", "1", "--validation-episodes", "1", "--noise", "0"]
+    assert imitate.main([*base, "--out", str(tmp_path / "r")]) == 0
+    meta = json.loads((tmp_path / "r" / "metadata.json").read_text())
+    assert meta["teacher_gains"] == baselines.tuned_gains("ibvs", "vs_gym/PointsFace-v2", "free", "robust")
+    assert meta["teacher_gains"]["settle_scale"] < 1 and meta["teacher_gains"] != baselines.tuned_gains(
+        "ibvs", "vs_gym/PointsFace-v2", "free")
+    assert imitate.main([*base, "--teacher-kwargs", "gain=2", "--out", str(tmp_path / "k")]) == 0
+    assert json.loads((tmp_path / "k" / "metadata.json").read_text())["teacher_gains"]["gain"] == 2

@@ -227,3 +227,20 @@ def test_panda_occluded_suites_are_marked_uncertified_in_the_tables():
         assert panda.certified is False and _tier_label(panda) == "occluded (uncertified)"
         assert "uncertified" in panda.description
         assert load_suite(f"{env}-free-easy").certified is None
+
+
+@pytest.mark.parametrize("env_short", ["pointsface", "threespheres"])
+def test_robust_tier_is_won_by_noise_aware_gains_and_lost_by_the_plain_ones(env_short: str) -> None:
+    """The robust tier's point: its gaps (noise, latency, calibration, dropout) defeat IBVS at its plain gain without
+    the settle schedule (the noise turned into motion fails the settle test), and its robust-tier gains (the settle
+    gain schedule, tuned on the tuning seeds) win it; on the suite's first 10 starts."""
+    from agents.bench.episodes import evaluate_policy
+    from agents.bench.suites import load_suite, with_episodes
+
+    suite = with_episodes(load_suite(f"{env_short}-free-robust"), 10)
+    robust = evaluate_policy(suite, "ibvs")  # the suite's tier: the robust gains
+    assert robust["tuned_gains"].get("settle_scale", 1) < 1
+    plain = evaluate_policy(suite, "ibvs", policy_kwargs={**baselines.tuned_gains("ibvs", suite.env_id, "free"),
+                                                          "settle_px": None, "settle_scale": 1.0})
+    assert robust["summary"]["success_pct"] >= 80.0
+    assert plain["summary"]["success_pct"] <= 20.0

@@ -199,6 +199,22 @@ def test_rl_zoo_trains_from_the_shipped_config(tmp_path):
     agent = load_agent(str(model), ENV, robot="free")
     assert type(agent.action_map).__name__ == "ErrorScaledAction"
 
+    # vs-gym train makes the same agent from the same entry and seed: the Zoo's ExperimentManager preprocesses both
+    # (agents.learn.zoo_manager); 300 steps are before learning_starts, so both hold their initial weights
+    ours = train("sac", ENV, n_timesteps=300, seed=1, out=tmp_path / "ours", eval_freq=10_000, eval_episodes=1,
+                 save_freq=10_000, progress_bar=False)
+    mine = SAC.load(ours, device="cpu", custom_objects={"replay_buffer_class": None, "replay_buffer_kwargs": {}})
+    a, b = m.policy.state_dict(), mine.policy.state_dict()
+    assert a.keys() == b.keys() and all(bool((a[k] == b[k]).all()) for k in a)  # bit for bit
+    for key in ("gamma", "batch_size", "buffer_size", "learning_starts", "tau", "gradient_steps", "target_entropy"):
+        assert getattr(m, key) == getattr(mine, key), key
+    assert m.train_freq == mine.train_freq and m.replay_buffer_kwargs == mine.replay_buffer_kwargs
+    assert [m.lr_schedule(p) for p in (1.0, 0.5, 0.0)] == [mine.lr_schedule(p) for p in (1.0, 0.5, 0.0)]
+    assert m.policy.actor.features_extractor.scale.tolist() == mine.policy.actor.features_extractor.scale.tolist()
+    theirs = load_agent(str(ours), ENV, robot="free").action_map
+    assert (type(theirs), vars(theirs).get("ref_px"), vars(theirs).get("floor")) == (
+        type(agent.action_map), vars(agent.action_map).get("ref_px"), vars(agent.action_map).get("floor"))
+
 
 def test_a_model_without_a_run_config_says_its_action_map_is_not_applied(tmp_path, capsys):
     from stable_baselines3 import SAC

@@ -116,3 +116,48 @@ def test_tune_writes_the_shipped_gains_only_when_asked(tmp_path, monkeypatch, ca
     assert cli.main([*args, "--write-shipped"]) == 0
     assert baselines.gains_path("ibvs").is_file()
     assert cli.main([*args, "--write-shipped", "--config-out", str(tmp_path / "x.yaml")]) == 2
+
+
+def test_parse_grid_keeps_the_commas_of_mapping_values():
+    grid = parse_grid(["ibvs={gain: 4, rcond: 0.01},{gain: 8}", "settle_scale=0.01,1"], "visibility-planner")
+    assert grid == {"ibvs": [{"gain": 4, "rcond": 0.01}, {"gain": 8}], "settle_scale": [0.01, 1]}
+    assert parse_grid(["lambda=0.5"], "visibility-planner") == {"gain": [0.5]}
+    with pytest.raises(ValueError, match="unbalanced"):
+        parse_grid(["ibvs={gain: 4"], "visibility-planner")
+
+
+def test_a_tiers_gains_update_the_plain_ones_in_that_tier_only(tmp_path, monkeypatch):
+    (tmp_path / "ibvs.yaml").write_text(yaml.safe_dump({ENV: {"free": {
+        "kwargs": {"gain": 3.0, "interaction": "current"},
+        "tiers": {"robust": {"kwargs": {"gain": 0.5, "settle_px": 2, "settle_scale": 0.05}}}}}}))
+    monkeypatch.setattr(baselines, "CONFIG_DIR", tmp_path)
+    assert baselines.tuned_gains("ibvs", ENV, "free") == {"gain": 3.0, "interaction": "current"}
+    assert baselines.tuned_gains("ibvs", ENV, "free", "hard") == {"gain": 3.0, "interaction": "current"}
+    assert baselines.tuned_gains("ibvs", ENV, "free", "robust") == {"gain": 0.5, "interaction": "current",
+                                                                      "settle_px": 2, "settle_scale": 0.05}
+    env = gym.make(ENV, robot="free")
+    try:
+        plain, robust = baselines.make("ibvs", env), baselines.make("ibvs", env, tier="robust")
+        assert (plain.gain, plain.settle_px) == (3.0, None)
+        assert (robust.gain, robust.settle_px, robust.settle_scale, robust.interaction) == (0.5, 2.0, 0.05, "current")
+        assert baselines.make("ibvs", env, tier="robust", settle_px=1.0).settle_px == 1.0  # explicit kwargs win
+    finally:
+        env.close()
+
+
+def test_tune_robust_writes_the_tier_item_and_keeps_the_plain_gains(tmp_path, capsys):
+    cfg = tmp_path / "ibvs.yaml"
+    base = ["tune", "--policy", "ibvs", "--env", ENV, "--episodes", "2", "--config-out", str(cfg)]
+    robust = [*base, "--tier", "robust", "--grid", "lambda=8", "settle_px=2", "settle_scale=0.02"]
+    assert cli.main(robust) == 2  # no plain gains to update yet: refused, nothing written
+    assert "tune the easy tier first" in capsys.readouterr().err and not cfg.exists()
+    assert cli.main([*base, "--grid", "lambda=4"]) == 0
+    assert cli.main(robust) == 0
+    assert "tier=robust" in capsys.readouterr().out
+    entry = yaml.safe_load(cfg.read_text())[ENV]["free"]
+    assert entry["kwargs"] == {"gain": 4}
+    assert entry["tiers"]["robust"]["kwargs"] == {"gain": 8, "settle_px": 2, "settle_scale": 0.02}
+    assert cli.main([*base, "--grid", "lambda=2"]) == 0  # retuning the plain gains keeps the tier's
+    entry = yaml.safe_load(cfg.read_text())[ENV]["free"]
+    assert entry["kwargs"] == {"gain": 2} and entry["tiers"]["robust"]["kwargs"]["gain"] == 8
+    assert cli.main([*base, "--tier", "hard", "--grid", "lambda=2"]) == 2  # argparse: not a tuned tier

@@ -50,9 +50,9 @@ def policy_label(spec: str | PolicySpec) -> str:
 
 def make_policy(spec: str | PolicySpec, env: gym.Env, env_id: str, policy_kwargs: dict[str, Any] | None = None,
                 tier: str | None = None) -> Any:
-    """``NAME`` (``baselines.make``, with ``policy_kwargs``), ``PATH.zip``, ``PATH.json`` (a safe agent) or
-    ``zoo:ALGO`` (:meth:`agents.policyspec.PolicySpec.parse`; the agent of ``tier``, see
-    :func:`agents.learn.zoo.zoo_path`) -> an object with ``reset`` and ``predict``."""
+    """``NAME`` (``baselines.make``, with ``policy_kwargs`` over the gains tuned for ``tier``), ``PATH.zip``,
+    ``PATH.json`` (a safe agent) or ``zoo:ALGO`` (:meth:`agents.policyspec.PolicySpec.parse`; the agent of ``tier``,
+    see :func:`agents.learn.zoo.zoo_path`) -> an object with ``reset`` and ``predict``."""
     ps = PolicySpec.parse(spec)
     if ps.is_agent:
         if policy_kwargs:
@@ -60,7 +60,7 @@ def make_policy(spec: str | PolicySpec, env: gym.Env, env_id: str, policy_kwargs
         return load_agent(ps, env_id, env, tier=tier)
 
     try:
-        return baselines.make(ps.name, env, **(policy_kwargs or {}))
+        return baselines.make(ps.name, env, tier=tier, **(policy_kwargs or {}))
     except ImportError as e:
         raise ValueError(f"policy {ps.text!r} is not available: {e}") from e
 
@@ -218,6 +218,9 @@ def make_result(suite: Suite, spec: str, episodes: list[dict[str, Any]], trajs: 
         result["trained_on_task"] = f"v{trained}"  # an agent trained before the task changed (tables mark it)
     if policy_kwargs:
         result["policy_kwargs"] = dict(policy_kwargs)
+    ps = PolicySpec.parse(spec)
+    if not ps.is_agent and ps.name in baselines.POLICIES:  # the shipped gains this cell used (its tier's, if any)
+        result["tuned_gains"] = baselines.tuned_gains(ps.name, suite.env_id, suite.robot, suite.agent_tier)
     if record:
         result["trajectories"] = trajs
     return result

@@ -433,7 +433,10 @@ TIER_RULES = {
             "the hard tier's that no selection shaped.",
     "robust": "the easy starts (same seeds) under calibration error (fx, fy, cx, cy each off by up to 3 %), one step "
               "of action latency, 0.5 px feature noise and 2 % detection dropout (a lost block keeps its last "
-              "value), each drawn per episode from the episode's seed (`vs_gym.wrappers`).",
+              "value), each drawn per episode from the episode's seed (`vs_gym.wrappers`). The analytic policies "
+              "run with their robust-tier gains where tuned (`vs-gym tune --tier robust` on the tuning seeds under "
+              "the same gaps, with the settle gain schedule of docs/conventions.md in the grid), else their plain "
+              "ones; `zoo:ALGO` with its `<algo>-robust.json` where shipped.",
     "rendered": "the easy and hard starts with features measured from the rendered image (OpenCV); free camera.",
 }
 

@@ -16,6 +16,11 @@ id and robot::
 ``baselines.make(name, env)`` then uses ``kwargs`` for that env id and robot; explicit keyword arguments override.
 ``lambda`` is the policy's main gain under its own name (:data:`GAIN_ALIASES`); other grid keys are keyword
 arguments of the policy as they are.
+
+``--tier robust`` tunes under the robust tier's gaps (the env wrappers of the shipped ``<env>-<robot>-robust`` suite:
+calibration error, latency, noise, dropout) on the same tuning seeds, and writes the winner under the entry's
+``tiers: {robust: {kwargs, tuned}}``, which only suites of that tier use (:func:`baselines.tuned_gains`); the grid
+may name the settle gain schedule every policy has (``settle_px``, ``settle_scale``; docs/conventions.md).
 """
 
 from __future__ import annotations
@@ -34,18 +39,44 @@ import baselines
 import vs_gym
 from agents.atomic import atomic_write
 from agents.bench.episodes import evaluate_policy
-from agents.bench.suites import Suite
+from agents.bench.suites import Suite, load_suite, suite_matrix
 from agents.seeds import TUNING, check_seed_range
 
 #: ``lambda`` in a grid -> the policy's keyword argument
 GAIN_ALIASES: dict[str, str] = {
     "ibvs": "gain", "pbvs": "gain", "nf": "gain", "image-potential": "gain", "barrier-potential": "gain",
-    "planned-ibvs": "lambda1",
+    "planned-ibvs": "lambda1", "visibility-planner": "gain",
 }
+
+#: tiers with gains of their own: those that change the sensor and plant, not the starts (``easy``: the plain entry)
+TUNED_TIERS = ("easy", "robust")
+
+
+def split_top_level(text: str) -> list[str]:
+    """``text`` split at the commas outside YAML flow brackets: ``"{gain: 4, rcond: 0.01},{gain: 8}"`` -> two
+    items (ValueError on unbalanced brackets)."""
+    items, depth, cur = [], 0, []
+    for ch in text:
+        if ch in "{[":
+            depth += 1
+        elif ch in "}]":
+            depth -= 1
+            if depth < 0:
+                raise ValueError(f"--grid value {text!r}: unbalanced brackets")
+        if ch == "," and depth == 0:
+            items.append("".join(cur))
+            cur = []
+        else:
+            cur.append(ch)
+    if depth != 0:
+        raise ValueError(f"--grid value {text!r}: unbalanced brackets")
+    items.append("".join(cur))
+    return items
 
 
 def parse_grid(items: list[str], policy: str) -> dict[str, list[Any]]:
-    """``["lambda=0.5,1,2"]`` -> ``{"gain": [0.5, 1, 2]}`` (values parsed as YAML scalars)."""
+    """``["lambda=0.5,1,2"]`` -> ``{"gain": [0.5, 1, 2]}`` (values parsed as YAML; a mapping value such as
+    ``ibvs={gain: 4, rcond: 0.01},{gain: 8}`` keeps its commas)."""
     grid: dict[str, list[Any]] = {}
     for item in items:
         if "=" not in item:
@@ -55,7 +86,7 @@ def parse_grid(items: list[str], policy: str) -> dict[str, list[Any]]:
         key = GAIN_ALIASES.get(policy, k) if k == "lambda" else k
         if not key or key in grid:
             raise ValueError(f"--grid names {k!r} twice or not at all")
-        vals = [yaml.safe_load(x) for x in v.split(",") if x.strip()]
+        vals = [yaml.safe_load(x) for x in split_top_level(v) if x.strip()]
         if not vals:
             raise ValueError(f"--grid {k}: no values")
         grid[key] = vals
@@ -80,10 +111,26 @@ def objective(summary: dict[str, Any]) -> tuple[float, float]:
     return (-float(summary["success_pct"]), math.inf if t is None else float(t))
 
 
+def tier_wrappers(env_id: str, robot: str, tier: str) -> tuple[tuple[str, tuple[tuple[str, Any], ...]], ...]:
+    """The env wrappers of the shipped suite of ``env_id``, ``robot`` and ``tier`` (``()`` for ``easy``);
+    ValueError when the tier is not tunable or no such suite is shipped."""
+    if tier not in TUNED_TIERS:
+        raise ValueError(f"--tier {tier!r}: gains are tuned per tier for {list(TUNED_TIERS)} only (the others change "
+                         "the starts, not the sensor, and use the plain gains)")
+    if tier == "easy":
+        return ()
+    for name, entry in sorted(suite_matrix().items()):
+        if entry.get("env_id") == env_id and entry.get("tier") == tier \
+                and (entry.get("env_kwargs") or {}).get("robot") == robot:
+            return load_suite(name).env_wrapper
+    raise ValueError(f"no shipped {tier} suite for {env_id} with robot={robot}: nothing to tune against")
+
+
 def tune(policy: str, env_id: str, robot: str, grid: dict[str, list[Any]], episodes: int = 20,
          seed: int = TUNING.start, env_kwargs: dict[str, Any] | None = None,
-         log: Callable[[str], None] = print) -> dict[str, Any]:
-    """Evaluate every grid point on the tuning starts; ``{"best": kwargs, "best_summary", "points": [...]}``."""
+         log: Callable[[str], None] = print, tier: str = "easy") -> dict[str, Any]:
+    """Evaluate every grid point on the tuning starts (under the wrappers of ``tier``, :func:`tier_wrappers`);
+    ``{"best": kwargs, "best_summary", "points": [...]}``."""
 
     if policy not in baselines.POLICIES:
         raise ValueError(f"unknown policy {policy!r}; tune handles the analytic ones: {sorted(baselines.POLICIES)}")
@@ -92,8 +139,9 @@ def tune(policy: str, env_id: str, robot: str, grid: dict[str, list[Any]], episo
     if isinstance(episodes, bool) or not isinstance(episodes, int) or episodes < 1:
         raise ValueError(f"--episodes must be a positive integer, got {episodes!r}")
     check_seed_range(seed, episodes, "tuning")
+    wrappers = tier_wrappers(env_id, robot, tier)
     suite = Suite(name=f"tune-{policy}", env_id=env_id, env_kwargs={"robot": robot, **(env_kwargs or {})},
-                  seed=seed, episodes=episodes)
+                  seed=seed, episodes=episodes, tier=tier, env_wrapper=wrappers)
     points = []
     for kw in grid_points(grid):
         r = evaluate_policy(suite, policy, policy_kwargs=kw)
@@ -102,13 +150,15 @@ def tune(policy: str, env_id: str, robot: str, grid: dict[str, list[Any]], episo
             f"{'-' if s['median_time_to_success_s'] is None else format(s['median_time_to_success_s'], '.2f')} s")
         points.append({"kwargs": kw, "summary": s})
     best = min(points, key=lambda p: objective(p["summary"]))  # min is stable: ties keep the grid's order
-    return {"policy": policy, "env_id": env_id, "robot": robot, "grid": grid, "episodes": episodes,
+    return {"policy": policy, "env_id": env_id, "robot": robot, "tier": tier, "grid": grid, "episodes": episodes,
             "seeds": [seed, seed + episodes - 1], "best": best["kwargs"], "best_summary": best["summary"],
             "points": points}
 
 
 def write_gains(result: dict[str, Any], path: Path) -> Path:
-    """Create or update only the ``env_id`` / ``robot`` entry of the gains file ``path`` (atomic)."""
+    """Create or update only the ``env_id`` / ``robot`` entry of the gains file ``path`` (atomic); for a tier
+    other than easy only its ``tiers`` item, keeping the plain gains (which must exist: a tier's gains update
+    them)."""
     path = Path(path)
     data: dict[str, Any] = {}
     if path.is_file():
@@ -116,18 +166,38 @@ def write_gains(result: dict[str, Any], path: Path) -> Path:
         if not isinstance(data, dict):
             raise ValueError(f"gains file {path} is not a mapping env_id -> robot -> entry")
     s = result["best_summary"]
+    best = dict(result["best"])
+    if best.get("settle_scale") == 1:  # the schedule off: no settle keys in the file
+        best.pop("settle_scale")
+        best.pop("settle_px", None)
     entry = {
-        "kwargs": dict(result["best"]),
+        "kwargs": best,
         "tuned": {"grid": result["grid"], "episodes": result["episodes"], "seeds": result["seeds"],
                   "success_pct": float(s["success_pct"]),
                   "median_time_to_success_s": _rounded(s["median_time_to_success_s"]),
                   "date": _dt.date.today().isoformat()},
     }
     per_env = data.get(result["env_id"]) or {}
-    per_env[result["robot"]] = entry
+    tier = result.get("tier", "easy")
+    old = per_env.get(result["robot"])
+    if tier == "easy":
+        if isinstance(old, dict) and old.get("tiers"):
+            entry["tiers"] = old["tiers"]
+        per_env[result["robot"]] = entry
+    else:
+        if not isinstance(old, dict) or not isinstance(old.get("kwargs"), dict):
+            raise ValueError(f"gains file {path}: {result['env_id']} / {result['robot']} has no plain gains yet; "
+                             f"tune the easy tier first (the {tier} gains update them)")
+        old.setdefault("tiers", {})[tier] = entry
+        per_env[result["robot"]] = old
     data[result["env_id"]] = per_env
     header = ("# Tuned default gains of the analytic policy, per env id and robot: written by `vs-gym tune`\n"
               "# (agents/bench/tune.py); baselines.make uses `kwargs` by default (explicit kwargs override).\n")
+    if path.is_file():  # a file's own leading comment is kept
+        lines = path.read_text().splitlines(keepends=True)
+        own = "".join(line for line in lines[:next((i for i, ln in enumerate(lines) if not ln.startswith("#")),
+                                                      len(lines))])
+        header = own or header
     atomic_write(path, header + yaml.safe_dump(data, sort_keys=True))
     return path
 
@@ -144,6 +214,9 @@ def add_parser(subparsers: Any, guard: Callable[..., int]) -> None:
     p.add_argument("--robot", default=None, choices=("free", "panda"), help="camera mount (default free)")
     p.add_argument("--grid", nargs="+", required=True, metavar="KEY=V1,V2",
                    help="lambda=0.5,1,2 (lambda: the policy's gain) or any policy keyword; several keys: product")
+    p.add_argument("--tier", default="easy", choices=TUNED_TIERS,
+                   help="easy (default: the plain gains) or robust (under the robust suite's wrappers; written as "
+                        "the entry's tiers.robust, used by robust suites only)")
     p.add_argument("--episodes", type=int, default=20, help="tuning starts per grid point (default 20)")
     p.add_argument("--seed", type=int, default=TUNING.start,
                    help=f"first tuning seed (default {TUNING.start}; must stay in [{TUNING.start}, {TUNING.stop}))")
@@ -162,13 +235,17 @@ def _main(a: argparse.Namespace) -> int:
     if a.robot is None:
         a.robot = "free"
     grid = parse_grid(a.grid, a.policy)
-    res = tune(a.policy, a.env, a.robot, grid, a.episodes, a.seed)
+    res = tune(a.policy, a.env, a.robot, grid, a.episodes, a.seed, tier=a.tier)
     s = res["best_summary"]
-    print(f"best {a.policy} on {a.env} robot={a.robot}: {res['best']} (success {s['success_pct']:.1f}%, median time "
-          f"to success {_rounded(s['median_time_to_success_s'])} s over tuning seeds "
+    print(f"best {a.policy} on {a.env} robot={a.robot} tier={a.tier}: {res['best']} (success "
+          f"{s['success_pct']:.1f}%, median time to success {_rounded(s['median_time_to_success_s'])} s over "
+          "tuning seeds "
           f"{res['seeds'][0]}..{res['seeds'][1]})")
     if a.dry_run or not (a.config_out or a.write_shipped):
         print("nothing written (--config-out PATH or --write-shipped saves the winner)")
+        return 0
+    if a.tier != "easy" and float(s["success_pct"]) == 0.0:
+        print(f"nothing written: no grid point succeeds on the {a.tier} tier, which keeps the plain gains")
         return 0
     path = write_gains(res, Path(a.config_out) if a.config_out else baselines.gains_path(a.policy))
     print(f"wrote {path}")

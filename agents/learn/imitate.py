@@ -68,7 +68,8 @@ def _env_kwargs(cfg: dict[str, Any], split: Any) -> dict[str, Any]:
 
 def collect(env: gym.Env, action_map: gym.Wrapper, teacher: str, seeds: Sequence[int], noise: float,
             rng: np.random.Generator, student: Any = None, beta: float = 1.0,
-            teacher_kwargs: dict[str, Any] | None = None) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
+            teacher_kwargs: dict[str, Any] | None = None, tier: str | None = None
+            ) -> tuple[dict[str, np.ndarray], np.ndarray, float]:
     """Episodes on ``env`` (reset with each seed), each step's action the teacher's (probability ``beta``) or the
     ``student``'s (a DAgger iteration: the teacher must :attr:`~baselines.base.BasePolicy.can_label`; it
     labels every state with :meth:`~baselines.base.BasePolicy.label`), perturbed by ``noise`` (student action
@@ -79,7 +80,7 @@ def collect(env: gym.Env, action_map: gym.Wrapper, teacher: str, seeds: Sequence
     succ = []
     for s in seeds:
         obs, info = env.reset(seed=int(s))
-        policy = baselines.make(teacher, env, **(teacher_kwargs or {}))
+        policy = baselines.make(teacher, env, tier=tier, **(teacher_kwargs or {}))
         policy.observe_info(info)
         done = False
         while not done:
@@ -146,7 +147,8 @@ def run(cfg: dict[str, Any], noise: Sequence[float], out: Path, threads: int = 1
     env = make_env(cfg["env_id"], kw, [], task_wrappers=split.task_wrappers())
     action_map = maps[0][0](env, **maps[0][1])
     val_env = make_env(cfg["env_id"], kw, maps, task_wrappers=split.task_wrappers(validation=True))
-    teacher = baselines.make(cfg["teacher"], env, **(cfg.get("teacher_kwargs") or {}))  # bad options fail here
+    # the teacher's gains of the training tier (the robust tier's where it has its own), under teacher_kwargs
+    teacher = baselines.make(cfg["teacher"], env, tier=split.tier, **(cfg.get("teacher_kwargs") or {}))
     if cfg.get("dagger") and not teacher.can_label:
         raise ValueError(f"teacher {cfg['teacher']!r} keeps state (a plan or a filter): it cannot label the "
                          "student's states (DAgger); use --dagger with a teacher that can, e.g. nf, ibvs or "
@@ -182,7 +184,7 @@ def run(cfg: dict[str, Any], noise: Sequence[float], out: Path, threads: int = 1
             batch, labels, teacher_success = collect(
                 env, action_map, cfg["teacher"], _seeds(cfg, k), sigma, rng,
                 student=model if dagger and k > 0 else None, beta=dagger ** k if dagger else 1.0,
-                teacher_kwargs=cfg.get("teacher_kwargs"))
+                teacher_kwargs=cfg.get("teacher_kwargs"), tier=split.tier)
             buf = io.BytesIO()
             np.savez_compressed(buf, labels=labels, teacher_success=teacher_success,
                                 **{f"obs_{key}": v for key, v in batch.items()})
@@ -213,6 +215,9 @@ def run(cfg: dict[str, Any], noise: Sequence[float], out: Path, threads: int = 1
         write_csv(rows, out / "eval" / "curve.csv")
         meta = {"algo": cfg["algo"], "env_id": cfg["env_id"], "tier": split.tier, "timesteps": steps,
                 "wall_clock_s": round(clock, 1), "seed": int(cfg["seed"]), "teacher": cfg["teacher"],
+                # the gains the teacher ran with: its shipped ones for this tier under teacher_kwargs
+                "teacher_gains": {**baselines.tuned_gains(cfg["teacher"], cfg["env_id"], "free", split.tier),
+                                  **(cfg.get("teacher_kwargs") or {})},
                 "iterations": k + 1, "teacher_success_under_noise": teacher_success, "fit_loss_last": losses[-1],
                 "collect_s": round(t1 - t0, 1), "fit_s": round(t2 - t1, 1), "eval_success_rate_last":
                 val["success_rate"], "eval_success_rate_best": best}

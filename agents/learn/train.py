@@ -146,16 +146,24 @@ def _one_line(e: BaseException) -> str:
 
 
 def normalize_kwargs(hp: dict[str, Any]) -> dict[str, Any] | None:
-    """VecNormalize kwargs of ``normalize`` (the Zoo's rule: true, a dict or a string; gamma from the algo), or None."""
+    """VecNormalize kwargs of ``normalize`` by the Zoo's own rule (rl_zoo3's ExperimentManager: true, a dict or a
+    string; gamma from the algo), or None (:func:`agents.learn.zoo_manager.zoo_normalize_kwargs`)."""
     norm = hp.get("normalize", False)
-    if isinstance(norm, str):
-        norm = _expr(norm, {"__builtins__": {}, "dict": dict, "True": True, "False": False}, "normalize")
+    if isinstance(norm, str):  # checked here first: a bad string is a ValueError naming the key
+        _expr(norm, {"__builtins__": {}, "dict": dict, "True": True, "False": False}, "normalize")
     if not norm:
         return None
-    kw = dict(norm) if isinstance(norm, dict) else {}
-    if "gamma" in hp:
-        kw["gamma"] = hp["gamma"]
-    return kw
+    from agents.learn.zoo_manager import zoo_normalize_kwargs
+
+    return zoo_normalize_kwargs(hp)
+
+
+def _spec_id(env: gym.Env) -> str:
+    """The registered id of ``env`` (the Zoo's manager looks its entry point up)."""
+    spec = getattr(env, "spec", None) or getattr(env.unwrapped, "spec", None)
+    if spec is None:
+        raise ValueError("the env has no registered id: give env_id")
+    return str(spec.id)
 
 
 def __getattr__(name: str) -> Any:
@@ -827,30 +835,30 @@ def schedule(value: Any, key: str) -> Any:
     return value
 
 
-def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env, n_actions: int) -> tuple[Any, dict[str, Any]]:
-    """(policy, constructor kwargs) of a Zoo entry: the Python-expression strings evaluated, the dotted policy
-    imported, noise built, and :class:`~agents.learn.policies.ErrorFeatures` given the env's own ``scale``."""
-    ns = _eval_namespace()
-    kwargs = {k: v for k, v in hp.items() if k not in SPECIAL_KEYS}
-    for key in ("policy_kwargs", "replay_buffer_class", "replay_buffer_kwargs"):
-        if key in kwargs:
-            kwargs[key] = _expr(kwargs[key], ns, key)
-    if isinstance(kwargs.get("replay_buffer_class"), str):
-        kwargs["replay_buffer_class"] = import_dotted(kwargs["replay_buffer_class"])
-    for key in ("learning_rate", "clip_range"):
-        if key in kwargs:
-            kwargs[key] = schedule(kwargs[key], key)
-    if isinstance(kwargs.get("train_freq"), list):
-        kwargs["train_freq"] = tuple(kwargs["train_freq"])
-    if "noise_type" in hp:
-        from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env, n_actions: int,
+                       env_id: str | None = None, seed: int = 0) -> tuple[Any, dict[str, Any]]:
+    """(policy, constructor kwargs) of a Zoo entry, preprocessed by rl_zoo3's own ExperimentManager
+    (:func:`agents.learn.zoo_manager.zoo_preprocess`: schedules, Python-expression strings, the dotted policy,
+    action noise); added here, what the Zoo lacks: :class:`~agents.learn.policies.ErrorFeatures` given the scale
+    of the env actually trained on. The entry's strings and schedules are checked first, so a bad one is a
+    ValueError naming its key. ``n_actions``: the action dimension (the noise's)."""
+    from agents.learn.zoo_manager import zoo_preprocess
 
-        std = float(hp.get("noise_std", 0.1)) * np.ones(n_actions)
-        noise = NormalActionNoise if "normal" in hp["noise_type"] else OrnsteinUhlenbeckActionNoise
-        kwargs["action_noise"] = noise(np.zeros(n_actions), std)
-    policy = hp.get("policy", "MultiInputPolicy")
-    if isinstance(policy, str) and "." in policy:
-        policy = import_dotted(policy)
+    ns = _eval_namespace()
+    for key in ("policy_kwargs", "replay_buffer_class", "replay_buffer_kwargs"):
+        if key in hp:
+            _expr(hp[key], ns, key)
+    for key in ("learning_rate", "clip_range"):
+        if key in hp:
+            schedule(hp[key], key)
+    if "noise_type" in hp and not any(k in str(hp["noise_type"]) for k in ("normal", "ornstein-uhlenbeck")):
+        raise ValueError(f"noise_type: {hp['noise_type']!r} is neither 'normal' nor 'ornstein-uhlenbeck'")
+
+    class _Actions:  # what the Zoo's noise preprocessing reads of an env
+        action_space = gym.spaces.Box(-1.0, 1.0, (int(n_actions),))
+
+    entry = zoo_preprocess(algo, env_id or _spec_id(probe), hp, _Actions(), seed)
+    policy, kwargs = entry.policy, entry.kwargs
     pk = dict(kwargs.get("policy_kwargs") or {})
     from agents.learn.policies import ErrorFeatures, error_scale
 

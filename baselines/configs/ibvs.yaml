@@ -3,9 +3,39 @@
 vs_gym/CirclePoint-v2:
   free:
     kwargs:
-      gain: 4
+      gain: 16
+      settle_px: 2
+      settle_scale: 0.01
+    tiers:
+      robust:
+        kwargs:
+          gain: 8
+          settle_px: 2
+          settle_scale: 0.01
+        tuned:
+          date: '2026-12-25'
+          episodes: 20
+          grid:
+            gain:
+            - 1
+            - 2
+            - 4
+            - 8
+            - 16
+            - 32
+            settle_px:
+            - 2
+            settle_scale:
+            - 0.01
+            - 0.03
+            - 1
+          median_time_to_success_s: 2.55
+          seeds:
+          - 100000
+          - 100019
+          success_pct: 50.0
     tuned:
-      date: '2026-12-19'
+      date: '2026-12-25'
       episodes: 20
       grid:
         gain:
@@ -19,16 +49,24 @@ vs_gym/CirclePoint-v2:
         - 24
         - 32
         - 48
-      median_time_to_success_s: 1.6
+        settle_px:
+        - 2
+        settle_scale:
+        - 1
+        - 0.1
+        - 0.01
+      median_time_to_success_s: 0.95
       seeds:
       - 100000
       - 100019
       success_pct: 95.0
   panda:
     kwargs:
-      gain: 4
+      gain: 16
+      settle_px: 2
+      settle_scale: 0.01
     tuned:
-      date: '2026-12-19'
+      date: '2026-12-25'
       episodes: 20
       grid:
         gain:
@@ -42,7 +80,13 @@ vs_gym/CirclePoint-v2:
         - 24
         - 32
         - 48
-      median_time_to_success_s: 1.6
+        settle_px:
+        - 2
+        settle_scale:
+        - 1
+        - 0.1
+        - 0.01
+      median_time_to_success_s: 0.95
       seeds:
       - 100000
       - 100019
@@ -51,8 +95,36 @@ vs_gym/PointsFace-v2:
   free:
     kwargs:
       gain: 16
+    tiers:
+      robust:
+        kwargs:
+          gain: 8
+          settle_px: 2
+          settle_scale: 0.01
+        tuned:
+          date: '2026-12-25'
+          episodes: 20
+          grid:
+            gain:
+            - 1
+            - 2
+            - 4
+            - 8
+            - 16
+            - 32
+            settle_px:
+            - 2
+            settle_scale:
+            - 0.01
+            - 0.03
+            - 1
+          median_time_to_success_s: 1.3
+          seeds:
+          - 100000
+          - 100019
+          success_pct: 100.0
     tuned:
-      date: '2026-12-17'
+      date: '2026-12-25'
       episodes: 20
       grid:
         gain:
@@ -66,6 +138,12 @@ vs_gym/PointsFace-v2:
         - 24
         - 32
         - 48
+        settle_px:
+        - 2
+        settle_scale:
+        - 1
+        - 0.1
+        - 0.01
       median_time_to_success_s: 0.95
       seeds:
       - 100000
@@ -75,7 +153,7 @@ vs_gym/PointsFace-v2:
     kwargs:
       gain: 16
     tuned:
-      date: '2026-12-17'
+      date: '2026-12-25'
       episodes: 20
       grid:
         gain:
@@ -89,6 +167,12 @@ vs_gym/PointsFace-v2:
         - 24
         - 32
         - 48
+        settle_px:
+        - 2
+        settle_scale:
+        - 1
+        - 0.1
+        - 0.01
       median_time_to_success_s: 0.95
       seeds:
       - 100000
@@ -98,8 +182,38 @@ vs_gym/ThreeSpheres-v2:
   free:
     kwargs:
       gain: 24
+      settle_px: 2
+      settle_scale: 0.01
+    tiers:
+      robust:
+        kwargs:
+          gain: 8
+          settle_px: 2
+          settle_scale: 0.01
+        tuned:
+          date: '2026-12-25'
+          episodes: 20
+          grid:
+            gain:
+            - 1
+            - 2
+            - 4
+            - 8
+            - 16
+            - 32
+            settle_px:
+            - 2
+            settle_scale:
+            - 0.01
+            - 0.03
+            - 1
+          median_time_to_success_s: 1.2
+          seeds:
+          - 100000
+          - 100019
+          success_pct: 95.0
     tuned:
-      date: '2026-12-17'
+      date: '2026-12-25'
       episodes: 20
       grid:
         gain:
@@ -113,6 +227,12 @@ vs_gym/ThreeSpheres-v2:
         - 24
         - 32
         - 48
+        settle_px:
+        - 2
+        settle_scale:
+        - 1
+        - 0.1
+        - 0.01
       median_time_to_success_s: 0.8
       seeds:
       - 100000
@@ -121,8 +241,10 @@ vs_gym/ThreeSpheres-v2:
   panda:
     kwargs:
       gain: 24
+      settle_px: 2
+      settle_scale: 0.01
     tuned:
-      date: '2026-12-17'
+      date: '2026-12-25'
       episodes: 20
       grid:
         gain:
@@ -136,6 +258,12 @@ vs_gym/ThreeSpheres-v2:
         - 24
         - 32
         - 48
+        settle_px:
+        - 2
+        settle_scale:
+        - 1
+        - 0.1
+        - 0.01
       median_time_to_success_s: 0.8
       seeds:
       - 100000

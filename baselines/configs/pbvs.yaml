@@ -4,6 +4,34 @@ vs_gym/CirclePoint-v2:
   free:
     kwargs:
       gain: 16
+    tiers:
+      robust:
+        kwargs:
+          gain: 1
+          settle_px: 2
+          settle_scale: 0.01
+        tuned:
+          date: '2026-12-25'
+          episodes: 20
+          grid:
+            gain:
+            - 1
+            - 2
+            - 4
+            - 8
+            - 16
+            - 32
+            settle_px:
+            - 2
+            settle_scale:
+            - 0.01
+            - 0.03
+            - 1
+          median_time_to_success_s: 4.9
+          seeds:
+          - 100000
+          - 100019
+          success_pct: 5.0
     tuned:
       date: '2026-12-17'
       episodes: 20

@@ -54,6 +54,35 @@ vs_gym/ThreeSpheres-v2:
     kwargs:
       lambda1: 0.05
       lambda2: 0.5
+    tiers:
+      robust:
+        kwargs:
+          lambda1: 0.05
+          lambda2: 0.2
+          settle_px: 2
+          settle_scale: 0.01
+        tuned:
+          date: '2026-12-25'
+          episodes: 20
+          grid:
+            lambda1:
+            - 0.05
+            - 0.1
+            - 0.2
+            lambda2:
+            - 0.2
+            - 0.5
+            settle_px:
+            - 2
+            settle_scale:
+            - 0.01
+            - 0.03
+            - 1
+          median_time_to_success_s: 2.5
+          seeds:
+          - 100000
+          - 100019
+          success_pct: 5.0
     tuned:
       date: '2026-12-17'
       episodes: 20
