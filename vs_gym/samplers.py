@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -31,8 +31,30 @@ from vs_gym.geometry import rpy_to_matrix
 Array = NDArray[np.float64]
 
 
+class ConfigReader(Protocol):
+    """The scenario loader's validators (``vs_gym.scenarios``): every error they make names the file and the key."""
+
+    def err(self, key: str, msg: str) -> ValueError: ...
+
+    def num(self, d: dict[str, Any], key: str, where: str = "", default: Any = ..., positive: bool = False
+            ) -> float: ...
+
+    def arr(self, v: Any, key: str, shape: tuple[int, ...] | None = None) -> np.ndarray: ...
+
+
 class StartSampler(ABC):
-    """Proposes candidate starts ``cTo`` for a goal ``cTo*``; the env filters them (module docstring)."""
+    """Proposes candidate starts ``cTo`` for a goal ``cTo*``; the env filters them (module docstring).
+
+    Each kind reads its own ``initial:`` section (:meth:`from_config`, the keys :attr:`config_keys` beside the
+    common ``sampler``, ``min_margin_px`` and ``admissible``)."""
+
+    #: the section keys of this kind (besides the common ones)
+    config_keys: ClassVar[frozenset[str]] = frozenset()
+
+    @classmethod
+    @abstractmethod
+    def from_config(cls, init: dict[str, Any], r: ConfigReader, common: dict[str, Any]) -> StartSampler:
+        """The sampler of ``init`` (its own keys, checked with ``r``), with the ``common`` settings."""
 
     #: the shared acceptance keys of every sampler
     min_margin_px: float
@@ -84,6 +106,19 @@ class GoalOffsetSampler(StartSampler):
     min_margin_px: float = 10.0
     admissible: bool = False
     batch: int = 8
+    config_keys: ClassVar[frozenset[str]] = frozenset({"translation", "rpy"})
+
+    @classmethod
+    def from_config(cls, init: dict[str, Any], r: ConfigReader, common: dict[str, Any]) -> GoalOffsetSampler:
+        """``translation`` and ``rpy``: 3 ``[low, high]`` ranges each (m, rad)."""
+        for k in ("translation", "rpy"):
+            if k not in init:
+                raise r.err(f"initial.{k}", "is missing")
+        t = r.arr(init["translation"], "initial.translation", (3, 2))
+        rpy = r.arr(init["rpy"], "initial.rpy", (3, 2))
+        if np.any(t[:, 0] > t[:, 1]) or np.any(rpy[:, 0] > rpy[:, 1]):
+            raise r.err("initial", "each range must be [low, high] with low <= high")
+        return cls(t, rpy, **common)
 
     def _box(self) -> tuple[Array, Array]:
         """``(low, high - low)`` of the offset ``(t, rpy)``."""
@@ -128,6 +163,23 @@ class VisibleSetSampler(StartSampler):
     min_margin_px: float = 10.0
     admissible: bool = False
     batch: int = 32
+    config_keys: ClassVar[frozenset[str]] = frozenset({"depth", "max_rotation_deg", "border_px"})
+
+    @classmethod
+    def from_config(cls, init: dict[str, Any], r: ConfigReader, common: dict[str, Any]) -> VisibleSetSampler:
+        """``depth`` ``[near, far]`` (m), ``max_rotation_deg`` (0-180, default 180), ``border_px`` (default 0)."""
+        if "depth" not in init:
+            raise r.err("initial.depth", "is missing")
+        depth = r.arr(init["depth"], "initial.depth", (2,))
+        if not 0.0 < depth[0] <= depth[1]:
+            raise r.err("initial.depth", f"must be [near, far] with 0 < near <= far, got {depth.tolist()}")
+        max_rot = r.num(init, "max_rotation_deg", "initial.", 180.0)
+        if not 0.0 < max_rot <= 180.0:
+            raise r.err("initial.max_rotation_deg", f"must be in (0, 180], got {max_rot}")
+        border = r.num(init, "border_px", "initial.", 0.0)
+        if border < 0.0:
+            raise r.err("initial.border_px", f"must be >= 0, got {border}")
+        return cls((float(depth[0]), float(depth[1])), math.radians(max_rot), border, **common)
 
     def candidates(self, rng: np.random.Generator, goal_pose: Array, camera: Camera) -> Array:
         out, valid = self.poses_from(self.split_uniforms(rng.random(self.uniforms_per_call)), goal_pose, camera)
@@ -156,43 +208,25 @@ class VisibleSetSampler(StartSampler):
         return out.reshape(c.shape[:-1] + (4, 4)), ok.reshape(c.shape[:-1])
 
 
-SAMPLERS = {"goal_offset": GoalOffsetSampler, "visible_set": VisibleSetSampler}
+SAMPLERS: dict[str, type[StartSampler]] = {"goal_offset": GoalOffsetSampler, "visible_set": VisibleSetSampler}
+#: keys every kind's section may have
+COMMON_KEYS = frozenset({"sampler", "min_margin_px", "admissible"})
 
 
-def make_sampler(init: dict[str, Any], err: Any, arr: Any, num: Any) -> StartSampler:
-    """The sampler of a scenario's ``initial`` mapping (``sampler`` key, default ``goal_offset``). ``err(key, msg)``,
-    ``arr(value, key, shape)`` and ``num(mapping, key, where, default)`` are the loader's validators, so every error
-    names the file and the key."""
+def make_sampler(init: dict[str, Any], r: ConfigReader) -> StartSampler:
+    """The sampler of a scenario's ``initial`` mapping (``sampler`` key, default ``goal_offset``): the common keys
+    read here, the kind's own by its :meth:`StartSampler.from_config`; ``r`` is the loader's reader, so every
+    error names the file and the key."""
     kind = init.get("sampler", "goal_offset")
     if kind not in SAMPLERS:
-        raise err("initial.sampler", f"must be one of {sorted(SAMPLERS)}, got {kind!r}")
-    allowed = {"sampler", "min_margin_px", "admissible"} | (
-        {"translation", "rpy"} if kind == "goal_offset" else {"depth", "max_rotation_deg", "border_px"})
+        raise r.err("initial.sampler", f"must be one of {sorted(SAMPLERS)}, got {kind!r}")
+    cls = SAMPLERS[kind]
+    allowed = COMMON_KEYS | cls.config_keys
     for k in init:
         if k not in allowed:
-            raise err(f"initial.{k}", f"unknown key for sampler {kind!r} (allowed: {sorted(allowed)})")
+            raise r.err(f"initial.{k}", f"unknown key for sampler {kind!r} (allowed: {sorted(allowed)})")
     admissible = init.get("admissible", False)
     if not isinstance(admissible, bool):
-        raise err("initial.admissible", f"must be true or false, got {admissible!r}")
-    common = {"min_margin_px": num(init, "min_margin_px", "initial.", 10.0), "admissible": admissible}
-    if kind == "goal_offset":
-        for k in ("translation", "rpy"):
-            if k not in init:
-                raise err(f"initial.{k}", "is missing")
-        t = arr(init["translation"], "initial.translation", (3, 2))
-        rpy = arr(init["rpy"], "initial.rpy", (3, 2))
-        if np.any(t[:, 0] > t[:, 1]) or np.any(rpy[:, 0] > rpy[:, 1]):
-            raise err("initial", "each range must be [low, high] with low <= high")
-        return GoalOffsetSampler(t, rpy, **common)
-    if "depth" not in init:
-        raise err("initial.depth", "is missing")
-    depth = arr(init["depth"], "initial.depth", (2,))
-    if not 0.0 < depth[0] <= depth[1]:
-        raise err("initial.depth", f"must be [near, far] with 0 < near <= far, got {depth.tolist()}")
-    max_rot = num(init, "max_rotation_deg", "initial.", 180.0)
-    if not 0.0 < max_rot <= 180.0:
-        raise err("initial.max_rotation_deg", f"must be in (0, 180], got {max_rot}")
-    border = num(init, "border_px", "initial.", 0.0)
-    if border < 0.0:
-        raise err("initial.border_px", f"must be >= 0, got {border}")
-    return VisibleSetSampler((float(depth[0]), float(depth[1])), math.radians(max_rot), border, **common)
+        raise r.err("initial.admissible", f"must be true or false, got {admissible!r}")
+    common = {"min_margin_px": r.num(init, "min_margin_px", "initial.", 10.0), "admissible": admissible}
+    return cls.from_config(init, r, common)

@@ -271,7 +271,7 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
     init = data["initial"]
     if not isinstance(init, dict):
         raise r.err("initial", "must be a mapping")
-    sampler = make_sampler(init, r.err, r.arr, r.num)
+    sampler = make_sampler(init, r)
     if sampler.admissible and not isinstance(target, PointsTarget):
         raise r.err("initial.admissible", "is only defined for planar point targets (seed 000's V')")
 
