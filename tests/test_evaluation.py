@@ -265,6 +265,19 @@ def test_precise_success_and_the_two_timing_figures() -> None:
     assert s["planning_time_ms"] == 35.0 and s["median_step_time_ms"] == 3.5  # pooled over the later steps
 
 
+def test_planning_time_is_the_policys_own_where_it_reports_one() -> None:
+    """The visibility planner plans on CirclePoint after its probing steps: the planning column is its recorded
+    planning time, not the first step's; planned IBVS (no such record) plans at its first step."""
+    from agents.bench.suites import load_suite, with_episodes
+
+    suite = with_episodes(load_suite("circlepoint-free-occluded"), 1)
+    ep = evaluate_policy(suite, "visibility-planner")["episodes"][0]
+    assert ep["planning_time_ms"] == pytest.approx(1e3 * ep["policy_info"]["planning_time_s"])
+    assert ep["planning_time_ms"] > 2 * ep["first_step_time_ms"]  # the first step only probes
+    ep = evaluate_policy(with_episodes(load_suite("circlepoint-free-easy"), 1), "planned-ibvs")["episodes"][0]
+    assert ep["planning_time_ms"] == ep["first_step_time_ms"]
+
+
 def test_first_20_figures_count_the_suites_first_starts_whatever_the_record_order() -> None:
     from agents.bench.metrics import FIRST_STARTS, summarize
 

@@ -37,7 +37,7 @@ COLUMNS = (
     ("median final pose error deg", "median_final_pose_error_deg", 3),
     ("final error px", "median_final_error_px", 2),
     ("path ratio", "median_path_ratio_success", 3),
-    ("first step (planning) ms", "planning_time_ms", 3),
+    ("planning ms", "planning_time_ms", 3),
     ("step time ms (median)", "median_step_time_ms", 3),
 )
 #: the summary keys whose values depend on the machine (measured compute time), not on the suite and policy
@@ -53,9 +53,10 @@ def _fmt(v: Any, d: int) -> str:
 COLUMN_NOTE = ("Rates over all episodes (the first-20 columns: over the suite's first 20 starts); time to success "
                "(steps x dt, the success hold included) and path ratio (camera path / straight line) are medians "
                "over successes; final errors (pose: camera-centre distance and rotation angle to the goal pose; "
-               "features: px) are medians over all episodes; first step (planning): the median over episodes of the "
-               "policy's compute time at the first step; step time: the median policy compute time over every later "
-               "step.")
+               "features: px) are medians over all episodes; planning: the median over episodes of the policy's own "
+               "planning time where it reports one (the visibility planner's, which on CirclePoint plans after its "
+               "probing steps), else of its compute time at the first step (where planned IBVS plans); step time: "
+               "the median policy compute time over every step after the first.")
 
 
 def table_rows(results: list[dict[str, Any]], first: str = "policy") -> list[str]:

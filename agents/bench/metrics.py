@@ -12,10 +12,11 @@ OUTCOMES = ("success", "fov", "occlusion", "self_occlusion", "collision", "timeo
 EPISODE_FIELDS = (
     "episode", "seed", "outcome", "termination_reason", "success", "steps", "time_to_success_s", "initial_error_px",
     "final_error_px", "final_pose_error_m", "final_pose_error_rad", "path_length_m", "straight_line_m", "path_ratio",
-    "min_fov_margin_px", "step_time_ms", "first_step_time_ms", "initial_pose", "goal_pose", "policy_info",
+    "min_fov_margin_px", "step_time_ms", "first_step_time_ms", "planning_time_ms", "initial_pose", "goal_pose",
+    "policy_info",
 )
 #: the episode fields that depend on the machine (measured compute time), not on the suite and policy
-EPISODE_TIMING_FIELDS = ("step_time_ms", "first_step_time_ms", "step_times_ms")
+EPISODE_TIMING_FIELDS = ("step_time_ms", "first_step_time_ms", "planning_time_ms", "step_times_ms")
 #: a precise success: the episode succeeds and ends within these of the goal pose (camera centre, rotation)
 PRECISE_POSE_M, PRECISE_POSE_DEG = 0.005, 1.0
 
@@ -80,7 +81,7 @@ def summarize(episodes: list[dict[str, Any]]) -> dict[str, Any]:
         "median_final_pose_error_deg": _median([math.degrees(e["final_pose_error_rad"]) for e in episodes]),
         "median_path_ratio_success": _median([e["path_ratio"] for e in succ]),
         "mean_step_time_ms": float(np.mean([e["step_time_ms"] for e in episodes])) if n else None,
-        "planning_time_ms": _median([e.get("first_step_time_ms") for e in episodes]),
+        "planning_time_ms": _median([e.get("planning_time_ms", e.get("first_step_time_ms")) for e in episodes]),
         "median_step_time_ms": _median(later),
         "min_fov_margin_px": float(min(e["min_fov_margin_px"] for e in episodes)) if n else None,
     }
