@@ -14,8 +14,9 @@ candidate is kept when
 1. it is a valid start of the scene (``reset(options={"initial_pose": ...})``: visible, unoccluded, no collision);
 2. the planner (:func:`baselines.visibility_planner.plan_path`, from the true start pose) certifies a path, and the
    certificate passes :func:`vs_gym.certificates.check_certificate` with the env's own core;
-3. plain IBVS (shipped gains) ends it with ``occlusion`` (group O) or ``success`` (group S); other endings are
-   dropped.
+3. plain IBVS ends it with ``occlusion`` (group O) or ``success`` (group S); other endings are dropped. Its
+   gains are :data:`SELECTION_IBVS`, the shipped ones when the tier was selected (a full-gain law, no settle
+   schedule), pinned here so that later retuning of the shipped IBVS does not reshape the tier.
 
 The tier takes the kept starts in candidate order, three of group O and two of group S in every five (O S O S O),
 so every prefix of five has 60 % starts where IBVS loses the target behind the cube and 40 % it solves.
@@ -55,6 +56,11 @@ from baselines.visibility_planner import look_at, plan_path  # noqa: E402
 from vs_gym.certificates import check_certificate, obstacle_records  # noqa: E402
 from vs_gym.geometry import inv_pose, rot_exp  # noqa: E402
 
+#: the IBVS the selection runs (the shipped gains when the tier's files were written; explicit, so that retuning the
+#: shipped IBVS, e.g. CirclePoint's gain 4 -> 16 with the settle schedule, leaves the selection as it was)
+SELECTION_IBVS = {"pointsface": {"gain": 16.0, "settle_px": None, "settle_scale": 1.0},
+                  "circlepoint": {"gain": 4.0, "settle_px": None, "settle_scale": 1.0},
+                  "threespheres": {"gain": 24.0, "settle_px": None, "settle_scale": 1.0}}
 ENVS = {"pointsface": "vs_gym/PointsFace-v2", "circlepoint": "vs_gym/CirclePoint-v2",
         "threespheres": "vs_gym/ThreeSpheres-v2"}
 PATTERN = "OSOSO"
@@ -108,7 +114,7 @@ def select(name: str, episodes: int, seed: int, max_candidates: int = 3000, spli
     cube = [ob for ob in u.scenario.obstacles if ob.shape == "box"][0]
     _, _, far = cube_placement(float(G[2, 3]), float(u.scenario.target.extent), float(cube.size[0]) / 2,
                                 DEPTH_FRACTION[name])
-    ibvs = baselines.make("ibvs", env)
+    ibvs = baselines.make("ibvs", env, **SELECTION_IBVS[name])
     budget = int(u.model.max_episode_steps - u.model.success_hold_steps)
     rng = np.random.default_rng([seed, list(ENVS).index(name)])
     want = [PATTERN[i % len(PATTERN)] for i in range(episodes)]

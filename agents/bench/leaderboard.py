@@ -425,7 +425,9 @@ TIER_RULES = {
                 "sight; seeded candidate camera poses pointed at the target beyond and around the cube's shadow; "
                 "kept when the start is valid, the visibility planner certifies a path from the true pose "
                 "(re-checked with the env's exact tests at every dt), and IBVS ends in occlusion or success, in the "
-                "pattern occlusion-success-occlusion-success-occlusion (IBVS loses the target on 60 %). Every start "
+                "pattern occlusion-success-occlusion-success-occlusion (IBVS loses the target on 60 %; the selection "
+                "runs IBVS at its pinned gains, `SELECTION_IBVS`, so retuning the shipped IBVS leaves the tier as it "
+                "is). Every start "
                 "ships its certificate; the suite refuses to load without valid ones. Panda occluded suites: seeded "
                 "starts in the same scene, uncertified.",
     "wide": "the first 50 seeded starts of the wide scenarios `circlepoint-hard` / `threespheres-hard` (circle or "
