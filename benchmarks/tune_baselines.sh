@@ -3,9 +3,10 @@
 # tuning seeds (agents/seeds.py: 100000..100019, disjoint from every suite), objective "success first, then median
 # time to success". Grids reach past the winners (gains of 16-48 saturate the speed limits in the first steps).
 # The robust tier's gains (free camera; written under each entry's `tiers: robust`, used by the robust suites only)
-# are tuned under that tier's wrappers, with the settle gain schedule in the grid (settle_scale 1: no schedule; listed
-# first, so a tie keeps the plain law). IBVS's easy grid has the schedule too: on CirclePoint, whose goal set has
-# directions the image does not see, a full-gain IBVS can drift along them under 2 px and never settle.
+# are tuned under that tier's wrappers, with the settle gain schedule in the grid (settle_scale 1: no schedule).
+# IBVS's easy grid has the schedule too (scale 1 listed first there, so a tie keeps the plain law): on CirclePoint,
+# whose goal set has directions the image does not see, a full-gain IBVS can drift along them under 2 px and never
+# settle. The grids and their order are those that wrote the shipped files (ties keep the grid's order).
 # Usage: bash benchmarks/tune_baselines.sh [easy|robust|all]   (easy about 40 min, robust about 25 min on 2 cores)
 set -euo pipefail
 TIER="${1:-all}"
@@ -28,7 +29,7 @@ if [[ "$TIER" == easy || "$TIER" == all ]]; then
 fi
 if [[ "$TIER" == robust || "$TIER" == all ]]; then
   R=(--tier robust --episodes 20 --write-shipped)
-  S=(settle_px=2 settle_scale=1,0.03,0.01)
+  S=(settle_px=2 settle_scale=0.01,0.03,1)
   GR="lambda=1,2,4,8,16,32"
   for env in PointsFace CirclePoint ThreeSpheres; do
     for p in ibvs pbvs; do
