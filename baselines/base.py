@@ -127,10 +127,7 @@ class BasePolicy(ABC):
         ``obs["desired_goal"]``: the success test's error (docs/conventions.md, 'Key points') as the controller
         measures it."""
         m = self.model
-        kp = m.target.keypoints(np.stack([np.asarray(obs["achieved_goal"], dtype=float),
-                                          np.asarray(obs["desired_goal"], dtype=float)]))
-        d = (kp[0] - kp[1]) * np.array([m.camera.fx, m.camera.fy])
-        return float(np.sqrt(np.max(np.sum(d * d, axis=-1))))
+        return float(m.target.features.error_px(obs["achieved_goal"], obs["desired_goal"], m.camera))
 
     def scheduled(self, twist: Array, obs: dict[str, Array]) -> Array:
         """The settle gain schedule (docs/conventions.md, 'Settle gain schedule'): ``twist * settle_scale`` where

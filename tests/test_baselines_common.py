@@ -208,3 +208,36 @@ def test_oracle_pose_reads_the_true_pose(name, env_id):
     assert any("target_pose_cam" in r for r in spy.reads)
     est, _ = baselines.make(name, env, **kw).predict(obs)  # the estimated pose is exact here
     np.testing.assert_allclose(a, est, atol=2e-3)
+
+
+@pytest.mark.parametrize("env_id", ["vs_gym/PointsFace-v2", "vs_gym/CirclePoint-v2", "vs_gym/ThreeSpheres-v2"])
+def test_settle_schedule_scales_the_twist_under_its_threshold_only(env_id: str) -> None:
+    """``image_error_px`` is the largest key-point distance in pixels (checked against the key points taken to
+    pixels by the camera, an independent route), measured through the *model's* camera; the schedule scales the
+    twist only under ``settle_px``, and is off by default."""
+    from vs_gym.wrappers import CalibrationError
+
+    env = CalibrationError(gym.make(env_id, robot="free"), errors=(0.03, -0.02, 0.01, 0.02))
+    try:
+        obs, _ = env.reset(seed=5)
+        p = baselines.make("ibvs", env, gain=2.0, settle_px=3.0, settle_scale=0.1)
+        cam, feats = env.unwrapped.model.camera, env.unwrapped.model.target.features
+        px = [cam.to_pixels(feats.keypoints(np.asarray(obs[k], dtype=float))) for k in ("achieved_goal",
+                                                                                        "desired_goal")]
+        assert p.image_error_px(obs) == pytest.approx(float(np.max(np.linalg.norm(px[0] - px[1], axis=-1))),
+                                                      rel=1e-9)
+        assert cam.fx != env.unwrapped.camera.fx  # the model's (perturbed) camera, not the simulator's
+        xi = np.arange(1.0, 7.0)
+        assert p.image_error_px(obs) > 3.0 and np.array_equal(p.scheduled(xi, obs), xi)
+        g, a = (np.asarray(obs[k], dtype=float) for k in ("desired_goal", "achieved_goal"))
+        near = {**obs, "achieved_goal": g + 1e-3 * (a - g)}  # a thousandth of the way from the goal
+        assert p.image_error_px(near) < 3.0
+        assert np.allclose(p.scheduled(xi, near), 0.1 * xi)
+        assert np.allclose(p.predict(near)[0], p.action_of(0.1 * p.twist(near)))  # predict applies it
+        off = baselines.policy_class("ibvs")(env, gain=2.0)  # the class default, without the shipped gains
+        assert off.settle_px is None and np.array_equal(off.scheduled(xi, near), xi)
+        for bad in ({"settle_px": -1.0}, {"settle_px": "2"}, {"settle_scale": 0.0}, {"settle_scale": 1.5}):
+            with pytest.raises(ValueError, match=next(iter(bad))):
+                baselines.make("ibvs", env, **bad)
+    finally:
+        env.close()

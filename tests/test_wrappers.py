@@ -261,26 +261,3 @@ def test_error_scaled_action_inverse_gives_back_the_command():
             np.testing.assert_allclose(np.abs(m.transform(m.inverse(w, obs), obs)), g, rtol=1e-5)
             obs = env.step(v * 0.5)[0]
     env.close()
-
-
-def test_settle_schedule_scales_the_twist_under_its_threshold_only() -> None:
-    import baselines
-
-    env = gym.make("vs_gym/PointsFace-v2", robot="free")
-    try:
-        obs, _ = env.reset(seed=5)
-        p = baselines.make("ibvs", env, gain=2.0, settle_px=3.0, settle_scale=0.1)
-        e = p.image_error_px(obs)
-        assert e == pytest.approx(float(env.unwrapped.error_px(obs["achieved_goal"], obs["desired_goal"])), rel=1e-9)
-        xi = np.arange(1.0, 7.0)
-        far = {**obs}
-        assert np.array_equal(p.scheduled(xi, far), xi)  # the start is far from the goal
-        near = {**obs, "achieved_goal": obs["desired_goal"] + 1e-4}
-        assert p.image_error_px(near) < 3.0
-        assert np.allclose(p.scheduled(xi, near), 0.1 * xi)
-        assert np.array_equal(baselines.make("ibvs", env).scheduled(xi, near), xi)  # off by default
-        for bad in ({"settle_px": -1.0}, {"settle_px": "2"}, {"settle_scale": 0.0}, {"settle_scale": 1.5}):
-            with pytest.raises(ValueError, match=next(iter(bad))):
-                baselines.make("ibvs", env, **bad)
-    finally:
-        env.close()

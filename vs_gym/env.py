@@ -160,7 +160,6 @@ class VisualServoEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
 
         self._limits = self.model.speed_limits
-        self._px_scale = np.array([self.camera.fx, self.camera.fy])
         self._feat_scale, self._feat_offset = self.features.pixel_affine(self.camera)
         self._noise_std = self.features.pixel_noise_std(self.camera, self.feature_noise_px)
         self._custom_goal = False
@@ -475,11 +474,7 @@ class VisualServoEnv(gym.Env):
     def error_px(self, achieved: Any, desired: Any) -> Array:
         """Largest pixel distance between corresponding key points (conventions, 'Key points'); vectorised over
         leading axes (the error :meth:`compute_reward` and reward wrappers use)."""
-        ka = self.features.keypoints(np.asarray(achieved, dtype=float))
-        kd = self.features.keypoints(np.asarray(desired, dtype=float))
-        d = (ka - kd) * self._px_scale
-        d *= d
-        return np.sqrt(np.max(d[..., 0] + d[..., 1], axis=-1))  # same operations as _error_to_goal_px
+        return self.features.error_px(achieved, desired, self.camera)
 
     def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
         """Dense: ``-min(err_px / reward_scale_px, 1)``; sparse: ``-1`` until success. Minus ``failure_penalty``

@@ -39,6 +39,15 @@ class FeatureSet(ABC):
     def keypoints(self, s: ArrayLike) -> Array:
         """Image key points ``(..., k, 2)`` (normalised) of feature vectors ``(..., dim)``."""
 
+    def error_px(self, achieved: ArrayLike, desired: ArrayLike, camera: Camera) -> Array:
+        """Largest pixel distance between corresponding key points of two feature vectors through ``camera``'s
+        focal lengths (docs/conventions.md, 'Key points and the pixel error'); vectorised over leading axes, with
+        the operations of the task core's :func:`vs_gym.core.outcome.error_row` (so the two agree bit for bit)."""
+        d = (self.keypoints(np.asarray(achieved, dtype=float)) - self.keypoints(np.asarray(desired, dtype=float))) \
+            * np.array([camera.fx, camera.fy])
+        d *= d
+        return np.sqrt(np.max(d[..., 0] + d[..., 1], axis=-1))
+
     @abstractmethod
     def min_depth(self, cTo: ArrayLike) -> float | Array:
         """Smallest depth (m) of any part of the target that is imaged (``(...)`` for poses ``(..., 4, 4)``)."""
