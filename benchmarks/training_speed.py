@@ -64,7 +64,7 @@ def build(hp: dict, vec: str, seed: int = 0):  # noqa: ANN201 - an SB3 model
     n = int(hp.get("n_envs", 1))
     venv = make_vec_env(ENV, n, seed=seed, reward_wrappers=wrappers) if vec == "native" else \
         make_vec(ENV, {"robot": "free"}, n, seed, wrappers)
-    policy, kwargs = build_model_kwargs("sac", hp, make_env(ENV, {"robot": "free"}), 6)
+    policy, kwargs = build_model_kwargs("sac", hp, make_env(ENV, {"robot": "free"}))
     return SAC(policy, venv, seed=seed, device="cpu", **kwargs), wrappers
 
 

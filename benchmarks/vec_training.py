@@ -92,7 +92,7 @@ def run(kind: str, n: int, a: argparse.Namespace) -> dict:
     wrappers = env_wrappers(hp.get("env_wrapper"))
     venv = make_venv(kind, n, wrappers)
     raw = raw_rate(venv)
-    policy, kwargs = build_model_kwargs("ppo", hp, gym.make(ENV, robot="free"), 6)
+    policy, kwargs = build_model_kwargs("ppo", hp, gym.make(ENV, robot="free"))
     model = PPO(policy, venv, seed=0, device="cpu", **kwargs)
     log = train_to_target(model, lambda: success_rate(model, a.episodes, wrappers), a.budget, a.eval_every,
                           a.target, f"{kind:8s}")
@@ -117,7 +117,7 @@ def run_setting(label: str, n: int, n_steps: int, batch: int, epochs: int, threa
     hp.update(n_envs=n, n_steps=n_steps, batch_size=batch, n_epochs=epochs)
     wrappers = env_wrappers(hp.get("env_wrapper"))
     venv = make_venv("native", n, wrappers)
-    policy, kwargs = build_model_kwargs("ppo", hp, gym.make(ENV, robot="free"), 6)
+    policy, kwargs = build_model_kwargs("ppo", hp, gym.make(ENV, robot="free"))
     model = PPO(policy, venv, seed=0, device="cpu", **kwargs)
     log = train_to_target(model, lambda: success_rate(model, a.episodes, wrappers), a.budget, a.eval_every,
                           a.target, label[:24])

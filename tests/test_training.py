@@ -229,14 +229,23 @@ def test_a_model_without_a_run_config_says_its_action_map_is_not_applied(tmp_pat
 
 
 def test_zoo_linear_schedules_are_read_and_bad_ones_named():
-    from agents.learn.train import LinearSchedule, schedule
+    """``lin_<x>`` becomes the Zoo's own linear schedule (rl_zoo3's preprocessing, as under python -m
+    rl_zoo3.train); a malformed schedule is refused naming its key before the Zoo sees it."""
+    from agents.learn.train import build_model_kwargs, load_hyperparams
 
-    lr = schedule("lin_0.0005", "learning_rate")
-    assert isinstance(lr, LinearSchedule) and lr(1.0) == 0.0005 and lr(0.5) == 0.00025 and lr(0.0) == 0.0
-    assert schedule(3e-4, "learning_rate") == 3e-4
-    for bad in ("lin_fast", "exp_0.1", "0.001"):
-        with pytest.raises(ValueError, match=f"learning_rate: '{bad}'"):
-            schedule(bad, "learning_rate")
+    env = gym.make(ENV, robot="free")
+    try:
+        hp = load_hyperparams("sac", ENV)
+        _, kw = build_model_kwargs("sac", {**hp, "learning_rate": "lin_0.0005"}, env)
+        lr = kw["learning_rate"]
+        assert type(lr).__module__.startswith("rl_zoo3") and [lr(p) for p in (1.0, 0.5, 0.0)] == [5e-4, 2.5e-4, 0.0]
+        _, kw = build_model_kwargs("sac", {**hp, "learning_rate": 3e-4}, env)
+        assert kw["learning_rate"](0.5) == 3e-4
+        for bad in ("lin_fast", "exp_0.1", "0.001"):
+            with pytest.raises(ValueError, match=f"learning_rate: '{bad}'"):
+                build_model_kwargs("sac", {**hp, "learning_rate": bad}, env)
+    finally:
+        env.close()
 
 
 def test_auto_vector_env_is_the_native_batch_where_it_applies():

@@ -153,7 +153,7 @@ def run(cfg: dict[str, Any], noise: Sequence[float], out: Path, threads: int = 1
         raise ValueError(f"teacher {cfg['teacher']!r} keeps state (a plan or a filter): it cannot label the "
                          "student's states (DAgger); use --dagger with a teacher that can, e.g. nf, ibvs or "
                          "visibility-planner")
-    policy, kwargs = build_model_kwargs(cfg["algo"], hp, env, env.action_space.shape[0])
+    policy, kwargs = build_model_kwargs(cfg["algo"], hp, env)
     kwargs = {"policy_kwargs": kwargs.get("policy_kwargs") or {}}  # the network; the RL settings do not apply
     from stable_baselines3.common.vec_env import DummyVecEnv
 

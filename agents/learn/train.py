@@ -64,9 +64,6 @@ from vs_gym.vector_env import unbatchable
 
 #: hyperparameter YAMLs shipped with the package (package data: the same folder in a checkout and an installed wheel)
 CONFIG_DIR = Path(__file__).resolve().parents[1] / "configs"
-#: Zoo keys handled here (everything else goes to the algorithm's constructor)
-SPECIAL_KEYS = ("n_timesteps", "policy", "normalize", "n_envs", "env_kwargs", "env_wrapper", "noise_type",
-                "noise_std", "frame_stack")
 #: keys of the old vs-gym-only format and what replaces them
 LEGACY_KEYS = {
     "her": "replay_buffer_class: HerReplayBuffer and replay_buffer_kwargs: \"dict(n_sampled_goal=4, "
@@ -766,7 +763,7 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
         probe = make_env(env_id, run["env_kwargs"], wrappers, task_wrappers=task)
         try:
             cls = algo_class(algo)
-            policy, kwargs = build_model_kwargs(algo, hp, probe, probe.action_space.shape[0])
+            policy, kwargs = build_model_kwargs(algo, hp, probe)
             _check_constructor(cls, kwargs, source)
             created = None if resume else _prepare_out(out)
             state = {"stepping": False}
@@ -810,7 +807,8 @@ def _versions() -> dict[str, str]:
 
 
 class LinearSchedule:
-    """The Zoo's ``lin_<value>``: ``value * progress_remaining`` (1 at the start of training, 0 at its end)."""
+    """The Zoo's ``lin_<value>`` as vs-gym built it before it used the Zoo's own preprocessing (rl_zoo3's
+    ``SimpleLinearSchedule`` now): kept so that checkpoints pickled with it still load (``--resume``)."""
 
     def __init__(self, value: float) -> None:
         self.value = float(value)
@@ -822,26 +820,26 @@ class LinearSchedule:
         return f"lin_{self.value:g}"
 
 
-def schedule(value: Any, key: str) -> Any:
-    """A Zoo schedule string (``lin_0.0005``) -> :class:`LinearSchedule`; numbers as they are; anything else is a
-    ValueError naming ``key``."""
+def check_schedule(value: Any, key: str) -> None:
+    """ValueError naming ``key`` unless ``value`` is a number or a Zoo schedule string ``lin_<number>`` (the Zoo
+    itself would fail on anything else with an unnamed error)."""
     if isinstance(value, str):
-        if value.startswith("lin_"):
-            try:
-                return LinearSchedule(float(value[4:]))
-            except ValueError:
-                pass
+        head, _, number = value.partition("_")
+        try:
+            if head == "lin":
+                float(number)
+                return
+        except ValueError:
+            pass
         raise ValueError(f"{key}: {value!r} is neither a number nor a Zoo schedule 'lin_<number>'")
-    return value
 
 
-def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env, n_actions: int,
-                       env_id: str | None = None, seed: int = 0) -> tuple[Any, dict[str, Any]]:
-    """(policy, constructor kwargs) of a Zoo entry, preprocessed by rl_zoo3's own ExperimentManager
-    (:func:`agents.learn.zoo_manager.zoo_preprocess`: schedules, Python-expression strings, the dotted policy,
-    action noise); added here, what the Zoo lacks: :class:`~agents.learn.policies.ErrorFeatures` given the scale
-    of the env actually trained on. The entry's strings and schedules are checked first, so a bad one is a
-    ValueError naming its key. ``n_actions``: the action dimension (the noise's)."""
+def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env) -> tuple[Any, dict[str, Any]]:
+    """(policy, constructor kwargs) of a Zoo entry for training on ``probe``'s env (its id, action space and feature
+    scale), preprocessed by rl_zoo3's own ExperimentManager (:func:`agents.learn.zoo_manager.zoo_preprocess`:
+    schedules, Python-expression strings, the dotted policy, action noise); added here, what the Zoo lacks:
+    :class:`~agents.learn.policies.ErrorFeatures` given the scale of the env actually trained on. The entry's
+    strings and schedules are checked first, so a bad one is a ValueError naming its key."""
     from agents.learn.zoo_manager import zoo_preprocess
 
     ns = _eval_namespace()
@@ -850,14 +848,10 @@ def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env, n_actions:
             _expr(hp[key], ns, key)
     for key in ("learning_rate", "clip_range"):
         if key in hp:
-            schedule(hp[key], key)
+            check_schedule(hp[key], key)
     if "noise_type" in hp and not any(k in str(hp["noise_type"]) for k in ("normal", "ornstein-uhlenbeck")):
         raise ValueError(f"noise_type: {hp['noise_type']!r} is neither 'normal' nor 'ornstein-uhlenbeck'")
-
-    class _Actions:  # what the Zoo's noise preprocessing reads of an env
-        action_space = gym.spaces.Box(-1.0, 1.0, (int(n_actions),))
-
-    entry = zoo_preprocess(algo, env_id or _spec_id(probe), hp, _Actions(), seed)
+    entry = zoo_preprocess(algo, _spec_id(probe), hp, probe)
     policy, kwargs = entry.policy, entry.kwargs
     pk = dict(kwargs.get("policy_kwargs") or {})
     from agents.learn.policies import ErrorFeatures, error_scale
@@ -872,7 +866,7 @@ def build_model_kwargs(algo: str, hp: dict[str, Any], probe: gym.Env, n_actions:
             fek["scale"] = error_scale(probe)
         pk["features_extractor_class"] = ErrorFeatures
         pk["features_extractor_kwargs"] = fek
-        if normalize_kwargs(hp):
+        if entry.normalize_kwargs is not None:
             raise ValueError("normalize must be false with the ErrorFeatures extractor (it reads raw features)")
     kwargs["policy_kwargs"] = pk
     return policy, kwargs

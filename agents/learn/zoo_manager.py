@@ -30,6 +30,7 @@ import argparse
 import contextlib
 import copy
 import io
+import types
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -53,8 +54,8 @@ def _manager_class() -> type:
     class VsGymExperimentManager(ExperimentManager):
         """rl_zoo3's ExperimentManager reduced to its hyperparameter preprocessing (no log folder, no envs)."""
 
-        def __init__(self, algo: str, env_id: str, seed: int = 0) -> None:
-            super().__init__(argparse.Namespace(), algo, env_id, log_folder="", seed=int(seed), verbose=0)
+        def __init__(self, algo: str, env_id: str) -> None:
+            super().__init__(argparse.Namespace(), algo, env_id, log_folder="", verbose=0)
 
         def preprocess(self, hp: dict[str, Any], action_env: Any) -> ZooEntry:
             """The Zoo's ``_preprocess_hyperparams`` and ``_preprocess_action_noise`` of a copy of ``hp``
@@ -69,10 +70,11 @@ def _manager_class() -> type:
     return VsGymExperimentManager
 
 
-def zoo_preprocess(algo: str, env_id: str, hp: dict[str, Any], action_env: Any, seed: int = 0) -> ZooEntry:
+def zoo_preprocess(algo: str, env_id: str, hp: dict[str, Any], action_env: Any) -> ZooEntry:
     """The Zoo entry ``hp`` of ``algo`` on ``env_id`` as rl_zoo3's ExperimentManager preprocesses it
-    (ValueError, one line, naming what the Zoo could not read)."""
-    manager = _manager_class()(algo, env_id, seed)
+    (``action_env``: the env trained on, for its action space; ValueError, one line, naming what the Zoo could not
+    read)."""
+    manager = _manager_class()(algo, env_id)
     try:
         return manager.preprocess(hp, action_env)
     except Exception as e:  # noqa: BLE001 (the Zoo evaluates the config's Python strings: anything may raise)
@@ -80,11 +82,13 @@ def zoo_preprocess(algo: str, env_id: str, hp: dict[str, Any], action_env: Any, 
         raise ValueError(f"the RL Zoo cannot read this entry ({type(e).__name__}: {msg})") from None
 
 
-def zoo_normalize_kwargs(hp: dict[str, Any], algo: str = "sac", env_id: str = "vs_gym/PointsFace-v2"
-                         ) -> dict[str, Any] | None:
+def zoo_normalize_kwargs(hp: dict[str, Any]) -> dict[str, Any] | None:
     """VecNormalize kwargs of the entry's ``normalize`` by the Zoo's rule (true, a dict or a string; the
-    algorithm's gamma), or None."""
-    manager = _manager_class()(algo, env_id)
-    part = {k: copy.deepcopy(hp[k]) for k in ("normalize", "gamma") if k in hp}
-    manager._preprocess_normalization(part)
-    return dict(manager.normalize_kwargs) if manager.normalize else None
+    algorithm's gamma), or None: the Zoo's ``_preprocess_normalization`` on the two keys it reads (it depends on no
+    algorithm or env, so no manager is built)."""
+    from rl_zoo3.exp_manager import ExperimentManager
+
+    state = types.SimpleNamespace(normalize=False, normalize_kwargs={})
+    ExperimentManager._preprocess_normalization(state, {k: copy.deepcopy(hp[k]) for k in ("normalize", "gamma")
+                                                         if k in hp})
+    return dict(state.normalize_kwargs) if state.normalize else None
