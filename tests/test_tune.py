@@ -122,7 +122,8 @@ def test_parse_grid_keeps_the_commas_of_mapping_values():
     grid = parse_grid(["ibvs={gain: 4, rcond: 0.01},{gain: 8}", "settle_scale=0.01,1"], "visibility-planner")
     assert grid == {"ibvs": [{"gain": 4, "rcond": 0.01}, {"gain": 8}], "settle_scale": [0.01, 1]}
     assert parse_grid(["lambda=0.5"], "visibility-planner") == {"gain": [0.5]}
-    with pytest.raises(ValueError, match="unbalanced"):
+    assert parse_grid(["lambda=0.5, 1,2"], "ibvs") == {"gain": [0.5, 1, 2]}  # spaces as before
+    with pytest.raises(ValueError, match="not a comma-separated list"):
         parse_grid(["ibvs={gain: 4"], "visibility-planner")
 
 
@@ -152,7 +153,9 @@ def test_tune_robust_writes_the_tier_item_and_keeps_the_plain_gains(tmp_path, ca
     assert cli.main(robust) == 2  # no plain gains to update yet: refused, nothing written
     assert "tune the easy tier first" in capsys.readouterr().err and not cfg.exists()
     assert cli.main([*base, "--grid", "lambda=4"]) == 0
+    cfg.write_text("# the file's own comment\n" + cfg.read_text().split("\n", 2)[2])  # replaces the default header
     assert cli.main(robust) == 0
+    assert cfg.read_text().startswith("# the file's own comment\nvs_gym/")  # kept, and nothing else added
     assert "tier=robust" in capsys.readouterr().out
     entry = yaml.safe_load(cfg.read_text())[ENV]["free"]
     assert entry["kwargs"] == {"gain": 4}

@@ -52,31 +52,9 @@ GAIN_ALIASES: dict[str, str] = {
 TUNED_TIERS = ("easy", "robust")
 
 
-def split_top_level(text: str) -> list[str]:
-    """``text`` split at the commas outside YAML flow brackets: ``"{gain: 4, rcond: 0.01},{gain: 8}"`` -> two
-    items (ValueError on unbalanced brackets)."""
-    items, depth, cur = [], 0, []
-    for ch in text:
-        if ch in "{[":
-            depth += 1
-        elif ch in "}]":
-            depth -= 1
-            if depth < 0:
-                raise ValueError(f"--grid value {text!r}: unbalanced brackets")
-        if ch == "," and depth == 0:
-            items.append("".join(cur))
-            cur = []
-        else:
-            cur.append(ch)
-    if depth != 0:
-        raise ValueError(f"--grid value {text!r}: unbalanced brackets")
-    items.append("".join(cur))
-    return items
-
-
 def parse_grid(items: list[str], policy: str) -> dict[str, list[Any]]:
     """``["lambda=0.5,1,2"]`` -> ``{"gain": [0.5, 1, 2]}`` (values parsed as YAML; a mapping value such as
-    ``ibvs={gain: 4, rcond: 0.01},{gain: 8}`` keeps its commas)."""
+    ``ibvs={gain: 4, rcond: 0.01},{gain: 8}`` keeps its commas: the values are read as one YAML flow sequence)."""
     grid: dict[str, list[Any]] = {}
     for item in items:
         if "=" not in item:
@@ -86,7 +64,11 @@ def parse_grid(items: list[str], policy: str) -> dict[str, list[Any]]:
         key = GAIN_ALIASES.get(policy, k) if k == "lambda" else k
         if not key or key in grid:
             raise ValueError(f"--grid names {k!r} twice or not at all")
-        vals = [yaml.safe_load(x) for x in split_top_level(v) if x.strip()]
+        try:
+            vals = yaml.safe_load(f"[{v}]")
+        except yaml.YAMLError as e:
+            raise ValueError(f"--grid {k}: {v!r} is not a comma-separated list of YAML values "
+                             f"({' '.join(str(e).split())})") from None
         if not vals:
             raise ValueError(f"--grid {k}: no values")
         grid[key] = vals
@@ -194,9 +176,7 @@ def write_gains(result: dict[str, Any], path: Path) -> Path:
     header = ("# Tuned default gains of the analytic policy, per env id and robot: written by `vs-gym tune`\n"
               "# (agents/bench/tune.py); baselines.make uses `kwargs` by default (explicit kwargs override).\n")
     if path.is_file():  # a file's own leading comment is kept
-        lines = path.read_text().splitlines(keepends=True)
-        own = "".join(line for line in lines[:next((i for i, ln in enumerate(lines) if not ln.startswith("#")),
-                                                      len(lines))])
+        own = "".join(itertools.takewhile(lambda ln: ln.startswith("#"), path.read_text().splitlines(True)))
         header = own or header
     atomic_write(path, header + yaml.safe_dump(data, sort_keys=True))
     return path
