@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import yaml
 
+import baselines
 import vs_gym
 from agents import cli
 from agents.bench.episodes import evaluate_policy, make_policy, policy_label, run_episode
@@ -268,12 +269,17 @@ def test_precise_success_and_the_two_timing_figures() -> None:
 def test_planning_time_is_the_policys_own_where_it_reports_one() -> None:
     """The visibility planner plans on CirclePoint after its probing steps: the planning column is its recorded
     planning time, not the first step's; planned IBVS (no such record) plans at its first step."""
-    from agents.bench.suites import load_suite, with_episodes
-
     suite = with_episodes(load_suite("circlepoint-free-occluded"), 1)
     ep = evaluate_policy(suite, "visibility-planner")["episodes"][0]
     assert ep["planning_time_ms"] == pytest.approx(1e3 * ep["policy_info"]["planning_time_s"])
-    assert ep["planning_time_ms"] > 2 * ep["first_step_time_ms"]  # the first step only probes
+    env = make_suite_env(suite)  # the first step only probes: no plan exists after it
+    try:
+        policy = baselines.make("visibility-planner", env)
+        obs, _ = env.reset(seed=suite.seed, options={"initial_pose": suite_starts(suite)[0]})
+        policy.predict(obs)
+        assert policy.policy_info() == {}
+    finally:
+        env.close()
     ep = evaluate_policy(with_episodes(load_suite("circlepoint-free-easy"), 1), "planned-ibvs")["episodes"][0]
     assert ep["planning_time_ms"] == ep["first_step_time_ms"]
 

@@ -139,7 +139,7 @@ def run_episode(env: gym.Env, policy: Any, cTo0: np.ndarray, seed: int, goal_pos
         metrics["goal_pose"] = np.array(goal_pose, dtype=float).tolist()
     # planning: the policy's own planning time where it reports one (the visibility planner plans after its
     # probing steps on CirclePoint), else the first step's compute time (where a planner plans)
-    planned = pinfo.get("planning_time_s") if isinstance(pinfo, dict) else None
+    planned = pinfo.get("planning_time_s")
     metrics["planning_time_ms"] = 1e3 * float(planned) if planned is not None else metrics["first_step_time_ms"]
     if pinfo:
         metrics["policy_info"] = jsonable(pinfo)
