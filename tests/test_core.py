@@ -9,7 +9,7 @@ import scipy.linalg
 import scipy.spatial.transform
 
 import vs_gym  # noqa: F401 (registers the ids)
-from vs_gym.core import se3, starts
+from vs_gym.core import se3, starts, task
 from vs_gym.core import view as core_view
 from vs_gym.core.reasons import CODE, REASONS, TERMINATION_REASONS
 from vs_gym.core.task import MIN_ROWS_PER_THREAD, TaskCore, core_threads, obstacle_arrays
@@ -140,8 +140,11 @@ def test_results_do_not_depend_on_the_thread_count(name: str) -> None:
     cTo = _poses_near_goal(env, n, rng)
     a = rng.uniform(-1, 1, (n, 6))
     runs = []
-    for threads in (1, 2, 3):
+    for threads, share in ((1, None), (2, None), (3, None), (2, 0.25), (2, 0.75), (3, 0.8)):
         env.core.threads = threads
+        if share is not None:  # the calling thread's share of the rows, as run_rows adapts it, forced
+            for key in [key for key in task._SHARE if key[1] == threads]:
+                task._SHARE[key] = share
         C = cTo.copy()
         env.core.move(C, a)
         init = np.zeros(n, dtype=bool)
@@ -151,8 +154,9 @@ def test_results_do_not_depend_on_the_thread_count(name: str) -> None:
         anchor[::3, 0, 3] += 0.01  # some holds unsettled
         o = env.core.outcome(C, v, init, hold, anchor)
         runs.append((C, *v, *o, hold, anchor))
-    for x, y, z in zip(*runs):
-        assert np.array_equal(x, y, equal_nan=True) and np.array_equal(x, z, equal_nan=True)
+    assert task._SHARE, "the batch ran on one thread only"
+    for fields in zip(*runs):
+        assert all(np.array_equal(fields[0], x, equal_nan=True) for x in fields[1:])
 
 
 def test_core_threads_setting(monkeypatch: pytest.MonkeyPatch) -> None:
@@ -173,6 +177,26 @@ def test_goal_offset_starts_equal_the_scalar_map() -> None:
         out = np.empty((sm.batch, 4, 4))
         starts.goal_offset_poses(u, lo, span, G, out)
         assert np.array_equal(out, sm.candidates(np.random.default_rng(seed), G, env.camera))
+
+
+def test_compiled_draws_are_numpys_draws() -> None:
+    """``draw_uniforms`` (a bit generator's ``next_double`` by address) gives each generator's
+    ``Generator.random(out=row)`` values, bit for bit, and leaves every generator in numpy's state after them,
+    whatever the rows' order and repeats."""
+    from vs_gym.core.jit import bitgen_address
+
+    gens = [np.random.default_rng(s) for s in range(7)]
+    twins = [np.random.default_rng(s) for s in range(7)]
+    addresses = np.array([bitgen_address(g) for g in gens], dtype=np.int64)
+    rows = np.array([3, 0, 6, 3, 1], dtype=np.int64)
+    out = np.empty((len(rows), 5))
+    starts.draw_uniforms(addresses, rows, out)
+    expected = np.empty_like(out)
+    for k, r in enumerate(rows):
+        twins[r].random(out=expected[k])
+    assert np.array_equal(out, expected)
+    assert [g.bit_generator.state for g in gens] == [g.bit_generator.state for g in twins]
+    assert [g.random() for g in gens] == [g.random() for g in twins]
 
 
 @pytest.mark.parametrize("reward_type", ["dense", "sparse"])

@@ -11,7 +11,7 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import kernel, row
+from vs_gym.core.jit import allocating, kernel, row
 from vs_gym.core.view import (
     OUTLINE_WS,
     admissible_row,
@@ -112,7 +112,8 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
     camera_frame_row(C, G, cnm)
     front = features_row(cnm, G[9], s_true[i]) > cfg[6]
     if not front:
-        s_true[i] = s_prev[i]
+        for j in range(s_true.shape[1]):  # element by element: a slice copy would allocate
+            s_true[i, j] = s_prev[i, j]
     elif quantize:
         quantize_row(s_true[i])
     keypoints_row(s_true[i], kp_true[i])
@@ -125,24 +126,38 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
     keypoints_row(s_obs[i], kp_obs[i])
 
 
-@kernel
+@allocating
 def view(cTo, s_prev, delta, noisy, quantize, G, cfg, boxes, balls, collide, initial, ext_code,
          s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered) -> None:
     """The view of every row (:meth:`vs_gym.core.task.TaskCore.view`)."""
-    cnm, fr, cor, wk = np.empty((3, 3)), np.empty((5, 3)), np.empty((8, 4)), np.empty((OUTLINE_WS, 2))
+    view_rows(cTo, s_prev, delta, noisy, quantize, G, cfg, boxes, balls, collide, initial, ext_code, s_true,
+              kp_true, s32, s_obs, kp_obs, code, margin, altered, np.empty((3, 3)), np.empty((5, 3)),
+              np.empty((8, 4)), np.empty((OUTLINE_WS, 2)))
+
+
+@kernel
+def view_rows(cTo, s_prev, delta, noisy, quantize, G, cfg, boxes, balls, collide, initial, ext_code,
+              s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered, cnm, fr, cor, wk) -> None:
+    """:func:`view` with its workspaces (:func:`view_one`)."""
     for i in range(cTo.shape[0]):
         view_one(i, cTo, s_prev, delta, noisy, quantize, G, cfg, boxes, balls, collide, initial,
                  ext_code, s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered, cnm, fr, cor, wk)
 
 
-@kernel
+@allocating
 def accept(cTo: np.ndarray, G: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
            cone: np.ndarray, ok: np.ndarray) -> None:
     """Start candidates that are visible with ``cfg``'s margin, collision-free and, when ``cone[3] > 0``, inside
     seed 000's admissible set."""
-    s = np.empty(7)
-    kp = np.empty((6, 2))
-    cnm, fr, cor, wk = np.empty((3, 3)), np.empty((5, 3)), np.empty((8, 4)), np.empty((OUTLINE_WS, 2))
+    accept_rows(cTo, G, cfg, boxes, balls, collide, cone, ok, np.empty(7), np.empty((6, 2)), np.empty((3, 3)),
+                np.empty((5, 3)), np.empty((8, 4)), np.empty((OUTLINE_WS, 2)))
+
+
+@kernel
+def accept_rows(cTo: np.ndarray, G: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray,
+                collide: bool, cone: np.ndarray, ok: np.ndarray, s: np.ndarray, kp: np.ndarray, cnm: np.ndarray,
+                fr: np.ndarray, cor: np.ndarray, wk: np.ndarray) -> None:
+    """:func:`accept` with its workspaces."""
     for i in range(cTo.shape[0]):
         C = cTo[i]
         camera_frame_row(C, G, cnm)
@@ -154,10 +169,16 @@ def accept(cTo: np.ndarray, G: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, b
         ok[i] = c == 0 and (cone[3] == 0.0 or admissible_row(C, cone[0], cone[1], cone[2]))
 
 
-@kernel
+@allocating
 def project(cTo: np.ndarray, G: np.ndarray, s: np.ndarray, depth: np.ndarray, facing: np.ndarray) -> None:
     """Features ``(N, 7)``, smallest depths and facing flags of poses ``(N, 4, 4)``."""
-    cnm = np.empty((3, 3))
+    project_rows(cTo, G, s, depth, facing, np.empty((3, 3)))
+
+
+@kernel
+def project_rows(cTo: np.ndarray, G: np.ndarray, s: np.ndarray, depth: np.ndarray, facing: np.ndarray,
+                 cnm: np.ndarray) -> None:
+    """:func:`project` with its workspace ``cnm (3, 3)``."""
     for i in range(cTo.shape[0]):
         camera_frame_row(cTo[i], G, cnm)
         depth[i] = features_row(cnm, G[9], s[i])

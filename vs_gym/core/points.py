@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vs_gym.core.jit import kernel, row
+from vs_gym.core.jit import allocating, kernel, row
 from vs_gym.core.view import admissible_row, eye_of, observe_row, occluded_from, quantize_row, view_row
 
 
@@ -59,7 +59,8 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
     C = cTo[i]
     front = project_row(C, P, s_true[i]) > cfg[6]
     if not front:  # the target reaches the camera plane: the last observation stands
-        s_true[i] = s_prev[i]
+        for j in range(s_true.shape[1]):  # element by element: a slice copy would allocate
+            s_true[i, j] = s_prev[i, j]
     elif quantize:
         quantize_row(s_true[i])
     keypoints_row(s_true[i], kp_true[i])
@@ -81,13 +82,19 @@ def view(cTo, s_prev, delta, noisy, quantize, P, planar, cfg, boxes, balls, coll
                  s_true, kp_true, s32, s_obs, kp_obs, code, margin, altered)
 
 
-@kernel
+@allocating
 def accept(cTo: np.ndarray, P: np.ndarray, planar: bool, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray,
            collide: bool, cone: np.ndarray, ok: np.ndarray) -> None:
     """Start candidates that are visible with ``cfg``'s margin, collision-free (``collide``) and, when
     ``cone[3] > 0``, inside seed 000's admissible set ``(alpha, beta, d) = cone[:3]``."""
-    s = np.empty(2 * P.shape[0])
-    kp = np.empty((P.shape[0], 2))
+    accept_rows(cTo, P, planar, cfg, boxes, balls, collide, cone, ok, np.empty(2 * P.shape[0]),
+                np.empty((P.shape[0], 2)))
+
+
+@kernel
+def accept_rows(cTo: np.ndarray, P: np.ndarray, planar: bool, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray,
+                collide: bool, cone: np.ndarray, ok: np.ndarray, s: np.ndarray, kp: np.ndarray) -> None:
+    """:func:`accept` with its workspaces ``s``, ``kp``."""
     for i in range(cTo.shape[0]):
         C = cTo[i]
         front = project_row(C, P, s) > cfg[6]

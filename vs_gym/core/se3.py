@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import kernel, row
+from vs_gym.core.jit import allocating, kernel, row
 
 
 @row
@@ -57,15 +57,22 @@ def move_row(C: np.ndarray, xi: np.ndarray, dt: float, out: np.ndarray) -> None:
 
 
 @kernel
-def move(cTo: np.ndarray, xi: np.ndarray, dt: float) -> None:
-    """Move every pose ``cTo (N, 4, 4)`` in place by its camera twist ``xi (N, 6)`` for ``dt`` seconds (SPEC I.8)."""
-    out = np.empty((4, 4))
+def move_rows(cTo: np.ndarray, xi: np.ndarray, dt: float, out: np.ndarray) -> None:
+    """:func:`move` with its workspace ``out (4, 4)``."""
     for i in range(cTo.shape[0]):
         move_row(cTo[i], xi[i], dt, out)
-        cTo[i] = out
+        for r in range(4):  # element by element: a slice copy would allocate
+            for c in range(4):
+                cTo[i, r, c] = out[r, c]
 
 
-@kernel
+@allocating
+def move(cTo: np.ndarray, xi: np.ndarray, dt: float) -> None:
+    """Move every pose ``cTo (N, 4, 4)`` in place by its camera twist ``xi (N, 6)`` for ``dt`` seconds (SPEC I.8)."""
+    move_rows(cTo, xi, dt, np.empty((4, 4)))
+
+
+@allocating
 def moved(C: np.ndarray, xi: np.ndarray, dt: float) -> np.ndarray:
     """``exp(-xi^ dt) C`` as a new pose (one pose ``C (4, 4)``, one twist ``xi (6,)``; SPEC I.8)."""
     out = np.empty((4, 4))

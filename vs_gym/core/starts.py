@@ -2,8 +2,9 @@
 
 * :func:`goal_offset_poses`: the camera offset ``p = (t, rpy) = lo + u span`` from the goal camera,
   ``cTo = inv([R(rpy), t]) cTo*`` with ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (conventions, 'Rotations').
-* :func:`draw_uniforms`: one sampling call's uniforms from each of many generators (a typed list of
-  ``np.random.Generator``), drawn as ``Generator.random(out=row)`` draws them: the same streams, bit for bit.
+* :func:`draw_uniforms`: one sampling call's uniforms from each of many generators (given by the addresses of
+  their bit generators, :func:`vs_gym.core.jit.bitgen_address`), drawn as ``Generator.random(out=row)`` draws
+  them: the same streams, bit for bit.
 * :func:`visible_set_poses`: the target anywhere in the image at a depth in a range, the relative rotation uniform
   on SO(3) (Shoemake's map from three uniforms) up to a bound.
 """
@@ -14,15 +15,20 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import kernel
+from vs_gym.core.jit import allocating, kernel, next_double
 
 
-@kernel
+@allocating
 def goal_offset_poses(u: np.ndarray, lo: np.ndarray, span: np.ndarray, goal: np.ndarray, out: np.ndarray) -> None:
     """``out (M, 4, 4)``: the candidates of uniforms ``u (M, 6)`` (``R^T`` applied to the goal's rotation and to
     ``t* - t``)."""
-    p = np.empty(6)
-    R = np.empty((3, 3))
+    goal_offset_rows(u, lo, span, goal, out, np.empty(6), np.empty((3, 3)))
+
+
+@kernel
+def goal_offset_rows(u: np.ndarray, lo: np.ndarray, span: np.ndarray, goal: np.ndarray, out: np.ndarray,
+                     p: np.ndarray, R: np.ndarray) -> None:
+    """:func:`goal_offset_poses` with its workspaces ``p (6,)``, ``R (3, 3)``."""
     for i in range(u.shape[0]):
         for k in range(6):
             p[k] = lo[k] + u[i, k] * span[k]
@@ -40,7 +46,7 @@ def goal_offset_poses(u: np.ndarray, lo: np.ndarray, span: np.ndarray, goal: np.
         out[i, 3, 3] = 1.0
 
 
-@kernel
+@allocating
 def visible_set_poses(c: np.ndarray, prm: np.ndarray, goal: np.ndarray, out: np.ndarray, ok: np.ndarray) -> None:
     """``out (M, 4, 4)``, ``ok (M,)``: candidates of per-candidate uniforms ``c (M, 6) = (u, v, z, u1, u2, u3)``:
     the target origin at pixel ``(border + u (W - 2 border) - 0.5, border + v (H - 2 border) - 0.5)`` and depth
@@ -74,10 +80,11 @@ def visible_set_poses(c: np.ndarray, prm: np.ndarray, goal: np.ndarray, out: np.
 
 
 @kernel
-def draw_uniforms(gens, rows: np.ndarray, out: np.ndarray) -> None:
-    """``out[k] = gens[rows[k]].random(out.shape[1])`` for each ``k`` (``gens``: a ``numba.typed.List`` of
-    generators; numba draws from the generators' own bit generators, so their states advance as numpy's would)."""
+def draw_uniforms(bitgens: np.ndarray, rows: np.ndarray, out: np.ndarray) -> None:
+    """``out[k] = gens[rows[k]].random(out.shape[1])`` for each ``k``, ``bitgens[i]`` the address of generator
+    ``i``'s bit generator (:func:`vs_gym.core.jit.bitgen_address`; the generators must be alive): each draw is the
+    bit generator's ``next_double``, as numpy's ``random`` draws it, so the states advance as numpy's would."""
     for k in range(rows.shape[0]):
-        g = gens[rows[k]]
+        a = bitgens[rows[k]]
         for j in range(out.shape[1]):
-            out[k, j] = g.random()
+            out[k, j] = next_double(a)

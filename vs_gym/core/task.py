@@ -11,6 +11,7 @@ batch uses every core it may without numba's parallel compiler.
 from __future__ import annotations
 
 import os
+import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, NamedTuple
@@ -28,6 +29,8 @@ Array = NDArray[np.float64]
 MIN_ROWS_PER_THREAD = 512
 _POOL: ThreadPoolExecutor | None = None
 _POOL_SIZE = 0
+#: per (kernel, thread count): the calling thread's share of a large batch's rows (:func:`run_rows`)
+_SHARE: dict[tuple[Callable[..., None], int], float] = {}
 
 
 def core_threads() -> int:
@@ -41,10 +44,19 @@ def core_threads() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
+def _timed(fn: Callable[..., None], *args: Any) -> float:
+    """Run ``fn(*args)``; the clock when it ended."""
+    fn(*args)
+    return time.perf_counter()
+
+
 def run_rows(fn: Callable[..., None], n: int, args: tuple[Any, ...], rowwise: frozenset[int],
              threads: int | None = None) -> None:
     """``fn(*args)`` over ``n`` rows, split into contiguous blocks of rows run on threads where the batch is large
-    (the arguments at positions ``rowwise`` are sliced by rows; ``fn`` writes its outputs in place)."""
+    (the arguments at positions ``rowwise`` are sliced by rows; ``fn`` writes its outputs in place). The first
+    block runs on the calling thread, the others on the pool; since those start later (a thread handoff), the
+    calling thread's share of the rows is adapted, per kernel, towards the split where every block ends together
+    (:data:`_SHARE`). Rows are independent, so the split changes no result."""
     if n < 2 * MIN_ROWS_PER_THREAD:  # one block: no thread needed (the single env's every call)
         fn(*args)
         return
@@ -54,12 +66,23 @@ def run_rows(fn: Callable[..., None], n: int, args: tuple[Any, ...], rowwise: fr
         return
     global _POOL, _POOL_SIZE
     if _POOL is None or _POOL_SIZE < k:  # made on first use, grown when more threads are asked for
-        _POOL, _POOL_SIZE = ThreadPoolExecutor(max_workers=k, thread_name_prefix="vs-gym-core"), k
-    bounds = [n * j // k for j in range(k + 1)]
-    jobs = [_POOL.submit(fn, *[a[lo:hi] if i in rowwise else a for i, a in enumerate(args)])
-            for lo, hi in zip(bounds[:-1], bounds[1:])]
-    for job in jobs:
-        job.result()
+        _POOL, _POOL_SIZE = ThreadPoolExecutor(max_workers=k - 1, thread_name_prefix="vs-gym-core"), k
+    key = (getattr(fn, "__func__", fn), k)  # a bound method by its function: the share is the kernel's
+    share = _SHARE.get(key, 1.0 / k)
+    first = min(max(int(n * share), MIN_ROWS_PER_THREAD // 2), n - (k - 1) * (MIN_ROWS_PER_THREAD // 2))
+    bounds = [0] + [first + (n - first) * j // (k - 1) for j in range(k)]
+    blocks = [[a[lo:hi] if i in rowwise else a for i, a in enumerate(args)] for lo, hi in zip(bounds[:-1], bounds[1:])]
+    jobs = [_POOL.submit(_timed, fn, *block) for block in blocks[1:]]
+    t0 = time.perf_counter()
+    try:
+        t1 = _timed(fn, *blocks[0])
+    finally:
+        ends = [job.result() for job in jobs]
+    # the calling thread's rows per second, and how long the last block ran after it: move that many rows (half of
+    # them, to damp the noise of a shared machine) to the calling thread's next share
+    late = max(ends) - t1
+    rate = first / max(t1 - t0, 1e-9)
+    _SHARE[key] = min(max(share + 0.5 * late * rate / n, 1.0 / k / 2), 1.0 - 1.0 / k / 2)
 
 
 _VIEW_ROWS = frozenset({0, 1, 2, *range(9, 19)})
