@@ -7,7 +7,8 @@ For every id, a native batch of 4096 free cameras is stepped to mid-episode pose
 :meth:`~vs_gym.core.task.TaskCore.outcome` over those rows, in ns per row. Two fresh processes: the shipped kernels
 (:func:`vs_gym.core.jit.kernel`, compiled without reference counting) and the same kernels compiled with it
 (``numba.njit`` wrapped to drop the option before vs_gym is imported; compiled in a scratch ``NUMBA_CACHE_DIR``, so
-the shipped cache is not touched, which takes a few minutes). The outputs of the two are compared bit for bit (reference counting changes no arithmetic).
+the shipped cache is not touched, which takes a few minutes). The outputs of the two are compared bit for bit
+(reference counting changes no arithmetic).
 """
 
 from __future__ import annotations
