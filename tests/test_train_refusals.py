@@ -100,6 +100,12 @@ def test_bad_config_values_are_one_line_and_nothing_is_written(tmp_path):
         tr.train("sac", ENV, config=tiny(tmp_path, n_timesteps=0), out=out, **RUN)
     with pytest.raises(ValueError, match=r"n_envs of .*sac-tiny.yaml must be an integer >= 1, got -2"):
         tr.train("sac", ENV, n_timesteps=100, config=tiny(tmp_path, n_envs=-2), out=out, **RUN)
+    # the algorithm's keys are typed by its constructor's annotations: plain types are checked, a bool is no number
+    for key, value, want in [("batch_size", "many", "an integer"), ("gamma", "0.9", "a number"),
+                             ("batch_size", 32.5, "an integer"), ("optimize_memory_usage", 1, "true or false"),
+                             ("gamma", True, "a number"), ("ent_coef", [0.1], "a string or a number")]:
+        with pytest.raises(ValueError, match=rf"sac-tiny.yaml: {key} must be {want} \(SAC's argument\), got "):
+            tr.train("sac", ENV, n_timesteps=100, config=tiny(tmp_path, **{key: value}), out=out, **RUN)
     assert not out.exists()
 
 

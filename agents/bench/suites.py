@@ -25,7 +25,19 @@ import gymnasium as gym
 import numpy as np
 
 import vs_gym
-from agents.configfile import env_wrappers, import_dotted, read_mapping
+from agents.configfile import (
+    build,
+    env_wrappers,
+    import_dotted,
+    keys_of,
+    mapping,
+    non_negative_int,
+    optional,
+    positive_int,
+    read_mapping,
+    spec,
+    text,
+)
 from agents.learn.zoo import env_short
 from agents.seeds import SUITE
 from vs_gym.certificates import validate_suite_starts
@@ -89,8 +101,36 @@ class Suite:
         return None if tier in ("easy", "wide") else tier
 
 
-SUITE_KEYS = ("name", "description", "env_id", "env_kwargs", "seed", "episodes", "max_steps", "starts", "tier",
-              "env_wrapper")
+def _env_id(v: Any) -> str:
+    if not isinstance(v, str) or v not in gym.registry:
+        raise ValueError(f"{v!r} is not a registered env id")
+    return v
+
+
+def _tier(v: Any) -> str:
+    if v != "" and v not in TIERS:
+        raise ValueError(f"{v!r} is not one of {list(TIERS)}")
+    return str(v)
+
+
+@dataclass(frozen=True)
+class SuiteConfig:
+    """The schema of a suite YAML (or a cell of the matrix) as written, before :func:`load_suite` resolves its
+    files: the module docstring says what each key means."""
+
+    env_id: str = spec(_env_id)
+    name: str | None = spec(optional(text), default=None)  # default: the file's stem
+    description: str = spec(text, default="")
+    env_kwargs: dict[str, Any] = spec(mapping, default_factory=dict)
+    seed: int = spec(non_negative_int, default=0)
+    episodes: int | None = spec(optional(positive_int), default=None)  # default: the starts file's count, else 50
+    max_steps: int | None = spec(optional(positive_int), default=None)
+    starts: str | None = spec(optional(text), default=None)  # a .json or .npz file beside the suite
+    tier: str = spec(_tier, default="")
+    env_wrapper: Any = None  # checked by agents.configfile.env_wrappers
+
+
+SUITE_KEYS = tuple(keys_of(SuiteConfig))
 
 
 #: the shipped suites' matrix (env x robot x tier; :func:`suite_matrix`)
@@ -117,20 +157,20 @@ def _matrix(path: str, mtime_ns: int) -> dict[str, dict[str, Any]]:
                            ", ".join(MATRIX_KEYS))
     defaults, cells, rendered = data.get("defaults") or {}, data.get("cells") or {}, data.get("rendered") or {}
     out: dict[str, dict[str, Any]] = {}
-    for env, spec in (data.get("envs") or {}).items():
-        if not isinstance(spec, dict) or set(spec) - set(ENV_KEYS):
+    for env, env_entry in (data.get("envs") or {}).items():
+        if not isinstance(env_entry, dict) or set(env_entry) - set(ENV_KEYS):
             raise ValueError(f"{where}: envs.{env} must be a mapping with keys {list(ENV_KEYS)}")
-        override = spec.get("override") or {}
+        override = env_entry.get("override") or {}
         unknown = sorted(set(override) - set(cells))
         if unknown:
             raise ValueError(f"{where}: envs.{env}.override names cells {unknown} not in cells {sorted(cells)}")
-        fields = {"env": env, "title": str(spec.get("title", env))}
-        for cell in spec.get("suites") or []:
+        fields = {"env": env, "title": str(env_entry.get("title", env))}
+        for cell in env_entry.get("suites") or []:
             base, _, variant = str(cell).partition("-rendered")
             if base not in cells or variant:
                 raise ValueError(f"{where}: envs.{env}.suites: {cell!r} is not a cell of {sorted(cells)} (or "
                                  "CELL-rendered)")
-            entry = {"env_id": spec.get("env_id"), **_fill({**cells[base], **override.get(base, {})}, fields)}
+            entry = {"env_id": env_entry.get("env_id"), **_fill({**cells[base], **override.get(base, {})}, fields)}
             if entry.get("starts") is None:
                 entry.pop("starts", None)
                 entry.setdefault("episodes", defaults.get("episodes"))
@@ -177,12 +217,9 @@ def load_suite(path: str | Path) -> Suite:
         path, data = read_mapping(path, SUITE_DIR, "suite", "suite file", sorted(SUITE_KEYS), available_suites,
                                   "env_id, env_kwargs, seed, episodes")
 
-    env_id = data.get("env_id")
-    if not isinstance(env_id, str) or env_id not in gym.registry:
-        raise ValueError(f"suite {path}: env_id {env_id!r} is not a registered env id")
-    kw = data.get("env_kwargs") or {}
-    if not isinstance(kw, dict):
-        raise ValueError(f"suite {path}: env_kwargs must be a mapping, got {kw!r}")
+    where = f"suite {path}"
+    cfg = build(SuiteConfig, data, where)
+    env_id, kw = cfg.env_id, cfg.env_kwargs
     if "scenario" in kw:
         sc = kw["scenario"]
         if isinstance(sc, str) and Path(sc).suffix in (".yaml", ".yml") and not Path(sc).is_absolute() \
@@ -192,45 +229,34 @@ def load_suite(path: str | Path) -> Suite:
         try:
             load_scenario(kw["scenario"])
         except ScenarioError as e:
-            raise ScenarioError(f"suite {path}: env_kwargs.scenario: {e}") from e
-    name = data.get("name", path.stem)
+            raise ScenarioError(f"{where}: env_kwargs.scenario: {e}") from e
+    name = path.stem if cfg.name is None else cfg.name
     try:
         check_name(name)
     except ValueError as e:
-        raise ValueError(f"suite {path}: name: {e}") from e
-    tier = data.get("tier", "")
-    if tier and tier not in TIERS:
-        raise ValueError(f"suite {path}: tier {tier!r} is not one of {list(TIERS)}")
+        raise ValueError(f"{where}: name: {e}") from e
+    tier = cfg.tier
     starts = None
     n_starts = None
-    if data.get("starts") is not None:
-        if not isinstance(data["starts"], str):
-            raise ValueError(f"suite {path}: starts must be a file name (.json or .npz), got {data['starts']!r}")
-        sp = (path.parent / data["starts"]).resolve()
+    if cfg.starts is not None:
+        sp = (path.parent / cfg.starts).resolve()
         if not sp.is_file():
-            raise FileNotFoundError(f"suite {path}: starts file {sp} does not exist")
+            raise FileNotFoundError(f"{where}: starts file {sp} does not exist")
         starts = str(sp)
         n_starts = len(_load_starts(starts, sp.stat().st_mtime_ns)[0])
-    counts = {}
-    for key in ("seed", "episodes"):
-        default = n_starts if (key == "episodes" and n_starts is not None) else Suite.__dataclass_fields__[key].default
-        v = counts[key] = data.get(key, default)
-        if isinstance(v, bool) or not isinstance(v, int) or v < (1 if key == "episodes" else 0):
-            raise ValueError(f"suite {path}: {key} must be a {'positive' if key == 'episodes' else 'non-negative'}"
-                             f" integer, got {v!r}")
-    if n_starts is not None and counts["episodes"] > n_starts:
-        raise ValueError(f"suite {path}: episodes {counts['episodes']} exceeds the {n_starts} starts in {starts}")
-    ms = data.get("max_steps")
-    if ms is not None and (isinstance(ms, bool) or not isinstance(ms, int) or ms < 1):
-        raise ValueError(f"suite {path}: max_steps must be a positive integer, got {ms!r}")
+    episodes = cfg.episodes if cfg.episodes is not None else (
+        n_starts if n_starts is not None else Suite.__dataclass_fields__["episodes"].default)
+    if n_starts is not None and episodes > n_starts:
+        raise ValueError(f"{where}: episodes {episodes} exceeds the {n_starts} starts in {starts}")
+    counts = {"seed": cfg.seed, "episodes": episodes}
+    ms = cfg.max_steps
     try:
         wrappers = tuple((f"{cls.__module__}.{cls.__qualname__}", tuple(sorted(kwargs.items())))
-                         for cls, kwargs in env_wrappers(data.get("env_wrapper")))
+                         for cls, kwargs in env_wrappers(cfg.env_wrapper))
     except (ValueError, TypeError) as e:
-        raise ValueError(f"suite {path}: env_wrapper: {e}") from None
+        raise ValueError(f"{where}: env_wrapper: {e}") from None
     suite = Suite(name=name, env_id=env_id, env_kwargs=dict(kw), seed=counts["seed"], episodes=counts["episodes"],
-                  max_steps=ms, description=str(data.get("description", "")), starts=starts, tier=str(tier),
-                  env_wrapper=wrappers)
+                  max_steps=ms, description=cfg.description, starts=starts, tier=tier, env_wrapper=wrappers)
     if starts is not None and suite.tier_name == "occluded" and suite.robot == "free":
         validate_suite_starts(starts, env_id, kw)  # every start certified (docs/visibility-planner.md)
     return suite

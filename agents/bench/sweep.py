@@ -45,16 +45,61 @@ from agents import ALGOS
 from agents.atomic import atomic_write
 from agents.bench.backends import TasksFailed, add_backend_arguments, backend_of, run_tasks
 from agents.bench.suites import check_name
-from agents.configfile import read_mapping
+from agents.configfile import (
+    axis,
+    build,
+    keys_of,
+    mapping,
+    non_negative_int,
+    one_of,
+    optional,
+    positive_int,
+    read_mapping,
+    spec,
+    text,
+)
 from agents.learn.train import TrainingInterrupted, latest_checkpoint, load_hyperparams, train
 from agents.learn.zoo import env_short
 
 #: sweep configs shipped with the package (agents/sweeps links to agents/sweeps in a checkout)
 SWEEP_DIR = Path(__file__).resolve().parents[1] / "sweeps"
 AXES = ("algo", "env", "robot", "seed", "n_timesteps")
-SWEEP_KEYS = ("name", "description", *AXES, "env_kwargs", "hyperparams", "grid", "n_envs", "eval_freq",
-              "eval_episodes", "save_freq")
 ROBOTS = ("free", "panda")
+
+
+def _grid(v: Any) -> dict[str, list[Any]]:
+    """Hyperparameter axes: a mapping of names to non-empty lists of values."""
+    m = mapping(v)
+    for k, vals in m.items():
+        if not isinstance(vals, list) or not vals:
+            raise ValueError(f".{k} must be a non-empty list of values, got {vals!r}")
+        if k in ("n_timesteps", "n_envs"):
+            raise ValueError(f".{k}: use the {k} key")
+    return m
+
+
+@dataclass(frozen=True)
+class SweepConfig:
+    """The schema of a sweep YAML (the module docstring): each of ``algo``, ``env``, ``robot``, ``seed`` and
+    ``n_timesteps`` a value or a list (a grid axis, held as a tuple)."""
+
+    algo: tuple[str, ...] = spec(axis(one_of(ALGOS)))
+    env: tuple[str, ...] = spec(axis(one_of(vs_gym.ENV_IDS)))
+    name: str | None = spec(optional(text), default=None)  # default: the file's stem
+    description: str = spec(text, default="")
+    robot: tuple[str, ...] = spec(axis(one_of(ROBOTS)), default=("free",))
+    seed: tuple[int, ...] = spec(axis(non_negative_int), default=(0,))
+    n_timesteps: tuple[int | None, ...] = spec(axis(optional(positive_int)), default=(None,))
+    env_kwargs: dict[str, Any] = spec(mapping, default_factory=dict)
+    hyperparams: dict[str, Any] = spec(mapping, default_factory=dict)
+    grid: dict[str, list[Any]] = spec(_grid, default_factory=dict)
+    n_envs: int | None = spec(optional(positive_int), default=None)
+    eval_freq: int | None = spec(optional(positive_int), default=None)
+    eval_episodes: int | None = spec(optional(positive_int), default=None)
+    save_freq: int | None = spec(optional(positive_int), default=None)
+
+
+SWEEP_KEYS = tuple(keys_of(SweepConfig))
 
 
 @dataclass(frozen=True)
@@ -83,94 +128,57 @@ def available_sweeps() -> list[str]:
     return sorted(p.stem for p in SWEEP_DIR.glob("*.yaml"))
 
 
-def _as_list(v: Any) -> list[Any]:
-    return list(v) if isinstance(v, list) else [v]
-
-
 def _slug(v: Any) -> str:
     s = re.sub(r"[^A-Za-z0-9_.+-]+", "_", str(v).replace("vs_gym/", "")).strip("._")
     return re.sub(r"\.{2,}", "_", s) or "x"
 
 
-def _pos_int(v: Any, what: str, zero: bool = False) -> int:
-    if isinstance(v, bool) or not isinstance(v, int) or v < (0 if zero else 1):
-        raise ValueError(f"{what} must be a {'non-negative' if zero else 'positive'} integer, got {v!r}")
-    return v
-
-
 def load_sweep(path: str | Path, n_timesteps: int | None = None) -> Sweep:
-    """Read and validate a sweep config (or a shipped sweep by name): every problem, unknown keys included, is a
-    ValueError naming the file and key, raised before anything runs. ``n_timesteps`` (``vs-gym sweep
-    --n-timesteps``): the budget of every trial of a config that sets none (its trial names then carry it, so
-    another budget trains into other trial folders); refused where the config sets ``n_timesteps`` itself."""
+    """Read and validate a sweep config (or a shipped sweep by name) against :class:`SweepConfig`: every problem,
+    unknown keys included, is a ValueError naming the file and key, raised before anything runs. ``n_timesteps``
+    (``vs-gym sweep --n-timesteps``): the budget of every trial of a config that sets none (its trial names then
+    carry it, so another budget trains into other trial folders); refused where the config sets ``n_timesteps``
+    itself."""
 
     path, data = read_mapping(path, SWEEP_DIR, "sweep", "sweep config", SWEEP_KEYS, available_sweeps,
                               "algo, env, seed, ...")
+    where = f"sweep {path}"
     if n_timesteps is not None:
-        _pos_int(n_timesteps, "--n-timesteps")
+        try:
+            positive_int(n_timesteps)
+        except ValueError as e:
+            raise ValueError(f"--n-timesteps {e}") from None
         if data.get("n_timesteps") is not None:
-            raise ValueError(f"sweep {path} sets n_timesteps ({data['n_timesteps']!r}); --n-timesteps applies only "
+            raise ValueError(f"{where} sets n_timesteps ({data['n_timesteps']!r}); --n-timesteps applies only "
                              "to a sweep that does not")
         data = {**data, "n_timesteps": n_timesteps}
-    for key in ("algo", "env"):
-        if key not in data:
-            raise ValueError(f"sweep {path}: missing key {key!r}")
-    axes: dict[str, list[Any]] = {}
-    for key in AXES:
-        vals = _as_list(data.get(key, {"robot": "free", "seed": 0, "n_timesteps": None}.get(key)))
-        if not vals:
-            raise ValueError(f"sweep {path}: {key} is an empty list")
-        for v in vals:
-            if key == "algo" and v not in ALGOS:
-                raise ValueError(f"sweep {path}: algo {v!r} is not one of {list(ALGOS)}")
-            if key == "env" and v not in vs_gym.ENV_IDS:
-                raise ValueError(f"sweep {path}: env {v!r} is not one of {list(vs_gym.ENV_IDS)}")
-            if key == "robot" and v not in ROBOTS:
-                raise ValueError(f"sweep {path}: robot {v!r} is not one of {list(ROBOTS)}")
-            if key == "seed":
-                _pos_int(v, f"sweep {path}: seed", zero=True)
-            if key == "n_timesteps" and v is not None:
-                _pos_int(v, f"sweep {path}: n_timesteps")
-        if len(set(map(str, vals))) != len(vals):
-            raise ValueError(f"sweep {path}: {key} lists a value twice: {vals}")
-        axes[key] = vals
-    maps = {}
-    for key in ("env_kwargs", "hyperparams", "grid"):
-        m = data.get(key) or {}
-        if not isinstance(m, dict):
-            raise ValueError(f"sweep {path}: {key} must be a mapping, got {m!r}")
-        maps[key] = m
-    if "robot" in maps["env_kwargs"]:
-        raise ValueError(f"sweep {path}: env_kwargs.robot: use the robot key")
-    for k, v in maps["grid"].items():
-        if not isinstance(v, list) or not v:
-            raise ValueError(f"sweep {path}: grid.{k} must be a non-empty list of values, got {v!r}")
-        if k in maps["hyperparams"]:
-            raise ValueError(f"sweep {path}: {k} is both in hyperparams and in grid")
-        if k in ("n_timesteps", "n_envs"):
-            raise ValueError(f"sweep {path}: grid.{k}: use the {k} key")
+    cfg = build(SweepConfig, data, where)
+    if "robot" in cfg.env_kwargs:
+        raise ValueError(f"{where}: env_kwargs.robot: use the robot key")
+    for k in cfg.grid:
+        if k in cfg.hyperparams:
+            raise ValueError(f"{where}: {k} is both in hyperparams and in grid")
     for k in ("n_timesteps", "n_envs"):
-        if k in maps["hyperparams"]:
-            raise ValueError(f"sweep {path}: hyperparams.{k}: use the {k} key")
-    run = {k: _pos_int(data[k], f"sweep {path}: {k}") for k in ("n_envs", "eval_freq", "eval_episodes", "save_freq")
-           if data.get(k) is not None}
-    name = check_name(data.get("name", path.stem), f"sweep {path}: name")
-    gkeys = sorted(maps["grid"])
+        if k in cfg.hyperparams:
+            raise ValueError(f"{where}: hyperparams.{k}: use the {k} key")
+    run = {k: getattr(cfg, k) for k in ("n_envs", "eval_freq", "eval_episodes", "save_freq")
+           if getattr(cfg, k) is not None}
+    name = check_name(path.stem if cfg.name is None else cfg.name, f"{where}: name")
+    gkeys = sorted(cfg.grid)
     trials, seen = [], set()
     for algo, env, robot, n, *gvals, seed in itertools.product(
-            axes["algo"], axes["env"], axes["robot"], axes["n_timesteps"], *(maps["grid"][k] for k in gkeys),
-            axes["seed"]):
+            cfg.algo, cfg.env, cfg.robot, cfg.n_timesteps, *(cfg.grid[k] for k in gkeys), cfg.seed):
         over = dict(zip(gkeys, gvals))
         parts = [env_short(env), robot, algo, *(f"{k}{_slug(v)}" for k, v in over.items())]
         if n is not None:
             parts.append(f"n{n}")
         tname = "-".join([*map(_slug, parts), f"s{seed}"])
         if tname in seen:
-            raise ValueError(f"sweep {path}: two grid points share the trial name {tname!r}")
+            raise ValueError(f"{where}: two grid points share the trial name {tname!r}")
         seen.add(tname)
-        trials.append(Trial(tname, algo, env, robot, int(seed), n, {**maps["hyperparams"], **over},
-                            dict(maps["env_kwargs"]), run))
-    return Sweep(name, trials, str(data.get("description", "")))
+        trials.append(Trial(tname, algo, env, robot, int(seed), n, {**cfg.hyperparams, **over},
+                            dict(cfg.env_kwargs), run))
+    return Sweep(name, trials, cfg.description)
 
 
 # ---------------------------------------------------------------------------------------------- running

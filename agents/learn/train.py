@@ -40,6 +40,8 @@ import signal
 import sys
 import threading
 import time
+import types
+import typing
 import warnings
 from multiprocessing import resource_tracker
 from pathlib import Path
@@ -645,9 +647,27 @@ def _resume_settings(out: Path, algo: str, env_id: str, config: str | Path | Non
     return run, meta
 
 
+#: the plain types a constructor argument's annotation may name that :func:`_check_constructor` checks a value against
+_PLAIN = {int: "an integer", float: "a number", bool: "true or false", str: "a string", type(None): "null"}
+
+
+def _admits(annotation: Any, value: Any) -> bool | None:
+    """Whether ``value`` fits ``annotation`` (None: the annotation names something other than plain types, e.g. a
+    schedule or a class, which the constructor checks itself). An integer fits ``float``; a bool fits only
+    ``bool``."""
+    members = typing.get_args(annotation) if isinstance(annotation, types.UnionType) \
+        or typing.get_origin(annotation) is typing.Union else (annotation,)
+    if not all(m in _PLAIN for m in members):
+        return None
+    if isinstance(value, bool):
+        return bool in members
+    return any(isinstance(value, m) or (m is float and isinstance(value, int)) for m in members)
+
+
 def _check_constructor(cls: Any, kwargs: dict[str, Any], source: Any) -> None:
-    """ValueError naming hyperparameters the algorithm's constructor does not take (instead of a TypeError after
-    the envs are built)."""
+    """ValueError naming hyperparameters the algorithm's constructor does not take, or a value its annotation does
+    not admit (``n_steps: many``; the constructor's signature is the schema of a Zoo entry's algorithm keys), instead
+    of a TypeError after the envs are built."""
     params = inspect.signature(cls.__init__).parameters
     if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values()):
         return
@@ -657,6 +677,12 @@ def _check_constructor(cls: Any, kwargs: dict[str, Any], source: Any) -> None:
     unknown = sorted(k for k in kwargs if k not in params)
     if unknown:
         raise ValueError(f"{source}: {unknown} are neither RL Zoo keys nor {cls.__name__} arguments")
+    for k, v in kwargs.items():
+        annotation = params[k].annotation
+        if _admits(annotation, v) is False:
+            members = typing.get_args(annotation) or (annotation,)
+            want = " or ".join(_PLAIN[m] for m in members)
+            raise ValueError(f"{source}: {k} must be {want} ({cls.__name__}'s argument), got {v!r}")
 
 
 # ---------------------------------------------------------------------------------------------- training
