@@ -8,7 +8,12 @@ with the shipped learning design (ShapedReward, the agent's action map, SAC + HE
 * ``old``: the speed settings of the entry shipped before this round: one env (DummyVecEnv), one gradient step per
   env step, net [128, 128];
 * ``new``: ``agents/configs/sac.yaml`` as shipped: the native batch of 8 free cameras, 2 gradient steps per batch
-  step (one per 4 env steps), net [64, 64].
+  step (one per 4 env steps), net [64, 64];
+* ``fast``: ``new`` with the speed settings measured to help (:data:`FAST_SPEED`): a native batch of 16, one
+  gradient step of 1024 samples per batch step (the same replay samples per env step as ``new``, in a quarter of the
+  optimiser steps), torch's fused Adam.
+
+``--settings`` picks which run (default: all three).
 
 (The pre-round entry itself, without the action map, does not learn the v1 task at all: docs/agents.md; comparing
 with it would measure the action map, not the speed.)
@@ -37,11 +42,15 @@ import gymnasium as gym  # noqa: E402
 ENV = "vs_gym/PointsFace-v2"
 #: the speed settings of the entry shipped before this round (one env, one gradient step per env step, [128, 128])
 OLD_SPEED = {"n_envs": 1, "gradient_steps": 1, "net_arch": "[128, 128]"}
+#: the ``fast`` setting: what changes against the shipped entry
+FAST_SPEED = {"n_envs": 16, "batch_size": 1024, "gradient_steps": 1}
+FUSED = "optimizer_kwargs=dict(fused=True), "
 
 
 def settings() -> dict[str, tuple[dict, str]]:
     """``old``: the shipped learning design (reward, action map, HER, learning rate) with the pre-round speed
-    settings; ``new``: ``agents/configs/sac.yaml`` as shipped."""
+    settings; ``new``: ``agents/configs/sac.yaml`` as shipped; ``fast``: ``new`` with :data:`FAST_SPEED` and the
+    fused optimiser."""
     from agents.learn.train import load_hyperparams
 
     new = load_hyperparams("sac", ENV)
@@ -49,7 +58,10 @@ def settings() -> dict[str, tuple[dict, str]]:
     old.update(n_envs=OLD_SPEED["n_envs"], gradient_steps=OLD_SPEED["gradient_steps"])
     old["policy_kwargs"] = old["policy_kwargs"].replace("[64, 64]", OLD_SPEED["net_arch"])
     assert OLD_SPEED["net_arch"] in old["policy_kwargs"], "the shipped net_arch changed: update OLD_SPEED"
-    return {"old": (old, "subproc"), "new": (new, "native")}
+    fast = copy.deepcopy(new)
+    fast.update(FAST_SPEED)
+    fast["policy_kwargs"] = fast["policy_kwargs"].replace("dict(", "dict(" + FUSED, 1)
+    return {"old": (old, "subproc"), "new": (new, "native"), "fast": (fast, "native")}
 
 
 def build(hp: dict, vec: str, seed: int = 0):  # noqa: ANN201 - an SB3 model
@@ -141,8 +153,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--target", type=float, default=0.9, help="validation success rate to reach")
     p.add_argument("--serial", action="store_true", help="one setting after the other (default: one process per "
                    "setting, side by side, one core each; needs >= 2 idle cores)")
+    p.add_argument("--settings", nargs="+", choices=("old", "new", "fast"), default=["old", "new", "fast"],
+                   help="the settings to run (each in its own process, side by side unless --serial)")
     a = p.parse_args(argv)
-    names = list(settings())
+    names = list(dict.fromkeys(a.settings))
     if a.serial:
         results = [measure(n, a) for n in names]
     else:
@@ -157,7 +171,9 @@ def main(argv: list[str] | None = None) -> int:
     for name, r in prof.items():
         print(f"| {name} | {r['steps_per_s']:.0f} | {r['collect']:.2f} | {r['sample']:.2f} | {r['gradient']:.2f} | "
               f"{r['total']:.2f} |")
-    print(f"\nspeed ratio new/old: {prof['new']['steps_per_s'] / prof['old']['steps_per_s']:.2f}x")
+    for x, y in (("new", "old"), ("fast", "new")):
+        if x in prof and y in prof:
+            print(f"\nspeed ratio {x}/{y}: {prof[x]['steps_per_s'] / prof[y]['steps_per_s']:.2f}x")
     if runs:
         print(f"\n| setting | time to {a.target:.0%} validation success ({a.episodes} starts) | env steps to it | "
               "last evaluation |")
