@@ -73,6 +73,13 @@ def allocating(fn: F) -> F:
     return numba.njit(**_OPTIONS)(fn)  # type: ignore[return-value]
 
 
+def routine(fn: F) -> F:
+    """A large function the kernels call instead of inlining it (the exact occlusion test of an outline, run only
+    near obstacles): compiled once, without reference counting, so that each kernel that calls it does not compile
+    its body again (docs/benchmarks.md, 'Compilation')."""
+    return numba.njit(_nrt=False, **_OPTIONS)(fn)  # type: ignore[return-value]
+
+
 def row(fn: F) -> F:
     """:func:`kernel` for a row function, inlined into the kernels that call it (numba IR inlining: a call per row
     would cost more than the row's arithmetic); still callable on its own."""

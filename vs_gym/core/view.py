@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from vs_gym.core.jit import row
+from vs_gym.core.jit import routine, row
 from vs_gym.core.reasons import COLLISION, FOV, NONE, OCCLUSION, SELF_OCCLUSION
 
 #: the entries of a view's ``cfg`` array, in order
@@ -382,7 +382,7 @@ def _apart(fr: np.ndarray, r: float, he: float, eu: float, ev: float, q0: float,
     return low >= he * r + tol * na
 
 
-@row
+@routine
 def outline_hidden(fr: np.ndarray, r: float, boxes: np.ndarray, balls: np.ndarray, skip: int, cor: np.ndarray,
                    wk: np.ndarray) -> bool:
     """Some line of sight from the eye ``fr[0]`` to the circle ``(fr[1:], r)`` (frame of :func:`_box_hides`) meets
