@@ -293,3 +293,45 @@ def test_the_readme_is_a_front_page() -> None:
     # a hash: 7-40 hex digits with a letter and a digit (a plain number such as 1000000 is not one)
     assert not re.search(r"\b(?=[0-9a-f]*[a-f])(?=[0-9a-f]*[0-9])[0-9a-f]{7,40}\b", text), "a commit hash"
     assert not re.search(r"\b(this round|this session|last session|round \d+|session \d+)\b", text, re.I)
+
+
+#: a leaderboard figure quoted on a page: the number, then ``<!-- lb: SUITE | POLICY | COLUMN -->`` (the suite's
+#: table on docs/leaderboard.md, its row and column), e.g. ``18 %<!-- lb: pointsface-free-easy | zoo:pixels | success
+#: % -->``; a row label matches with or without its "(trained on v1)" note
+LB_FIGURE_RE = re.compile(r"(-?\d+(?:\.\d+)?)\s*(?:%|px|mm|°)?\s*<!-- lb: ([^|]+)\|([^|]+)\|([^>]+?)\s*-->")
+
+
+def leaderboard_cells() -> dict[tuple[str, str], dict[str, str]]:
+    """``(suite, policy) -> {column: value}`` of every per-suite table of docs/leaderboard.md."""
+    out: dict[tuple[str, str], dict[str, str]] = {}
+    suite, header = None, None
+    for line in (DOCS / "leaderboard.md").read_text().splitlines():
+        m = re.match(r"^#### (\S+)$", line)
+        if m:
+            suite, header = m.group(1), None
+        elif suite and line.startswith("| policy |"):
+            header = [c.strip() for c in line.strip("|").split("|")]
+        elif suite and header and line.startswith("| ") and not line.startswith("|---"):
+            row = [c.strip() for c in line.strip("|").split("|")]
+            if len(row) == len(header):
+                out[(suite, row[0].removesuffix(" (trained on v1)"))] = dict(zip(header[1:], row[1:]))
+    return out
+
+
+def test_quoted_leaderboard_figures_match_the_page() -> None:
+    """Every leaderboard figure a page quotes with its cell (LB_FIGURE_RE) equals that cell of docs/leaderboard.md,
+    to the digits quoted: a rerun that changes it fails here until the page is updated."""
+    cells = leaderboard_cells()
+    assert len(cells) > 100  # the parser reads the page
+    quoted = 0
+    for page in [ROOT / "README.md", *sorted(DOCS.glob("*.md"))]:
+        for m in LB_FIGURE_RE.finditer(page.read_text()):
+            value, suite, policy, column = m.group(1), *(g.strip() for g in m.groups()[1:])
+            cell = cells.get((suite, policy))
+            assert cell is not None, f"{page.name}: no leaderboard row {policy!r} in suite {suite!r}"
+            assert column in cell, f"{page.name}: no column {column!r} (columns: {list(cell)})"
+            decimals = len(value.partition(".")[2])
+            assert f"{float(cell[column]):.{decimals}f}" == value, \
+                f"{page.name}: {value} quoted for {suite} / {policy} / {column}; the leaderboard says {cell[column]}"
+            quoted += 1
+    assert quoted >= 10
