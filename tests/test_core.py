@@ -180,23 +180,29 @@ def test_goal_offset_starts_equal_the_scalar_map() -> None:
 
 
 def test_compiled_draws_are_numpys_draws() -> None:
-    """``draw_uniforms`` (a bit generator's ``next_double`` by address) gives each generator's
-    ``Generator.random(out=row)`` values, bit for bit, and leaves every generator in numpy's state after them,
-    whatever the rows' order and repeats."""
-    from vs_gym.core.jit import bitgen_address
-
-    gens = [np.random.default_rng(s) for s in range(7)]
+    """``draw_uniforms`` (a bit generator's ``next_double`` by address, through a ``GeneratorTable``) gives each
+    generator's ``Generator.random(out=row)`` values, bit for bit, and leaves every generator in numpy's state after
+    them, whatever the rows' order and repeats; a row outside the table or without a generator is refused."""
+    table = starts.GeneratorTable(8)
+    for s in range(7):
+        table[s] = np.random.default_rng(s)
     twins = [np.random.default_rng(s) for s in range(7)]
-    addresses = np.array([bitgen_address(g) for g in gens], dtype=np.int64)
     rows = np.array([3, 0, 6, 3, 1], dtype=np.int64)
     out = np.empty((len(rows), 5))
-    starts.draw_uniforms(addresses, rows, out)
+    table.draw(rows, out)
     expected = np.empty_like(out)
     for k, r in enumerate(rows):
         twins[r].random(out=expected[k])
     assert np.array_equal(out, expected)
-    assert [g.bit_generator.state for g in gens] == [g.bit_generator.state for g in twins]
-    assert [g.random() for g in gens] == [g.random() for g in twins]
+    assert [table[i].bit_generator.state for i in range(7)] == [g.bit_generator.state for g in twins]
+    assert [table[i].random() for i in range(7)] == [g.random() for g in twins]
+    for bad in ([7], [8], [-1]):  # 7: no generator yet; 8, -1: outside the table
+        with pytest.raises(ValueError, match="must hold generators"):
+            table.draw(np.array(bad), np.empty((1, 5)))
+    with pytest.raises(ValueError, match="float64"):
+        table.draw(rows, np.empty((len(rows), 5), dtype=np.float32))
+    with pytest.raises(TypeError, match="numpy Generator"):
+        table[7] = np.random.PCG64(0)  # type: ignore[assignment]
 
 
 @pytest.mark.parametrize("reward_type", ["dense", "sparse"])

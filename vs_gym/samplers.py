@@ -88,12 +88,11 @@ class StartSampler(ABC):
             r.random(out=row)
         return self.split_uniforms(u)
 
-    def draw_rows(self, bitgens: NDArray[np.int64], rows: NDArray[np.int64]) -> Array:
-        """:meth:`draw_batch` for the generators of ``rows``, given by the addresses of their bit generators
-        (``bitgens``, :func:`vs_gym.core.jit.bitgen_address`), drawn by a compiled loop (the same uniforms, the
-        same generator states after)."""
+    def draw_rows(self, generators: starts.GeneratorTable, rows: NDArray[np.int64]) -> Array:
+        """:meth:`draw_batch` for the generators ``generators[rows]`` of a :class:`vs_gym.core.starts.GeneratorTable`,
+        drawn by a compiled loop (the same uniforms, the same generator states after)."""
         u = np.empty((len(rows), self.uniforms_per_call))
-        starts.draw_uniforms(bitgens, np.ascontiguousarray(rows, dtype=np.int64), u)
+        generators.draw(rows, u)
         return self.split_uniforms(u)
 
 

@@ -23,8 +23,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from vs_gym.core.jit import bitgen_address
 from vs_gym.core.reasons import REASON_OBJECTS, REASONS
+from vs_gym.core.starts import GeneratorTable
 from vs_gym.env import MAX_START_TRIES, VisualServoEnv, check_seed
 from vs_gym.obstacles import obstacle_observation, obstacle_table
 from vs_gym.start_queue import StartQueue
@@ -88,9 +88,7 @@ class VisualServoVectorEnv(VectorEnv):
         self._noise_std = env.noise_std
         self._noisy = bool(self._noise_std.any())
         self._noise_rng = np.random.default_rng()
-        self._rngs: list[np.random.Generator | None] = [None] * n
-        #: the addresses of the generators' bit generators (the compiled draws; _rngs keeps them alive)
-        self._bitgens = np.zeros(n, dtype=np.int64)
+        self._rngs = GeneratorTable(n)  # each sub-env's start generator (None until the first reset)
         self._pool = None if start_pool is None else self._check_pool(start_pool)
         self._starts = StartQueue(n, self._sample_starts if self._pool is None else self._draw_pool,
                                   failure=f"could not sample a valid initial pose in {MAX_START_TRIES} tries")
@@ -130,8 +128,7 @@ class VisualServoVectorEnv(VectorEnv):
             raise ValueError(f"seed={seed!r} must be None, an integer >= 0 or a list of {n} of them")
         reseeded = [i for i, s in enumerate(seeds) if s is not None or self._rngs[i] is None]
         for i in reseeded:
-            self._rngs[i] = rng = gym.utils.seeding.np_random(seeds[i])[0]
-            self._bitgens[i] = bitgen_address(rng)
+            self._rngs[i] = gym.utils.seeding.np_random(seeds[i])[0]
         self._starts.clear(np.array(reseeded, dtype=np.int64))
         if seeds[0] is not None:
             self._noise_rng = np.random.default_rng([int(seeds[0]), 11])
@@ -249,7 +246,7 @@ class VisualServoVectorEnv(VectorEnv):
         tries = np.zeros(len(idx), dtype=np.int64)
         first = True  # the first candidates of every row are checked in stages; later rounds (few rows) in one
         while pending.size:
-            draws = sampler.draw_rows(self._bitgens, idx[pending])  # (m, k, d), each row from its own generator
+            draws = sampler.draw_rows(self._rngs, idx[pending])  # (m, k, d), each row from its own generator
             rows = np.arange(len(pending))  # rows of draws (positions in pending) still without a start
             k = draws.shape[1]
             for lo, hi in ((0, 1), (1, 3), (3, k)) if first and k > 3 else ((0, k),):

@@ -4,7 +4,8 @@
   ``cTo = inv([R(rpy), t]) cTo*`` with ``R = Rz(yaw) Ry(pitch) Rx(roll)`` (conventions, 'Rotations').
 * :func:`draw_uniforms`: one sampling call's uniforms from each of many generators (given by the addresses of
   their bit generators, :func:`vs_gym.core.jit.bitgen_address`), drawn as ``Generator.random(out=row)`` draws
-  them: the same streams, bit for bit.
+  them: the same streams, bit for bit; :class:`GeneratorTable` holds the generators with their addresses, so that
+  an address is always that of a live generator.
 * :func:`visible_set_poses`: the target anywhere in the image at a depth in a range, the relative rotation uniform
   on SO(3) (Shoemake's map from three uniforms) up to a bound.
 """
@@ -15,7 +16,7 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import allocating, kernel, next_double
+from vs_gym.core.jit import allocating, bitgen_address, kernel, next_double
 
 
 @allocating
@@ -88,3 +89,37 @@ def draw_uniforms(bitgens: np.ndarray, rows: np.ndarray, out: np.ndarray) -> Non
         a = bitgens[rows[k]]
         for j in range(out.shape[1]):
             out[k, j] = next_double(a)
+
+
+class GeneratorTable:
+    """One ``np.random.Generator`` per row (None until set) and the addresses of their bit generators, for
+    :func:`draw_uniforms`: the table holds every generator whose address it hands out, so none is freed while it
+    may be drawn from, and :meth:`draw` draws only from rows that hold one."""
+
+    def __init__(self, n: int) -> None:
+        self._gens: list[np.random.Generator | None] = [None] * int(n)
+        self._addresses = np.zeros(int(n), dtype=np.int64)
+
+    def __len__(self) -> int:
+        return len(self._gens)
+
+    def __getitem__(self, i: int) -> np.random.Generator | None:
+        return self._gens[i]
+
+    def __setitem__(self, i: int, rng: np.random.Generator) -> None:
+        if not isinstance(rng, np.random.Generator):
+            raise TypeError(f"row {i}: expected a numpy Generator, got {type(rng).__name__}")
+        self._gens[i] = rng
+        self._addresses[i] = bitgen_address(rng)
+
+    def draw(self, rows: np.ndarray, out: np.ndarray) -> None:
+        """``out[k] = table[rows[k]].random(out.shape[1])`` (:func:`draw_uniforms`); ValueError for a row outside
+        the table or without a generator."""
+        rows = np.ascontiguousarray(rows, dtype=np.int64)
+        if rows.ndim != 1 or out.ndim != 2 or out.dtype != np.float64 or len(out) != len(rows) \
+                or not out.flags.c_contiguous:
+            raise ValueError(f"draw needs rows (M,) and a C-contiguous float64 out (M, d), got {rows.shape}, "
+                             f"{out.dtype} {out.shape}")
+        if rows.size and (rows.min() < 0 or rows.max() >= len(self._gens) or not self._addresses[rows].all()):
+            raise ValueError(f"rows {rows.tolist()[:8]} must hold generators of this table of {len(self._gens)}")
+        draw_uniforms(self._addresses, rows, out)
