@@ -17,6 +17,7 @@ from vs_gym.core.view import (
     admissible_row,
     circle_frame,
     eye_of,
+    keep_row,
     observe_row,
     outline_hidden,
     point_hidden,
@@ -112,8 +113,7 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
     camera_frame_row(C, G, cnm)
     front = features_row(cnm, G[9], s_true[i]) > cfg[6]
     if not front:
-        for j in range(s_true.shape[1]):  # element by element: a slice copy would allocate
-            s_true[i, j] = s_prev[i, j]
+        keep_row(s_true[i], s_prev[i])
     elif quantize:
         quantize_row(s_true[i])
     keypoints_row(s_true[i], kp_true[i])

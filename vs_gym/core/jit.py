@@ -63,7 +63,9 @@ def kernel(fn: F) -> F:
     without numba's reference counting (``_nrt=False``): every view a row takes of its arrays (``cTo[i]``) would
     otherwise cost an out-of-line increment and decrement of a shared counter, about four times a row's own
     arithmetic (docs/benchmarks.md, 'Cost of a kernel row'). A kernel that needs scratch arrays is an :func:`allocating`
-    one that hands them to a kernel."""
+    one that hands them to a kernel. A large function that several kernels call, rarely (the exact occlusion test of
+    an outline, run only near obstacles), is a kernel too, called rather than inlined, so that it is compiled once
+    (docs/benchmarks.md, 'Compilation')."""
     return numba.njit(_nrt=False, **_OPTIONS)(fn)  # type: ignore[return-value]
 
 
@@ -71,13 +73,6 @@ def allocating(fn: F) -> F:
     """:func:`kernel` for a function that allocates (its rows' scratch arrays, or its result), with reference
     counting; its loop over rows is a :func:`kernel` that it calls once."""
     return numba.njit(**_OPTIONS)(fn)  # type: ignore[return-value]
-
-
-def routine(fn: F) -> F:
-    """A large function the kernels call instead of inlining it (the exact occlusion test of an outline, run only
-    near obstacles): compiled once, without reference counting, so that each kernel that calls it does not compile
-    its body again (docs/benchmarks.md, 'Compilation')."""
-    return numba.njit(_nrt=False, **_OPTIONS)(fn)  # type: ignore[return-value]
 
 
 def row(fn: F) -> F:

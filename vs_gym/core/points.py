@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from vs_gym.core.jit import allocating, kernel, row
-from vs_gym.core.view import admissible_row, eye_of, observe_row, occluded_from, quantize_row, view_row
+from vs_gym.core.view import admissible_row, eye_of, keep_row, observe_row, occluded_from, quantize_row, view_row
 
 
 @row
@@ -59,8 +59,7 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
     C = cTo[i]
     front = project_row(C, P, s_true[i]) > cfg[6]
     if not front:  # the target reaches the camera plane: the last observation stands
-        for j in range(s_true.shape[1]):  # element by element: a slice copy would allocate
-            s_true[i, j] = s_prev[i, j]
+        keep_row(s_true[i], s_prev[i])
     elif quantize:
         quantize_row(s_true[i])
     keypoints_row(s_true[i], kp_true[i])

@@ -18,6 +18,7 @@ from vs_gym.core.view import (
     admissible_row,
     circle_frame,
     eye_of,
+    keep_row,
     observe_row,
     outline_hidden,
     quantize_row,
@@ -130,8 +131,7 @@ def view_one(i: int, cTo: np.ndarray, s_prev: np.ndarray, delta: np.ndarray, noi
     centres_row(C, B, cc)
     front = features_row(cc, B, s_true[i]) > cfg[6]
     if not front:
-        for j in range(s_true.shape[1]):  # element by element: a slice copy would allocate
-            s_true[i, j] = s_prev[i, j]
+        keep_row(s_true[i], s_prev[i])
     elif quantize:
         quantize_row(s_true[i])
     keypoints_row(s_true[i], kp_true[i])

@@ -54,10 +54,16 @@ def visible_set_poses(c: np.ndarray, prm: np.ndarray, goal: np.ndarray, out: np.
     ``z0 + z (z1 - z0)``; the camera rotation ``Q`` (goal camera to start camera) uniform on SO(3) by Shoemake's map,
     ``cRo = Q^T c*Ro``; ``ok`` where its angle is at most ``max_rotation``. ``prm = (border, W, H, cx, cy, fx, fy, z0,
     z1, max_rotation)``."""
+    visible_set_rows(c, prm, goal, out, ok, np.empty((3, 3)))
+
+
+@kernel
+def visible_set_rows(c: np.ndarray, prm: np.ndarray, goal: np.ndarray, out: np.ndarray, ok: np.ndarray,
+                     Q: np.ndarray) -> None:
+    """:func:`visible_set_poses` with its workspace ``Q (3, 3)``."""
     border, W, H, cx, cy, fx, fy, z0, z1, max_rot = (prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7],
                                                      prm[8], prm[9])
     two_pi = 2 * np.pi
-    Q = np.empty((3, 3))
     for i in range(c.shape[0]):
         u_px = border + c[i, 0] * (W - 2 * border) - 0.5
         v_px = border + c[i, 1] * (H - 2 * border) - 0.5

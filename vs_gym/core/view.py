@@ -1,4 +1,5 @@
-"""The checks of a view shared by every target kind, as row functions (docs/conventions.md, 'Terminations').
+"""The checks of a view shared by every target kind, as row functions (the termination reasons they give:
+docs/cli.md, 'Observation, reset options, info').
 
 A kind's kernel (:mod:`vs_gym.core.points`, ...) projects its target and calls :func:`view_row` with its key points,
 whether it is in front of the camera, facing, free of self-occlusion, and its occlusion samples; then
@@ -15,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from vs_gym.core.jit import routine, row
+from vs_gym.core.jit import kernel, row
 from vs_gym.core.reasons import COLLISION, FOV, NONE, OCCLUSION, SELF_OCCLUSION
 
 #: the entries of a view's ``cfg`` array, in order
@@ -382,7 +383,7 @@ def _apart(fr: np.ndarray, r: float, he: float, eu: float, ev: float, q0: float,
     return low >= he * r + tol * na
 
 
-@routine
+@kernel
 def outline_hidden(fr: np.ndarray, r: float, boxes: np.ndarray, balls: np.ndarray, skip: int, cor: np.ndarray,
                    wk: np.ndarray) -> bool:
     """Some line of sight from the eye ``fr[0]`` to the circle ``(fr[1:], r)`` (frame of :func:`_box_hides`) meets
@@ -484,6 +485,14 @@ def observe_row(s_true: np.ndarray, delta: np.ndarray, noisy: bool, code: int, b
         if not s_obs[j] == s_true[j]:
             altered = True
     return altered
+
+
+@row
+def keep_row(s: np.ndarray, s_last: np.ndarray) -> None:
+    """Copy ``s_last`` into ``s`` element by element (a slice copy would allocate): where the target reaches the
+    camera plane, a kind's view keeps the last observation."""
+    for j in range(s.shape[0]):
+        s[j] = s_last[j]
 
 
 @row
