@@ -13,11 +13,12 @@ from typing import Any, TypeVar
 import yaml
 
 
-def read_mapping(path: str | Path, shipped_dir: Path, kind: str, label: str, allowed: Iterable[str],
+def read_mapping(path: str | Path, shipped_dir: Path, kind: str, label: str, allowed: Iterable[str] | None,
                  shipped: Callable[[], list[str]], expect: str) -> tuple[Path, dict[str, Any]]:
     """``(path, mapping)`` of ``path`` (or of ``shipped_dir/<name>.yaml`` for a bare name). ``FileNotFoundError``
     naming the shipped ones; ``ValueError`` for invalid YAML, a non-mapping (``expect`` says what it should hold) or
-    unknown keys. ``kind`` ("suite") starts the messages, ``label`` ("suite file") the missing-file one."""
+    keys not in ``allowed`` (None: the mapping goes to :func:`build`, whose schema checks them). ``kind`` ("suite")
+    starts the messages, ``label`` ("suite file") the missing-file one."""
     path = Path(path)
     if not path.is_file() and path.suffix == "" and len(path.parts) == 1 and (shipped_dir / f"{path}.yaml").is_file():
         path = shipped_dir / f"{path}.yaml"
@@ -29,6 +30,8 @@ def read_mapping(path: str | Path, shipped_dir: Path, kind: str, label: str, all
         raise ValueError(f"{kind} {path}: not valid YAML ({e})") from e
     if not isinstance(data, dict):
         raise ValueError(f"{kind} {path}: expected a mapping with {expect}")
+    if allowed is None:
+        return path, data
     allowed = list(allowed)
     extra = set(data) - set(allowed)
     if extra:

@@ -29,7 +29,6 @@ from agents.configfile import (
     build,
     env_wrappers,
     import_dotted,
-    keys_of,
     mapping,
     non_negative_int,
     optional,
@@ -130,9 +129,6 @@ class SuiteConfig:
     env_wrapper: Any = None  # checked by agents.configfile.env_wrappers
 
 
-SUITE_KEYS = tuple(keys_of(SuiteConfig))
-
-
 #: the shipped suites' matrix (env x robot x tier; :func:`suite_matrix`)
 MATRIX = SUITE_DIR / "matrix.yaml"
 MATRIX_KEYS = ("defaults", "cells", "rendered", "envs")
@@ -214,7 +210,7 @@ def load_suite(path: str | Path) -> Suite:
     if path in shipped:
         path, data = MATRIX, shipped[path]
     else:
-        path, data = read_mapping(path, SUITE_DIR, "suite", "suite file", sorted(SUITE_KEYS), available_suites,
+        path, data = read_mapping(path, SUITE_DIR, "suite", "suite file", None, available_suites,
                                   "env_id, env_kwargs, seed, episodes")
 
     where = f"suite {path}"
@@ -235,7 +231,6 @@ def load_suite(path: str | Path) -> Suite:
         check_name(name)
     except ValueError as e:
         raise ValueError(f"{where}: name: {e}") from e
-    tier = cfg.tier
     starts = None
     n_starts = None
     if cfg.starts is not None:
@@ -244,19 +239,17 @@ def load_suite(path: str | Path) -> Suite:
             raise FileNotFoundError(f"{where}: starts file {sp} does not exist")
         starts = str(sp)
         n_starts = len(_load_starts(starts, sp.stat().st_mtime_ns)[0])
-    episodes = cfg.episodes if cfg.episodes is not None else (
-        n_starts if n_starts is not None else Suite.__dataclass_fields__["episodes"].default)
+    episodes = cfg.episodes if cfg.episodes is not None else (n_starts if n_starts is not None else Suite.episodes)
     if n_starts is not None and episodes > n_starts:
         raise ValueError(f"{where}: episodes {episodes} exceeds the {n_starts} starts in {starts}")
-    counts = {"seed": cfg.seed, "episodes": episodes}
-    ms = cfg.max_steps
     try:
         wrappers = tuple((f"{cls.__module__}.{cls.__qualname__}", tuple(sorted(kwargs.items())))
                          for cls, kwargs in env_wrappers(cfg.env_wrapper))
     except (ValueError, TypeError) as e:
         raise ValueError(f"{where}: env_wrapper: {e}") from None
-    suite = Suite(name=name, env_id=env_id, env_kwargs=dict(kw), seed=counts["seed"], episodes=counts["episodes"],
-                  max_steps=ms, description=cfg.description, starts=starts, tier=tier, env_wrapper=wrappers)
+    suite = Suite(name=name, env_id=env_id, env_kwargs=dict(kw), seed=cfg.seed, episodes=episodes,
+                  max_steps=cfg.max_steps, description=cfg.description, starts=starts, tier=cfg.tier,
+                  env_wrapper=wrappers)
     if starts is not None and suite.tier_name == "occluded" and suite.robot == "free":
         validate_suite_starts(starts, env_id, kw)  # every start certified (docs/visibility-planner.md)
     return suite

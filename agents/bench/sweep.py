@@ -48,7 +48,6 @@ from agents.bench.suites import check_name
 from agents.configfile import (
     axis,
     build,
-    keys_of,
     mapping,
     non_negative_int,
     one_of,
@@ -63,7 +62,6 @@ from agents.learn.zoo import env_short
 
 #: sweep configs shipped with the package (agents/sweeps links to agents/sweeps in a checkout)
 SWEEP_DIR = Path(__file__).resolve().parents[1] / "sweeps"
-AXES = ("algo", "env", "robot", "seed", "n_timesteps")
 ROBOTS = ("free", "panda")
 
 
@@ -97,9 +95,6 @@ class SweepConfig:
     eval_freq: int | None = spec(optional(positive_int), default=None)
     eval_episodes: int | None = spec(optional(positive_int), default=None)
     save_freq: int | None = spec(optional(positive_int), default=None)
-
-
-SWEEP_KEYS = tuple(keys_of(SweepConfig))
 
 
 @dataclass(frozen=True)
@@ -140,7 +135,7 @@ def load_sweep(path: str | Path, n_timesteps: int | None = None) -> Sweep:
     carry it, so another budget trains into other trial folders); refused where the config sets ``n_timesteps``
     itself."""
 
-    path, data = read_mapping(path, SWEEP_DIR, "sweep", "sweep config", SWEEP_KEYS, available_sweeps,
+    path, data = read_mapping(path, SWEEP_DIR, "sweep", "sweep config", None, available_sweeps,
                               "algo, env, seed, ...")
     where = f"sweep {path}"
     if n_timesteps is not None:

@@ -651,12 +651,17 @@ def _resume_settings(out: Path, algo: str, env_id: str, config: str | Path | Non
 _PLAIN = {int: "an integer", float: "a number", bool: "true or false", str: "a string", type(None): "null"}
 
 
+def _members(annotation: Any) -> tuple[Any, ...]:
+    """The types a (union) annotation names."""
+    union = isinstance(annotation, types.UnionType) or typing.get_origin(annotation) is typing.Union
+    return typing.get_args(annotation) if union else (annotation,)
+
+
 def _admits(annotation: Any, value: Any) -> bool | None:
     """Whether ``value`` fits ``annotation`` (None: the annotation names something other than plain types, e.g. a
     schedule or a class, which the constructor checks itself). An integer fits ``float``; a bool fits only
     ``bool``."""
-    members = typing.get_args(annotation) if isinstance(annotation, types.UnionType) \
-        or typing.get_origin(annotation) is typing.Union else (annotation,)
+    members = _members(annotation)
     if not all(m in _PLAIN for m in members):
         return None
     if isinstance(value, bool):
@@ -680,8 +685,7 @@ def _check_constructor(cls: Any, kwargs: dict[str, Any], source: Any) -> None:
     for k, v in kwargs.items():
         annotation = params[k].annotation
         if _admits(annotation, v) is False:
-            members = typing.get_args(annotation) or (annotation,)
-            want = " or ".join(_PLAIN[m] for m in members)
+            want = " or ".join(_PLAIN[m] for m in _members(annotation))
             raise ValueError(f"{source}: {k} must be {want} ({cls.__name__}'s argument), got {v!r}")
 
 
