@@ -19,7 +19,7 @@ from __future__ import annotations
 import math
 from abc import ABC, abstractmethod
 from dataclasses import dataclass
-from typing import Any, ClassVar, Protocol
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,34 +27,35 @@ from numpy.typing import NDArray
 from vs_gym.camera import Camera
 from vs_gym.core import starts
 from vs_gym.geometry import rpy_to_matrix
+from vs_gym.schema import Refusal, array, boolean, fields_from, number, spec, text
 
 Array = NDArray[np.float64]
 
 
-class ConfigReader(Protocol):
-    """The scenario loader's validators (``vs_gym.scenarios``): every error they make names the file and the key."""
+@dataclass(frozen=True, kw_only=True)
+class SamplerSection:
+    """The keys of every ``initial:`` section (the schema of :mod:`vs_gym.schema`): which sampler, and the env's
+    acceptance settings."""
 
-    def err(self, key: str, msg: str) -> ValueError: ...
-
-    def num(self, d: dict[str, Any], key: str, where: str = "", default: Any = ..., positive: bool = False
-            ) -> float: ...
-
-    def arr(self, v: Any, key: str, shape: tuple[int, ...] | None = None) -> np.ndarray: ...
+    sampler: str = spec(text, default="goal_offset")
+    min_margin_px: float = spec(number(), default=10.0)
+    admissible: bool = spec(boolean, default=False)
 
 
 class StartSampler(ABC):
     """Proposes candidate starts ``cTo`` for a goal ``cTo*``; the env filters them (module docstring).
 
-    Each kind reads its own ``initial:`` section (:meth:`from_config`, the keys :attr:`config_keys` beside the
-    common ``sampler``, ``min_margin_px`` and ``admissible``)."""
+    Each kind reads its own ``initial:`` section: its schema :attr:`Section` (a :class:`SamplerSection` with the
+    kind's keys), turned into the sampler by :meth:`from_section`."""
 
-    #: the section keys of this kind (besides the common ones)
-    config_keys: ClassVar[frozenset[str]] = frozenset()
+    #: the schema of this kind's ``initial:`` section
+    Section: ClassVar[type[SamplerSection]] = SamplerSection
 
     @classmethod
     @abstractmethod
-    def from_config(cls, init: dict[str, Any], r: ConfigReader, common: dict[str, Any]) -> StartSampler:
-        """The sampler of ``init`` (its own keys, checked with ``r``), with the ``common`` settings."""
+    def from_section(cls, sec: Any) -> StartSampler:
+        """The sampler of a checked section (an instance of :attr:`Section`); a ValueError for values its schema
+        cannot refuse alone (a range's order)."""
 
     #: the shared acceptance keys of every sampler
     min_margin_px: float
@@ -106,19 +107,19 @@ class GoalOffsetSampler(StartSampler):
     min_margin_px: float = 10.0
     admissible: bool = False
     batch: int = 8
-    config_keys: ClassVar[frozenset[str]] = frozenset({"translation", "rpy"})
+
+    @dataclass(frozen=True, kw_only=True)
+    class Section(SamplerSection):
+        """``translation`` and ``rpy``: 3 ``[low, high]`` ranges each (m, rad)."""
+
+        translation: Array = spec(array((3, 2)))
+        rpy: Array = spec(array((3, 2)))
 
     @classmethod
-    def from_config(cls, init: dict[str, Any], r: ConfigReader, common: dict[str, Any]) -> GoalOffsetSampler:
-        """``translation`` and ``rpy``: 3 ``[low, high]`` ranges each (m, rad)."""
-        for k in ("translation", "rpy"):
-            if k not in init:
-                raise r.err(f"initial.{k}", "is missing")
-        t = r.arr(init["translation"], "initial.translation", (3, 2))
-        rpy = r.arr(init["rpy"], "initial.rpy", (3, 2))
-        if np.any(t[:, 0] > t[:, 1]) or np.any(rpy[:, 0] > rpy[:, 1]):
-            raise r.err("initial", "each range must be [low, high] with low <= high")
-        return cls(t, rpy, **common)
+    def from_section(cls, sec: Section) -> GoalOffsetSampler:
+        if np.any(sec.translation[:, 0] > sec.translation[:, 1]) or np.any(sec.rpy[:, 0] > sec.rpy[:, 1]):
+            raise ValueError("each range must be [low, high] with low <= high")
+        return cls(sec.translation, sec.rpy, min_margin_px=sec.min_margin_px, admissible=sec.admissible)
 
     def _box(self) -> tuple[Array, Array]:
         """``(low, high - low)`` of the offset ``(t, rpy)``."""
@@ -163,23 +164,21 @@ class VisibleSetSampler(StartSampler):
     min_margin_px: float = 10.0
     admissible: bool = False
     batch: int = 32
-    config_keys: ClassVar[frozenset[str]] = frozenset({"depth", "max_rotation_deg", "border_px"})
+
+    @dataclass(frozen=True, kw_only=True)
+    class Section(SamplerSection):
+        """``depth`` ``[near, far]`` (m), ``max_rotation_deg`` (0-180, default 180), ``border_px`` (default 0)."""
+
+        depth: Array = spec(array((2,)))
+        max_rotation_deg: float = spec(number(positive=True, high=180.0), default=180.0)
+        border_px: float = spec(number(low=0.0), default=0.0)
 
     @classmethod
-    def from_config(cls, init: dict[str, Any], r: ConfigReader, common: dict[str, Any]) -> VisibleSetSampler:
-        """``depth`` ``[near, far]`` (m), ``max_rotation_deg`` (0-180, default 180), ``border_px`` (default 0)."""
-        if "depth" not in init:
-            raise r.err("initial.depth", "is missing")
-        depth = r.arr(init["depth"], "initial.depth", (2,))
-        if not 0.0 < depth[0] <= depth[1]:
-            raise r.err("initial.depth", f"must be [near, far] with 0 < near <= far, got {depth.tolist()}")
-        max_rot = r.num(init, "max_rotation_deg", "initial.", 180.0)
-        if not 0.0 < max_rot <= 180.0:
-            raise r.err("initial.max_rotation_deg", f"must be in (0, 180], got {max_rot}")
-        border = r.num(init, "border_px", "initial.", 0.0)
-        if border < 0.0:
-            raise r.err("initial.border_px", f"must be >= 0, got {border}")
-        return cls((float(depth[0]), float(depth[1])), math.radians(max_rot), border, **common)
+    def from_section(cls, sec: Section) -> VisibleSetSampler:
+        if not 0.0 < sec.depth[0] <= sec.depth[1]:
+            raise ValueError(f".depth must be [near, far] with 0 < near <= far, got {sec.depth.tolist()}")
+        return cls((float(sec.depth[0]), float(sec.depth[1])), math.radians(sec.max_rotation_deg), sec.border_px,
+                   min_margin_px=sec.min_margin_px, admissible=sec.admissible)
 
     def candidates(self, rng: np.random.Generator, goal_pose: Array, camera: Camera) -> Array:
         out, valid = self.poses_from(self.split_uniforms(rng.random(self.uniforms_per_call)), goal_pose, camera)
@@ -209,24 +208,16 @@ class VisibleSetSampler(StartSampler):
 
 
 SAMPLERS: dict[str, type[StartSampler]] = {"goal_offset": GoalOffsetSampler, "visible_set": VisibleSetSampler}
-#: keys every kind's section may have
-COMMON_KEYS = frozenset({"sampler", "min_margin_px", "admissible"})
 
 
-def make_sampler(init: dict[str, Any], r: ConfigReader) -> StartSampler:
-    """The sampler of a scenario's ``initial`` mapping (``sampler`` key, default ``goal_offset``): the common keys
-    read here, the kind's own by its :meth:`StartSampler.from_config`; ``r`` is the loader's reader, so every
-    error names the file and the key."""
-    kind = init.get("sampler", "goal_offset")
+def make_sampler(init: Any) -> StartSampler:
+    """The sampler of a scenario's ``initial`` mapping: its ``sampler`` key (default ``goal_offset``) picks the
+    kind, whose :attr:`StartSampler.Section` checks the section; a :class:`~vs_gym.schema.Refusal` names the key
+    (relative to the section)."""
+    kind = init.get("sampler", "goal_offset") if isinstance(init, dict) else None
     if kind not in SAMPLERS:
-        raise r.err("initial.sampler", f"must be one of {sorted(SAMPLERS)}, got {kind!r}")
+        if not isinstance(init, dict):
+            raise Refusal("", f"must be a mapping, got {init!r}")
+        raise Refusal("sampler", f"must be one of {sorted(SAMPLERS)}, got {kind!r}")
     cls = SAMPLERS[kind]
-    allowed = COMMON_KEYS | cls.config_keys
-    for k in init:
-        if k not in allowed:
-            raise r.err(f"initial.{k}", f"unknown key for sampler {kind!r} (allowed: {sorted(allowed)})")
-    admissible = init.get("admissible", False)
-    if not isinstance(admissible, bool):
-        raise r.err("initial.admissible", f"must be true or false, got {admissible!r}")
-    common = {"min_margin_px": r.num(init, "min_margin_px", "initial.", 10.0), "admissible": admissible}
-    return cls.from_config(init, r, common)
+    return cls.from_section(fields_from(cls.Section, init))

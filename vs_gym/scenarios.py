@@ -14,6 +14,22 @@ from vs_gym.camera import Camera
 from vs_gym.geometry import make_pose, rpy_to_matrix
 from vs_gym.obstacles import Obstacle
 from vs_gym.samplers import StartSampler, make_sampler
+from vs_gym.schema import (
+    Refusal,
+    array,
+    at,
+    fields_from,
+    items,
+    mapping,
+    number,
+    one_of,
+    optional,
+    positive_int,
+    refused,
+    section,
+    spec,
+    text,
+)
 from vs_gym.targets import CircleTarget, PointsTarget, SpheresTarget, Target
 
 # the scenario YAMLs ship inside the package (package data), in a checkout and in an installed wheel alike.
@@ -108,13 +124,84 @@ class Scenario:
         return getattr(self.sampler, "rpy", None)
 
 
-_TOP_KEYS = {
-    "name": True, "description": False, "target": True, "camera": True, "goal_pose": True, "initial": True,
-    "dt": True, "max_linear_speed": True, "max_angular_speed": True, "success_threshold_px": True,
-    "success_hold_steps": False, "success_settle_m": False, "success_settle_rad": False,
-    "fov_margin_px": False, "max_episode_steps": True, "reward_scale_px": False, "failure_penalty": False,
-    "body": False, "world": False, "obstacles": False, "colors": False, "camera_radius": False, "base": False,
-}
+@dataclass(frozen=True, kw_only=True)
+class PoseSection:
+    """A pose ``{translation: [x, y, z], rpy: [r, p, y]}`` (m, rad; ``rpy`` default zero)."""
+
+    translation: np.ndarray = spec(array((3,)))
+    rpy: np.ndarray = spec(array((3,)), default_factory=lambda: np.zeros(3))
+
+
+def pose(v: Any) -> np.ndarray:
+    """The 4x4 pose of a :class:`PoseSection` mapping."""
+    p = fields_from(PoseSection, v)
+    return make_pose(rpy_to_matrix(p.rpy), p.translation)
+
+
+@dataclass(frozen=True, kw_only=True)
+class WorldSection:
+    """``world:``: the Panda scene's target pose (world frame) and table height."""
+
+    target_pose: np.ndarray = spec(pose, default_factory=lambda: make_pose(rpy_to_matrix([math.pi, 0.0, 0.0]),
+                                                                           [0.5, 0.0, 0.1]))
+    table_height: float = spec(number(), default=0.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObstacleSection:
+    """One ``obstacles:`` item: a ``box`` (``size``, full extents) or a ``sphere`` (``radius``), target frame."""
+
+    shape: str = spec(one_of(("box", "sphere")))
+    position: np.ndarray = spec(array((3,)))
+    size: np.ndarray | None = spec(optional(array((3,), positive=True)), default=None)
+    radius: float | None = spec(optional(number(positive=True)), default=None)
+    rgba: np.ndarray = spec(array((4,)), default_factory=lambda: np.array([0.5, 0.5, 0.5, 1.0]))
+
+
+def obstacle(v: Any) -> Obstacle:
+    """The :class:`~vs_gym.obstacles.Obstacle` of an :class:`ObstacleSection` mapping."""
+    o = fields_from(ObstacleSection, v)
+    need = "size" if o.shape == "box" else "radius"
+    if getattr(o, need) is None:
+        raise Refusal(need, "is missing", missing=True)
+    rgba = tuple(o.rgba.tolist())
+    if o.shape == "box":
+        return Obstacle("box", o.position, size=o.size, rgba=rgba)
+    return Obstacle("sphere", o.position, radius=o.radius, rgba=rgba)
+
+
+def camera(v: Any) -> Camera:
+    """The :class:`~vs_gym.camera.Camera` of a ``camera:`` mapping (its fields are the keys)."""
+    return fields_from(Camera, v)
+
+
+@dataclass(frozen=True, kw_only=True)
+class ScenarioFile:
+    """The schema of a scenario YAML (after its ``base:`` chain is resolved; :func:`load_scenario`)."""
+
+    name: str = spec(text)
+    description: str | None = spec(optional(text), default=None)
+    base: str | None = spec(optional(text), default=None)
+    target: dict[str, Any] = spec(mapping)  # kind and fields: built with ``body`` (:func:`make_target`)
+    body: dict[str, Any] = spec(mapping, default_factory=dict)
+    camera: Camera = spec(camera)
+    goal_pose: np.ndarray = spec(pose)
+    initial: StartSampler = spec(make_sampler)
+    dt: float = spec(number(positive=True))
+    max_linear_speed: float = spec(number(positive=True))
+    max_angular_speed: float = spec(number(positive=True))
+    success_threshold_px: float = spec(number(positive=True))
+    success_hold_steps: int = spec(positive_int, default=DEFAULT_SUCCESS_HOLD_STEPS)
+    success_settle_m: float = spec(number(positive=True), default=DEFAULT_SETTLE_M)
+    success_settle_rad: float = spec(number(positive=True), default=DEFAULT_SETTLE_RAD)
+    fov_margin_px: float = spec(number(), default=0.0)
+    max_episode_steps: int = spec(positive_int)
+    reward_scale_px: float = spec(number(positive=True), default=200.0)
+    failure_penalty: float = spec(number(low=0.0), default=100.0)  # subtracted from the reward
+    world: WorldSection = spec(section(WorldSection), default_factory=WorldSection)
+    obstacles: tuple[Obstacle, ...] = spec(items(obstacle), default=())
+    colors: dict[str, Any] = spec(mapping, default_factory=dict)
+    camera_radius: float = spec(number(positive=True), default=DEFAULT_CAMERA_RADIUS)
 
 
 def available_scenarios() -> list[str]:
@@ -135,50 +222,6 @@ def resolve_scenario_path(name_or_path: str | Path) -> Path:
             f"unknown scenario {str(name_or_path)!r}; known: {available_scenarios()} (or give a .yaml path)"
         )
     return cand
-
-
-class _Reader:
-    def __init__(self, path: Path, data: dict[str, Any]) -> None:
-        self.path, self.data = path, data
-
-    def err(self, key: str, msg: str) -> ScenarioError:
-        return ScenarioError(f"scenario {str(self.path)!r}: key {key!r}: {msg}")
-
-    def get(self, d: dict[str, Any], key: str, where: str, default: Any = ...) -> Any:
-        if key not in d:
-            if default is ...:
-                raise self.err(f"{where}{key}", "is missing")
-            return default
-        return d[key]
-
-    def num(self, d: dict[str, Any], key: str, where: str = "", default: Any = ..., positive: bool = False) -> float:
-        v = self.get(d, key, where, default)
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-            raise self.err(f"{where}{key}", f"must be a finite number, got {v!r}")
-        if positive and v <= 0:
-            raise self.err(f"{where}{key}", f"must be > 0, got {v!r}")
-        return float(v)
-
-    def arr(self, v: Any, key: str, shape: tuple[int, ...] | None = None) -> np.ndarray:
-        try:
-            a = np.array(v, dtype=float)
-        except (TypeError, ValueError) as e:
-            raise self.err(key, f"must be numeric, got {v!r}") from e
-        if shape is not None and a.shape != shape:
-            raise self.err(key, f"must have shape {shape}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
-            raise self.err(key, f"must be finite, got {v!r}")
-        return a
-
-    def pose(self, d: Any, key: str) -> np.ndarray:
-        if not isinstance(d, dict):
-            raise self.err(key, "must be a mapping with 'translation' and 'rpy'")
-        extra = set(d) - {"translation", "rpy"}
-        if extra:
-            raise self.err(f"{key}.{sorted(extra)[0]}", "unknown key (allowed: translation, rpy)")
-        t = self.arr(self.get(d, "translation", f"{key}."), f"{key}.translation", (3,))
-        rpy = self.arr(d.get("rpy", [0.0, 0.0, 0.0]), f"{key}.rpy", (3,))
-        return make_pose(rpy_to_matrix(rpy), t)
 
 
 def _read_yaml(path: Path) -> dict[str, Any]:
@@ -215,138 +258,57 @@ def load_scenario_data(path: Path, _chain: tuple[Path, ...] = ()) -> dict[str, A
     return merged
 
 
-def _check_goal_view(r: _Reader, target: Any, camera: Camera, goal_pose: np.ndarray,
-                     obstacles: tuple[Obstacle, ...]) -> None:
-    """An obstacle must not hide the goal view (the task would have no solution)."""
-    if not obstacles:
-        return
+def _target(spec: dict[str, Any], body: dict[str, Any]) -> Target:
+    try:
+        return make_target(spec, body)
+    except TypeError as e:
+        raise ValueError(f"unknown field: {e}") from None
+
+
+def _check_obstacle(ob: Obstacle, target: Target, goal_pose: np.ndarray) -> None:
+    """An obstacle must not overlap the target, nor hide it in the goal view (the task would have no solution)."""
     from vs_gym.visibility import occluded_by_obstacles
 
-    feats = target.features
-    samples = feats.occlusion_samples(goal_pose)
-    for i, ob in enumerate(obstacles):
-        if occluded_by_obstacles(goal_pose, samples, (ob,)):
-            raise r.err(f"obstacles[{i}]", "hides the target in the goal view (goal_pose)")
+    if ob.distance(np.zeros(3)) < target.extent:
+        raise ValueError(f"overlaps the target (closer than {target.extent:.3f} m to the target origin)")
+    if occluded_by_obstacles(goal_pose, target.features.occlusion_samples(goal_pose), (ob,)):
+        raise ValueError("hides the target in the goal view (goal_pose)")
 
 
 def load_scenario(name_or_path: str | Path) -> Scenario:
-    """Load and validate a scenario; every error names the file and the key."""
+    """Load and validate a scenario (schema :class:`ScenarioFile`); every error names the file and the key."""
     path = resolve_scenario_path(name_or_path)
     data = load_scenario_data(path)
-    r = _Reader(path, data)
-    for key in data:
-        if key not in _TOP_KEYS:
-            raise r.err(key, f"unknown key (allowed: {sorted(_TOP_KEYS)})")
-    for key, required in _TOP_KEYS.items():
-        if required and key not in data:
-            raise r.err(key, "is missing")
-
-    tgt = data["target"]
-    if not isinstance(tgt, dict):
-        raise r.err("target", "must be a mapping")
-    body = data.get("body", {}) or {}
-    if not isinstance(body, dict):
-        raise r.err("body", "must be a mapping")
-    try:
-        target = make_target(tgt, body)
-    except TypeError as e:
-        raise r.err("target", f"unknown field: {e}") from e
-    except ValueError as e:
-        raise r.err("target", str(e)) from e
-
-    cam = data["camera"]
-    if not isinstance(cam, dict):
-        raise r.err("camera", "must be a mapping")
-    allowed_cam = {"fx", "fy", "cx", "cy", "width", "height", "near", "far"}
-    for k in cam:
-        if k not in allowed_cam:
-            raise r.err(f"camera.{k}", f"unknown key (allowed: {sorted(allowed_cam)})")
-    try:
-        camera = Camera(**cam)
-    except TypeError as e:
-        raise r.err("camera", str(e)) from e
-    except ValueError as e:
-        raise r.err("camera", str(e)) from e
-
-    init = data["initial"]
-    if not isinstance(init, dict):
-        raise r.err("initial", "must be a mapping")
-    sampler = make_sampler(init, r)
-    if sampler.admissible and not isinstance(target, PointsTarget):
-        raise r.err("initial.admissible", "is only defined for planar point targets (seed 000's V')")
-
-    world = data.get("world", {}) or {}
-    if not isinstance(world, dict):
-        raise r.err("world", "must be a mapping")
-    for k in world:
-        if k not in ("target_pose", "table_height"):
-            raise r.err(f"world.{k}", "unknown key (allowed: target_pose, table_height)")
-    wTo = r.pose(world["target_pose"], "world.target_pose") if "target_pose" in world else make_pose(
-        rpy_to_matrix([math.pi, 0.0, 0.0]), [0.5, 0.0, 0.1]
-    )
-    table_height = r.num(world, "table_height", "world.", default=0.0)
-
-    obstacles = []
-    for i, ob in enumerate(data.get("obstacles", []) or []):
-        key = f"obstacles[{i}]"
-        if not isinstance(ob, dict):
-            raise r.err(key, "must be a mapping")
-        shape = ob.get("shape")
-        if shape not in ("box", "sphere"):
-            raise r.err(f"{key}.shape", f"must be 'box' or 'sphere', got {shape!r}")
-        pos = r.arr(r.get(ob, "position", f"{key}."), f"{key}.position", (3,))
-        rgba = tuple(r.arr(ob.get("rgba", [0.5, 0.5, 0.5, 1.0]), f"{key}.rgba", (4,)).tolist())
-        if shape == "box":
-            size = r.arr(r.get(ob, "size", f"{key}."), f"{key}.size", (3,))
-            if np.any(size <= 0):
-                raise r.err(f"{key}.size", "must be > 0")
-            obstacles.append(Obstacle("box", pos, size=size, rgba=rgba))
-        else:
-            obstacles.append(Obstacle("sphere", pos, radius=r.num(ob, "radius", f"{key}.", positive=True), rgba=rgba))
-        extra = set(ob) - {"shape", "position", "size", "radius", "rgba"}
-        if extra:
-            raise r.err(f"{key}.{sorted(extra)[0]}", "unknown key (allowed: position, radius, rgba, shape, size)")
-        if obstacles[-1].distance(np.zeros(3)) < target.extent:
-            raise r.err(key, f"overlaps the target (closer than {target.extent:.3f} m to the target origin)")
-
-    hold = data.get("success_hold_steps", DEFAULT_SUCCESS_HOLD_STEPS)
-    if isinstance(hold, bool) or not isinstance(hold, int) or hold < 1:
-        raise r.err("success_hold_steps", f"must be a positive integer, got {hold!r}")
-    penalty = r.num(data, "failure_penalty", default=100.0)
-    if penalty < 0:
-        raise r.err("failure_penalty", f"must be >= 0 (it is subtracted from the reward), got {penalty!r}")
-    max_steps = r.get(data, "max_episode_steps", "")
-    if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
-        raise r.err("max_episode_steps", f"must be a positive integer, got {max_steps!r}")
-    name = data["name"]
-    if not isinstance(name, str):
-        raise r.err("name", f"must be a string, got {name!r}")
-
-    goal_pose = r.pose(data["goal_pose"], "goal_pose")
-    _check_goal_view(r, target, camera, goal_pose, tuple(obstacles))
+    with refused(f"scenario {str(path)!r}", ScenarioError, quote=True):
+        f = fields_from(ScenarioFile, data)
+        target = at("target", _target, f.target, f.body)
+        if f.initial.admissible and not isinstance(target, PointsTarget):
+            raise Refusal("initial.admissible", "is only defined for planar point targets (seed 000's V')")
+        for i, ob in enumerate(f.obstacles):
+            at(f"obstacles[{i}]", _check_obstacle, ob, target, f.goal_pose)
     return Scenario(
-        name=name,
+        name=f.name,
         path=str(path),
         target=target,
-        camera=camera,
-        goal_pose=goal_pose,
-        sampler=sampler,
-        dt=r.num(data, "dt", positive=True),
-        max_linear_speed=r.num(data, "max_linear_speed", positive=True),
-        max_angular_speed=r.num(data, "max_angular_speed", positive=True),
-        success_threshold_px=r.num(data, "success_threshold_px", positive=True),
-        fov_margin_px=r.num(data, "fov_margin_px", default=0.0),
-        success_hold_steps=hold,
-        max_episode_steps=max_steps,
-        reward_scale_px=r.num(data, "reward_scale_px", default=200.0, positive=True),
-        failure_penalty=penalty,
-        body=body,
-        world_target_pose=wTo,
-        table_height=table_height,
-        obstacles=tuple(obstacles),
-        colors=data.get("colors", {}) or {},
-        camera_radius=r.num(data, "camera_radius", default=DEFAULT_CAMERA_RADIUS, positive=True),
-        base=data.get("base"),
-        success_settle_m=r.num(data, "success_settle_m", default=DEFAULT_SETTLE_M, positive=True),
-        success_settle_rad=r.num(data, "success_settle_rad", default=DEFAULT_SETTLE_RAD, positive=True),
+        camera=f.camera,
+        goal_pose=f.goal_pose,
+        sampler=f.initial,
+        dt=f.dt,
+        max_linear_speed=f.max_linear_speed,
+        max_angular_speed=f.max_angular_speed,
+        success_threshold_px=f.success_threshold_px,
+        fov_margin_px=f.fov_margin_px,
+        success_hold_steps=f.success_hold_steps,
+        max_episode_steps=f.max_episode_steps,
+        reward_scale_px=f.reward_scale_px,
+        failure_penalty=f.failure_penalty,
+        body=f.body,
+        world_target_pose=f.world.target_pose,
+        table_height=f.world.table_height,
+        obstacles=f.obstacles,
+        colors=f.colors,
+        camera_radius=f.camera_radius,
+        base=f.base,
+        success_settle_m=f.success_settle_m,
+        success_settle_rad=f.success_settle_rad,
     )

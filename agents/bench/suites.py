@@ -25,24 +25,14 @@ import gymnasium as gym
 import numpy as np
 
 import vs_gym
-from agents.configfile import (
-    build,
-    env_wrappers,
-    import_dotted,
-    mapping,
-    non_negative_int,
-    optional,
-    positive_int,
-    read_mapping,
-    spec,
-    text,
-)
+from agents.configfile import env_wrappers, import_dotted, read_mapping
 from agents.learn.zoo import env_short
 from agents.seeds import SUITE
 from vs_gym.certificates import validate_suite_starts
 from vs_gym.env import ROBOTS
 from vs_gym.geometry import as_rigid_pose
 from vs_gym.scenarios import ScenarioError, load_scenario
+from vs_gym.schema import build, mapping, non_negative_int, optional, positive_int, spec, text
 
 #: the shipped suites' folder: their matrix (:data:`MATRIX`) and explicit starts (``starts/``)
 SUITE_DIR = Path(__file__).resolve().parents[1] / "suites"

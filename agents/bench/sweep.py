@@ -45,20 +45,10 @@ from agents import ALGOS
 from agents.atomic import atomic_write
 from agents.bench.backends import TasksFailed, add_backend_arguments, backend_of, run_tasks
 from agents.bench.suites import check_name
-from agents.configfile import (
-    axis,
-    build,
-    mapping,
-    non_negative_int,
-    one_of,
-    optional,
-    positive_int,
-    read_mapping,
-    spec,
-    text,
-)
+from agents.configfile import read_mapping
 from agents.learn.train import TrainingInterrupted, latest_checkpoint, load_hyperparams, train
 from agents.learn.zoo import env_short
+from vs_gym.schema import axis, build, mapping, non_negative_int, one_of, optional, positive_int, spec, text
 
 #: sweep configs shipped with the package (agents/sweeps links to agents/sweeps in a checkout)
 SWEEP_DIR = Path(__file__).resolve().parents[1] / "sweeps"
