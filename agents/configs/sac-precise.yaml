@@ -1,9 +1,9 @@
-# SAC for success v2 and precision (issue #20): agents/configs/sac.yaml's entries (HER on the native batch of 8) with
-# the training reward and action map of agents/configs/ppo-precise.yaml, which ask for a precise, settled stop:
-# - ShapedReward: log px term with log_px 0.1 (steep below 2 px), no per-step bonus inside 2 px (it pays for never
-#   settling), pose terms from the simulator's info (training only; the policy observes features): pose_weight x a
-#   log of q = max(pose error / 5 mm, angle / 1 deg), precise_bonus (q <= 1) or imprecise_bonus on the success
-#   termination. HER relabels with the same function; the pose terms keep the true goal's pose error there.
+# SAC for success v2 and precision (issue #20): agents/configs/sac.yaml's entries (HER on the native batch of 8) with a
+# training reward and an action map that ask for a settled stop close to the goal pose:
+# - ShapedReward: the log px term with log_px 0.1 (steep far below 2 px: 0.1 px of PointsFace is ~2 mm of pose) and
+#   no bonus inside 2 px (a positive reward there pays for never settling; with every reward negative, the success
+#   termination is what ends the cost). No pose terms: HER relabels goals, and a pose error read from info is the
+#   true goal's, not the relabelled one's (a reward the critic could not tell from its inputs).
 # - ErrorScaledAction ref_px 5, floor 0.005: the gain falls towards zero at the goal, so the camera can settle.
 #   vs-gym train --algo sac --env vs_gym/PointsFace-v2 --env-kwargs robot=free --config agents/configs/sac-precise.yaml
 
@@ -26,8 +26,7 @@ vs_gym/PointsFace-v2:
   policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/PointsFace-v2'))"
   env_wrapper:
     - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 0.1, log_cap_px: 300.0,
-                                  bonus: 0.0, penalty: 100.0, pose_weight: 2.0, precise_bonus: 100.0,
-                                  imprecise_bonus: -50.0}
+                                  bonus: 0.0, penalty: 100.0}
     - agents.learn.wrappers.ErrorScaledAction: {ref_px: 5.0, floor: 0.005}
 
 vs_gym/CirclePoint-v2:
@@ -49,8 +48,7 @@ vs_gym/CirclePoint-v2:
   policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/CirclePoint-v2'))"
   env_wrapper:
     - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 0.1, log_cap_px: 300.0,
-                                  bonus: 0.0, penalty: 100.0, pose_weight: 2.0, precise_bonus: 100.0,
-                                  imprecise_bonus: -50.0}
+                                  bonus: 0.0, penalty: 100.0}
     - agents.learn.wrappers.ErrorScaledAction: {ref_px: 5.0, floor: 0.005}
 
 vs_gym/ThreeSpheres-v2:
@@ -72,6 +70,5 @@ vs_gym/ThreeSpheres-v2:
   policy_kwargs: "dict(net_arch=[64, 64], features_extractor_kwargs=dict(env_id='vs_gym/ThreeSpheres-v2'))"
   env_wrapper:
     - agents.learn.train.ShapedReward: {scale_px: 100.0, cap: 2.0, log_weight: 1.0, log_px: 0.1, log_cap_px: 300.0,
-                                  bonus: 0.0, penalty: 100.0, pose_weight: 2.0, precise_bonus: 100.0,
-                                  imprecise_bonus: -50.0}
+                                  bonus: 0.0, penalty: 100.0}
     - agents.learn.wrappers.ErrorScaledAction: {ref_px: 5.0, floor: 0.005}
