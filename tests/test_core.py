@@ -171,11 +171,10 @@ def test_goal_offset_starts_equal_the_scalar_map() -> None:
     """The compiled map from uniforms to candidates gives the scalar loop's poses, bit for bit."""
     env = VisualServoEnv(scenario="pointsface", robot="free")
     sm, G = env.scenario.sampler, env.model.goal_pose
-    lo, span = sm._box()
     for seed in range(20):
         u = np.random.default_rng(seed).random((sm.batch, 6))
         out = np.empty((sm.batch, 4, 4))
-        starts.goal_offset_poses(u, lo, span, G, out)
+        starts.goal_offset_poses(u, sm.core_params(env.camera), G, out)
         assert np.array_equal(out, sm.candidates(np.random.default_rng(seed), G, env.camera))
 
 
@@ -283,3 +282,54 @@ def test_a_changed_core_source_empties_the_kernel_cache(tmp_path) -> None:
     (tmp_path / "b.py").write_text("y = 2\n")  # another core module changed
     drop_stale_cache(tmp_path)
     assert not list(cache.glob("*.nb?")) and (cache / "vs_gym_core.stamp").is_file()
+
+
+def _rule_starts(env: VisualServoEnv, gens: list[np.random.Generator], margin: float,
+                 max_tries: int) -> tuple[np.ndarray, np.ndarray]:
+    """The sampling rule in plain Python (vs_gym.core.starts): per generator, one sampler call's candidates at a
+    time, the first valid one that TaskCore.accept accepts; failure after max_tries valid candidates."""
+    sm, G = env.scenario.sampler, env.model.goal_pose
+    out, found = np.tile(np.eye(4), (len(gens), 1, 1)), np.zeros(len(gens), dtype=bool)
+    for r, g in enumerate(gens):
+        tries = 0
+        while not found[r] and tries < max_tries:
+            cand, valid = sm.poses_from(sm.draw_batch([g])[0], G, env.camera)
+            ok = env.core.accept(cand, margin, env.start_cone) & valid
+            if ok.any():
+                out[r], found[r] = cand[ok.argmax()], True
+            tries += int(valid.sum())
+    return out, found
+
+
+@pytest.mark.parametrize("scenario", ["pointsface", "pointsface-hard", "circlepoint", "circlepoint-hard",
+                                      "threespheres", "threespheres-hard", "pointsface-occluded"])
+@pytest.mark.parametrize("margin, max_tries", [(None, 256), (60.0, 8)])
+def test_compiled_start_sampling_follows_the_rule(scenario: str, margin: float | None, max_tries: int,
+                                                  monkeypatch: pytest.MonkeyPatch) -> None:
+    """TaskCore.sample (one compiled call, rows on threads) gives each row the start of the plain-Python rule,
+    fails the same rows, and leaves every generator in the rule's state, for both candidate maps, every target kind,
+    obstacles, a strict margin that makes rows fail, and any split of the rows between threads."""
+    env = VisualServoEnv(scenario=scenario, robot="free")
+    sm = env.scenario.sampler
+    margin = sm.min_margin_px if margin is None else margin
+    n = 2 * MIN_ROWS_PER_THREAD + 7
+    seeds = list(range(100, 100 + n))
+    want, want_found = _rule_starts(env, [np.random.default_rng(s) for s in seeds], margin, max_tries)
+    for threads, share in ((1, None), (2, 0.25), (2, 0.8)):
+        table = starts.GeneratorTable(n + 1)
+        for i, s in enumerate(seeds):
+            table[i] = np.random.default_rng(s)
+        rows = np.arange(n)[::-1].copy()  # any order of distinct rows
+        core = env.core
+        monkeypatch.setattr(core, "threads", threads)
+        if share is not None:
+            monkeypatch.setitem(task._SHARE, (type(env.scenario.target.features).core_sample, threads), share)
+        got, found = core.sample(*table.addresses(rows), sm, env.model.goal_pose, margin, env.start_cone, max_tries)
+        assert np.array_equal(found, want_found[rows]) and np.array_equal(got, want[rows])
+        twins = [np.random.default_rng(s) for s in seeds]
+        _rule_starts(env, twins, margin, max_tries)
+        assert all(table[i].bit_generator.state == twins[i].bit_generator.state for i in range(n))
+    if margin > sm.min_margin_px:
+        assert 0 < want_found.sum() < n  # the strict margin makes some rows fail
+    with pytest.raises(ValueError, match="must hold generators"):
+        env.core.sample(*starts.GeneratorTable(2).addresses(np.array([0])), sm, env.model.goal_pose, margin, None, 8)

@@ -80,6 +80,20 @@ class StartSampler(ABC):
         """Candidate poses ``(..., 4, 4)`` and their validity ``(...)`` from per-candidate uniforms ``(..., d)``
         (:meth:`split_uniforms`): the math of :meth:`candidates`, over leading axes."""
 
+    #: how the sampling kernels map a candidate's uniforms (:func:`vs_gym.core.starts.candidate_row`)
+    core_mode: ClassVar[int]
+
+    @abstractmethod
+    def core_params(self, camera: Camera) -> Array:
+        """The parameters of this kind's candidate map in the sampling kernels (:attr:`core_mode`)."""
+
+    @property
+    def layout(self) -> NDArray[np.int64]:
+        """``(batch, 6)``: the index in one call's uniforms of each candidate's uniforms (:meth:`split_uniforms` of
+        the indices), for the sampling kernels."""
+        idx = self.split_uniforms(np.arange(self.uniforms_per_call, dtype=float))
+        return np.ascontiguousarray(idx.astype(np.int64))
+
     def draw_batch(self, rngs: list[np.random.Generator]) -> Array:
         """One :meth:`candidates` call's uniforms per generator, ``(M, batch, d)`` (:meth:`split_uniforms`): each
         generator is consumed exactly as by :meth:`candidates` (doubles are drawn one 64-bit word each, so one
@@ -87,13 +101,6 @@ class StartSampler(ABC):
         u = np.empty((len(rngs), self.uniforms_per_call))
         for r, row in zip(rngs, u):
             r.random(out=row)
-        return self.split_uniforms(u)
-
-    def draw_rows(self, generators: starts.GeneratorTable, rows: NDArray[np.int64]) -> Array:
-        """:meth:`draw_batch` for the generators ``generators[rows]`` of a :class:`vs_gym.core.starts.GeneratorTable`,
-        drawn by a compiled loop (the same uniforms, the same generator states after)."""
-        u = np.empty((len(rows), self.uniforms_per_call))
-        generators.draw(rows, u)
         return self.split_uniforms(u)
 
 
@@ -145,11 +152,17 @@ class GoalOffsetSampler(StartSampler):
         return u.reshape(u.shape[:-1] + (self.batch, 6))
 
     def poses_from(self, c: Array, goal_pose: Array, camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
-        lo, span = self._box()
         flat = np.ascontiguousarray(c, dtype=float).reshape(-1, 6)
         out = np.empty((flat.shape[0], 4, 4))
-        starts.goal_offset_poses(flat, lo, span, np.ascontiguousarray(goal_pose, dtype=float), out)  # compiled
+        starts.goal_offset_poses(flat, self.core_params(camera), np.ascontiguousarray(goal_pose, dtype=float),
+                                 out)  # compiled
         return out.reshape(c.shape[:-1] + (4, 4)), np.ones(c.shape[:-1], dtype=bool)
+
+    core_mode: ClassVar[int] = starts.GOAL_OFFSET
+
+    def core_params(self, camera: Camera) -> Array:
+        """``(lo (6), span (6))`` of the offset ``(t, rpy)``."""
+        return np.concatenate(self._box())
 
 
 @dataclass(frozen=True, eq=False)
@@ -200,11 +213,17 @@ class VisibleSetSampler(StartSampler):
 
     def poses_from(self, c: Array, goal_pose: Array, camera: Camera) -> tuple[Array, NDArray[np.bool_]]:
         flat = np.ascontiguousarray(c, dtype=float).reshape(-1, 6)
-        prm = np.array([self.border_px, camera.width, camera.height, camera.cx, camera.cy, camera.fx, camera.fy,
-                        self.depth[0], self.depth[1], self.max_rotation], dtype=float)
         out, ok = np.empty((flat.shape[0], 4, 4)), np.empty(flat.shape[0], dtype=bool)
-        starts.visible_set_poses(flat, prm, np.ascontiguousarray(goal_pose, dtype=float), out, ok)  # compiled
+        starts.visible_set_poses(flat, self.core_params(camera), np.ascontiguousarray(goal_pose, dtype=float), out,
+                                 ok)  # compiled
         return out.reshape(c.shape[:-1] + (4, 4)), ok.reshape(c.shape[:-1])
+
+    core_mode: ClassVar[int] = starts.VISIBLE_SET
+
+    def core_params(self, camera: Camera) -> Array:
+        """``(border, W, H, cx, cy, fx, fy, z0, z1, max_rotation)`` (:func:`vs_gym.core.starts.visible_set_poses`)."""
+        return np.array([self.border_px, camera.width, camera.height, camera.cx, camera.cy, camera.fx, camera.fy,
+                         self.depth[0], self.depth[1], self.max_rotation], dtype=float)
 
 
 SAMPLERS: dict[str, type[StartSampler]] = {"goal_offset": GoalOffsetSampler, "visible_set": VisibleSetSampler}

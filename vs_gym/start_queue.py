@@ -4,10 +4,9 @@ In the native batch a sub-env's generator is used for its starts only (feature n
 start of sub-env ``i`` is the ``k``-th one its sampler accepts from the generator seeded with its seed, whatever the
 episodes in between did: the ``k``-th start of ``gym.make(...)`` reset ``k`` times from that seed (without feature
 noise, which single envs draw from the same generator). So starts can be sampled before they are needed, in order,
-many sub-envs at once: one sampling call costs about a millisecond of fixed numpy overhead plus a few microseconds
-per start, and with random actions ~4 % of 4096 sub-envs reset at every step (``benchmarks/vector_throughput.py
---profile`` prints both). Sampling each step's few resets
-alone was most of the batch's step time; sampled ahead, the fixed cost is paid every few steps instead.
+many sub-envs at once: a sampling call (one compiled kernel, :meth:`vs_gym.core.task.TaskCore.sample`) has a
+fixed cost besides its cost per start, and with random actions ~5 % of 4096 sub-envs reset at every step
+(``benchmarks/vector_throughput.py --profile`` prints both); sampled ahead, the fixed cost is paid every few steps.
 """
 
 from __future__ import annotations

@@ -235,35 +235,12 @@ class VisualServoVectorEnv(VectorEnv):
         """The next start of each sub-env in ``idx`` and whether it was found: each draws candidate batches from
         its own generator with the scenario's sampler (as :meth:`VisualServoEnv._sample_initial_pose`) and keeps the
         first that is visible with the sampler's margin, inside V' if asked, and collision-free; a sub-env that has
-        drawn ``max_tries`` candidates without one fails (False), as the single env's reset raises then. The
-        candidates are checked as one batch per stage of columns (every row's first candidate, then the next 2,
-        then the rest), so rows whose first candidate is accepted cost no more checks; the first acceptable
-        candidate of each row is the same."""
-        sampler, goal, camera = self.scenario.sampler, self.model.goal_pose, self.scenario.camera
-        out = np.tile(np.eye(4), (len(idx), 1, 1))
-        found_any = np.zeros(len(idx), dtype=bool)
-        pending = np.arange(len(idx))  # positions in idx still without a start
-        tries = np.zeros(len(idx), dtype=np.int64)
-        first = True  # the first candidates of every row are checked in stages; later rounds (few rows) in one
-        while pending.size:
-            draws = sampler.draw_rows(self._rngs, idx[pending])  # (m, k, d), each row from its own generator
-            rows = np.arange(len(pending))  # rows of draws (positions in pending) still without a start
-            k = draws.shape[1]
-            for lo, hi in ((0, 1), (1, 3), (3, k)) if first and k > 3 else ((0, k),):
-                C, valid = sampler.poses_from(draws[rows, lo:hi], goal, camera)  # (r, g, 4, 4)
-                ok = self._acceptable(C.reshape(-1, 4, 4)).reshape(len(rows), hi - lo) & valid
-                found = ok.any(axis=1)
-                if found.any():
-                    hit = pending[rows[found]]
-                    out[hit] = C[found, ok[found].argmax(axis=1)]
-                    found_any[hit] = True
-                tries[pending[rows]] += valid.sum(axis=1)
-                rows = rows[~found]
-                if not rows.size:
-                    break
-            pending, first = pending[rows], False
-            pending = pending[tries[pending] < max_tries]  # the rest failed after max_tries candidates
-        return out, found_any
+        drawn ``max_tries`` candidates without one fails (False), as the single env's reset raises then. One
+        compiled call for all of them (:meth:`vs_gym.core.task.TaskCore.sample`)."""
+        sampler = self.scenario.sampler
+        bitgens, rows = self._rngs.addresses(idx)
+        return self.core.sample(bitgens, rows, sampler, self.model.goal_pose, sampler.min_margin_px, self._cone,
+                                max_tries)
 
     def _check_pool(self, start_pool: Any) -> Array:
         """``start_pool`` as ``(P, 4, 4)``, each pose accepted by the template env's ``reset(initial_pose=...)``;
@@ -286,10 +263,6 @@ class VisualServoVectorEnv(VectorEnv):
         pool = self._pool
         k = np.array([self._rngs[i].integers(len(pool)) for i in idx], dtype=np.int64)
         return pool[k].copy(), np.ones(len(idx), dtype=bool)
-
-    def _acceptable(self, cTo: Array) -> NDArray[np.bool_]:
-        """Start candidates ``(M, 4, 4)`` that the single env accepts (:meth:`vs_gym.core.task.TaskCore.accept`)."""
-        return self.core.accept(cTo, self.scenario.sampler.min_margin_px, self._cone)
 
     def _evaluate(self, initial: NDArray[np.bool_],
                   rows: NDArray[np.int64] | None = None) -> tuple[dict[str, Any], Array, NDArray[np.bool_], dict]:

@@ -13,6 +13,7 @@ import math
 import numpy as np
 
 from vs_gym.core.jit import allocating, kernel, row
+from vs_gym.core.starts import candidate_row, copy_pose, draw_row
 from vs_gym.core.view import (
     OUTLINE_WS,
     admissible_row,
@@ -178,14 +179,55 @@ def accept_rows(cTo: np.ndarray, B: np.ndarray, cfg: np.ndarray, boxes: np.ndarr
                 fr: np.ndarray, cor: np.ndarray, wk: np.ndarray) -> None:
     """:func:`accept` with its workspaces."""
     for i in range(cTo.shape[0]):
-        C = cTo[i]
-        centres_row(C, B, cc)
-        front = features_row(cc, B, s) > cfg[6]
-        keypoints_row(s, kp)
-        mutual = mutual_row(cc, B)
-        hidden = front and not mutual and hidden_row(C, B, boxes, balls, fr, cor, wk)
-        c, _ = view_row(C, kp, front, True, mutual, hidden, cfg, boxes, balls, collide, False, 0)
-        ok[i] = c == 0 and (cone[3] == 0.0 or admissible_row(C, cone[0], cone[1], cone[2]))
+        ok[i] = accept_row(cTo[i], B, cfg, boxes, balls, collide, cone, s, kp, cc, fr, cor, wk)
+
+
+@row
+def accept_row(C: np.ndarray, B: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
+               cone: np.ndarray, s: np.ndarray, kp: np.ndarray, cc: np.ndarray, fr: np.ndarray, cor: np.ndarray,
+               wk: np.ndarray) -> bool:
+    """One candidate of :func:`accept` (the admissible-set test, the cheaper, first)."""
+    if cone[3] != 0.0 and not admissible_row(C, cone[0], cone[1], cone[2]):
+        return False
+    centres_row(C, B, cc)
+    front = features_row(cc, B, s) > cfg[6]
+    keypoints_row(s, kp)
+    mutual = mutual_row(cc, B)
+    hidden = front and not mutual and hidden_row(C, B, boxes, balls, fr, cor, wk)
+    c, _ = view_row(C, kp, front, True, mutual, hidden, cfg, boxes, balls, collide, False, 0)
+    return c == 0
+
+
+@allocating
+def sample(bitgens: np.ndarray, rows: np.ndarray, layout: np.ndarray, mode: int, prm: np.ndarray, goal: np.ndarray,
+           max_tries: int, B: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
+           cone: np.ndarray, out: np.ndarray, found: np.ndarray) -> None:
+    """Each row's next start, sampled from its own generator (the sampling rule of :mod:`vs_gym.core.starts`)
+    and accepted by :func:`accept_row`."""
+    sample_rows(bitgens, rows, layout, mode, prm, goal, max_tries, B, cfg, boxes, balls, collide, cone, out, found,
+                np.empty(layout.size), np.empty(6), np.empty((4, 4)), np.empty(6), np.empty((3, 3)),
+                np.empty(3 * B.shape[0]), np.empty((5 * B.shape[0], 2)), np.empty((B.shape[0], 3)), np.empty((5, 3)),
+                np.empty((8, 4)), np.empty((OUTLINE_WS, 2)))
+
+
+@kernel
+def sample_rows(bitgens: np.ndarray, rows: np.ndarray, layout: np.ndarray, mode: int, prm: np.ndarray,
+                goal: np.ndarray, max_tries: int, B: np.ndarray, cfg: np.ndarray, boxes: np.ndarray,
+                balls: np.ndarray, collide: bool, cone: np.ndarray, out: np.ndarray, found: np.ndarray,
+                u: np.ndarray, c: np.ndarray, C: np.ndarray, p: np.ndarray, R: np.ndarray, s: np.ndarray,
+                kp: np.ndarray, cc: np.ndarray, fr: np.ndarray, cor: np.ndarray, wk: np.ndarray) -> None:
+    """:func:`sample` with its workspaces."""
+    for r in range(rows.shape[0]):
+        found[r], tries = False, 0
+        while not found[r] and tries < max_tries:
+            draw_row(bitgens[rows[r]], u)
+            for k in range(layout.shape[0]):
+                if candidate_row(u, k, layout, mode, prm, goal, c, C, p, R):
+                    tries += 1
+                    if accept_row(C, B, cfg, boxes, balls, collide, cone, s, kp, cc, fr, cor, wk):
+                        found[r] = True
+                        copy_pose(C, out[r])
+                        break
 
 
 @allocating

@@ -8,6 +8,13 @@
   an address is always that of a live generator.
 * :func:`visible_set_poses`: the target anywhere in the image at a depth in a range, the relative rotation uniform
   on SO(3) (Shoemake's map from three uniforms) up to a bound.
+
+**The sampling rule** (each target kind's ``sample`` kernel, :meth:`vs_gym.core.task.TaskCore.sample`; the single
+env's ``_sample_initial_pose`` in Python): a row draws one sampler call's uniforms from its generator
+(:func:`draw_row`), maps its candidates in order (:func:`candidate_row`) and keeps the first valid one that the
+kind's ``accept_row`` accepts; every valid candidate checked counts as a try, and a row that reaches ``max_tries``
+tries at the end of a call without a start has failed. Rows use only their own generators, so they run on any
+threads in any order.
 """
 
 from __future__ import annotations
@@ -16,35 +23,42 @@ import math
 
 import numpy as np
 
-from vs_gym.core.jit import allocating, bitgen_address, kernel, next_double
+from vs_gym.core.jit import allocating, bitgen_address, kernel, next_double, row
 
 
 @allocating
-def goal_offset_poses(u: np.ndarray, lo: np.ndarray, span: np.ndarray, goal: np.ndarray, out: np.ndarray) -> None:
-    """``out (M, 4, 4)``: the candidates of uniforms ``u (M, 6)`` (``R^T`` applied to the goal's rotation and to
-    ``t* - t``)."""
-    goal_offset_rows(u, lo, span, goal, out, np.empty(6), np.empty((3, 3)))
+def goal_offset_poses(u: np.ndarray, prm: np.ndarray, goal: np.ndarray, out: np.ndarray) -> None:
+    """``out (M, 4, 4)``: the candidates of uniforms ``u (M, 6)``, ``prm = (lo (6), span (6))`` of the offset ``(t,
+    rpy)`` (``R^T`` applied to the goal's rotation and to ``t* - t``)."""
+    goal_offset_rows(u, prm, goal, out, np.empty(6), np.empty((3, 3)))
 
 
 @kernel
-def goal_offset_rows(u: np.ndarray, lo: np.ndarray, span: np.ndarray, goal: np.ndarray, out: np.ndarray,
-                     p: np.ndarray, R: np.ndarray) -> None:
+def goal_offset_rows(u: np.ndarray, prm: np.ndarray, goal: np.ndarray, out: np.ndarray, p: np.ndarray,
+                     R: np.ndarray) -> None:
     """:func:`goal_offset_poses` with its workspaces ``p (6,)``, ``R (3, 3)``."""
     for i in range(u.shape[0]):
-        for k in range(6):
-            p[k] = lo[k] + u[i, k] * span[k]
-        cr, sr, cp, sp = math.cos(p[3]), math.sin(p[3]), math.cos(p[4]), math.sin(p[4])
-        cy, sy = math.cos(p[5]), math.sin(p[5])
-        R[0, 0], R[0, 1], R[0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
-        R[1, 0], R[1, 1], R[1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
-        R[2, 0], R[2, 1], R[2, 2] = -sp, cp * sr, cp * cr
-        d0, d1, d2 = goal[0, 3] - p[0], goal[1, 3] - p[1], goal[2, 3] - p[2]
-        for r in range(3):
-            for c in range(3):
-                out[i, r, c] = R[0, r] * goal[0, c] + R[1, r] * goal[1, c] + R[2, r] * goal[2, c]
-            out[i, r, 3] = R[0, r] * d0 + R[1, r] * d1 + R[2, r] * d2
-            out[i, 3, r] = 0.0
-        out[i, 3, 3] = 1.0
+        goal_offset_row(u[i], prm, goal, out[i], p, R)
+
+
+@row
+def goal_offset_row(c: np.ndarray, prm: np.ndarray, goal: np.ndarray, out: np.ndarray, p: np.ndarray,
+                    R: np.ndarray) -> None:
+    """One candidate ``out (4, 4)`` of :func:`goal_offset_poses` from its 6 uniforms ``c``."""
+    for k in range(6):
+        p[k] = prm[k] + c[k] * prm[6 + k]
+    cr, sr, cp, sp = math.cos(p[3]), math.sin(p[3]), math.cos(p[4]), math.sin(p[4])
+    cy, sy = math.cos(p[5]), math.sin(p[5])
+    R[0, 0], R[0, 1], R[0, 2] = cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr
+    R[1, 0], R[1, 1], R[1, 2] = sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr
+    R[2, 0], R[2, 1], R[2, 2] = -sp, cp * sr, cp * cr
+    d0, d1, d2 = goal[0, 3] - p[0], goal[1, 3] - p[1], goal[2, 3] - p[2]
+    for r in range(3):
+        for c_ in range(3):
+            out[r, c_] = R[0, r] * goal[0, c_] + R[1, r] * goal[1, c_] + R[2, r] * goal[2, c_]
+        out[r, 3] = R[0, r] * d0 + R[1, r] * d1 + R[2, r] * d2
+        out[3, r] = 0.0
+    out[3, 3] = 1.0
 
 
 @allocating
@@ -61,29 +75,69 @@ def visible_set_poses(c: np.ndarray, prm: np.ndarray, goal: np.ndarray, out: np.
 def visible_set_rows(c: np.ndarray, prm: np.ndarray, goal: np.ndarray, out: np.ndarray, ok: np.ndarray,
                      Q: np.ndarray) -> None:
     """:func:`visible_set_poses` with its workspace ``Q (3, 3)``."""
+    for i in range(c.shape[0]):
+        ok[i] = visible_set_row(c[i], prm, goal, out[i], Q)
+
+
+@row
+def visible_set_row(c: np.ndarray, prm: np.ndarray, goal: np.ndarray, out: np.ndarray, Q: np.ndarray) -> bool:
+    """One candidate ``out (4, 4)`` of :func:`visible_set_poses` from its 6 uniforms ``c``; whether its rotation is
+    within the bound."""
     border, W, H, cx, cy, fx, fy, z0, z1, max_rot = (prm[0], prm[1], prm[2], prm[3], prm[4], prm[5], prm[6], prm[7],
                                                      prm[8], prm[9])
     two_pi = 2 * np.pi
-    for i in range(c.shape[0]):
-        u_px = border + c[i, 0] * (W - 2 * border) - 0.5
-        v_px = border + c[i, 1] * (H - 2 * border) - 0.5
-        z = z0 + c[i, 2] * (z1 - z0)
-        a, b = math.sqrt(1.0 - c[i, 3]), math.sqrt(c[i, 3])
-        w, x = a * math.sin(two_pi * c[i, 4]), a * math.cos(two_pi * c[i, 4])
-        y, zz = b * math.sin(two_pi * c[i, 5]), b * math.cos(two_pi * c[i, 5])
-        Q[0, 0], Q[0, 1], Q[0, 2] = 1 - 2 * (y * y + zz * zz), 2 * (x * y - zz * w), 2 * (x * zz + y * w)
-        Q[1, 0], Q[1, 1], Q[1, 2] = 2 * (x * y + zz * w), 1 - 2 * (x * x + zz * zz), 2 * (y * zz - x * w)
-        Q[2, 0], Q[2, 1], Q[2, 2] = 2 * (x * zz - y * w), 2 * (y * zz + x * w), 1 - 2 * (x * x + y * y)
-        for r in range(3):
-            for k in range(3):
-                out[i, r, k] = Q[0, r] * goal[0, k] + Q[1, r] * goal[1, k] + Q[2, r] * goal[2, k]
-            out[i, 3, r] = 0.0
-        out[i, 0, 3] = (u_px - cx) / fx * z
-        out[i, 1, 3] = (v_px - cy) / fy * z
-        out[i, 2, 3] = z
-        out[i, 3, 3] = 1.0
-        cos = 0.5 * ((Q[0, 0] + Q[1, 1] + Q[2, 2]) - 1.0)
-        ok[i] = max_rot >= np.pi or math.acos(min(1.0, max(-1.0, cos))) <= max_rot
+    u_px = border + c[0] * (W - 2 * border) - 0.5
+    v_px = border + c[1] * (H - 2 * border) - 0.5
+    z = z0 + c[2] * (z1 - z0)
+    a, b = math.sqrt(1.0 - c[3]), math.sqrt(c[3])
+    w, x = a * math.sin(two_pi * c[4]), a * math.cos(two_pi * c[4])
+    y, zz = b * math.sin(two_pi * c[5]), b * math.cos(two_pi * c[5])
+    Q[0, 0], Q[0, 1], Q[0, 2] = 1 - 2 * (y * y + zz * zz), 2 * (x * y - zz * w), 2 * (x * zz + y * w)
+    Q[1, 0], Q[1, 1], Q[1, 2] = 2 * (x * y + zz * w), 1 - 2 * (x * x + zz * zz), 2 * (y * zz - x * w)
+    Q[2, 0], Q[2, 1], Q[2, 2] = 2 * (x * zz - y * w), 2 * (y * zz + x * w), 1 - 2 * (x * x + y * y)
+    for r in range(3):
+        for k in range(3):
+            out[r, k] = Q[0, r] * goal[0, k] + Q[1, r] * goal[1, k] + Q[2, r] * goal[2, k]
+        out[3, r] = 0.0
+    out[0, 3] = (u_px - cx) / fx * z
+    out[1, 3] = (v_px - cy) / fy * z
+    out[2, 3] = z
+    out[3, 3] = 1.0
+    cos = 0.5 * ((Q[0, 0] + Q[1, 1] + Q[2, 2]) - 1.0)
+    return max_rot >= np.pi or math.acos(min(1.0, max(-1.0, cos))) <= max_rot
+
+
+#: the kinds of start candidates a sampling kernel maps uniforms with (:func:`candidate_row`)
+GOAL_OFFSET, VISIBLE_SET = 0, 1
+
+
+@row
+def candidate_row(u: np.ndarray, k: int, layout: np.ndarray, mode: int, prm: np.ndarray, goal: np.ndarray,
+                  c: np.ndarray, C: np.ndarray, p: np.ndarray, R: np.ndarray) -> bool:
+    """Candidate ``k`` ``C (4, 4)`` of one sampling call's uniforms ``u``: its 6 uniforms are ``u[layout[k]]``
+    (the sampler's ``split_uniforms`` layout), mapped by :func:`goal_offset_row` (``mode`` :data:`GOAL_OFFSET`) or
+    :func:`visible_set_row` (:data:`VISIBLE_SET`); whether the candidate is valid (the rotation bound)."""
+    for j in range(6):
+        c[j] = u[layout[k, j]]
+    if mode == GOAL_OFFSET:
+        goal_offset_row(c, prm, goal, C, p, R)
+        return True
+    return visible_set_row(c, prm, goal, C, R)
+
+
+@row
+def copy_pose(C: np.ndarray, out: np.ndarray) -> None:
+    """``out[:] = C`` for a ``(4, 4)`` pose, element by element (a slice copy would allocate)."""
+    for r in range(4):
+        for k in range(4):
+            out[r, k] = C[r, k]
+
+
+@row
+def draw_row(bitgen: int, u: np.ndarray) -> None:
+    """``u`` filled with the next doubles of the bit generator at ``bitgen`` (``Generator.random(out=u)``)."""
+    for j in range(u.shape[0]):
+        u[j] = next_double(bitgen)
 
 
 @kernel
@@ -92,9 +146,7 @@ def draw_uniforms(bitgens: np.ndarray, rows: np.ndarray, out: np.ndarray) -> Non
     ``i``'s bit generator (:func:`vs_gym.core.jit.bitgen_address`; the generators must be alive): each draw is the
     bit generator's ``next_double``, as numpy's ``random`` draws it, so the states advance as numpy's would."""
     for k in range(rows.shape[0]):
-        a = bitgens[rows[k]]
-        for j in range(out.shape[1]):
-            out[k, j] = next_double(a)
+        draw_row(bitgens[rows[k]], out[k])
 
 
 class GeneratorTable:
@@ -118,14 +170,22 @@ class GeneratorTable:
         self._gens[i] = rng
         self._addresses[i] = bitgen_address(rng)
 
+    def addresses(self, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(addresses, rows)`` for a kernel that draws from the generators of ``rows`` (:func:`draw_row` of
+        ``addresses[rows[k]]``): the table's addresses, and ``rows`` as int64; ValueError for a row outside the table
+        or without a generator. The table holds those generators as long as it lives."""
+        rows = np.ascontiguousarray(rows, dtype=np.int64)
+        if rows.ndim != 1:
+            raise ValueError(f"rows must be one-dimensional, got shape {rows.shape}")
+        if rows.size and (rows.min() < 0 or rows.max() >= len(self._gens) or not self._addresses[rows].all()):
+            raise ValueError(f"rows {rows.tolist()[:8]} must hold generators of this table of {len(self._gens)}")
+        return self._addresses, rows
+
     def draw(self, rows: np.ndarray, out: np.ndarray) -> None:
         """``out[k] = table[rows[k]].random(out.shape[1])`` (:func:`draw_uniforms`); ValueError for a row outside
         the table or without a generator."""
-        rows = np.ascontiguousarray(rows, dtype=np.int64)
-        if rows.ndim != 1 or out.ndim != 2 or out.dtype != np.float64 or len(out) != len(rows) \
-                or not out.flags.c_contiguous:
+        addresses, rows = self.addresses(rows)
+        if out.ndim != 2 or out.dtype != np.float64 or len(out) != len(rows) or not out.flags.c_contiguous:
             raise ValueError(f"draw needs rows (M,) and a C-contiguous float64 out (M, d), got {rows.shape}, "
                              f"{out.dtype} {out.shape}")
-        if rows.size and (rows.min() < 0 or rows.max() >= len(self._gens) or not self._addresses[rows].all()):
-            raise ValueError(f"rows {rows.tolist()[:8]} must hold generators of this table of {len(self._gens)}")
-        draw_uniforms(self._addresses, rows, out)
+        draw_uniforms(addresses, rows, out)

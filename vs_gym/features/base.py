@@ -88,6 +88,12 @@ class FeatureSet(ABC):
         """Run this kind's start-acceptance kernel (:meth:`vs_gym.core.task.TaskCore.accept`)."""
         raise NotImplementedError(f"{type(self).__name__} has no task-core kernels")
 
+    def core_sample(self, bitgens: Any, rows: Any, layout: Any, mode: int, prm: Array, goal: Array, max_tries: int,
+                    cfg: Array, boxes: Array, balls: Array, collide: bool, cone: Array, out: Array,
+                    found: Any) -> None:
+        """Run this kind's start-sampling kernel (:meth:`vs_gym.core.task.TaskCore.sample`)."""
+        raise NotImplementedError(f"{type(self).__name__} has no task-core kernels")
+
     def core_keypoints(self, s: Array, kp: Array) -> None:
         """Key points ``kp (N, k, 2)`` of features ``s (N, dim)`` with this kind's kernel."""
         kp[...] = self.keypoints(s)

@@ -105,5 +105,11 @@ class CircleFeature(FeatureSet):
                     ok: Any) -> None:
         kernels.accept(cTo, self._core_G, cfg, boxes, balls, collide, cone, ok)
 
+    def core_sample(self, bitgens: Any, rows: Any, layout: Any, mode: int, prm: Array, goal: Array, max_tries: int,
+                    cfg: Array, boxes: Array, balls: Array, collide: bool, cone: Array, out: Array,
+                    found: Any) -> None:
+        kernels.sample(bitgens, rows, layout, mode, prm, goal, max_tries, self._core_G, cfg, boxes, balls,
+                       collide, cone, out, found)
+
     def core_keypoints(self, s: Array, kp: Array) -> None:
         kernels.keypoints(s, kp)
