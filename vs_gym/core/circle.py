@@ -163,11 +163,12 @@ def accept_rows(cTo: np.ndarray, G: np.ndarray, cfg: np.ndarray, boxes: np.ndarr
         ok[i] = accept_row(cTo[i], G, cfg, boxes, balls, collide, cone, s, kp, cnm, fr, cor, wk)
 
 
-@row
+@kernel
 def accept_row(C: np.ndarray, G: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
                cone: np.ndarray, s: np.ndarray, kp: np.ndarray, cnm: np.ndarray, fr: np.ndarray, cor: np.ndarray,
                wk: np.ndarray) -> bool:
-    """One candidate of :func:`accept` (the admissible-set test, the cheaper, first)."""
+    """One candidate of :func:`accept` (the admissible-set test, the cheaper, first); a kernel called by
+    :func:`accept_rows` and :func:`sample_rows`, so that it is compiled once."""
     if cone[3] != 0.0 and not admissible_row(C, cone[0], cone[1], cone[2]):
         return False
     camera_frame_row(C, G, cnm)

@@ -99,11 +99,12 @@ def accept_rows(cTo: np.ndarray, P: np.ndarray, planar: bool, cfg: np.ndarray, b
         ok[i] = accept_row(cTo[i], P, planar, cfg, boxes, balls, collide, cone, s, kp)
 
 
-@row
+@kernel
 def accept_row(C: np.ndarray, P: np.ndarray, planar: bool, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray,
                collide: bool, cone: np.ndarray, s: np.ndarray, kp: np.ndarray) -> bool:
     """One candidate of :func:`accept`. The admissible-set test, far cheaper than the view, comes first (it
-    rejects most candidates of the admissible tiers)."""
+    rejects most candidates of the admissible tiers). A kernel called by :func:`accept_rows` and
+    :func:`sample_rows`, so that it is compiled once."""
     if cone[3] != 0.0 and not admissible_row(C, cone[0], cone[1], cone[2]):
         return False
     front = project_row(C, P, s) > cfg[6]

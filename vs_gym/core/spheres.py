@@ -182,11 +182,12 @@ def accept_rows(cTo: np.ndarray, B: np.ndarray, cfg: np.ndarray, boxes: np.ndarr
         ok[i] = accept_row(cTo[i], B, cfg, boxes, balls, collide, cone, s, kp, cc, fr, cor, wk)
 
 
-@row
+@kernel
 def accept_row(C: np.ndarray, B: np.ndarray, cfg: np.ndarray, boxes: np.ndarray, balls: np.ndarray, collide: bool,
                cone: np.ndarray, s: np.ndarray, kp: np.ndarray, cc: np.ndarray, fr: np.ndarray, cor: np.ndarray,
                wk: np.ndarray) -> bool:
-    """One candidate of :func:`accept` (the admissible-set test, the cheaper, first)."""
+    """One candidate of :func:`accept` (the admissible-set test, the cheaper, first); a kernel called by
+    :func:`accept_rows` and :func:`sample_rows`, so that it is compiled once."""
     if cone[3] != 0.0 and not admissible_row(C, cone[0], cone[1], cone[2]):
         return False
     centres_row(C, B, cc)
