@@ -207,14 +207,21 @@ class VisualServoVectorEnv(VectorEnv):
 
     # ------------------------------------------------------------------ internals
     def _validate(self, actions: Any, skip: NDArray[np.bool_] | None) -> Array:
-        """The single env's action check on every stepped row (rows being reset are ignored, as by SyncVectorEnv)."""
+        """The single env's action check on every stepped row (rows being reset are ignored, as by SyncVectorEnv:
+        their actions move a pose that the reset replaces). Float actions inside the box pass as they are (the
+        twist is computed in float64 from them, :meth:`vs_gym.core.task.TaskCore.move`)."""
         shape = (self.num_envs,) + self.single_action_space.shape
         try:
-            a = np.asarray(actions, dtype=float)
+            a = np.asarray(actions)
+            if a.dtype.kind != "f":
+                a = np.asarray(actions, dtype=float)
         except (TypeError, ValueError) as e:
             raise ValueError(f"actions must be an array of shape {shape}, got {actions!r}") from e
         if a.shape != shape:
             raise ValueError(f"actions must have shape {shape}, got shape {a.shape}")
+        if max(float(a.max()), -float(a.min())) <= 1.0:  # NaN fails this test too
+            return a
+        a = np.asarray(a, dtype=float)
         if skip is not None:
             a = np.where(skip[:, None], 0.0, a)
         peak = float(np.abs(a).max())
