@@ -14,7 +14,9 @@ env's ``_sample_initial_pose`` in Python): a row draws one sampler call's unifor
 (:func:`draw_row`), maps its candidates in order (:func:`candidate_row`) and keeps the first valid one that the
 kind's ``accept_row`` accepts; every valid candidate checked counts as a try, and a row that reaches ``max_tries``
 tries at the end of a call without a start has failed. Rows use only their own generators, so they run on any
-threads in any order.
+threads in any order. Each kind writes this loop around its own ``accept_row`` (a dozen lines): one loop taking the
+kind's function as an argument, or made by a factory closing over it, is recompiled in every process, because
+numba's on-disk cache cannot key a kernel on the function it receives.
 """
 
 from __future__ import annotations
