@@ -50,7 +50,7 @@ from agents.learn.train import TrainingInterrupted, latest_checkpoint, load_hype
 from agents.learn.zoo import env_short
 from vs_gym.schema import axis, build, mapping, non_negative_int, one_of, optional, positive_int, spec, text
 
-#: sweep configs shipped with the package (agents/sweeps links to agents/sweeps in a checkout)
+#: sweep configs shipped with the package (agents/sweeps/)
 SWEEP_DIR = Path(__file__).resolve().parents[1] / "sweeps"
 ROBOTS = ("free", "panda")
 
