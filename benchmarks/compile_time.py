@@ -3,19 +3,27 @@
 Each run is a fresh interpreter with ``NUMBA_CACHE_DIR`` pointing at a new temporary folder (cold: every kernel is
 compiled) and then at the same folder again (warm: every kernel is loaded). The workload steps what the test suite
 steps: for every id the single free env and a native batch of 100, and the occluded PointsFace scenario (obstacle
-kernels), plus a batch of 2048 (the row threads). Prints seconds per id, cumulative, and the command.
+kernels), plus a batch of 2048 (the row threads). Prints seconds per id, cumulative, and the command;
+``--markdown PATH`` also writes the table between ``<!-- compile_time:begin -->`` and ``<!-- compile_time:end -->``
+of PATH (``benchmarks/markdown_block.py``).
 
-    python3 benchmarks/compile_time.py
+    python3 benchmarks/compile_time.py [--markdown docs/benchmarks.md]
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import markdown_block  # noqa: E402
 
 WORKLOAD = r"""
 import json, sys, time
@@ -42,15 +50,26 @@ def run(cache: str) -> tuple[dict[str, float], float]:
     return json.loads(out.stdout.strip().splitlines()[-1]), time.perf_counter() - t
 
 
-def main() -> int:
-    print("# command: python3 benchmarks/compile_time.py")
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--markdown", type=Path, default=None, metavar="PATH",
+                   help="also write the table between this page's compile_time markers")
+    args = p.parse_args(argv)
+    if args.markdown is not None:
+        markdown_block.check(args.markdown, "compile_time")  # fail before measuring, not after
+    command = "python3 benchmarks/compile_time.py" + (f" --markdown {args.markdown}" if args.markdown else "")
     with tempfile.TemporaryDirectory() as cache:
         cold, cold_total = run(cache)
         warm, warm_total = run(cache)
-    print("\n| stage (cumulative s) | cold cache | warm cache |\n|---|---:|---:|")
-    for k in cold:
-        print(f"| {k} | {cold[k]:.1f} | {warm[k]:.1f} |")
-    print(f"| whole process | {cold_total:.1f} | {warm_total:.1f} |")
+    lines = ["| stage (cumulative s) | cold cache | warm cache |", "|---|---:|---:|"]
+    lines += [f"| {k} | {cold[k]:.1f} | {warm[k]:.1f} |" for k in cold]
+    lines.append(f"| whole process | {cold_total:.1f} | {warm_total:.1f} |")
+    print(f"# command: {command}\n")
+    print("\n".join(lines))
+    if args.markdown is not None:
+        markdown_block.write(args.markdown, "compile_time", f"Command: `{command}` (cumulative seconds in one fresh "
+                             "process; cold: a new `NUMBA_CACHE_DIR`, warm: the same one again)\n\n" + "\n".join(lines))
+        print(f"# wrote {args.markdown}")
     return 0
 
 

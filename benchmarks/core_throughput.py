@@ -55,6 +55,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 sys.path.insert(0, str(ROOT / "benchmarks"))
 
+import markdown_block  # noqa: E402
 from env_throughput import REFERENCE_ID, _quiet_stdout, make_reference  # noqa: E402
 
 import vs_gym  # noqa: E402  (registers the ids)
@@ -64,7 +65,7 @@ SIZES = (1, 64, 1024, 4096, 16384)
 QUICK = {"sizes": [1, 64], "seconds": 0.2, "repeats": 1, "warmup": 0.05, "rss_steps": 20}
 DEFAULTS = {"sizes": list(SIZES), "seconds": 2.0, "repeats": 3, "warmup": 0.5, "rss_steps": 200}
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
-BEGIN, END = "<!-- core_throughput:begin -->", "<!-- core_throughput:end -->"
+BEGIN, END = markdown_block.markers("core_throughput")
 #: ratio targets to PandaReach-v3
 SINGLE_FREE_TARGET, PANDA_TARGET = 30.0, 5.0
 BATCH_TARGET_N, BATCH_TARGET, BATCH_TARGET_BY_NAME = 4096, 2500.0, {"PointsFace": 5000.0}
@@ -340,24 +341,6 @@ def markdown_table(head: list[str], cells: list[list[str]]) -> str:
                       *("| " + " | ".join(map(esc, r)) + " |" for r in cells)])
 
 
-def splice(existing: str | None, block: str) -> str:
-    """``existing`` with its marked block replaced by ``block`` (which carries the markers), or ``block`` appended
-    after a blank line when ``existing`` has no markers; ValueError when the markers are not exactly one pair."""
-    if existing is None or existing == "":
-        return block + "\n"
-    nb, ne = existing.count(BEGIN), existing.count(END)
-    if nb == ne == 0:
-        return existing + ("\n" if existing.endswith("\n") else "\n\n") + block + "\n"
-    i, j = existing.find(BEGIN), existing.find(END)
-    if nb != 1 or ne != 1 or j < i:
-        raise ValueError(f"expected one {BEGIN} ... {END} pair in order, found {nb} begin and {ne} end markers")
-    return existing[:i] + block + existing[j + len(END):]
-
-
-def _read(path: Path) -> str | None:
-    return path.read_text(encoding="utf-8") if path.exists() else None
-
-
 def environment_lines(args: argparse.Namespace) -> list[str]:
     def version(dist: str) -> str:
         try:
@@ -412,7 +395,7 @@ def main(argv: list[str] | None = None) -> int:
     sys.stdout.flush()
     if args.markdown is not None:  # fail before measuring, not after
         try:
-            splice(_read(args.markdown), f"{BEGIN}\n{END}")
+            markdown_block.check(args.markdown, "core_throughput")
         except ValueError as e:
             print(f"error: {args.markdown}: {e}", file=sys.stderr)
             return 2
@@ -475,7 +458,8 @@ def main(argv: list[str] | None = None) -> int:
                            " + the first `step()`; process is the whole subprocess, interpreter start included.",
                            END])
         try:
-            atomic_write(args.markdown, splice(_read(args.markdown), block))
+            page = markdown_block.splice(markdown_block.read(args.markdown), block, "core_throughput")
+            atomic_write(args.markdown, page)
         except ValueError as e:
             print(f"error: {args.markdown}: {e}", file=sys.stderr)
             return 2
