@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import sys
+from pathlib import Path
 
 import pytest
 
@@ -53,3 +55,23 @@ def test_permissions_follow_the_umask_and_bad_data_is_refused(tmp_path):
     with pytest.raises(TypeError, match="int"):
         atomic_write(tmp_path / "x", 3)
     assert not (tmp_path / "x").exists()
+
+
+def test_a_benchmark_block_replaces_only_its_own_markers(tmp_path: Path) -> None:
+    """benchmarks/markdown_block.py: a script's block goes between its markers, the rest of the page unchanged; a
+    page without them gets it appended; a page with two pairs is refused before anything is written."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    import markdown_block
+
+    page = tmp_path / "p.md"
+    page.write_text("intro\n<!-- x:begin -->\nold\n<!-- x:end -->\n<!-- y:begin -->\nkeep\n<!-- y:end -->\nend\n")
+    markdown_block.write(page, "x", "new table")
+    assert page.read_text() == ("intro\n<!-- x:begin -->\nnew table\n<!-- x:end -->\n<!-- y:begin -->\nkeep\n"
+                                "<!-- y:end -->\nend\n")
+    markdown_block.write(page, "z", "added")
+    assert page.read_text().endswith("end\n\n<!-- z:begin -->\nadded\n<!-- z:end -->\n")
+    twice = tmp_path / "twice.md"
+    twice.write_text("<!-- x:begin -->\n<!-- x:end -->\n<!-- x:begin -->\n<!-- x:end -->\n")
+    with pytest.raises(ValueError, match="found 2 begin"):
+        markdown_block.check(twice, "x")
+    assert twice.read_text().count("x:begin") == 2
