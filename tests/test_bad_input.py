@@ -116,6 +116,7 @@ def test_malformed_yaml_names_the_file(tmp_path: Path) -> None:
         (lambda d: d.update(colour="red"), "'colour'"),
         (lambda d: d["camera"].update(fx=-5.0), "'camera'"),
         (lambda d: d["camera"].update(focal=5.0), "'camera.focal'"),
+        (lambda d: d["camera"].update(width=[640]), "'camera'"),  # the Camera's own check raises TypeError
         (lambda d: d["target"].update(kind="cube"), "'target'"),
         (lambda d: d["goal_pose"].update(translation=[0, 0]), "'goal_pose.translation'"),
         (lambda d: d["initial"].update(translation=[[0.1, -0.1], [0, 0], [0, 0]]), "'initial'"),

@@ -73,7 +73,8 @@ def _refusal(part: str, e: ValueError) -> Refusal:
 
 def fields_from(schema: type[T], data: Any) -> T:
     """The frozen dataclass ``schema`` from the mapping ``data``; a :class:`Refusal` (key relative to ``data``)
-    for a non-mapping, an unknown key, a missing field without a default or a value its check refuses."""
+    for a non-mapping, an unknown key, a missing field without a default, a value its check refuses, or values
+    that the dataclass's own ``__post_init__`` refuses."""
     if not isinstance(data, Mapping):
         raise Refusal("", f"must be a mapping, got {data!r}")
     allowed = keys_of(schema)
@@ -91,7 +92,10 @@ def fields_from(schema: type[T], data: Any) -> T:
             values[f.name] = data[f.name] if check is None else check(data[f.name])
         except ValueError as e:
             raise _refusal(f.name, e) from None
-    return schema(**values)
+    try:  # the dataclass's own validation (``__post_init__``) refuses the mapping itself
+        return schema(**values)
+    except (TypeError, ValueError) as e:
+        raise Refusal("", str(e)) from None
 
 
 @contextmanager
