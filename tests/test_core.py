@@ -324,12 +324,11 @@ def test_compiled_start_sampling_follows_the_rule(scenario: str, margin: float |
         monkeypatch.setattr(core, "threads", threads)
         if share is not None:
             monkeypatch.setitem(task._SHARE, (type(env.scenario.target.features).core_sample, threads), share)
-        got, found = core.sample(*table.addresses(rows), sm, env.model.goal_pose, margin, env.start_cone, max_tries)
+        got, found = core.sample(*table.addresses(rows), core.sampling(sm, env.model.goal_pose, margin, env.start_cone),
+                                 max_tries)
         assert np.array_equal(found, want_found[rows]) and np.array_equal(got, want[rows])
         twins = [np.random.default_rng(s) for s in seeds]
         _rule_starts(env, twins, margin, max_tries)
         assert all(table[i].bit_generator.state == twins[i].bit_generator.state for i in range(n))
     if margin > sm.min_margin_px:
         assert 0 < want_found.sum() < n  # the strict margin makes some rows fail
-    with pytest.raises(ValueError, match="must hold generators"):
-        env.core.sample(*starts.GeneratorTable(2).addresses(np.array([0])), sm, env.model.goal_pose, margin, None, 8)

@@ -89,6 +89,8 @@ class VisualServoVectorEnv(VectorEnv):
         self._noisy = bool(self._noise_std.any())
         self._noise_rng = np.random.default_rng()
         self._rngs = GeneratorTable(n)  # each sub-env's start generator (None until the first reset)
+        self._sampling = self.core.sampling(self.scenario.sampler, self.model.goal_pose,
+                                            self.scenario.sampler.min_margin_px, self._cone)
         self._pool = None if start_pool is None else self._check_pool(start_pool)
         self._starts = StartQueue(n, self._sample_starts if self._pool is None else self._draw_pool,
                                   failure=f"could not sample a valid initial pose in {MAX_START_TRIES} tries")
@@ -244,10 +246,8 @@ class VisualServoVectorEnv(VectorEnv):
         first that is visible with the sampler's margin, inside V' if asked, and collision-free; a sub-env that has
         drawn ``max_tries`` candidates without one fails (False), as the single env's reset raises then. One
         compiled call for all of them (:meth:`vs_gym.core.task.TaskCore.sample`)."""
-        sampler = self.scenario.sampler
         bitgens, rows = self._rngs.addresses(idx)
-        return self.core.sample(bitgens, rows, sampler, self.model.goal_pose, sampler.min_margin_px, self._cone,
-                                max_tries)
+        return self.core.sample(bitgens, rows, self._sampling, max_tries)
 
     def _check_pool(self, start_pool: Any) -> Array:
         """``start_pool`` as ``(P, 4, 4)``, each pose accepted by the template env's ``reset(initial_pose=...)``;

@@ -240,21 +240,27 @@ class TaskCore:
                                                      self.balls, self.collide, c, ok), frozenset({0, 6}), self.threads)
         return ok
 
-    def sample(self, bitgens: NDArray[np.int64], rows: NDArray[np.int64], sampler: Any, goal_pose: Array,
-               margin_px: float, cone: tuple[float, float, float] | None,
+    def sampling(self, sampler: Any, goal_pose: Array, margin_px: float,
+                 cone: tuple[float, float, float] | None) -> tuple[Any, ...]:
+        """The constant arguments of :meth:`sample` for a sampler, a goal and the acceptance settings (computed once,
+        at construction: the candidate layout and map parameters, the goal, the view config, the cone)."""
+        return (sampler.layout, sampler.core_mode, sampler.core_params(self.camera),
+                np.ascontiguousarray(goal_pose, dtype=float), self.view_cfg(margin_px),
+                np.zeros(4) if cone is None else np.array([*cone, 1.0]))
+
+    def sample(self, bitgens: NDArray[np.int64], rows: NDArray[np.int64], sampling: tuple[Any, ...],
                max_tries: int) -> tuple[Array, NDArray[np.bool_]]:
         """The next start of each of ``rows`` (distinct), drawn from generator ``rows[k]`` (``bitgens`` the
-        addresses of :meth:`vs_gym.core.starts.GeneratorTable.addresses`) with ``sampler``'s candidate map and
-        accepted as by :meth:`accept`: ``(starts (M, 4, 4), found (M,))`` (the sampling rule of
-        :mod:`vs_gym.core.starts`; identity where not found). Rows draw from their own generators only, so large
+        addresses of :meth:`vs_gym.core.starts.GeneratorTable.addresses`) with the candidate map of ``sampling``
+        (:meth:`sampling`) and accepted as by :meth:`accept`: ``(starts (M, 4, 4), found (M,))`` (the sampling rule
+        of :mod:`vs_gym.core.starts`; identity where not found). Rows draw from their own generators only, so large
         batches run on threads with the same result."""
+        layout, mode, prm, goal, cfg, cone = sampling
         n = len(rows)
         out, found = np.tile(np.eye(4), (n, 1, 1)), np.zeros(n, dtype=bool)
-        c = np.zeros(4) if cone is None else np.array([*cone, 1.0])
-        run_rows(self.features.core_sample, n, (bitgens, rows, sampler.layout, sampler.core_mode,
-                                               sampler.core_params(self.camera), np.ascontiguousarray(goal_pose),
-                                               int(max_tries), self.view_cfg(margin_px), self.boxes, self.balls,
-                                               self.collide, c, out, found), frozenset({1, 12, 13}), self.threads)
+        run_rows(self.features.core_sample, n, (bitgens, rows, layout, mode, prm, goal, int(max_tries), cfg,
+                                               self.boxes, self.balls, self.collide, cone, out, found),
+                 frozenset({1, 12, 13}), self.threads)
         return out, found
 
     def observe_measured(self, s_true: Array, s_raw: Array, clip: bool) -> tuple[Any, Array, Array,
