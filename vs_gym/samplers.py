@@ -233,10 +233,10 @@ def make_sampler(init: Any) -> StartSampler:
     """The sampler of a scenario's ``initial`` mapping: its ``sampler`` key (default ``goal_offset``) picks the
     kind, whose :attr:`StartSampler.Section` checks the section; a :class:`~vs_gym.schema.Refusal` names the key
     (relative to the section)."""
-    kind = init.get("sampler", "goal_offset") if isinstance(init, dict) else None
+    if not isinstance(init, dict):
+        raise Refusal("", f"must be a mapping, got {init!r}")
+    kind = init.get("sampler", "goal_offset")
     if kind not in SAMPLERS:
-        if not isinstance(init, dict):
-            raise Refusal("", f"must be a mapping, got {init!r}")
         raise Refusal("sampler", f"must be one of {sorted(SAMPLERS)}, got {kind!r}")
     cls = SAMPLERS[kind]
     return cls.from_section(fields_from(cls.Section, init))
