@@ -59,7 +59,6 @@ import markdown_block  # noqa: E402
 from env_throughput import REFERENCE_ID, _quiet_stdout, make_reference  # noqa: E402
 
 import vs_gym  # noqa: E402  (registers the ids)
-from agents.atomic import atomic_write  # noqa: E402
 
 SIZES = (1, 64, 1024, 4096, 16384)
 QUICK = {"sizes": [1, 64], "seconds": 0.2, "repeats": 1, "warmup": 0.05, "rss_steps": 20}
@@ -450,16 +449,14 @@ def main(argv: list[str] | None = None) -> int:
           "subprocess, interpreter start included")
 
     if args.markdown is not None:
-        block = "\n".join([BEGIN, "### Core throughput", "", f"Command: `{command}`", "",
+        body = "\n".join(["### Core throughput", "", f"Command: `{command}`", "",
                            *(f"- {ln}" for ln in environment_lines(args)), f"- {ref_note}", "",
                            markdown_table(THROUGHPUT_HEAD, t_cells), "", markdown_table(probe_head(args), p_cells),
                            "", "Fresh processes: peak RSS is `ru_maxrss` (1 MB = 10^6 bytes; in brackets after the "
                            "imports); the first call is `import vs_gym` + `gym.make(id, robot=\"free\")` + `reset()`"
-                           " + the first `step()`; process is the whole subprocess, interpreter start included.",
-                           END])
+                           " + the first `step()`; process is the whole subprocess, interpreter start included."])
         try:
-            page = markdown_block.splice(markdown_block.read(args.markdown), block, "core_throughput")
-            atomic_write(args.markdown, page)
+            markdown_block.write(args.markdown, "core_throughput", body)
         except ValueError as e:
             print(f"error: {args.markdown}: {e}", file=sys.stderr)
             return 2
