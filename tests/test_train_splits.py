@@ -147,6 +147,10 @@ def test_obstacle_obs_trains_and_ships_in_observation_kwargs(tmp_path, tiny_cfg,
     shipped = ship_agent(out, zoo_dir=tmp_path / "zoo")
     assert json.loads(shipped.read_text())["observation_kwargs"] == {"obstacle_obs": True}
     assert observation_kwargs(str(shipped), "vs_gym/PointsFace-v2") == {"obstacle_obs": True}
+    # the run's own .zip observes what its run did (its config.yaml): evaluate builds the suite env with the key
+    assert observation_kwargs(str(out / "best_model.zip"), "vs_gym/PointsFace-v2") == {"obstacle_obs": True}
+    assert main(["evaluate", "--suite", "pointsface-free-occluded", "--policy", str(out / "best_model.zip"),
+                 "--episodes", "1", "--out", str(tmp_path / "ev")]) == 0
     env = gym.make("vs_gym/PointsFace-v2", robot="free", scenario="pointsface-occluded", obstacle_obs=True)
     policy = load_agent(str(shipped), env)
     obs, _ = env.reset(seed=VALIDATION.start)

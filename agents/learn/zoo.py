@@ -112,14 +112,17 @@ def trained_task_version(spec: str | PolicySpec, env_id: str, robot: str = "free
 def observation_kwargs(spec: str | PolicySpec, env_id: str, robot: str = "free",
                        tier: str | None = None) -> dict[str, Any]:
     """The env keyword arguments the agent ``spec`` observes through (its description's ``observation_kwargs``,
-    e.g. the pixel agent's ``obs_mode="pixels"`` and ``image_size``); ``{}`` for analytic policies, ``.zip``
-    models and agents without. ValueError for a key outside :data:`OBSERVATION_KWARGS` (and for a bad spec)."""
+    e.g. the pixel agent's ``obs_mode="pixels"`` and ``image_size``; for a ``.zip`` model, those of its run's
+    config, e.g. ``obstacle_obs``, :func:`run_observation_kwargs`); ``{}`` for analytic policies and agents
+    without. ValueError for a key outside :data:`OBSERVATION_KWARGS` (and for a bad spec)."""
     ps = PolicySpec.parse(spec)
-    if not ps.has_description:
+    if ps.kind == "zip":
+        path, kw = ps.path, run_observation_kwargs(read_run_config(ps.path))
+    elif ps.has_description:
+        path = resolve_model_path(ps, env_id, robot, tier)
+        kw = read_description(path).get("observation_kwargs") or {}
+    else:
         return {}
-    path = resolve_model_path(ps, env_id, robot, tier)
-
-    kw = read_description(path).get("observation_kwargs") or {}
     if not isinstance(kw, dict) or set(kw) - set(OBSERVATION_KWARGS):
         raise ValueError(f"{path}: observation_kwargs may set only {list(OBSERVATION_KWARGS)}, got {kw!r}")
     return {k: tuple(v) if isinstance(v, list) else v for k, v in kw.items()}
