@@ -374,8 +374,19 @@ def test_shipped_suites_are_the_cells_of_one_matrix(tmp_path, monkeypatch):
     bad = tmp_path / "matrix.yaml"
     bad.write_text("envs:\n  pointsface: {env_id: vs_gym/PointsFace-v2, suites: [free-nope]}\ncells: {}\n")
     monkeypatch.setattr(S, "MATRIX", bad)
-    with pytest.raises(ValueError, match=r"matrix.yaml: envs.pointsface.suites: 'free-nope'"):
+    with pytest.raises(ValueError, match=r"matrix.yaml: envs.pointsface.suites\[0\] 'free-nope' is not a cell"):
         S.available_suites()
+    for text, match in [("envs:\n  pointsface: {env_id: vs_gym/Nope-v2}\n",
+                         r"envs.pointsface.env_id 'vs_gym/Nope-v2' is not"),
+                        ("envs:\n  pointsface: {env_id: vs_gym/PointsFace-v2, colour: red}\n",
+                         r"unknown key\(s\) \['envs.pointsface.colour'\]"),
+                        ("defaults: {episodes: 0}\n", r"defaults.episodes must be a positive integer"),
+                        ("cells: {free-easy: {}}\nenvs:\n  pointsface: {env_id: vs_gym/PointsFace-v2, "
+                         "override: {free-nope: {}}}\n", r"envs.pointsface.override names cells \['free-nope'\]")]:
+        bad.write_text(text)
+        S._matrix.cache_clear()
+        with pytest.raises(ValueError, match=match):
+            S.available_suites()
 
 
 @pytest.mark.parametrize("name", ["pointsface", "circlepoint", "threespheres"])

@@ -142,6 +142,13 @@ def items(check: Check) -> Callable[[Any], tuple[Any, ...]]:
     return check_items
 
 
+def values(check: Check) -> Callable[[Any], dict[str, Any]]:
+    """A mapping (empty for a blank value), each value passing ``check`` (its key ``<name>.<key>``): a dict."""
+    def check_values(v: Any) -> dict[str, Any]:
+        return {str(k): at(str(k), check, x) for k, x in mapping(v).items()}
+    return check_values
+
+
 def positive_int(v: Any) -> int:
     """An integer >= 1 (not a bool)."""
     if isinstance(v, bool) or not isinstance(v, int) or v < 1:

@@ -32,7 +32,21 @@ from vs_gym.certificates import validate_suite_starts
 from vs_gym.env import ROBOTS
 from vs_gym.geometry import as_rigid_pose
 from vs_gym.scenarios import ScenarioError, load_scenario
-from vs_gym.schema import build, mapping, non_negative_int, optional, positive_int, spec, text
+from vs_gym.schema import (
+    at,
+    build,
+    items,
+    keys_of,
+    mapping,
+    non_negative_int,
+    optional,
+    positive_int,
+    refused,
+    section,
+    spec,
+    text,
+    values,
+)
 
 #: the shipped suites' folder: their matrix (:data:`MATRIX`) and explicit starts (``starts/``)
 SUITE_DIR = Path(__file__).resolve().parents[1] / "suites"
@@ -121,8 +135,36 @@ class SuiteConfig:
 
 #: the shipped suites' matrix (env x robot x tier; :func:`suite_matrix`)
 MATRIX = SUITE_DIR / "matrix.yaml"
-MATRIX_KEYS = ("defaults", "cells", "rendered", "envs")
-ENV_KEYS = ("env_id", "title", "suites", "override")
+
+
+@dataclass(frozen=True)
+class MatrixDefaults:
+    """What a seeded cell gets unless it says otherwise."""
+
+    seed: int = spec(non_negative_int, default=SUITE.start)
+    episodes: int = spec(positive_int, default=50)
+
+
+@dataclass(frozen=True)
+class MatrixEnv:
+    """One env's row of the matrix: its id, title, the cells it has (``CELL`` or ``CELL-rendered``) and its
+    overrides per cell."""
+
+    env_id: str = spec(_env_id)
+    title: str | None = spec(optional(text), default=None)
+    suites: tuple[str, ...] = spec(items(text), default=())
+    override: dict[str, Any] = spec(values(mapping), default_factory=dict)
+
+
+@dataclass(frozen=True)
+class MatrixFile:
+    """The schema of ``agents/suites/matrix.yaml``: the cells (robot-tier rules, each with a suite YAML's keys),
+    the rendered variant's extra keys, and the envs."""
+
+    defaults: MatrixDefaults = spec(section(MatrixDefaults), default_factory=MatrixDefaults)
+    cells: dict[str, Any] = spec(values(mapping), default_factory=dict)
+    rendered: dict[str, Any] = spec(mapping, default_factory=dict)
+    envs: dict[str, MatrixEnv] = spec(values(section(MatrixEnv)), default_factory=dict)
 
 
 def _fill(value: Any, fields: dict[str, str]) -> Any:
@@ -136,37 +178,44 @@ def _fill(value: Any, fields: dict[str, str]) -> Any:
     return value
 
 
+def _cell_of(name: str, cells: dict[str, Any]) -> str:
+    """The base cell of a matrix entry ``CELL`` or ``CELL-rendered`` (ValueError naming the cells otherwise)."""
+    base, _, variant = name.partition("-rendered")
+    if base not in cells or variant:
+        raise ValueError(f"{name!r} is not a cell of {sorted(cells)} (or CELL-rendered)")
+    return base
+
+
+def _overrides(entry: MatrixEnv, cells: dict[str, Any]) -> None:
+    unknown = sorted(set(entry.override) - set(cells))
+    if unknown:
+        raise ValueError(f"names cells {unknown} not in cells {sorted(cells)}")
+
+
 @functools.lru_cache(maxsize=4)
 def _matrix(path: str, mtime_ns: int) -> dict[str, dict[str, Any]]:
     where = f"suite matrix {path}"
-    _, data = read_mapping(path, SUITE_DIR, "suite matrix", "suite matrix", MATRIX_KEYS, lambda: [],
-                           ", ".join(MATRIX_KEYS))
-    defaults, cells, rendered = data.get("defaults") or {}, data.get("cells") or {}, data.get("rendered") or {}
+    _, data = read_mapping(path, SUITE_DIR, "suite matrix", "suite matrix", keys_of(MatrixFile), lambda: [],
+                           ", ".join(keys_of(MatrixFile)))
+    m = build(MatrixFile, data, where)
     out: dict[str, dict[str, Any]] = {}
-    for env, env_entry in (data.get("envs") or {}).items():
-        if not isinstance(env_entry, dict) or set(env_entry) - set(ENV_KEYS):
-            raise ValueError(f"{where}: envs.{env} must be a mapping with keys {list(ENV_KEYS)}")
-        override = env_entry.get("override") or {}
-        unknown = sorted(set(override) - set(cells))
-        if unknown:
-            raise ValueError(f"{where}: envs.{env}.override names cells {unknown} not in cells {sorted(cells)}")
-        fields = {"env": env, "title": str(env_entry.get("title", env))}
-        for cell in env_entry.get("suites") or []:
-            base, _, variant = str(cell).partition("-rendered")
-            if base not in cells or variant:
-                raise ValueError(f"{where}: envs.{env}.suites: {cell!r} is not a cell of {sorted(cells)} (or "
-                                 "CELL-rendered)")
-            entry = {"env_id": env_entry.get("env_id"), **_fill({**cells[base], **override.get(base, {})}, fields)}
-            if entry.get("starts") is None:
-                entry.pop("starts", None)
-                entry.setdefault("episodes", defaults.get("episodes"))
-            entry.setdefault("seed", defaults.get("seed"))
-            if cell != base:
-                extra = _fill(rendered, {**fields, "base": entry.get("description", "")})
-                entry = {**entry, **extra, "env_kwargs": {**entry.get("env_kwargs", {}),
-                                                          **extra.get("env_kwargs", {})}}
-            name = f"{env}-{cell}"
-            out[name] = {"name": name, **entry}
+    with refused(where):
+        for env, row in m.envs.items():
+            at(f"envs.{env}.override", _overrides, row, m.cells)
+            fields = {"env": env, "title": str(row.title or env)}
+            for i, cell in enumerate(row.suites):
+                base = at(f"envs.{env}.suites[{i}]", _cell_of, cell, m.cells)
+                entry = {"env_id": row.env_id, **_fill({**m.cells[base], **row.override.get(base, {})}, fields)}
+                if entry.get("starts") is None:
+                    entry.pop("starts", None)
+                    entry.setdefault("episodes", m.defaults.episodes)
+                entry.setdefault("seed", m.defaults.seed)
+                if cell != base:
+                    extra = _fill(m.rendered, {**fields, "base": entry.get("description", "")})
+                    entry = {**entry, **extra, "env_kwargs": {**entry.get("env_kwargs", {}),
+                                                              **extra.get("env_kwargs", {})}}
+                name = f"{env}-{cell}"
+                out[name] = {"name": name, **entry}
     return out
 
 
