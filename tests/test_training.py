@@ -263,3 +263,55 @@ def test_auto_vector_env_is_the_native_batch_where_it_applies():
     assert resolve_vec("dummy", {"robot": "free"}) == "dummy"
     with pytest.raises(ValueError, match="unknown vec 'fast'"):
         resolve_vec("fast", {})
+
+
+# ---------------------------------------------------------------------------------------------- --init-from
+TINY_PPO = {"policy": "MultiInputPolicy", "n_envs": 2, "n_steps": 16, "batch_size": 16, "n_epochs": 1,
+            "normalize": False, "policy_kwargs": "dict(net_arch=[16], log_std_init=-2.0)"}
+
+
+def _ppo_config(tmp_path: Path, name: str, **extra) -> Path:
+    path = tmp_path / name
+    path.write_text(yaml.safe_dump({ENV: {**TINY_PPO, **extra}}))
+    return path
+
+
+def test_init_from_copies_every_weight_but_the_configs_log_std(tmp_path, capsys):
+    from stable_baselines3 import PPO
+
+    first = train("ppo", ENV, n_timesteps=32, config=_ppo_config(tmp_path, "a.yaml"), out=tmp_path / "a", **RUN)
+    source = PPO.load(first, device="cpu").policy.state_dict()
+    # learning rate 0: the fine-tuning run's update leaves the copied weights as they are
+    cfg = _ppo_config(tmp_path, "b.yaml", learning_rate=0.0,
+                      policy_kwargs="dict(net_arch=[16], log_std_init=-3.0)")
+    args = ["train", "--algo", "ppo", "--env", ENV, "-n", "32", "--config", str(cfg), "--out", str(tmp_path / "b"),
+            "--init-from", str(first), "--eval-freq", "100", "--eval-episodes", "1", "--no-progress"]
+    assert cli.main(args) == 0
+    assert "loaded with pickle" in capsys.readouterr().err  # a .zip is unpickled: the CLI says so
+    tuned = PPO.load(tmp_path / "b" / "model.zip", device="cpu").policy.state_dict()
+    assert source.keys() == tuned.keys()
+    for k in source:
+        if k == "log_std":
+            assert bool((tuned[k] == -3.0).all()) and bool((source[k] > -2.5).all())
+        else:
+            assert bool((tuned[k] == source[k]).all()), k
+    run = yaml.safe_load((tmp_path / "b" / "config.yaml").read_text())
+    assert run["init_from"]["path"] == str(first) and len(run["init_from"]["sha256"]) == 64
+
+
+def test_init_from_refuses_another_network_algorithm_or_resume_and_writes_nothing(tmp_path):
+    first = train("ppo", ENV, n_timesteps=32, config=_ppo_config(tmp_path, "a.yaml"), out=tmp_path / "a", **RUN)
+    wider = _ppo_config(tmp_path, "w.yaml", policy_kwargs="dict(net_arch=[32])")
+    with pytest.raises(ValueError, match=r"--init-from .*model\.zip: weight .* has shape"):
+        train("ppo", ENV, n_timesteps=32, config=wider, out=tmp_path / "w", init_from=first, **RUN)
+    assert not (tmp_path / "w").exists()
+    with pytest.raises(ValueError, match="not a sac model"):
+        train("sac", ENV, n_timesteps=32, config=tiny(tmp_path), out=tmp_path / "s", init_from=first, **RUN)
+    with pytest.raises(ValueError, match="--resume continues"):
+        train("ppo", ENV, n_timesteps=64, out=tmp_path / "a", resume=True, init_from=first, **RUN)
+    with pytest.raises(FileNotFoundError, match="no such file"):
+        train("ppo", ENV, n_timesteps=32, out=tmp_path / "n", init_from=tmp_path / "missing.zip", **RUN)
+    shipped = ROOT / "agents" / "zoo" / "pointsface" / "free" / "sac.json"
+    with pytest.raises(ValueError, match="a sac agent, not ppo"):
+        train("ppo", ENV, n_timesteps=32, out=tmp_path / "j", init_from=shipped, **RUN)
+    assert not any((tmp_path / d).exists() for d in ("s", "n", "j"))

@@ -10,7 +10,7 @@ from typing import Any
 import yaml
 
 from agents import ALGOS
-from agents.cli.common import note, parse_env_kwargs
+from agents.cli.common import note, parse_env_kwargs, unpickling_warning
 from agents.learn.splits import DEFAULT_TIER, TRAIN_TIERS
 from agents.learn.train import TrainingInterrupted, load_hyperparams, train
 from agents.learn.zoo import env_short
@@ -42,6 +42,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
                         "wrappers with starts from the training seed range (docs/agents.md, 'Training protocol'); "
                         "with --resume, the run's")
     p.add_argument("--resume", action="store_true", help="continue an interrupted run from its last checkpoint")
+    p.add_argument("--init-from", default=None, metavar="AGENT",
+                   help="start from a trained agent's weights (an agent .json, or an SB3 .zip, unpickled): "
+                        "fine-tuning; the network must match the config's, PPO's log_std comes from the config")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (e.g. for logs)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
@@ -74,11 +77,14 @@ def _robot_note(a: argparse.Namespace, env_kwargs: dict[str, Any]) -> None:
 def run(a: argparse.Namespace) -> int:
     env_kwargs = parse_env_kwargs(a.env_kwargs)
     _robot_note(a, env_kwargs)
+    if a.init_from:
+        unpickling_warning(NAME, [a.init_from])
     try:
         path = train(a.algo, a.env, n_timesteps=a.n_timesteps, seed=a.seed, env_kwargs=env_kwargs,
                      config=a.config, out=a.out, n_envs=a.n_envs, resume=a.resume, overwrite=a.overwrite,
                      progress_bar=not a.no_progress, verbose=a.verbose, n_threads=a.threads, eval_freq=a.eval_freq,
-                     eval_episodes=a.eval_episodes, save_freq=a.save_freq, vec=a.vec, tier=a.tier)
+                     eval_episodes=a.eval_episodes, save_freq=a.save_freq, vec=a.vec, tier=a.tier,
+                     init_from=a.init_from)
     except TrainingInterrupted as e:
         print(f"vs-gym train: {e}", file=sys.stderr)
         return e.exit_status

@@ -58,6 +58,7 @@ from agents.configfile import env_wrappers, import_dotted  # noqa: F401 (import_
 from agents.learn import curves
 from agents.learn.curves import truncate_curve
 from agents.learn.splits import DEFAULT_TIER, check_tier, train_split
+from agents.learn.warmstart import WarmStart, read_init
 from agents.learn.wrappers import action_maps
 from agents.learn.zoo import env_short
 from agents.seeds import VALIDATION
@@ -694,7 +695,8 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
           env_kwargs: dict[str, Any] | None = None, config: str | Path | None = None, out: str | Path | None = None,
           n_envs: int | None = None, resume: bool = False, overwrite: bool = False, progress_bar: bool = True,
           verbose: int = 0, n_threads: int = 1, eval_freq: int | None = None, eval_episodes: int | None = None,
-          save_freq: int | None = None, vec: str | None = None, tier: str | None = None) -> Path:
+          save_freq: int | None = None, vec: str | None = None, tier: str | None = None,
+          init_from: str | Path | None = None) -> Path:
     """Train ``algo`` on ``env_id``; return the path of the saved ``model.zip``.
 
     Everything is checked before anything is written (numbers, config, env kwargs and wrappers: one env is built
@@ -714,6 +716,13 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
     starts as before): its env kwargs and task wrappers, its starts from the training seed range (a start pool for
     the explicit-start tiers), the validation curve on the same tier's validation split; recorded as ``tier`` (and
     ``split``) in ``config.yaml`` and ``metadata.json``. Env kwargs that contradict the split's are refused.
+
+    ``init_from``: start from the weights of a trained agent (a shipped ``<algo>.json``, read without unpickling, or
+    a run's ``.zip``; the Zoo's ``--trained-agent``): every network weight is copied into the new run's model, which
+    the config builds (so the two networks must match: a mismatch is refused naming the file before the first
+    step); PPO's state-independent exploration ``log_std`` is the exception, it comes from the config's
+    ``log_std_init`` (how much the fine-tuning explores is the new run's choice). Recorded in ``config.yaml``
+    (``init_from`` with the file's SHA-256). Not with ``resume``.
 
     Prints the final validation success (the last evaluation's success rate) and warns (one line) when no
     gradient step was taken (``n_timesteps`` not past ``learning_starts``).
@@ -737,6 +746,10 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
     if env_kwargs is not None and not isinstance(env_kwargs, dict):
         raise ValueError(f"--env-kwargs must be a mapping, got {env_kwargs!r}")
 
+    if init_from is not None and resume:
+        raise ValueError("--init-from starts a new run from trained weights; --resume continues a run from its own "
+                         "checkpoint: give one of them")
+    init = None if init_from is None else read_init(init_from, algo)
     out = Path(out) if out else Path("runs") / f"{env_short(env_id)}-{algo}-s{seed}"
     given = {"eval_freq": eval_freq, "eval_episodes": eval_episodes, "save_freq": save_freq}
     meta: dict[str, Any] = {}
@@ -773,6 +786,8 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
             "hyperparams": hp,  # the Zoo entry as run: n_timesteps / n_envs are the effective values
             "versions": _versions(),
         }
+        if init is not None:
+            run["init_from"] = {"path": str(init_from), "sha256": init.sha256}
     hp = run["hyperparams"]
     wrappers = env_wrappers(hp.get("env_wrapper"))
     task = split.task_wrappers()
@@ -799,7 +814,7 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
             state = {"stepping": False}
             try:
                 return _run(run, out, resume, progress_bar, verbose, n_threads, guard,
-                            (kind, wrappers, probe, policy, kwargs, split), meta, state)
+                            (kind, wrappers, probe, policy, kwargs, split), meta, state, init)
             except Exception:
                 if not resume and not state["stepping"]:
                     _discard(out, created)
@@ -1032,7 +1047,8 @@ class _Session:
 
 
 def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbose: int, n_threads: int,
-         guard: _SignalGuard, prepared: tuple, meta: dict[str, Any], state: dict[str, bool]) -> Path:
+         guard: _SignalGuard, prepared: tuple, meta: dict[str, Any], state: dict[str, bool],
+         init: WarmStart | None = None) -> Path:
     import torch
     from stable_baselines3.common.callbacks import CallbackList
     from stable_baselines3.common.vec_env import VecNormalize
@@ -1075,6 +1091,8 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         else:
             model = cls(policy, venv, seed=seed, verbose=verbose, device="cpu", tensorboard_log=str(out / "tb"),
                         **kwargs)
+            if init is not None:
+                init.apply(model.policy)
         atomic_write(out / "config.yaml", yaml.safe_dump(run, sort_keys=False))
         session = _Session(out, run, meta, done_steps)
         cb = _callbacks()
