@@ -315,3 +315,30 @@ def test_init_from_refuses_another_network_algorithm_or_resume_and_writes_nothin
     with pytest.raises(ValueError, match="a sac agent, not ppo"):
         train("ppo", ENV, n_timesteps=32, out=tmp_path / "j", init_from=shipped, **RUN)
     assert not any((tmp_path / d).exists() for d in ("s", "n", "j"))
+
+
+def test_critic_warmup_holds_the_actor_still_and_is_refused_where_there_is_none(tmp_path):
+    from stable_baselines3 import SAC
+
+    kw = {"custom_objects": {"replay_buffer_class": None, "replay_buffer_kwargs": {}}, "device": "cpu"}
+    cfg = tiny(tmp_path, normalize=False)
+    first = train("sac", ENV, n_timesteps=60, config=cfg, out=tmp_path / "a", **RUN)
+    start = SAC.load(first, **kw).policy.state_dict()
+
+    def changed(out: Path) -> tuple[bool, bool]:
+        after = SAC.load(out / "model.zip", **kw).policy.state_dict()
+        moved = {k for k in start if not bool((after[k] == start[k]).all())}
+        return any(k.startswith("actor.") for k in moved), any(k.startswith("critic.") for k in moved)
+
+    # 150 steps after learning_starts 50: about 100 gradient updates, all inside a warm-up of 1000
+    train("sac", ENV, n_timesteps=150, config=cfg, out=tmp_path / "w", init_from=first, critic_warmup=1000, **RUN)
+    assert changed(tmp_path / "w") == (False, True)
+    assert yaml.safe_load((tmp_path / "w" / "config.yaml").read_text())["run"]["critic_warmup"] == 1000
+    train("sac", ENV, n_timesteps=150, config=cfg, out=tmp_path / "f", init_from=first, **RUN)
+    assert changed(tmp_path / "f") == (True, True)
+    with pytest.raises(ValueError, match="--critic-warmup: ppo has no separate actor"):
+        train("ppo", ENV, n_timesteps=32, config=_ppo_config(tmp_path, "p.yaml"), out=tmp_path / "p",
+              critic_warmup=10, **RUN)
+    with pytest.raises(ValueError, match="--critic-warmup must be a non-negative integer"):
+        train("sac", ENV, n_timesteps=32, config=cfg, out=tmp_path / "n", critic_warmup=-1, **RUN)
+    assert not (tmp_path / "p").exists() and not (tmp_path / "n").exists()

@@ -45,6 +45,9 @@ def register(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--init-from", default=None, metavar="AGENT",
                    help="start from a trained agent's weights (an agent .json, or an SB3 .zip, unpickled): "
                         "fine-tuning; the network must match the config's, PPO's log_std comes from the config")
+    p.add_argument("--critic-warmup", type=int, default=None, metavar="N",
+                   help="SAC/TD3: hold the actor still for the first N gradient updates, so that a warm-started "
+                        "critic learns the run's reward first (default 0)")
     p.add_argument("--overwrite", action="store_true", help="replace an existing output directory")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (e.g. for logs)")
     p.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
@@ -84,7 +87,7 @@ def run(a: argparse.Namespace) -> int:
                      config=a.config, out=a.out, n_envs=a.n_envs, resume=a.resume, overwrite=a.overwrite,
                      progress_bar=not a.no_progress, verbose=a.verbose, n_threads=a.threads, eval_freq=a.eval_freq,
                      eval_episodes=a.eval_episodes, save_freq=a.save_freq, vec=a.vec, tier=a.tier,
-                     init_from=a.init_from)
+                     init_from=a.init_from, critic_warmup=a.critic_warmup)
     except TrainingInterrupted as e:
         print(f"vs-gym train: {e}", file=sys.stderr)
         return e.exit_status

@@ -58,7 +58,7 @@ from agents.configfile import env_wrappers, import_dotted  # noqa: F401 (import_
 from agents.learn import curves
 from agents.learn.curves import truncate_curve
 from agents.learn.splits import DEFAULT_TIER, check_tier, train_split
-from agents.learn.warmstart import WarmStart, read_init
+from agents.learn.warmstart import WarmStart, check_critic_warmup, critic_warmup_callback, read_init
 from agents.learn.wrappers import action_maps
 from agents.learn.zoo import env_short
 from agents.seeds import VALIDATION
@@ -696,7 +696,7 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
           n_envs: int | None = None, resume: bool = False, overwrite: bool = False, progress_bar: bool = True,
           verbose: int = 0, n_threads: int = 1, eval_freq: int | None = None, eval_episodes: int | None = None,
           save_freq: int | None = None, vec: str | None = None, tier: str | None = None,
-          init_from: str | Path | None = None) -> Path:
+          init_from: str | Path | None = None, critic_warmup: int | None = None) -> Path:
     """Train ``algo`` on ``env_id``; return the path of the saved ``model.zip``.
 
     Everything is checked before anything is written (numbers, config, env kwargs and wrappers: one env is built
@@ -722,7 +722,9 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
     the config builds (so the two networks must match: a mismatch is refused naming the file before the first
     step); PPO's state-independent exploration ``log_std`` is the exception, it comes from the config's
     ``log_std_init`` (how much the fine-tuning explores is the new run's choice). Recorded in ``config.yaml``
-    (``init_from`` with the file's SHA-256). Not with ``resume``.
+    (``init_from`` with the file's SHA-256). Not with ``resume``. ``critic_warmup``: SAC and TD3 hold the actor
+    still for that many gradient updates (:func:`agents.learn.warmstart.critic_warmup_callback`; a run setting,
+    kept on resume).
 
     Prints the final validation success (the last evaluation's success rate) and warns (one line) when no
     gradient step was taken (``n_timesteps`` not past ``learning_starts``).
@@ -750,6 +752,10 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
         raise ValueError("--init-from starts a new run from trained weights; --resume continues a run from its own "
                          "checkpoint: give one of them")
     init = None if init_from is None else read_init(init_from, algo)
+    if critic_warmup is not None:
+        check_critic_warmup(algo, critic_warmup)
+        if resume:
+            raise ValueError("--critic-warmup is a setting of a new run; --resume keeps the run's")
     out = Path(out) if out else Path("runs") / f"{env_short(env_id)}-{algo}-s{seed}"
     given = {"eval_freq": eval_freq, "eval_episodes": eval_episodes, "save_freq": save_freq}
     meta: dict[str, Any] = {}
@@ -782,7 +788,8 @@ def train(algo: str, env_id: str, n_timesteps: int | None = None, seed: int = 0,
             "seed": int(seed),
             "run": {"eval_freq": int(EVAL_FREQ if eval_freq is None else eval_freq),
                     "eval_episodes": int(EVAL_EPISODES if eval_episodes is None else eval_episodes),
-                    "save_freq": int(SAVE_FREQ if save_freq is None else save_freq), "vec": vec or "auto"},
+                    "save_freq": int(SAVE_FREQ if save_freq is None else save_freq), "vec": vec or "auto",
+                    "critic_warmup": int(critic_warmup or 0)},
             "hyperparams": hp,  # the Zoo entry as run: n_timesteps / n_envs are the effective values
             "versions": _versions(),
         }
@@ -1123,7 +1130,8 @@ def _run(run: dict[str, Any], out: Path, resume: bool, progress_bar: bool, verbo
         if remaining:
             # the evaluation at step N before the checkpoint at N: a resume from N keeps that evaluation, and its
             # time is on the checkpoint's clock
-            model.learn(total_timesteps=remaining, callback=CallbackList([eval_cb, ckpt_cb, cb["StopOnSignal"](
+            extra = [critic_warmup_callback(int(settings["critic_warmup"]))] if settings.get("critic_warmup") else []
+            model.learn(total_timesteps=remaining, callback=CallbackList([*extra, eval_cb, ckpt_cb, cb["StopOnSignal"](
                 guard.flag)]), progress_bar=progress_bar, reset_num_timesteps=not resume, tb_log_name=algo)
         steps = int(model.num_timesteps)
         last_eval = eval_cb.evaluations_timesteps[-1] if eval_cb.evaluations_timesteps else None

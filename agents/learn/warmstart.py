@@ -1,5 +1,6 @@
 """Starting a training run from a trained agent's weights (``vs-gym train --init-from AGENT``; the RL Zoo's
-``--trained-agent``): fine-tuning a cloned student with reinforcement learning on its tier (docs/agents.md).
+``--trained-agent``): fine-tuning a cloned student with reinforcement learning on its tier (docs/agents.md), and
+``--critic-warmup N``: the first ``N`` gradient updates of an off-policy run (SAC, TD3) train the critic only.
 
 The new run's model is built from its own config; the agent's weights are copied into it, every one, with a
 checked match of names and shapes. The one exception is PPO's state-independent exploration ``log_std``: it keeps
@@ -16,6 +17,48 @@ from typing import Any
 
 #: weights the new run's config sets rather than the agent (PPO's exploration standard deviation, in log)
 KEPT_FROM_CONFIG = ("log_std",)
+#: the algorithms with an actor apart from their critic (``--critic-warmup``)
+ACTOR_CRITIC = ("sac", "td3")
+
+
+def check_critic_warmup(algo: str, updates: int) -> int:
+    """``updates`` if it is an integer >= 0 that ``algo`` can use (ValueError naming ``--critic-warmup`` else)."""
+    if isinstance(updates, bool) or not isinstance(updates, int) or updates < 0:
+        raise ValueError(f"--critic-warmup must be a non-negative integer, got {updates!r}")
+    if updates and algo not in ACTOR_CRITIC:
+        raise ValueError(f"--critic-warmup: {algo} has no separate actor to hold still (one of {list(ACTOR_CRITIC)})")
+    return updates
+
+
+def critic_warmup_callback(updates: int) -> Any:
+    """An SB3 callback that holds the actor still (its parameters out of autograd, so its optimiser skips them)
+    until the model has made ``updates`` gradient updates: a critic trained for another reward (a warm start)
+    catches up before the actor follows its gradient. A resumed run past ``updates`` starts with the actor free."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class CriticWarmup(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.frozen = False
+
+        def _set(self, frozen: bool) -> None:
+            for p in self.model.actor.parameters():
+                p.requires_grad_(not frozen)
+            self.frozen = frozen
+
+        def _on_training_start(self) -> None:
+            self._set(int(self.model._n_updates) < updates)
+
+        def _on_step(self) -> bool:
+            if self.frozen and int(self.model._n_updates) >= updates:
+                self._set(False)
+            return True
+
+        def _on_training_end(self) -> None:
+            if self.frozen:
+                self._set(False)  # the saved model's actor is trainable again
+
+    return CriticWarmup()
 
 
 @dataclass(frozen=True)
@@ -79,4 +122,5 @@ def read_init(path: str | Path, algo: str) -> WarmStart:
     return WarmStart(path, algo, digest, {k: v.detach().clone() for k, v in state.items()})
 
 
-__all__ = ["KEPT_FROM_CONFIG", "WarmStart", "read_init"]
+__all__ = ["ACTOR_CRITIC", "KEPT_FROM_CONFIG", "WarmStart", "check_critic_warmup", "critic_warmup_callback",
+           "read_init"]
