@@ -1,6 +1,6 @@
 """Cost of a row in the task core's kernels, as shipped and with numba's reference counting kept.
 
-    python3 benchmarks/kernel_rows.py
+    python3 benchmarks/kernel_rows.py [--markdown docs/benchmarks.md]
 
 For every id, a native batch of 4096 free cameras is stepped to mid-episode poses; then, on one thread
 (``TaskCore.threads = 1``), the median time of :meth:`vs_gym.core.task.TaskCore.view` and
@@ -8,7 +8,8 @@ For every id, a native batch of 4096 free cameras is stepped to mid-episode pose
 (:func:`vs_gym.core.jit.kernel`, compiled without reference counting) and the same kernels compiled with it
 (``numba.njit`` wrapped to drop the option before vs_gym is imported; compiled in a scratch ``NUMBA_CACHE_DIR``, so
 the shipped cache is not touched, which takes a few minutes). The outputs of the two are compared bit for bit
-(reference counting changes no arithmetic).
+(reference counting changes no arithmetic). ``--markdown PATH`` also writes the table between
+``<!-- kernel_rows:begin -->`` and ``<!-- kernel_rows:end -->`` of PATH (``benchmarks/markdown_block.py``).
 """
 
 from __future__ import annotations
@@ -22,6 +23,8 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import markdown_block  # noqa: E402
 
 CODE = r"""
 import json, statistics, sys, time
@@ -81,18 +84,27 @@ def run(variant: str, cache: str | None) -> dict:
 
 
 def main() -> None:
-    argparse.ArgumentParser(description=__doc__.splitlines()[0]).parse_args()
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--markdown", type=Path, default=None, metavar="PATH",
+                   help="also write the table between the kernel_rows markers of PATH")
+    args = p.parse_args()
+    if args.markdown is not None:
+        markdown_block.check(args.markdown, "kernel_rows")  # fail before measuring, not after
     shipped = run("shipped", None)
     with tempfile.TemporaryDirectory() as cache:
         refcounted = run("refcounted", cache)
-    print("| id | kernel | shipped ns/row | with reference counting ns/row | ratio | same outputs |")
-    print("|---|---|---:|---:|---:|---|")
+    lines = ["| id | kernel | shipped ns/row | with reference counting ns/row | ratio | same outputs |",
+             "|---|---|---:|---:|---:|---|"]
     for env_id, a in shipped.items():
         b = refcounted[env_id]
         same = "yes" if a["digest"] == b["digest"] else "NO"
         for k in ("view", "outcome"):
             x, y = a[f"{k}_ns"], b[f"{k}_ns"]
-            print(f"| {env_id} | {k} | {x:.0f} | {y:.0f} | {y / x:.1f}x | {same} |")
+            lines.append(f"| {env_id} | {k} | {x:.0f} | {y:.0f} | {y / x:.1f}x | {same} |")
+    print("\n".join(lines))
+    if args.markdown is not None:
+        command = "python3 benchmarks/kernel_rows.py --markdown " + str(args.markdown)
+        markdown_block.write(args.markdown, "kernel_rows", f"Command: `{command}`\n\n" + "\n".join(lines))
 
 
 if __name__ == "__main__":

@@ -7,8 +7,10 @@ Run on one core, BLAS single-threaded::
 Random actions (drawn before timing), resets counted (NEXT_STEP autoreset in the batch, ``reset()`` after each
 episode for the single env), ``robot="free"``; each number is the median of ``--repeats`` timed runs of at least
 ``--seconds`` each. Rates use the process's CPU time (one thread: compute time, robust to other load on a
-shared machine). Prints a Markdown table (the README's 'Native batch' table); ``--profile`` adds where a step's
-time goes at N = 4096 and what one start-sampling call costs against its size.
+shared machine). Prints a Markdown table; ``--markdown PATH`` also writes it between
+``<!-- vector_throughput:begin -->`` and ``<!-- vector_throughput:end -->`` of PATH (``benchmarks/markdown_block.py``);
+``--profile`` adds where a step's time goes at N = 4096 and what one start-sampling call costs against its size
+(printed only).
 """
 
 from __future__ import annotations
@@ -28,6 +30,10 @@ import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 import vs_gym  # noqa: E402
+from vs_gym.core.task import core_threads  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import markdown_block  # noqa: E402
 
 SIZES = (1, 16, 256, 4096, 16384)
 
@@ -112,19 +118,31 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seconds", type=float, default=1.0)
     p.add_argument("--profile", action="store_true",
                    help="after the table: where a step's time goes at N = 4096, and the start-sampling cost")
+    p.add_argument("--markdown", type=Path, default=None, metavar="PATH",
+                   help="also write the table between the vector_throughput markers of PATH")
     a = p.parse_args(argv)
+    if a.markdown is not None:
+        markdown_block.check(a.markdown, "vector_throughput")  # fail before measuring, not after
     cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    print(f"# {cores} core(s) allowed, OMP/OPENBLAS/MKL threads = {os.environ['OMP_NUM_THREADS']}, numpy "
-          f"{np.__version__}, median of {a.repeats}")
-    print("| id | single env | " + " | ".join(f"N = {n}" for n in a.sizes) + " |")
-    print("|---|---|" + "---|" * len(a.sizes))
+    lines = [f"{cores} core(s) allowed, OMP/OPENBLAS/MKL threads = {os.environ['OMP_NUM_THREADS']}, numpy "
+             f"{np.__version__}, core threads {core_threads()}; "
+             f"steps/s of process time, median of {a.repeats} runs of >= {a.seconds:g} s:", "",
+             "| id | single env | " + " | ".join(f"N = {n}" for n in a.sizes) + " |",
+             "|---|---|" + "---:|" * len(a.sizes)]
+    print("\n".join(lines), flush=True)
     for env_id in a.ids:
         single = statistics.median(single_rate(env_id, a.seconds) for _ in range(a.repeats))
         cells = []
         for n in a.sizes:
             rate = statistics.median(batch_rate(env_id, n, a.seconds) for _ in range(a.repeats))
             cells.append(f"{rate:,.0f} ({rate / single:.0f}x)")
-        print(f"| {env_id} | {single:,.0f} | " + " | ".join(cells) + " |", flush=True)
+        lines.append(f"| {env_id} | {single:,.0f} | " + " | ".join(cells) + " |")
+        print(lines[-1], flush=True)
+    if a.markdown is not None:
+        argv_text = " ".join(sys.argv[1:]) if argv is None else " ".join(argv)
+        markdown_block.write(a.markdown, "vector_throughput",
+                             f"Command: `python3 benchmarks/vector_throughput.py {argv_text}`; "
+                             + "\n".join(lines))
     if a.profile:
         for env_id in a.ids:
             where_the_time_goes(env_id)
