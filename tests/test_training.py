@@ -315,6 +315,12 @@ def test_init_from_refuses_another_network_algorithm_or_resume_and_writes_nothin
     with pytest.raises(ValueError, match="a sac agent, not ppo"):
         train("ppo", ENV, n_timesteps=32, out=tmp_path / "j", init_from=shipped, **RUN)
     assert not any((tmp_path / d).exists() for d in ("s", "n", "j"))
+    # a model trained with VecNormalize (the tiny SAC config normalises): its statistics would be lost, refused
+    normed = train("sac", ENV, n_timesteps=60, config=tiny(tmp_path), out=tmp_path / "v", **RUN)
+    for model in (normed, tmp_path / "v" / "best_model.zip"):
+        with pytest.raises(ValueError, match="normalises its observations"):
+            train("sac", ENV, n_timesteps=32, config=tiny(tmp_path), out=tmp_path / "vv", init_from=model, **RUN)
+    assert not (tmp_path / "vv").exists()
 
 
 def test_critic_warmup_holds_the_actor_still_and_is_refused_where_there_is_none(tmp_path):

@@ -107,9 +107,13 @@ def read_init(path: str | Path, algo: str) -> WarmStart:
                              "starting a run from it is not supported")
         state = policy.state_dict()
     elif path.suffix == ".zip":
-        if path.with_suffix(".vecnormalize.pkl").is_file():
-            raise ValueError(f"--init-from {path}: the model normalises its observations ("
-                             f"{path.with_suffix('.vecnormalize.pkl').name}); starting a run from it is not supported")
+        from agents import checkpoint_sidecar
+        from agents.learn.zoo import sidecar
+
+        stats = checkpoint_sidecar(path, "vecnormalize") or sidecar(path, "vecnormalize.pkl")
+        if stats.is_file():
+            raise ValueError(f"--init-from {path}: the model normalises its observations ({stats.name} beside it); "
+                             "starting a run from it is not supported")
         try:
             model = algo_class(algo).load(str(path), device="cpu",
                                           custom_objects={"replay_buffer_class": None, "replay_buffer_kwargs": {}})
