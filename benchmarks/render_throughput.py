@@ -3,6 +3,10 @@ one render of the render-only scene against one render of the FULL simulation sc
 at the scenario's native size, for both robots. Prints a Markdown table.
 
     python3 benchmarks/render_throughput.py [--steps 200] [--native-steps 40] [--robots free panda] [--out FILE]
+                                            [--markdown docs/benchmarks.md]
+
+``--markdown PATH`` also writes the tables between ``<!-- render_throughput:begin -->`` and
+``<!-- render_throughput:end -->`` of PATH (``benchmarks/markdown_block.py``).
 
 Both renders use the same camera, TinyRenderer, ``ER_NO_SEGMENTATION_MASK`` and ``shadow=0``; the full scene is a
 :class:`vs_gym.plants.panda.PandaPlant`'s own client (table, target, obstacles, arm meshes, camera housing) posed
@@ -28,6 +32,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a check
 import vs_gym  # noqa: E402
 from vs_gym.imaging import render_scene as render  # noqa: E402
 from vs_gym.imaging import sim_scene as scene
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import markdown_block  # noqa: E402
 
 #: the clock: process CPU time by default (PyBullet DIRECT renders in this process), so that other work on a shared
 #: machine does not count; ``--clock wall`` for wall-clock time
@@ -142,7 +149,11 @@ def main(argv: list[str] | None = None) -> str:
     ap.add_argument("--envs", nargs="+", default=list(vs_gym.ENV_IDS))
     ap.add_argument("--out", default=None, help="also write the table to this file")
     ap.add_argument("--clock", choices=sorted(CLOCK), default="cpu", help="process CPU time (default) or wall time")
+    ap.add_argument("--markdown", type=Path, default=None, metavar="PATH",
+                    help="also write the tables between the render_throughput markers of PATH")
     args = ap.parse_args(argv)
+    if args.markdown is not None:
+        markdown_block.check(args.markdown, "render_throughput")  # fail before measuring, not after
     global _clock  # noqa: PLW0603
     _clock = CLOCK[args.clock]
     from vs_gym.plants.panda import PandaPlant
@@ -187,6 +198,10 @@ def main(argv: list[str] | None = None) -> str:
     if args.out:
         with open(args.out, "w") as fh:
             fh.write(table + "\n")
+    if args.markdown is not None:
+        given = " ".join(sys.argv[1:]) if argv is None else " ".join(argv)
+        markdown_block.write(args.markdown, "render_throughput",
+                             f"Command: `python3 benchmarks/render_throughput.py {given}`\n\n{table}")
     return table
 
 
