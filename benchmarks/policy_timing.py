@@ -7,7 +7,10 @@ per-step time (the first predict of an episode excluded) and, separately, the fi
 that is the planning). Targets: IBVS < 50 us (``interaction="desired"`` or constant depth), NF < 200 us,
 planning < 2 s.
 
-    python3 benchmarks/policy_timing.py [--repeats 3] [--seed 0] [--policies ibvs pbvs ...]
+    python3 benchmarks/policy_timing.py [--repeats 3] [--seed 0] [--policies ibvs pbvs ...] [--markdown PATH]
+
+``--markdown PATH`` also writes the table between ``<!-- policy_timing:begin -->`` and
+``<!-- policy_timing:end -->`` of PATH (``benchmarks/markdown_block.py``).
 """
 
 from __future__ import annotations
@@ -27,6 +30,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import baselines  # noqa: E402
 import vs_gym  # noqa: E402
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import markdown_block  # noqa: E402
 
 
 @dataclass
@@ -120,7 +126,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--policies", nargs="*", default=None, help="registered names to time (default: all)")
+    ap.add_argument("--markdown", type=Path, default=None, metavar="PATH",
+                    help="also write the table between the policy_timing markers of PATH")
     args = ap.parse_args(argv)
+    if args.markdown is not None:
+        markdown_block.check(args.markdown, "policy_timing")  # fail before measuring, not after
 
     unknown = set(args.policies or []) - set(baselines.POLICIES)
     if unknown:
@@ -155,12 +165,15 @@ def main(argv: list[str] | None = None) -> int:
             env.close()
 
     head = ("policy", "env", "steps", "episode", "median us", "p90 us", "first predict ms", "target", "met")
-    print(f"Policy compute time per control step (free camera, seed {args.seed}, {args.repeats} replays of the "
-          f"recorded episode; the first predict of an episode excluded from the median)\n")
-    print("| " + " | ".join(head) + " |")
-    print("|" + "|".join("---" for _ in head) + "|")
-    for r in rows:
-        print("| " + " | ".join(str(c) for c in r) + " |")
+    lines = [f"Policy compute time per control step (free camera, seed {args.seed}, {args.repeats} replays of the "
+             "recorded episode; the first predict of an episode excluded from the median)", "",
+             "| " + " | ".join(head) + " |", "|" + "|".join("---" for _ in head) + "|"]
+    lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    print("\n".join(lines))
+    if args.markdown is not None:
+        given = " ".join(sys.argv[1:]) if argv is None else " ".join(argv)
+        markdown_block.write(args.markdown, "policy_timing",
+                             f"Command: `python3 benchmarks/policy_timing.py {given}`\n\n" + "\n".join(lines))
     return 0
 
 
