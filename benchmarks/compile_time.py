@@ -52,12 +52,11 @@ def run(cache: str) -> tuple[dict[str, float], float]:
 
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--markdown", type=Path, default=None, metavar="PATH",
-                   help="also write the table between this page's compile_time markers")
+    markdown_block.add_option(p, "compile_time")
     args = p.parse_args(argv)
     if args.markdown is not None:
         markdown_block.check(args.markdown, "compile_time")  # fail before measuring, not after
-    command = "python3 benchmarks/compile_time.py" + (f" --markdown {args.markdown}" if args.markdown else "")
+    command = markdown_block.command(__file__, argv)
     with tempfile.TemporaryDirectory() as cache:
         cold, cold_total = run(cache)
         warm, warm_total = run(cache)

@@ -36,7 +36,6 @@ import argparse
 import importlib.metadata
 import json
 import os
-import shlex
 import statistics
 import subprocess
 import sys
@@ -64,7 +63,6 @@ SIZES = (1, 64, 1024, 4096, 16384)
 QUICK = {"sizes": [1, 64], "seconds": 0.2, "repeats": 1, "warmup": 0.05, "rss_steps": 20}
 DEFAULTS = {"sizes": list(SIZES), "seconds": 2.0, "repeats": 3, "warmup": 0.5, "rss_steps": 200}
 THREAD_VARS = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
-BEGIN, END = markdown_block.markers("core_throughput")
 #: ratio targets to PandaReach-v3
 SINGLE_FREE_TARGET, PANDA_TARGET = 30.0, 5.0
 BATCH_TARGET_N, BATCH_TARGET, BATCH_TARGET_BY_NAME = 4096, 2500.0, {"PointsFace": 5000.0}
@@ -370,8 +368,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
     p.add_argument("--rss-n", type=int, default=BATCH_TARGET_N, help="batch size of the peak-RSS probe")
     p.add_argument("--rss-steps", type=int, default=None, help="steps of the peak-RSS probe (default 200)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--markdown", type=Path, default=None, metavar="PATH",
-                   help=f"write the results between {BEGIN} and {END} of PATH (atomically)")
+    markdown_block.add_option(p, "core_throughput")
     p.add_argument("--quick", action="store_true", help="smoke run: sizes 1 64, 0.2 s windows, 1 repeat")
     args = p.parse_args(argv)
     for k, v in (QUICK if args.quick else DEFAULTS).items():
@@ -385,9 +382,7 @@ def parse_args(argv: list[str] | None) -> argparse.Namespace:
 
 def main(argv: list[str] | None = None) -> int:
     args = parse_args(argv)
-    raw = sys.argv[1:] if argv is None else argv
-    script = sys.argv[0] if argv is None else os.path.relpath(__file__)
-    command = "python3 " + shlex.join([script, *raw])
+    command = markdown_block.command(__file__, argv)
     print(f"# command: {command}")
     for ln in environment_lines(args):
         print(f"# {ln}")

@@ -85,8 +85,7 @@ def run(variant: str, cache: str | None) -> dict:
 
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--markdown", type=Path, default=None, metavar="PATH",
-                   help="also write the table between the kernel_rows markers of PATH")
+    markdown_block.add_option(p, "kernel_rows")
     args = p.parse_args()
     if args.markdown is not None:
         markdown_block.check(args.markdown, "kernel_rows")  # fail before measuring, not after
@@ -103,8 +102,8 @@ def main() -> None:
             lines.append(f"| {env_id} | {k} | {x:.0f} | {y:.0f} | {y / x:.1f}x | {same} |")
     print("\n".join(lines))
     if args.markdown is not None:
-        command = "python3 benchmarks/kernel_rows.py --markdown " + str(args.markdown)
-        markdown_block.write(args.markdown, "kernel_rows", f"Command: `{command}`\n\n" + "\n".join(lines))
+        markdown_block.write(args.markdown, "kernel_rows",
+                             f"Command: `{markdown_block.command(__file__)}`\n\n" + "\n".join(lines))
 
 
 if __name__ == "__main__":

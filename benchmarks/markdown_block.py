@@ -4,12 +4,28 @@ are what the script printed and nothing else on the page changes."""
 
 from __future__ import annotations
 
+import argparse
+import shlex
 import sys
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from agents.atomic import atomic_write  # noqa: E402
+
+
+def add_option(parser: argparse.ArgumentParser, name: str) -> None:
+    """The scripts' ``--markdown PATH`` option (write the results into the block ``name`` of PATH)."""
+    begin, end = markers(name)
+    parser.add_argument("--markdown", type=Path, default=None, metavar="PATH",
+                        help=f"also write the results between {begin} and {end} of PATH (atomically)")
+
+
+def command(script: str, argv: list[str] | None = None) -> str:
+    """The command line that runs ``script`` (a benchmark's ``__file__``) with ``argv`` (default: this process's
+    arguments), as a page quotes it: ``python3 benchmarks/<script> ...``."""
+    raw = sys.argv[1:] if argv is None else argv
+    return "python3 " + shlex.join([f"benchmarks/{Path(script).name}", *raw])
 
 
 def markers(name: str) -> tuple[str, str]:

@@ -126,8 +126,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--policies", nargs="*", default=None, help="registered names to time (default: all)")
-    ap.add_argument("--markdown", type=Path, default=None, metavar="PATH",
-                    help="also write the table between the policy_timing markers of PATH")
+    markdown_block.add_option(ap, "policy_timing")
     args = ap.parse_args(argv)
     if args.markdown is not None:
         markdown_block.check(args.markdown, "policy_timing")  # fail before measuring, not after
@@ -171,9 +170,8 @@ def main(argv: list[str] | None = None) -> int:
     lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
     print("\n".join(lines))
     if args.markdown is not None:
-        given = " ".join(sys.argv[1:]) if argv is None else " ".join(argv)
         markdown_block.write(args.markdown, "policy_timing",
-                             f"Command: `python3 benchmarks/policy_timing.py {given}`\n\n" + "\n".join(lines))
+                             f"Command: `{markdown_block.command(__file__, argv)}`\n\n" + "\n".join(lines))
     return 0
 
 

@@ -149,8 +149,7 @@ def main(argv: list[str] | None = None) -> str:
     ap.add_argument("--envs", nargs="+", default=list(vs_gym.ENV_IDS))
     ap.add_argument("--out", default=None, help="also write the table to this file")
     ap.add_argument("--clock", choices=sorted(CLOCK), default="cpu", help="process CPU time (default) or wall time")
-    ap.add_argument("--markdown", type=Path, default=None, metavar="PATH",
-                    help="also write the tables between the render_throughput markers of PATH")
+    markdown_block.add_option(ap, "render_throughput")
     args = ap.parse_args(argv)
     if args.markdown is not None:
         markdown_block.check(args.markdown, "render_throughput")  # fail before measuring, not after
@@ -199,9 +198,8 @@ def main(argv: list[str] | None = None) -> str:
         with open(args.out, "w") as fh:
             fh.write(table + "\n")
     if args.markdown is not None:
-        given = " ".join(sys.argv[1:]) if argv is None else " ".join(argv)
         markdown_block.write(args.markdown, "render_throughput",
-                             f"Command: `python3 benchmarks/render_throughput.py {given}`\n\n{table}")
+                             f"Command: `{markdown_block.command(__file__, argv)}`\n\n{table}")
     return table
 
 

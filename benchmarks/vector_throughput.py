@@ -118,8 +118,7 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--seconds", type=float, default=1.0)
     p.add_argument("--profile", action="store_true",
                    help="after the table: where a step's time goes at N = 4096, and the start-sampling cost")
-    p.add_argument("--markdown", type=Path, default=None, metavar="PATH",
-                   help="also write the table between the vector_throughput markers of PATH")
+    markdown_block.add_option(p, "vector_throughput")
     a = p.parse_args(argv)
     if a.markdown is not None:
         markdown_block.check(a.markdown, "vector_throughput")  # fail before measuring, not after
@@ -139,10 +138,8 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(f"| {env_id} | {single:,.0f} | " + " | ".join(cells) + " |")
         print(lines[-1], flush=True)
     if a.markdown is not None:
-        argv_text = " ".join(sys.argv[1:]) if argv is None else " ".join(argv)
         markdown_block.write(a.markdown, "vector_throughput",
-                             f"Command: `python3 benchmarks/vector_throughput.py {argv_text}`; "
-                             + "\n".join(lines))
+                             f"Command: `{markdown_block.command(__file__, argv)}`\n\n" + "\n".join(lines))
     if a.profile:
         for env_id in a.ids:
             where_the_time_goes(env_id)

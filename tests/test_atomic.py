@@ -75,3 +75,6 @@ def test_a_benchmark_block_replaces_only_its_own_markers(tmp_path: Path) -> None
     with pytest.raises(ValueError, match="found 2 begin"):
         markdown_block.check(twice, "x")
     assert twice.read_text().count("x:begin") == 2
+    # the command a page quotes: the script under benchmarks/, its arguments shell-quoted
+    assert markdown_block.command("/any/where/benchmarks/x.py", ["--markdown", "docs/b.md", "--ids", "a b"]) == \
+        "python3 benchmarks/x.py --markdown docs/b.md --ids 'a b'"
