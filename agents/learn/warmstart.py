@@ -66,7 +66,6 @@ class WarmStart:
     """The weights of a trained agent (``state``: name -> tensor), where they came from, and their SHA-256."""
 
     path: Path
-    algo: str
     sha256: str
     state: dict[str, Any]
 
@@ -123,7 +122,7 @@ def read_init(path: str | Path, algo: str) -> WarmStart:
     else:
         raise ValueError(f"--init-from {path}: expected an agent .json or an SB3 .zip")
     digest = hashlib.sha256(path.read_bytes()).hexdigest()
-    return WarmStart(path, algo, digest, {k: v.detach().clone() for k, v in state.items()})
+    return WarmStart(path, digest, {k: v.detach().clone() for k, v in state.items()})
 
 
 __all__ = ["ACTOR_CRITIC", "KEPT_FROM_CONFIG", "WarmStart", "check_critic_warmup", "critic_warmup_callback",
