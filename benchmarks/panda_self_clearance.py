@@ -21,6 +21,8 @@ import pybullet as p
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
 
+import markdown_block  # noqa: E402
+
 import baselines  # noqa: E402
 import vs_gym  # noqa: E402
 
@@ -53,7 +55,10 @@ def self_distances(plant: object, pairs: list[tuple[int, int]]) -> dict[tuple, f
 def main(argv: list[str] | None = None) -> str:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--episodes", type=int, default=5, help="episodes per env and policy")
+    markdown_block.add_option(ap, "panda_self_clearance")
     args = ap.parse_args(argv)
+    if args.markdown is not None:
+        markdown_block.check(args.markdown, "panda_self_clearance")  # fail before measuring, not after
     pairs = link_pairs()
     worst: dict[tuple, float] = {}
     steps = checked = contacts = 0
@@ -85,6 +90,9 @@ def main(argv: list[str] | None = None) -> str:
         lines.append(f"| {k[0]} - {k[1]} | {1e3 * v:.1f} |")
     table = "\n".join(lines)
     print(table)
+    if args.markdown is not None:
+        command = markdown_block.command(__file__, argv)
+        markdown_block.write(args.markdown, "panda_self_clearance", f"Command: `{command}`\n\n{table}")
     return table
 
 

@@ -18,10 +18,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))  # run from a checkout without installing
 
+import markdown_block  # noqa: E402
+
 import baselines  # noqa: E402
 import vs_gym  # noqa: E402
 from agents.bench.episodes import run_episode  # noqa: E402
-from agents.bench.metrics import summarize  # noqa: E402
+from agents.bench.metrics import OUTCOMES, summarize  # noqa: E402
 from agents.bench.suites import make_suite, make_suite_env, suite_starts  # noqa: E402
 from baselines.ibvs import depth_model, interaction_from  # noqa: E402
 
@@ -37,19 +39,24 @@ def run(env_id: str, robot: str, source: str, episodes: int, seed: int, **ibvs_k
 
 
 def _row(env_id: str, robot: str, source: str, extra: str, s: dict[str, Any]) -> str:
-    fails = ", ".join(f"{k[:-4]} {v:.0f} %" for k, v in s.items() if k.endswith("_pct") and k != "success_pct" and v)
-    return (f"| {env_id.split('/')[1]} | {robot} | {source}{extra} | {s['success_pct']:.0f} | {fails or '-'} | "
-            f"{s['median_final_error_px']:.2f} |")
+    fails = ", ".join(f"{k} {s[f'{k}_pct']:.0f} %" for k in OUTCOMES if k != "success" and s[f"{k}_pct"])
+    return (f"| {env_id.split('/')[1]} | {robot} | {source}{extra} | {s['success_pct']:.0f} | "
+            f"{s['precise_success_pct']:.0f} | {fails or '-'} | {s['median_final_error_px']:.2f} |")
 
 
 def main(argv: list[str] | None = None) -> str:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--episodes", type=int, default=20)
     ap.add_argument("--seed", type=int, default=1000)
+    markdown_block.add_option(ap, "rendered_ibvs")
     args = ap.parse_args(argv)
+    if args.markdown is not None:
+        markdown_block.check(args.markdown, "rendered_ibvs")  # fail before measuring, not after
     n, seed = args.episodes, args.seed
-    lines = [f"IBVS (interaction=mean, goal depth), {n} starts from seed {seed}", "",
-             "| env | robot | features | success % | failures | median final error px |", "|---|---|---|---:|---|---:|"]
+    lines = [f"IBVS as `baselines.make('ibvs', env)` builds it (interaction mean, goal depth, the tuned gain and "
+             f"settle schedule of baselines/configs/ibvs.yaml), {n} starts from seed {seed}, success v2", "",
+             "| env | robot | features | success % | precise % | failures | median final error px |",
+             "|---|---|---|---:|---:|---|---:|"]
     for env_id in vs_gym.ENV_IDS:
         for robot in ("free", "panda"):
             for source in ("analytic", "rendered"):
@@ -66,6 +73,9 @@ def main(argv: list[str] | None = None) -> str:
     lines += ["", f"CirclePoint goal interaction matrix L(s*, Z*): singular values {np.array2string(sv, precision=3)}"]
     table = "\n".join(lines)
     print(table)
+    if args.markdown is not None:
+        command = markdown_block.command(__file__, argv)
+        markdown_block.write(args.markdown, "rendered_ibvs", f"Command: `{command}`\n\n{table}")
     return table
 
 

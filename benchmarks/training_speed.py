@@ -23,6 +23,8 @@ collecting (env step + policy + buffer insert), replay sampling (HER relabelling
 (2) training for ``--budget`` seconds of wall clock (evaluation excluded), with the deterministic policy's v1
 success rate on ``--episodes`` validation starts every ``--eval-every`` seconds, stopping at ``--target``. The two
 settings run side by side, one process (one core) each, unless ``--serial``: run it on an otherwise idle machine.
+``--markdown PATH`` also writes the tables between ``<!-- training_speed:begin -->`` and ``<!-- training_speed:end
+-->`` of PATH (``benchmarks/markdown_block.py``), with the command, the machine and the target's verdict.
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import gymnasium as gym  # noqa: E402
+import markdown_block  # noqa: E402
 
 ENV = "vs_gym/PointsFace-v2"
 #: the speed settings of the entry shipped before this round (one env, one gradient step per env step, [128, 128])
@@ -155,7 +158,10 @@ def main(argv: list[str] | None = None) -> int:
                    "setting, side by side, one core each; needs >= 2 idle cores)")
     p.add_argument("--settings", nargs="+", choices=("old", "new", "fast"), default=["old", "new", "fast"],
                    help="the settings to run (each in its own process, side by side unless --serial)")
+    markdown_block.add_option(p, "training_speed")
     a = p.parse_args(argv)
+    if a.markdown is not None:
+        markdown_block.check(a.markdown, "training_speed")  # fail before measuring, not after
     names = list(dict.fromkeys(a.settings))
     if a.serial:
         results = [measure(n, a) for n in names]
@@ -166,24 +172,50 @@ def main(argv: list[str] | None = None) -> int:
             results = pool.starmap(measure, [(n, a) for n in names])
     prof = {n: r[0] for n, r in zip(names, results)}
     runs = {n: r[1] for n, r in zip(names, results) if r[1] is not None}
-    print("\n| setting | env steps/s | s per 1000 steps: collect | replay sampling | gradient | total |")
-    print("|---|---:|---:|---:|---:|---:|")
+    lines = tables(prof, runs, a)
+    print("\n" + "\n".join(lines))
+    if a.markdown is not None:
+        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+        how = "one after the other" if a.serial else "side by side, one process each"
+        markdown_block.write(a.markdown, "training_speed",
+                             f"Command: `OMP_NUM_THREADS=1 {markdown_block.command(__file__, argv)}` ({cores} core(s) "
+                             f"allowed, torch on one thread per setting, {how}; one run, seed 0)\n\n"
+                             + "\n".join(lines))
+    return 0
+
+
+def tables(prof: dict[str, dict], runs: dict[str, dict], a: argparse.Namespace) -> list[str]:
+    """The profile table, the runs to ``--target`` and the verdict on the target: a setting with >= 2x the shipped
+    entry's env steps/s that reaches ``--target`` no later than it."""
+    lines = ["| setting | env steps/s | s per 1000 steps: collect | replay sampling | gradient | total |",
+             "|---|---:|---:|---:|---:|---:|"]
     for name, r in prof.items():
-        print(f"| {name} | {r['steps_per_s']:.0f} | {r['collect']:.2f} | {r['sample']:.2f} | {r['gradient']:.2f} | "
-              f"{r['total']:.2f} |")
+        lines.append(f"| {name} | {r['steps_per_s']:.0f} | {r['collect']:.2f} | {r['sample']:.2f} | "
+                     f"{r['gradient']:.2f} | {r['total']:.2f} |")
+    lines.append("")
     for x, y in (("new", "old"), ("fast", "new")):
         if x in prof and y in prof:
-            print(f"\nspeed ratio {x}/{y}: {prof[x]['steps_per_s'] / prof[y]['steps_per_s']:.2f}x")
+            lines.append(f"Env steps/s {x} / {y}: {prof[x]['steps_per_s'] / prof[y]['steps_per_s']:.2f}x.")
     if runs:
-        print(f"\n| setting | time to {a.target:.0%} validation success ({a.episodes} starts) | env steps to it | "
-              "last evaluation |")
-        print("|---|---:|---:|---|")
+        head = (f"| setting | time to {a.target:.0%} validation success ({a.episodes} starts) | env steps to it | "
+                f"last evaluation | validation every {a.eval_every:.0f} s |")
+        lines += ["", head, "|---|---:|---:|---|---|"]
         for name, r in runs.items():
             t, s, rate = r["log"][-1]
             reach = f"{r['reached'][0]:.0f} s | {r['reached'][1]:,}" if r["reached"] else \
                 f"not reached in {a.budget:.0f} s | -"
-            print(f"| {name} | {reach} | {rate:.0%} at {s:,} steps, {t:.0f} s |")
-    return 0
+            curve = ", ".join(f"{x[2]:.0%}" for x in r["log"])
+            lines.append(f"| {name} | {reach} | {rate:.0%} at {s:,} steps, {t:.0f} s | {curve} |")
+    if "new" in prof and "fast" in prof and "new" in runs and "fast" in runs:
+        ratio = prof["fast"]["steps_per_s"] / prof["new"]["steps_per_s"]
+        new, fast = runs["new"]["reached"], runs["fast"]["reached"]
+        in_time = fast is not None and (new is None or fast[0] <= new[0])
+        verdict = "met" if ratio >= 2 and in_time else "not met"
+        lines += ["", f"Target (a setting with >= 2x the shipped entry's env steps/s and a time to {a.target:.0%} no "
+                  f"worse): {verdict} by `fast` ({ratio:.2f}x env steps/s; time to {a.target:.0%} "
+                  f"{f'{fast[0]:.0f} s' if fast else 'not reached'} against "
+                  f"{f'{new[0]:.0f} s' if new else 'not reached'})."]
+    return lines
 
 
 if __name__ == "__main__":

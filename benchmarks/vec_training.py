@@ -15,6 +15,9 @@ and action map) on the native batch under several rollout and update settings (e
 epochs, torch threads), to find what buys env steps/s without losing sample efficiency::
 
     OMP_NUM_THREADS=1 python3 benchmarks/vec_training.py --part settings --budget 300 --target 0.9
+
+``--markdown PATH`` also writes the table between ``<!-- vec_training_kinds:begin -->`` / ``:end -->`` (or
+``vec_training_settings``) of PATH (``benchmarks/markdown_block.py``), with the command and the machine.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import gymnasium as gym  # noqa: E402
+import markdown_block  # noqa: E402
 import numpy as np  # noqa: E402
 
 ENV = "vs_gym/PointsFace-v2"
@@ -42,6 +46,8 @@ SETTINGS = (("shipped: 64 envs x 64 steps, minibatch 512, 5 epochs", 64, 64, 512
             ("4096 x 4, minibatch 8192, 2 epochs", 4096, 4, 8192, 2, 1),
             ("4096 x 4, minibatch 8192, 2 epochs, 2 threads", 4096, 4, 8192, 2, 2))
 PRECISE = Path(__file__).resolve().parents[1] / "agents" / "configs" / "ppo-precise.yaml"
+#: the env-steps/s target of PPO on the native batch (collection and updates included), docs/benchmarks.md
+PPO_TARGET = 50_000
 
 
 def make_venv(kind: str, n: int, wrappers: list, seed: int = 0):  # noqa: ANN201 - an SB3 VecEnv
@@ -127,32 +133,70 @@ def run_setting(label: str, n: int, n_steps: int, batch: int, epochs: int, threa
     return {"label": label, "train_rate": steps / t, "steps": steps, "t": t, "success": rate, "reached": reached}
 
 
+def machine() -> str:
+    """The cores this process may use and torch's thread setting, as the tables quote them."""
+    import torch
+
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    return f"{cores} core(s) allowed, OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS')}, torch {torch.__version__}"
+
+
+def settings_table(rows: list[dict], a: argparse.Namespace) -> list[str]:
+    """The ``--part settings`` table and what it says of the env-steps/s target and the time to ``--target``."""
+    lines = [f"| PPO setting (native batch, PointsFace free, ppo-precise.yaml) | env steps/s (collection + updates) | "
+             f"steps in {a.budget:.0f} s | success ({a.episodes} episodes) | time to {a.target:.0%} |",
+             "|---|---:|---:|---:|---|"]
+    for r in rows:
+        reach = f"{r['reached'][0]:.0f} s ({r['reached'][1]:,} steps)" if r["reached"] else "not reached"
+        lines.append(f"| {r['label']} | {r['train_rate']:,.0f} | {r['steps']:,} | {r['success']:.0%} | {reach} |")
+    fast = [r for r in rows if r["train_rate"] >= PPO_TARGET]
+    reached = [r for r in rows if r["reached"]]
+    first = min((r["reached"][0] for r in reached), default=None)
+    firsts = ", ".join(repr(r["label"]) for r in reached if r["reached"][0] == first)
+    lines.append("")
+    lines.append(f"Target >= {PPO_TARGET:,} env steps/s (collection and updates): "
+                 + (f"met by {', '.join(repr(r['label']) for r in fast)}" if fast else "not met by any setting")
+                 + f". First to {a.target:.0%}: " + (f"{first:.0f} s, {firsts}" if reached else "none") + ".")
+    for r in fast:
+        lines.append(f"{r['label']!r}: {r['train_rate'] / rows[0]['train_rate']:.2f}x the shipped setting's env "
+                     f"steps/s; time to {a.target:.0%}: "
+                     + (f"{r['reached'][0]:.0f} s" if r["reached"] else f"not reached in {a.budget:.0f} s")
+                     + (f" (shipped: {rows[0]['reached'][0]:.0f} s)" if rows[0]["reached"] else "") + ".")
+    return lines
+
+
+def kinds_table(rows: list[dict], a: argparse.Namespace) -> list[str]:
+    """The ``--part kinds`` table."""
+    lines = [f"| vector env | env steps/s (random actions) | PPO env steps/s | steps in {a.budget:.0f} s | "
+             f"success ({a.episodes} episodes) | time to {a.target:.0%} |", "|---|---:|---:|---:|---:|---|"]
+    for r in rows:
+        reach = f"{r['reached'][0]:.0f} s ({r['reached'][1]:,} steps)" if r["reached"] else "not reached"
+        lines.append(f"| {r['kind']} x {r['n']} | {r['raw']:,.0f} | {r['train_rate']:,.0f} | {r['steps']:,} | "
+                     f"{r['success']:.0%} | {reach} |")
+    return lines
+
+
 def main(argv: list[str] | None = None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--part", choices=("kinds", "settings"), default="kinds",
                    help="kinds: native / subproc / dummy vector envs; settings: rollout and update settings")
     p.add_argument("--budget", type=float, default=120.0, help="training wall-clock per setup (s)")
-    p.add_argument("--eval-every", type=float, default=30.0)
-    p.add_argument("--episodes", type=int, default=10)
+    p.add_argument("--eval-every", type=float, default=30.0, help="seconds of training between evaluations")
+    p.add_argument("--episodes", type=int, default=10, help="validation starts per evaluation")
     p.add_argument("--target", type=float, default=0.8, help="stop at this validation success rate")
+    markdown_block.add_option(p, "vec_training_<part>")
     a = p.parse_args(argv)
+    block = f"vec_training_{a.part}"
+    if a.markdown is not None:
+        markdown_block.check(a.markdown, block)  # fail before measuring, not after
     if a.part == "settings":
-        rows = [run_setting(*cfg, a) for cfg in SETTINGS]
-        print(f"\n| PPO setting (native batch, PointsFace free, ppo-precise.yaml) | env steps/s (collection + "
-              f"updates) | steps in {a.budget:.0f} s | success ({a.episodes} episodes) | time to {a.target:.0%} |")
-        print("|---|---|---|---|---|")
-        for r in rows:
-            reach = f"{r['reached'][0]:.0f} s ({r['reached'][1]:,} steps)" if r["reached"] else "not reached"
-            print(f"| {r['label']} | {r['train_rate']:,.0f} | {r['steps']:,} | {r['success']:.0%} | {reach} |")
-        return 0
-    rows = [run(kind, n, a) for kind, n in SETUPS]
-    print(f"\n| vector env | env steps/s (random actions) | PPO env steps/s | steps in {a.budget:.0f} s | "
-          f"success ({a.episodes} episodes) | time to {a.target:.0%} |")
-    print("|---|---|---|---|---|---|")
-    for r in rows:
-        reach = f"{r['reached'][0]:.0f} s ({r['reached'][1]:,} steps)" if r["reached"] else "not reached"
-        print(f"| {r['kind']} x {r['n']} | {r['raw']:,.0f} | {r['train_rate']:,.0f} | {r['steps']:,} | "
-              f"{r['success']:.0%} | {reach} |")
+        lines = settings_table([run_setting(*cfg, a) for cfg in SETTINGS], a)
+    else:
+        lines = kinds_table([run(kind, n, a) for kind, n in SETUPS], a)
+    print("\n" + "\n".join(lines))
+    if a.markdown is not None:
+        markdown_block.write(a.markdown, block, f"Command: `OMP_NUM_THREADS=1 {markdown_block.command(__file__, argv)}`"
+                             f" ({machine()}; one run, seed 0)\n\n" + "\n".join(lines))
     return 0
 
 

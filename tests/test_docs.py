@@ -335,3 +335,22 @@ def test_quoted_leaderboard_figures_match_the_page() -> None:
                 f"{page.name}: {value} quoted for {suite} / {policy} / {column}; the leaderboard says {cell[column]}"
             quoted += 1
     assert quoted >= 10
+
+
+def test_every_benchmarks_page_block_is_written_by_its_script() -> None:
+    """docs/benchmarks.md's measured tables are the scripts' own: every ``<!-- NAME:begin -->`` block is named after a
+    ``benchmarks/`` script (``NAME`` or ``NAME_PART``) that writes it with ``markdown_block``, and a filled block
+    quotes that script's command; no dated measurement sits outside a block."""
+    page = (DOCS / "benchmarks.md").read_text()
+    names = re.findall(r"^<!-- ([\w-]+):begin -->$", page, flags=re.M)
+    assert names, "docs/benchmarks.md has no generated block"
+    for name in names:
+        body = page.split(f"<!-- {name}:begin -->", 1)[1].split(f"<!-- {name}:end -->", 1)[0].strip()
+        stems = [s for s in (name, name.rsplit("_", 1)[0]) if (ROOT / "benchmarks" / f"{s}.py").is_file()]
+        assert stems, f"block {name!r}: no benchmarks/{name}.py writes it"
+        assert "markdown_block" in (ROOT / "benchmarks" / f"{stems[0]}.py").read_text(), name
+        if body:
+            assert re.search(rf"^Command: `(\w+=\S+ )*python3 benchmarks/{stems[0]}\.py", body, flags=re.M), \
+                f"block {name!r} does not quote its script's command"
+    outside = re.sub(r"<!-- ([\w-]+):begin -->.*?<!-- \1:end -->", "", page, flags=re.S)
+    assert not re.search(r"\b20\d\d-\d\d-\d\d\b", outside), "a dated measurement outside the scripts' blocks"

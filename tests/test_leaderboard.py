@@ -60,6 +60,8 @@ def test_leaderboard_writes_page_figures_json_and_prints_the_page(board_run, cap
     assert re.search(r"on \d{4}-\d\d-\d\d \d\d:\d\d UTC", page) and "Machine: " in page
     assert "### easy" in page and "#### pointsface-free-easy" in page and "#### circlepoint-free-easy" in page
     assert "wall clock" in page
+    # the command's own wall clock and how its episodes ran, not only the per-suite figures
+    assert re.search(r"The command above: \d+ min \d+ s of wall clock in all \(backend: local\)", page)
     for title, _, _ in COLUMNS:
         assert title in page
     # planned IBVS handles circles, not points; td3 is shipped for PointsFace only: both listed as not run

@@ -74,6 +74,8 @@ class Board:
     machine: str
     episodes: int | None = None
     curves: Path | None = None  # the learning-curve CSV (agents.learn.curves), None: no such section
+    wall_s: float = 0.0  # the command's wall clock, from its first episode to the page
+    backend: str = "local"  # how the episodes ran ("local", "ray, 2 workers")
 
     @property
     def figures_dir(self) -> Path:
@@ -261,6 +263,7 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
     chosen = [with_episodes(s, min(episodes, s.episodes)) if episodes is not None else s for s in chosen]
     command = canonical_command(suites, policies, episodes, out, None if json_path is None else Path(json_path),
                                 readme, curves_path)
+    t_start = time.perf_counter()
     partial = None
     if backend is None or backend.name == "local":
         runs = [run_suite(s, specs, log) for s in chosen]
@@ -280,7 +283,8 @@ def leaderboard(suites: list[str] | None = None, policies: list[str] | None = No
             r.results.append(res)
             r.wall_s += sec
     board = Board(runs=runs, out=out, command=command, date=_dt.datetime.now(_dt.timezone.utc).strftime(
-        "%Y-%m-%d %H:%M UTC"), machine=machine_info(), episodes=episodes, curves=curves_path)
+        "%Y-%m-%d %H:%M UTC"), machine=machine_info(), episodes=episodes, curves=curves_path,
+        wall_s=time.perf_counter() - t_start, backend=_backend_words(backend))
     if board.figures_dir.is_dir():  # this command owns the folder: no figure of an earlier run stays behind
         for stale in board.figures_dir.glob("*.png"):
             stale.unlink()
@@ -533,9 +537,22 @@ def _learning_curves(board: Board) -> str | None:
     return None if text is None else "## Learning curves\n\n" + text
 
 
+def _backend_words(backend: Any) -> str:
+    """``local``, or ``ray, N workers`` (``Ray's CPUs`` when unset), with the cluster address where one was given."""
+    if backend is None or backend.name == "local":
+        return "local"
+    workers = "Ray's CPUs" if backend.workers is None else f"{backend.workers} worker{'s' * (backend.workers != 1)}"
+    return f"{backend.name}, {workers}" + (f", cluster {backend.address}" if backend.address else "")
+
+
 @register_section("wall-clock", order=90)
 def _wall_clock(board: Board) -> str:
-    lines = ["## Wall clock", "", "| suite | policies | episodes | wall clock s |", "|---|---:|---:|---:|"]
+    m, sec = divmod(round(board.wall_s), 60)
+    lines = ["## Wall clock", "",
+             f"The command above: {m} min {sec} s of wall clock in all (backend: {board.backend}). "
+             "A suite's figure is its own run " + ("(its applicability check plus its tasks' seconds, summed over "
+                                                  "the workers)" if board.backend != "local" else "(wall clock)")
+             + ".", "", "| suite | policies | episodes | wall clock s |", "|---|---:|---:|---:|"]
     for r in board.runs:
         lines.append(f"| {r.suite.name} | {len(r.results)} | {r.suite.episodes} | {r.wall_s:.1f} |")
     return "\n".join(lines)
