@@ -48,6 +48,7 @@ class BasePolicy(ABC):
         self.settle_px = None if settle_px is None else float(settle_px)
         self.settle_scale = float(settle_scale)
         self._info: dict[str, Any] | None = None
+        self._goal_keypoints: tuple[bytes, Array] | None = None  # (desired_goal's bytes, its key points)
 
     @property
     def memoryless(self) -> bool:
@@ -126,8 +127,12 @@ class BasePolicy(ABC):
         """The largest key-point distance (pixels, through ``model.camera``) between ``obs["achieved_goal"]`` and
         ``obs["desired_goal"]``: the success test's error (docs/conventions.md, 'Key points') as the controller
         measures it."""
-        m = self.model
-        return float(m.target.features.error_px(obs["achieved_goal"], obs["desired_goal"], m.camera))
+        m, desired = self.model, obs["desired_goal"]
+        features = m.target.features
+        key = desired.tobytes()
+        if self._goal_keypoints is None or self._goal_keypoints[0] != key:  # the goal's key points, once per goal
+            self._goal_keypoints = (key, features.keypoints(desired))
+        return float(features.error_px_to(obs["achieved_goal"], self._goal_keypoints[1], m.camera))
 
     def scheduled(self, twist: Array, obs: dict[str, Array]) -> Array:
         """The settle gain schedule (docs/conventions.md, 'Settle gain schedule'): ``twist * settle_scale`` where
@@ -138,7 +143,7 @@ class BasePolicy(ABC):
 
     def action_of(self, twist: Array) -> Array:
         """The env action of a camera twist (saturated at the speed limits; a malformed twist is a stop)."""
-        xi = np.asarray(twist, dtype=float)
-        if xi.shape != (6,) or not np.all(np.isfinite(xi)):
-            xi = np.zeros(6)
-        return self.unwrapped.twist_to_action(xi).astype(np.float32)
+        try:
+            return self.unwrapped.twist_to_action(twist).astype(np.float32)
+        except (TypeError, ValueError):  # not 6 finite numbers: a stop
+            return np.zeros(6, dtype=np.float32)

@@ -232,6 +232,8 @@ def test_settle_schedule_scales_the_twist_under_its_threshold_only(env_id: str) 
         g, a = (np.asarray(obs[k], dtype=float) for k in ("desired_goal", "achieved_goal"))
         near = {**obs, "achieved_goal": g + 1e-3 * (a - g)}  # a thousandth of the way from the goal
         assert p.image_error_px(near) < 3.0
+        moved = {**obs, "desired_goal": a}  # another goal: the cached goal key points are not reused
+        assert p.image_error_px(moved) == 0.0 and p.image_error_px(obs) > 3.0
         assert np.allclose(p.scheduled(xi, near), 0.1 * xi)
         assert np.allclose(p.predict(near)[0], p.action_of(0.1 * p.twist(near)))  # predict applies it
         off = baselines.policy_class("ibvs")(env, gain=2.0)  # the class default, without the shipped gains

@@ -166,6 +166,15 @@ def test_twist_action_round_trip_and_saturation() -> None:
     big = env.twist_to_action(np.array([10.0, 0.0, 0.0, 0.0, 0.0, 5.0]))
     assert np.max(np.abs(big)) == pytest.approx(1.0)
     assert big[5] / big[0] == pytest.approx((5.0 / 1.0) / (10.0 / 0.2))  # direction kept
+    # the array expression it implements, bit for bit, on random twists inside and beyond the limits
+    lim, rng = env.model.speed_limits, np.random.default_rng(3)
+    for xi in rng.normal(0.0, 1.0, (300, 6)) * rng.choice([1e-3, 0.1, 1.0, 10.0, 1e300], (300, 1)):
+        ref = xi / lim
+        peak = np.max(np.abs(ref))
+        np.testing.assert_array_equal(env.twist_to_action(xi), ref / peak if peak > 1.0 else ref)
+    for bad in ([0.0] * 5, [np.nan, 0, 0, 0, 0, 0], [0, 0, np.inf, 0, 0, 0], "abcdef"):
+        with pytest.raises(ValueError, match="twist must be 6 finite numbers"):
+            env.twist_to_action(bad)
 
 
 def test_initial_and_goal_pose_options() -> None:

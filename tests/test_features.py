@@ -140,6 +140,24 @@ def test_ellipse_keypoints_lie_on_the_ellipse_at_its_extremes(cTo: np.ndarray) -
     assert np.allclose(kp[5], xy[0], atol=1e-12)  # the marker is the first contour point
 
 
+@pytest.mark.parametrize("kind", sorted(FEATURES))
+def test_one_vector_keypoints_and_error_are_the_batched_ones_bit_for_bit(kind: str) -> None:
+    """A kind's fast path for one feature vector (what a controller's settle schedule calls every step) gives the
+    bits of its batched path, and ``error_px_to`` with the goal's key points those of ``error_px``."""
+    from vs_gym.camera import Camera
+
+    f, rng = FEATURES[kind], np.random.default_rng(7)
+    cam = Camera(600.0, 610.0, 320.0, 240.0, 640, 480)
+    goal = f.project(np.array([[1.0, 0, 0, 0.01], [0, 1.0, 0, -0.02], [0, 0, 1.0, 0.4], [0, 0, 0, 1.0]]))
+    for _ in range(200):
+        s = goal + rng.normal(0.0, 0.02, goal.shape) * (rng.random() < 0.9)
+        if kind != "points":
+            s[rng.integers(len(s))] *= rng.choice([0.0, 1.0, -1.0])  # degenerate moments / zero coordinates too
+        one, batched = f.keypoints(s), f.keypoints(s[None])[0]
+        np.testing.assert_array_equal(one, batched)
+        assert f.error_px_to(s, f.keypoints(goal), cam) == f.error_px(s[None], goal[None], cam)[0]
+
+
 def test_point_projection_and_depth() -> None:
     f = FEATURES["points"]
     cTo = np.eye(4)

@@ -160,6 +160,7 @@ class VisualServoEnv(gym.Env):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(n_act,), dtype=np.float32)
 
         self._limits = self.model.speed_limits
+        self._limits_list = [float(x) for x in self._limits]
         self._feat_scale, self._feat_offset = self.features.pixel_affine(self.camera)
         self._noise_std = self.features.pixel_noise_std(self.camera, self.feature_noise_px)
         self._custom_goal = False
@@ -227,12 +228,17 @@ class VisualServoEnv(gym.Env):
 
     def twist_to_action(self, twist: Any) -> Array:
         """Normalised action of a camera twist, saturated by the speed limits with its direction kept."""
-        xi = np.asarray(twist, dtype=float)
-        if xi.shape != (6,) or not np.all(np.isfinite(xi)):
+        try:
+            xi = np.asarray(twist, dtype=float)
+        except (TypeError, ValueError):
+            xi = None
+        values = xi.tolist() if xi is not None and xi.shape == (6,) else None
+        if values is None or not all(map(math.isfinite, values)):
             raise ValueError(f"twist must be 6 finite numbers (v, w), got {twist!r}")
-        a = xi / self._limits
-        peak = float(np.max(np.abs(a)))
-        return a / peak if peak > 1.0 else a
+        # Python floats: the same IEEE divisions as the array expression, without numpy's per-call cost
+        a = [v / lim for v, lim in zip(values, self._limits_list)]
+        peak = max(abs(x) for x in a)
+        return np.array([x / peak for x in a] if peak > 1.0 else a)
 
     def _validate_action(self, action: Any, n: int | None = None) -> Array:
         n = self.action_space.shape[0] if n is None else n

@@ -43,8 +43,12 @@ class FeatureSet(ABC):
         """Largest pixel distance between corresponding key points of two feature vectors through ``camera``'s
         focal lengths (docs/conventions.md, 'Key points and the pixel error'); vectorised over leading axes, with
         the operations of the task core's :func:`vs_gym.core.outcome.error_row` (so the two agree bit for bit)."""
-        d = (self.keypoints(np.asarray(achieved, dtype=float)) - self.keypoints(np.asarray(desired, dtype=float))) \
-            * np.array([camera.fx, camera.fy])
+        return self.error_px_to(achieved, self.keypoints(np.asarray(desired, dtype=float)), camera)
+
+    def error_px_to(self, achieved: ArrayLike, desired_keypoints: Array, camera: Camera) -> Array:
+        """:meth:`error_px` with the desired features' :meth:`keypoints` given (a controller computes them once per
+        goal); the same operations, so the same bits."""
+        d = (self.keypoints(np.asarray(achieved, dtype=float)) - desired_keypoints) * np.array([camera.fx, camera.fy])
         d *= d
         return np.sqrt(np.max(d[..., 0] + d[..., 1], axis=-1))
 
