@@ -5,7 +5,8 @@
 Per (env, robot, algo, tier) among the runs: the run whose shipped checkpoint has the best validation success
 (``eval/curve.csv``; ties: higher mean return) is shipped with ``agents.learn.zoo.ship_agent`` (safe format: JSON +
 safetensors, its action map recorded; ``<algo>-<tier>.json`` for a run on the hard, occluded or robust tier): its
-``best_model.zip`` by default (the evaluation with the best mean return on the validation starts, never a suite),
+``best_model.zip`` by default (the evaluation with the best mean return on the validation starts, an imitation
+run's iteration with the best validation success: ``agents.learn.curves.best_row``; never a suite),
 or ``--checkpoint final``. ``tests/data/zoo_<env>_<robot>_<algo>[-<tier>].npz`` then records observations of a
 few validation episodes in the run's own env kwargs (the tier's scenario, ``obstacle_obs``) and the zip's
 deterministic actions on them, which ``tests/test_zoo.py`` compares with the shipped agent. Every run given is
@@ -74,9 +75,8 @@ def main(argv: list[str] | None = None) -> int:
         cfg = yaml.safe_load((d / "config.yaml").read_text())
         rows = curves.run_rows(d)
         all_rows += rows
-        # the evaluation of the checkpoint shipped: best_model.zip is the first with the best mean return
-        best = max(rows, key=lambda r: r["mean_return"]) if a.checkpoint == "best" else \
-            max(rows, key=lambda r: r["timesteps"])
+        # the evaluation of the checkpoint shipped (best_model.zip: the run's own rule, curves.best_row)
+        best = curves.best_row(d, rows) if a.checkpoint == "best" else max(rows, key=lambda r: r["timesteps"])
         key = (cfg["env_id"], cfg["env_kwargs"].get("robot", "free"), cfg["algo"], str(cfg.get("tier") or "easy"))
         groups.setdefault(key, []).append((best["success_rate"], best["mean_return"], d))
     if not a.no_curves:

@@ -33,6 +33,21 @@ def row(seed: int, t: int, s: float, algo: str = "sac") -> dict:
             "run": f"r{seed}"}
 
 
+def test_best_row_is_the_checkpoint_each_kind_of_run_saves_as_best_model(tmp_path):
+    """``best_model.zip`` is SB3's first evaluation with the best mean return for a training run, and the first
+    iteration with the best validation success for an imitation run: ``best_row`` follows the run's own rule (one
+    rule for both would ship and report the wrong checkpoint's success)."""
+    rows = [{**row(0, 100 * k, s), "mean_return": r} for k, (s, r) in
+            enumerate([(0.04, -15.0), (0.84, -22.0), (0.84, -20.0), (0.32, -42.0)])]
+    for kind, cfg, want in (("train", {"algo": "ppo"}, 0), ("imitate", {"algo": "ppo", "imitation": {}}, 100)):
+        run = tmp_path / kind
+        run.mkdir()
+        (run / "config.yaml").write_text(yaml.safe_dump(cfg))
+        assert curves.best_row(run, rows)["timesteps"] == want, kind
+    with pytest.raises(ValueError, match="no evaluation rows"):
+        curves.best_row(tmp_path / "train", [])
+
+
 # ---------------------------------------------------------------------------------------------- statistics
 def test_iqm_and_its_stratified_bootstrap_interval():
     rows = [row(s, 100, v) for s, v in enumerate([0.0, 0.4, 0.6, 1.0])] + [row(s, 50, 0.0) for s in range(4)]

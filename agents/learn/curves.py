@@ -97,6 +97,19 @@ def write_csv(rows: Iterable[dict[str, Any]], path: str | Path) -> Path:
     return atomic_write(path, to_csv(rows))
 
 
+def best_row(run_dir: str | Path, rows: list[dict[str, Any]] | None = None) -> dict[str, Any]:
+    """The evaluation row of a run's ``best_model.zip``: for ``vs-gym train`` (SB3's EvalCallback) the first with
+    the best mean return; for an imitation run (``vs-gym imitate``, its ``config.yaml`` has ``imitation``) the first
+    iteration with the best validation success, which is what it saves there. ValueError without rows."""
+    run_dir = Path(run_dir)
+    rows = run_rows(run_dir) if rows is None else rows
+    if not rows:
+        raise ValueError(f"{run_dir} has no evaluation rows")
+    cfg = yaml.safe_load((run_dir / "config.yaml").read_text())
+    key = "success_rate" if "imitation" in (cfg or {}) else "mean_return"
+    return max(rows, key=lambda r: r[key])  # max keeps the first of equal keys, as both savers do
+
+
 def run_rows(run_dir: str | Path) -> list[dict[str, Any]]:
     """The curve of one ``vs-gym train`` output directory: ``eval/curve.csv``, or (runs from before it existed)
     ``eval/evaluations.npz`` without wall clock and final error. ValueError if the run has neither."""

@@ -307,7 +307,8 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
     (``fmt="safe"``; ``fmt="zip"``: the SB3 zip and ``.vecnormalize.pkl`` instead, for SB3/RL Zoo users; ``zoo:``
     never loads those), with ``<algo>.config.yaml`` and ``<algo>.metadata.json`` beside it. ``checkpoint``: None
     for the final ``model.zip``, ``"best"`` for the run's ``best_model.zip`` (the evaluation with the best mean
-    return on the validation starts), or a ``checkpoints/ckpt_<N>_steps.zip``; each with its own VecNormalize
+    return on the validation starts; an imitation run's best validation success: ``curves.best_row``), or a
+    ``checkpoints/ckpt_<N>_steps.zip``; each with its own VecNormalize
     statistics. ``robot``: ship under another robot than the one trained on (a transferred agent; its metadata says
     ``trained_on_robot``). Returns the model file written."""
 
@@ -334,8 +335,8 @@ def ship_agent(run_dir: str | Path, checkpoint: str | Path | None = None, extra:
             raise FileNotFoundError(f"{src} does not exist (the run made no evaluation?)")
         meta["shipped_checkpoint"] = src.name
         rows = curves.run_rows(run_dir) if (run_dir / "eval" / "curve.csv").is_file() else []
-        if rows:  # best_model.zip is saved at the first evaluation with the best mean return
-            meta["timesteps_shipped"] = int(max(rows, key=lambda r: r["mean_return"])["timesteps"])
+        if rows:  # the evaluation best_model.zip was saved at (curves.best_row: the run's own rule)
+            meta["timesteps_shipped"] = int(curves.best_row(run_dir, rows)["timesteps"])
     else:
         src = Path(checkpoint)
         steps = checkpoint_steps(src)
