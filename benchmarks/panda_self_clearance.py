@@ -85,7 +85,8 @@ def main(argv: list[str] | None = None) -> str:
                         break
         env.close()
     lines = [f"Panda self-clearance: {steps} steps ({checked} checked), {contacts} with a self-contact", "",
-             "| pair (PyBullet link indices) | smallest distance (mm) |", "|---|---:|"]
+             f"| pair (PyBullet link indices) | smallest distance (mm; {1e3 * CAP:.1f}: the cap, never closer) |",
+             "|---|---:|"]
     for k, v in sorted(worst.items(), key=lambda kv: kv[1])[:8]:
         lines.append(f"| {k[0]} - {k[1]} | {1e3 * v:.1f} |")
     table = "\n".join(lines)
