@@ -144,7 +144,8 @@ def machine() -> str:
 def settings_table(rows: list[dict], a: argparse.Namespace) -> list[str]:
     """The ``--part settings`` table and what it says of the env-steps/s target and the time to ``--target``."""
     lines = [f"| PPO setting (native batch, PointsFace free, ppo-precise.yaml) | env steps/s (collection + updates) | "
-             f"steps in {a.budget:.0f} s | success ({a.episodes} episodes) | time to {a.target:.0%} |",
+             f"env steps trained (to the target or {a.budget:.0f} s) | success ({a.episodes} episodes) | "
+             f"time to {a.target:.0%} |",
              "|---|---:|---:|---:|---|"]
     for r in rows:
         reach = f"{r['reached'][0]:.0f} s ({r['reached'][1]:,} steps)" if r["reached"] else "not reached"
@@ -152,11 +153,14 @@ def settings_table(rows: list[dict], a: argparse.Namespace) -> list[str]:
     fast = [r for r in rows if r["train_rate"] >= PPO_TARGET]
     reached = [r for r in rows if r["reached"]]
     first = min((r["reached"][0] for r in reached), default=None)
-    firsts = ", ".join(repr(r["label"]) for r in reached if r["reached"][0] == first)
+    # the clock is resolved to --eval-every: settings that reached it at the same evaluation tie
+    firsts = ", ".join(repr(r["label"]) for r in reached
+                       if round(r["reached"][0] / a.eval_every) == round(first / a.eval_every))
     lines.append("")
     lines.append(f"Target >= {PPO_TARGET:,} env steps/s (collection and updates): "
                  + (f"met by {', '.join(repr(r['label']) for r in fast)}" if fast else "not met by any setting")
-                 + f". First to {a.target:.0%}: " + (f"{first:.0f} s, {firsts}" if reached else "none") + ".")
+                 + f". First to {a.target:.0%} (at the same evaluation, every {a.eval_every:g} s): "
+                 + (f"{first:.0f} s, {firsts}" if reached else "none") + ".")
     for r in fast:
         lines.append(f"{r['label']!r}: {r['train_rate'] / rows[0]['train_rate']:.2f}x the shipped setting's env "
                      f"steps/s; time to {a.target:.0%}: "
@@ -167,8 +171,9 @@ def settings_table(rows: list[dict], a: argparse.Namespace) -> list[str]:
 
 def kinds_table(rows: list[dict], a: argparse.Namespace) -> list[str]:
     """The ``--part kinds`` table."""
-    lines = [f"| vector env | env steps/s (random actions) | PPO env steps/s | steps in {a.budget:.0f} s | "
-             f"success ({a.episodes} episodes) | time to {a.target:.0%} |", "|---|---:|---:|---:|---:|---|"]
+    lines = [f"| vector env | env steps/s (random actions) | PPO env steps/s | env steps trained (to the target or "
+             f"{a.budget:.0f} s) | success ({a.episodes} episodes) | time to {a.target:.0%} |",
+             "|---|---:|---:|---:|---:|---|"]
     for r in rows:
         reach = f"{r['reached'][0]:.0f} s ({r['reached'][1]:,} steps)" if r["reached"] else "not reached"
         lines.append(f"| {r['kind']} x {r['n']} | {r['raw']:,.0f} | {r['train_rate']:,.0f} | {r['steps']:,} | "
