@@ -138,3 +138,21 @@ def test_bad_numbers_of_the_python_api_are_refused_too(tmp_path):
         with pytest.raises(ValueError, match=re.escape(f"{name} must be an integer >= 1, got {value!r}")):
             tr.train("sac", ENV, config=cfg, out=out, **args)
         assert not out.exists()
+
+
+def test_her_with_the_rewards_pose_terms_is_refused_in_one_line_and_writes_nothing(tmp_path, capsys):
+    """ShapedReward's pose terms read the episode's own goal from ``info``; HER relabels goals, so its rewards for
+    the relabelled ones would be wrong: refused before anything is written. Without HER, or without the terms, the
+    same config is accepted."""
+    shaped = {"agents.learn.train.ShapedReward": {"log_weight": 1.0, "log_px": 0.1, "precise_bonus": 50.0}}
+    her = {"replay_buffer_class": "HerReplayBuffer",
+           "replay_buffer_kwargs": "dict(n_sampled_goal=4, goal_selection_strategy='future')"}
+    cfg, out = tiny(tmp_path, env_wrapper=[shaped], **her), tmp_path / "runs" / "her"
+    assert main(["train", "--algo", "sac", "--env", ENV, "--config", str(cfg), "--out", str(out), "-n", "100",
+                 "--no-progress", "--eval-episodes", "1"]) == 2
+    (line,) = error_lines(capsys.readouterr().err)
+    assert "['precise_bonus']" in line and "HerReplayBuffer" in line
+    assert not (tmp_path / "runs").exists()
+    tr.check_hyperparams({"env_wrapper": [shaped]})  # no HER: the terms are the agent's own business
+    no_terms = {"agents.learn.train.ShapedReward": {"log_weight": 1.0, "log_px": 0.1, "bonus": 10.0}}
+    tr.check_hyperparams({"env_wrapper": [no_terms], **her})

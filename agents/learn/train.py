@@ -119,6 +119,25 @@ def check_hyperparams(hp: dict[str, Any], source: Any = "config") -> None:
                          + "; ".join(f"{k} -> {LEGACY_KEYS[k]}" for k in old))
     if hp.get("frame_stack"):
         raise ValueError(f"{source}: frame_stack is not supported by vs-gym train")
+    if str(hp.get("replay_buffer_class", "")).rsplit(".", 1)[-1] == "HerReplayBuffer":
+        for name, kwargs in _wrapper_entries(hp.get("env_wrapper")):
+            goal_free = [k for k in ShapedReward.GOAL_FREE_TERMS if (kwargs or {}).get(k)]
+            if name.rsplit(".", 1)[-1] == "ShapedReward" and goal_free:
+                raise ValueError(f"{source}: ShapedReward's {goal_free} read the pose error and the success of the "
+                                 "episode's own goal from info, which HER's goal relabelling cannot change (its "
+                                 "relabelled rewards would be wrong): drop them, or drop replay_buffer_class "
+                                 "HerReplayBuffer")
+
+
+def _wrapper_entries(spec: Any) -> list[tuple[str, dict[str, Any] | None]]:
+    """``(class path, kwargs)`` of a Zoo ``env_wrapper`` value (a path, a ``{path: kwargs}`` or a list of them)."""
+    out: list[tuple[str, dict[str, Any] | None]] = []
+    for item in spec if isinstance(spec, list) else ([] if spec is None else [spec]):
+        if isinstance(item, str):
+            out.append((item, None))
+        elif isinstance(item, dict):
+            out += [(str(k), v if isinstance(v, dict) else None) for k, v in item.items()]
+    return out
 
 
 def _eval_namespace() -> dict[str, Any]:
@@ -180,7 +199,7 @@ def __getattr__(name: str) -> Any:
 
 # ---------------------------------------------------------------------------------------------- environments
 class ShapedReward(gym.Wrapper):
-    """Training-only reward (vectorised, HER-safe)::
+    """Training-only reward (vectorised; HER-safe without the pose terms)::
 
         -linear_weight*min(err/scale_px, cap) - log_weight*min(log(1 + err/log_px) / log(1 + log_cap_px/log_px), 1)
         - penalty*failed + bonus*success
@@ -188,7 +207,9 @@ class ShapedReward(gym.Wrapper):
 
     with ``q = max(pose_error_m / precise_m, pose_error_rad / precise_rad)`` the simulator's pose error (``info``)
     over the precision bounds (q <= 1: precise) and ``succeeded`` the success termination: optional terms (default
-    off) for agents that must stop settled and precise (success v2), not just inside the 2 px set.
+    off) for agents that must stop settled and precise (success v2), not just inside the 2 px set. Those
+    (:attr:`GOAL_FREE_TERMS`) read the episode's own goal from ``info``, so HER cannot relabel them: a config that
+    combines them with ``HerReplayBuffer`` is refused (:func:`check_hyperparams`).
 
     The log term is bounded by 1 per step (so a failure, ``penalty``, stays worse than a slow episode) and is
     steep near the goal (2 px vs 10 px: 0.22 per step, against 0.08 for the linear term), which the strict 2 px
@@ -197,6 +218,9 @@ class ShapedReward(gym.Wrapper):
     The env's dense reward saturates at 200 px (100 px before); most PointsFace starts are 80-260 px away, so a
     saturated reward is flat there. Evaluation always uses the unwrapped env's own reward and success criterion.
     """
+
+    #: the terms computed from ``info`` (the episode's own goal) rather than from the goal given to compute_reward
+    GOAL_FREE_TERMS = ("pose_weight", "precise_bonus", "imprecise_bonus")
 
     def __init__(self, env: gym.Env, scale_px: float = 100.0, cap: float = 3.0, bonus: float = 0.0,
                  penalty: float | None = None, log_weight: float = 0.0, log_px: float = 2.0,
