@@ -127,7 +127,7 @@ class BasePolicy(ABC):
         """The largest key-point distance (pixels, through ``model.camera``) between ``obs["achieved_goal"]`` and
         ``obs["desired_goal"]``: the success test's error (docs/conventions.md, 'Key points') as the controller
         measures it."""
-        m, desired = self.model, obs["desired_goal"]
+        m, desired = self.model, np.asarray(obs["desired_goal"], dtype=float)
         features = m.target.features
         key = desired.tobytes()
         if self._goal_keypoints is None or self._goal_keypoints[0] != key:  # the goal's key points, once per goal

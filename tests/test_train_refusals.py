@@ -154,5 +154,9 @@ def test_her_with_the_rewards_pose_terms_is_refused_in_one_line_and_writes_nothi
     assert "['precise_bonus']" in line and "HerReplayBuffer" in line
     assert not (tmp_path / "runs").exists()
     tr.check_hyperparams({"env_wrapper": [shaped]})  # no HER: the terms are the agent's own business
+    from stable_baselines3 import HerReplayBuffer
+
+    with pytest.raises(ValueError, match="precise_bonus"):  # the class itself, as the Python API may pass it
+        tr.check_hyperparams({"env_wrapper": [shaped], "replay_buffer_class": HerReplayBuffer})
     no_terms = {"agents.learn.train.ShapedReward": {"log_weight": 1.0, "log_px": 0.1, "bonus": 10.0}}
     tr.check_hyperparams({"env_wrapper": [no_terms], **her})

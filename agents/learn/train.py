@@ -119,7 +119,8 @@ def check_hyperparams(hp: dict[str, Any], source: Any = "config") -> None:
                          + "; ".join(f"{k} -> {LEGACY_KEYS[k]}" for k in old))
     if hp.get("frame_stack"):
         raise ValueError(f"{source}: frame_stack is not supported by vs-gym train")
-    if str(hp.get("replay_buffer_class", "")).rsplit(".", 1)[-1] == "HerReplayBuffer":
+    rb = hp.get("replay_buffer_class")  # a config's name, or the class given through the Python API
+    if str(getattr(rb, "__name__", rb)).rsplit(".", 1)[-1] == "HerReplayBuffer":
         for name, kwargs in _wrapper_entries(hp.get("env_wrapper")):
             goal_free = [k for k in ShapedReward.GOAL_FREE_TERMS if (kwargs or {}).get(k)]
             if name.rsplit(".", 1)[-1] == "ShapedReward" and goal_free:
