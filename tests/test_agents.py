@@ -195,6 +195,24 @@ def test_pose_terms_of_the_shaped_reward_pay_a_precise_success_and_are_vectorise
     assert ShapedReward(gym.make(ENV, robot="free")).compute_reward(d, d, infos[1]) == 0.0  # off by default
 
 
+def test_the_shaped_rewards_bonus_pays_inside_its_own_radius():
+    """``bonus`` is paid inside the 2 px success threshold by default, inside ``bonus_px`` when given (HER-safe: a
+    function of the two goals only); a bad radius is refused, naming it."""
+    base = gym.make(ENV, robot="free")
+    d = base.unwrapped.model.desired_features
+    near = d + np.float32(1.0 / base.unwrapped.model.camera.fx)  # every coordinate 1 px off: about 1.4 px
+    err = float(base.unwrapped.error_px(near, d))
+    assert 1.0 < err < 2.0
+    default, tight = ShapedReward(base, bonus=10.0), ShapedReward(base, bonus=10.0, bonus_px=0.5)
+    no_bonus = ShapedReward(base)
+    assert default.compute_reward(near, d, {}) == pytest.approx(no_bonus.compute_reward(near, d, {}) + 10.0)
+    assert tight.compute_reward(near, d, {}) == pytest.approx(no_bonus.compute_reward(near, d, {}))
+    assert tight.compute_reward(d, d, {}) == pytest.approx(10.0)
+    for bad in (0.0, -1.0, float("nan"), "1"):
+        with pytest.raises(ValueError, match="bonus_px"):
+            ShapedReward(base, bonus_px=bad)
+
+
 def test_error_features_measure_pixels_and_are_zero_at_the_goal():
     import torch
 

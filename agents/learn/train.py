@@ -203,10 +203,11 @@ class ShapedReward(gym.Wrapper):
     """Training-only reward (vectorised; HER-safe without the pose terms)::
 
         -linear_weight*min(err/scale_px, cap) - log_weight*min(log(1 + err/log_px) / log(1 + log_cap_px/log_px), 1)
-        - penalty*failed + bonus*success
+        - penalty*failed + bonus*(err < bonus_px)
         - pose_weight*min(log(1 + q/0.1) / log(1 + 100), 1) + (precise_bonus if q <= 1 else imprecise_bonus)*succeeded
 
-    with ``q = max(pose_error_m / precise_m, pose_error_rad / precise_rad)`` the simulator's pose error (``info``)
+    with ``bonus_px`` the success threshold (2 px) unless given (a smaller one pays only for being deeper inside), and
+    ``q = max(pose_error_m / precise_m, pose_error_rad / precise_rad)`` the simulator's pose error (``info``)
     over the precision bounds (q <= 1: precise) and ``succeeded`` the success termination: optional terms (default
     off) for agents that must stop settled and precise (success v2), not just inside the 2 px set. Those
     (:attr:`GOAL_FREE_TERMS`) read the episode's own goal from ``info``, so HER cannot relabel them: a config that
@@ -227,7 +228,7 @@ class ShapedReward(gym.Wrapper):
                  penalty: float | None = None, log_weight: float = 0.0, log_px: float = 2.0,
                  log_cap_px: float = 300.0, linear_weight: float = 1.0, pose_weight: float = 0.0,
                  precise_bonus: float = 0.0, imprecise_bonus: float = 0.0, precise_m: float = 0.005,
-                 precise_rad: float = 0.017453292519943295) -> None:
+                 precise_rad: float = 0.017453292519943295, bonus_px: float | None = None) -> None:
         super().__init__(env)
         u = env.unwrapped
         self.scale_px, self.cap, self.bonus = float(scale_px), float(cap), float(bonus)
@@ -237,11 +238,15 @@ class ShapedReward(gym.Wrapper):
                                                                       float(imprecise_bonus))
         self.precise_m, self.precise_rad = float(precise_m), float(precise_rad)
         self.penalty = float(u.scenario.failure_penalty if penalty is None else penalty)
+        if bonus_px is not None and (isinstance(bonus_px, bool) or not isinstance(bonus_px, (int, float))
+                                     or not (np.isfinite(bonus_px) and bonus_px > 0)):
+            raise ValueError(f"bonus_px must be a positive number of pixels or None, got {bonus_px!r}")
+        self.bonus_px = None if bonus_px is None else float(bonus_px)
 
     def compute_reward(self, achieved_goal: Any, desired_goal: Any, info: Any) -> Any:
         err = self.env.unwrapped.error_px(achieved_goal, desired_goal)
         failed = failure_mask(info, np.shape(err))
-        thr = self.env.unwrapped.scenario.success_threshold_px
+        thr = self.env.unwrapped.scenario.success_threshold_px if self.bonus_px is None else self.bonus_px
         r = -self.linear_weight * np.minimum(err / self.scale_px, self.cap) - self.penalty * failed
         if self.log_weight:
             log_err = np.log1p(err / self.log_px) / np.log1p(self.log_cap_px / self.log_px)
