@@ -66,8 +66,9 @@ def main(argv: list[str] | None = None) -> int:
     print(f"# command: {command}\n")
     print("\n".join(lines))
     if args.markdown is not None:
-        markdown_block.write(args.markdown, "compile_time", f"Command: `{command}` (cumulative seconds in one fresh "
-                             "process; cold: a new `NUMBA_CACHE_DIR`, warm: the same one again)\n\n" + "\n".join(lines))
+        markdown_block.publish(args.markdown, "compile_time", __file__, argv, "\n".join(lines),
+                               note="cumulative seconds in one fresh process; cold: a new `NUMBA_CACHE_DIR`, warm: "
+                                    "the same one again")
         print(f"# wrote {args.markdown}")
     return 0
 

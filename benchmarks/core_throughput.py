@@ -58,6 +58,7 @@ import markdown_block  # noqa: E402
 from env_throughput import REFERENCE_ID, _quiet_stdout, make_reference  # noqa: E402
 
 import vs_gym  # noqa: E402  (registers the ids)
+from vs_gym.core.task import allowed_cores  # noqa: E402
 
 SIZES = (1, 64, 1024, 4096, 16384)
 QUICK = {"sizes": [1, 64], "seconds": 0.2, "repeats": 1, "warmup": 0.05, "rss_steps": 20}
@@ -345,7 +346,7 @@ def environment_lines(args: argparse.Namespace) -> list[str]:
         except importlib.metadata.PackageNotFoundError:
             return "not installed"
 
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    cores = allowed_cores()
     threads = " ".join(f"{v}={os.environ.get(v, 'unset')}" for v in THREAD_VARS)
     return [f"python {sys.version.split()[0]}, numpy {np.__version__}, gymnasium {gym.__version__}, "
             f"panda-gym {version('panda-gym')}, numba {version('numba')}, vs-gym {vs_gym.__version__}",

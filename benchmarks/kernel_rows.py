@@ -102,8 +102,7 @@ def main() -> None:
             lines.append(f"| {env_id} | {k} | {x:.0f} | {y:.0f} | {y / x:.1f}x | {same} |")
     print("\n".join(lines))
     if args.markdown is not None:
-        markdown_block.write(args.markdown, "kernel_rows",
-                             f"Command: `{markdown_block.command(__file__)}`\n\n" + "\n".join(lines))
+        markdown_block.publish(args.markdown, "kernel_rows", __file__, None, "\n".join(lines))
 
 
 if __name__ == "__main__":

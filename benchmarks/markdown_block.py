@@ -5,6 +5,7 @@ are what the script printed and nothing else on the page changes."""
 from __future__ import annotations
 
 import argparse
+import os
 import shlex
 import sys
 from pathlib import Path
@@ -26,6 +27,15 @@ def command(script: str, argv: list[str] | None = None) -> str:
     arguments), as a page quotes it: ``python3 benchmarks/<script> ...``."""
     raw = sys.argv[1:] if argv is None else argv
     return "python3 " + shlex.join([f"benchmarks/{Path(script).name}", *raw])
+
+
+def publish(path: Path, name: str, script: str, argv: list[str] | None, body: str, note: str = "",
+            env: tuple[str, ...] = ()) -> None:
+    """Write ``body`` into the block ``name`` of ``path`` under the line every block starts with: ``Command:
+    `VAR=value ... python3 benchmarks/<script> ...``` (:func:`command`; ``env``: variables quoted with the values
+    this process ran with) and `` (note)`` when given."""
+    prefix = "".join(f"{v}={shlex.quote(os.environ.get(v, ''))} " for v in env)
+    write(path, name, f"Command: `{prefix}{command(script, argv)}`" + (f" ({note})" if note else "") + f"\n\n{body}")
 
 
 def markers(name: str) -> tuple[str, str]:

@@ -92,8 +92,7 @@ def main(argv: list[str] | None = None) -> str:
     table = "\n".join(lines)
     print(table)
     if args.markdown is not None:
-        command = markdown_block.command(__file__, argv)
-        markdown_block.write(args.markdown, "panda_self_clearance", f"Command: `{command}`\n\n{table}")
+        markdown_block.publish(args.markdown, "panda_self_clearance", __file__, argv, table)
     return table
 
 

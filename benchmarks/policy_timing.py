@@ -170,8 +170,7 @@ def main(argv: list[str] | None = None) -> int:
     lines += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
     print("\n".join(lines))
     if args.markdown is not None:
-        markdown_block.write(args.markdown, "policy_timing",
-                             f"Command: `{markdown_block.command(__file__, argv)}`\n\n" + "\n".join(lines))
+        markdown_block.publish(args.markdown, "policy_timing", __file__, argv, "\n".join(lines))
     return 0
 
 

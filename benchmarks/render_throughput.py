@@ -198,8 +198,7 @@ def main(argv: list[str] | None = None) -> str:
         with open(args.out, "w") as fh:
             fh.write(table + "\n")
     if args.markdown is not None:
-        markdown_block.write(args.markdown, "render_throughput",
-                             f"Command: `{markdown_block.command(__file__, argv)}`\n\n{table}")
+        markdown_block.publish(args.markdown, "render_throughput", __file__, argv, table)
     return table
 
 

@@ -74,8 +74,7 @@ def main(argv: list[str] | None = None) -> str:
     table = "\n".join(lines)
     print(table)
     if args.markdown is not None:
-        command = markdown_block.command(__file__, argv)
-        markdown_block.write(args.markdown, "rendered_ibvs", f"Command: `{command}`\n\n{table}")
+        markdown_block.publish(args.markdown, "rendered_ibvs", __file__, argv, table)
     return table
 
 

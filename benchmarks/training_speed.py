@@ -42,6 +42,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import gymnasium as gym  # noqa: E402
 import markdown_block  # noqa: E402
 
+from vs_gym.core.task import allowed_cores  # noqa: E402
+
 ENV = "vs_gym/PointsFace-v2"
 #: the speed settings of the entry shipped before this round (one env, one gradient step per env step, [128, 128])
 OLD_SPEED = {"n_envs": 1, "gradient_steps": 1, "net_arch": "[128, 128]"}
@@ -175,12 +177,10 @@ def main(argv: list[str] | None = None) -> int:
     lines = tables(prof, runs, a)
     print("\n" + "\n".join(lines))
     if a.markdown is not None:
-        cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
         how = "one after the other" if a.serial else "side by side, one process each"
-        markdown_block.write(a.markdown, "training_speed",
-                             f"Command: `OMP_NUM_THREADS=1 {markdown_block.command(__file__, argv)}` ({cores} core(s) "
-                             f"allowed, torch on one thread per setting, {how}; one run, seed 0)\n\n"
-                             + "\n".join(lines))
+        markdown_block.publish(a.markdown, "training_speed", __file__, argv, "\n".join(lines),
+                               note=f"{allowed_cores()} core(s) allowed, torch on one thread per setting, {how}; "
+                                    "one run, seed 0", env=("OMP_NUM_THREADS",))
     return 0
 
 

@@ -36,6 +36,8 @@ import gymnasium as gym  # noqa: E402
 import markdown_block  # noqa: E402
 import numpy as np  # noqa: E402
 
+from vs_gym.core.task import allowed_cores  # noqa: E402
+
 ENV = "vs_gym/PointsFace-v2"
 SETUPS = (("native", 256), ("subproc", 2), ("dummy", 256))
 #: rollout / update settings of ``--part settings``: (label, n_envs, n_steps, batch_size, n_epochs, torch threads)
@@ -133,14 +135,6 @@ def run_setting(label: str, n: int, n_steps: int, batch: int, epochs: int, threa
     return {"label": label, "train_rate": steps / t, "steps": steps, "t": t, "success": rate, "reached": reached}
 
 
-def machine() -> str:
-    """The cores this process may use and torch's thread setting, as the tables quote them."""
-    import torch
-
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
-    return f"{cores} core(s) allowed, OMP_NUM_THREADS={os.environ.get('OMP_NUM_THREADS')}, torch {torch.__version__}"
-
-
 def settings_table(rows: list[dict], a: argparse.Namespace) -> list[str]:
     """The ``--part settings`` table and what it says of the env-steps/s target and the time to ``--target``."""
     lines = [f"| PPO setting (native batch, PointsFace free, ppo-precise.yaml) | env steps/s (collection + updates) | "
@@ -200,8 +194,10 @@ def main(argv: list[str] | None = None) -> int:
         lines = kinds_table([run(kind, n, a) for kind, n in SETUPS], a)
     print("\n" + "\n".join(lines))
     if a.markdown is not None:
-        markdown_block.write(a.markdown, block, f"Command: `OMP_NUM_THREADS=1 {markdown_block.command(__file__, argv)}`"
-                             f" ({machine()}; one run, seed 0)\n\n" + "\n".join(lines))
+        import torch
+
+        markdown_block.publish(a.markdown, block, __file__, argv, "\n".join(lines), env=("OMP_NUM_THREADS",),
+                               note=f"{allowed_cores()} core(s) allowed, torch {torch.__version__}; one run, seed 0")
     return 0
 
 

@@ -30,7 +30,7 @@ import gymnasium as gym  # noqa: E402
 import numpy as np  # noqa: E402
 
 import vs_gym  # noqa: E402
-from vs_gym.core.task import core_threads  # noqa: E402
+from vs_gym.core.task import allowed_cores, core_threads  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import markdown_block  # noqa: E402
@@ -122,7 +122,7 @@ def main(argv: list[str] | None = None) -> int:
     a = p.parse_args(argv)
     if a.markdown is not None:
         markdown_block.check(a.markdown, "vector_throughput")  # fail before measuring, not after
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+    cores = allowed_cores()
     lines = [f"{cores} core(s) allowed, OMP/OPENBLAS/MKL threads = {os.environ['OMP_NUM_THREADS']}, numpy "
              f"{np.__version__}, core threads {core_threads()}; "
              f"steps/s of process time, median of {a.repeats} runs of >= {a.seconds:g} s:", "",
@@ -138,8 +138,7 @@ def main(argv: list[str] | None = None) -> int:
         lines.append(f"| {env_id} | {single:,.0f} | " + " | ".join(cells) + " |")
         print(lines[-1], flush=True)
     if a.markdown is not None:
-        markdown_block.write(a.markdown, "vector_throughput",
-                             f"Command: `{markdown_block.command(__file__, argv)}`\n\n" + "\n".join(lines))
+        markdown_block.publish(a.markdown, "vector_throughput", __file__, argv, "\n".join(lines))
     if a.profile:
         for env_id in a.ids:
             where_the_time_goes(env_id)

@@ -57,7 +57,7 @@ def test_permissions_follow_the_umask_and_bad_data_is_refused(tmp_path):
     assert not (tmp_path / "x").exists()
 
 
-def test_a_benchmark_block_replaces_only_its_own_markers(tmp_path: Path) -> None:
+def test_a_benchmark_block_replaces_only_its_own_markers(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """benchmarks/markdown_block.py: a script's block goes between its markers, the rest of the page unchanged; a
     page without them gets it appended; a page with two pairs is refused before anything is written."""
     sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
@@ -78,3 +78,9 @@ def test_a_benchmark_block_replaces_only_its_own_markers(tmp_path: Path) -> None
     # the command a page quotes: the script under benchmarks/, its arguments shell-quoted
     assert markdown_block.command("/any/where/benchmarks/x.py", ["--markdown", "docs/b.md", "--ids", "a b"]) == \
         "python3 benchmarks/x.py --markdown docs/b.md --ids 'a b'"
+    # the block's first line: the variables as this process ran with them (not as the script assumes), the note
+    monkeypatch.setenv("OMP_NUM_THREADS", "2")
+    markdown_block.publish(page, "x", "/b/benchmarks/x.py", ["--fast"], "| t |", note="one run",
+                           env=("OMP_NUM_THREADS",))
+    assert "<!-- x:begin -->\nCommand: `OMP_NUM_THREADS=2 python3 benchmarks/x.py --fast` (one run)\n\n| t |\n" \
+        in page.read_text()

@@ -121,24 +121,13 @@ def check_hyperparams(hp: dict[str, Any], source: Any = "config") -> None:
         raise ValueError(f"{source}: frame_stack is not supported by vs-gym train")
     rb = hp.get("replay_buffer_class")  # a config's name, or the class given through the Python API
     if str(getattr(rb, "__name__", rb)).rsplit(".", 1)[-1] == "HerReplayBuffer":
-        for name, kwargs in _wrapper_entries(hp.get("env_wrapper")):
-            goal_free = [k for k in ShapedReward.GOAL_FREE_TERMS if (kwargs or {}).get(k)]
-            if name.rsplit(".", 1)[-1] == "ShapedReward" and goal_free:
+        for cls, kwargs in env_wrappers(hp.get("env_wrapper")):
+            goal_free = [k for k in ShapedReward.GOAL_FREE_TERMS if kwargs.get(k)]
+            if isinstance(cls, type) and issubclass(cls, ShapedReward) and goal_free:
                 raise ValueError(f"{source}: ShapedReward's {goal_free} read the pose error and the success of the "
                                  "episode's own goal from info, which HER's goal relabelling cannot change (its "
                                  "relabelled rewards would be wrong): drop them, or drop replay_buffer_class "
                                  "HerReplayBuffer")
-
-
-def _wrapper_entries(spec: Any) -> list[tuple[str, dict[str, Any] | None]]:
-    """``(class path, kwargs)`` of a Zoo ``env_wrapper`` value (a path, a ``{path: kwargs}`` or a list of them)."""
-    out: list[tuple[str, dict[str, Any] | None]] = []
-    for item in spec if isinstance(spec, list) else ([] if spec is None else [spec]):
-        if isinstance(item, str):
-            out.append((item, None))
-        elif isinstance(item, dict):
-            out += [(str(k), v if isinstance(v, dict) else None) for k, v in item.items()]
-    return out
 
 
 def _eval_namespace() -> dict[str, Any]:

@@ -41,6 +41,11 @@ def core_threads() -> int:
         if not value.isdigit() or int(value) < 1:
             raise ValueError(f"VS_GYM_CORE_THREADS={value!r} must be an integer >= 1")
         return int(value)
+    return allowed_cores()
+
+
+def allowed_cores() -> int:
+    """The CPUs this process may run on (its affinity mask where the OS has one, else the machine's count)."""
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -71,12 +70,8 @@ class CircleFeature(FeatureSet):
 
     def keypoints(self, s: ArrayLike) -> Array:
         s = np.asarray(s, dtype=float)
-        if s.ndim == 1:  # one observation (a controller's step): :func:`ellipse_keypoints` in scalar arithmetic
-            xg, yg, n20, n11, n02, xm, ym = s[:7].tolist()
-            s20, s02 = math.sqrt(max(n20, 1e-300)), math.sqrt(max(n02, 1e-300))
-            dx0, dy0, dx1, dy1 = 2.0 * s20, 2.0 * n11 / s20, 2.0 * n11 / s02, 2.0 * s02
-            return np.array([[xg, yg], [xg + dx0, yg + dy0], [xg - dx0, yg - dy0], [xg + dx1, yg + dy1],
-                             [xg - dx1, yg - dy1], [xm, ym]])
+        if s.ndim == 1:  # one observation: ellipse_keypoints' scalar path, no batched assembly
+            return np.concatenate((ellipse_keypoints(s[:5]), s[None, 5:7]))
         out = np.empty(s.shape[:-1] + (6, 2))
         out[..., :5, :] = ellipse_keypoints(s[..., :5])
         out[..., 5, :] = s[..., 5:7]

@@ -7,6 +7,8 @@ Moments are Chaumette's area-normalised centred moments ``n_ij`` (``mu_ij`` of s
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -78,6 +80,12 @@ def ellipse_keypoints(m: ArrayLike) -> Array:
     The point of largest X is ``(xg + sqrt(mu20), yg + mu11 / sqrt(mu20))`` with ``mu = 4 n``.
     """
     m = np.asarray(m, dtype=float)
+    if m.ndim == 1:  # one ellipse (a controller's step): the same operations in scalar arithmetic, the same bits
+        xg, yg, n20, n11, n02 = m.tolist()
+        s20, s02 = math.sqrt(max(n20, 1e-300)), math.sqrt(max(n02, 1e-300))
+        dx0, dy0, dx1, dy1 = 2.0 * s20, 2.0 * n11 / s20, 2.0 * n11 / s02, 2.0 * s02
+        return np.array([[xg, yg], [xg + dx0, yg + dy0], [xg - dx0, yg - dy0], [xg + dx1, yg + dy1],
+                         [xg - dx1, yg - dy1]])
     n11 = m[..., 3]
     s20 = np.sqrt(np.maximum(m[..., 2], 1e-300))
     s02 = np.sqrt(np.maximum(m[..., 4], 1e-300))
